@@ -1,0 +1,1 @@
+"""ROS 2 controller node for the TDE arm."""

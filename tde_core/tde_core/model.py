@@ -1,0 +1,235 @@
+"""The 2-DOF planar arm of the paper (section 4.1, eqs 42-44, Table 1).
+
+Pinocchio/MuJoCo style: `ArmModel` holds parameters only (immutable); the
+dynamics are plain functions of (model, theta, dtheta, ...).
+
+Angles: theta1 from the x axis, theta2 relative to link 1, both counter-
+clockwise; gravity acts along -y (G in eq 43 has cos(theta1)).
+
+Note on C (eq 43): the paper's C(theta, dtheta) gives the right vector
+C(theta, dtheta) dtheta, but its first row splits the terms so that
+dM/dt - 2C is not skew-symmetric. We use the Christoffel-symbol form
+(Slotine & Li), which gives the *same* vector C dtheta for every state, and
+makes dM/dt - 2C skew-symmetric (the passivity property).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .linalg import matvec
+from .validation import require_finite, require_nonnegative, require_positive
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmModel:
+    """Physical parameters of the arm (Table 1 defaults, SI units).
+
+    l1, l2: link lengths [m]; lc1, lce: joint-to-centre-of-mass distances [m];
+    I1, Ie: link inertias about their centres of mass [kg m^2] (Table 1's I_2
+    is I_e); m1, me: masses [kg] (me includes the payload); delta_e: offset
+    angle of link 2's centre of mass [rad]; Fv*, Fc*: viscous [N m s/rad] and
+    Coulomb [N m] friction (eq 44); g: gravity [m/s^2]; stiction_tolerance:
+    velocity scale v_s [rad/s] of the regularised Coulomb sign (see
+    `friction`), 0 for the exact sgn.
+    """
+
+    l1: float = 1.0
+    l2: float = 1.2
+    lc1: float = 0.5
+    lce: float = 1.0
+    I1: float = 0.083
+    Ie: float = 0.4
+    m1: float = 1.0
+    me: float = 3.0
+    delta_e: float = 0.0
+    Fv1: float = 10.0
+    Fc1: float = 10.0
+    Fv2: float = 10.0
+    Fc2: float = 10.0
+    g: float = 9.81
+    stiction_tolerance: float = 0.01
+
+    def __post_init__(self):
+        for name in ("l1", "l2", "lc1", "lce", "I1", "Ie", "m1", "me"):
+            require_positive(name, getattr(self, name))
+        for name in ("Fv1", "Fc1", "Fv2", "Fc2", "g", "stiction_tolerance"):
+            require_nonnegative(name, getattr(self, name))
+        require_finite("delta_e", self.delta_e)
+
+    def replace(self, **changes) -> "ArmModel":
+        """A copy with some parameters changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    @property
+    def link_lengths(self) -> np.ndarray:
+        return np.array([self.l1, self.l2])
+
+    # Lumped parameters below eq 44.
+    @property
+    def alpha(self) -> float:
+        return self.I1 + self.m1 * self.lc1**2 + self.Ie + self.me * self.lce**2 + self.me * self.l1**2
+
+    @property
+    def beta(self) -> float:
+        return self.Ie + self.me * self.lce**2
+
+    @property
+    def delta(self) -> float:
+        return self.me * self.l1 * self.lce * math.cos(self.delta_e)
+
+    @property
+    def eta(self) -> float:
+        return self.me * self.l1 * self.lce * math.sin(self.delta_e)
+
+    @property
+    def e1(self) -> float:
+        return self.m1 * self.l1 * self.lc1 - self.I1 - self.m1 * self.l1**2
+
+    @property
+    def e2(self) -> float:
+        return self.g / self.l1
+
+
+class _ScalarMath:
+    """The `xp` namespace for plain floats (fast path of one simulation)."""
+
+    cos, sin, tanh = math.cos, math.sin, math.tanh
+
+    @staticmethod
+    def sign(v):
+        return (v > 0.0) - (v < 0.0)
+
+
+SCALAR = _ScalarMath
+# The formulas below are written once over components with an array namespace
+# `xp`: `np` for arrays (any leading batch shape) or `SCALAR` for floats.
+
+
+def _coupling(model: ArmModel, th2, xp):
+    """(delta cos th2 + eta sin th2, delta sin th2 - eta cos th2)."""
+    c2, s2 = xp.cos(th2), xp.sin(th2)
+    return model.delta * c2 + model.eta * s2, model.delta * s2 - model.eta * c2
+
+
+def mass_components(model: ArmModel, th2, xp=np):
+    """(M11, M12, M22) of eq 43."""
+    m, _ = _coupling(model, th2, xp)
+    return model.alpha + 2.0 * m, model.beta + m, model.beta
+
+
+def coriolis_components(model: ArmModel, th2, d1, d2, xp=np):
+    """C(theta, dtheta) dtheta, component-wise."""
+    _, h = _coupling(model, th2, xp)
+    return -h * (2.0 * d1 * d2 + d2 * d2), h * d1 * d1
+
+
+def gravity_components(model: ArmModel, th1, th2, xp=np):
+    """G(theta) of eq 43, component-wise."""
+    t12 = th1 + th2
+    g2 = model.e2 * (model.delta * xp.cos(t12) + model.eta * xp.sin(t12))
+    return g2 + (model.alpha - model.beta + model.e1) * model.e2 * xp.cos(th1), g2
+
+
+def friction_components(model: ArmModel, d1, d2, xp=np):
+    """F(dtheta), eq 44: viscous + Coulomb, Fv dtheta + Fc sgn(dtheta).
+
+    The Coulomb sign is regularised as tanh(dtheta / v_s) with
+    v_s = model.stiction_tolerance (0.01 rad/s by default; Drake's
+    "stiction tolerance" idea). Beyond 2 v_s it is within 4 % of sgn, and the
+    dynamics stay smooth, so RK4 keeps its 4th order and converges in the
+    sub-step count (tests/test_integrator.py). With v_s = 0 the exact sgn is
+    used, sgn(0) = 0 (no stiction); then a fixed-step integrator converges
+    only at 1st order while a joint sticks.
+    """
+    vs = model.stiction_tolerance
+    if vs > 0.0:
+        s1, s2 = xp.tanh(d1 / vs), xp.tanh(d2 / vs)
+    else:
+        s1, s2 = xp.sign(d1), xp.sign(d2)
+    return model.Fv1 * d1 + model.Fc1 * s1, model.Fv2 * d2 + model.Fc2 * s2
+
+
+def acceleration_components(model: ArmModel, th1, th2, d1, d2, u1, u2, xp=np):
+    """Joint acceleration of eq 1 for the net input u = tau - tau_d."""
+    m11, m12, m22 = mass_components(model, th2, xp)
+    c1, c2 = coriolis_components(model, th2, d1, d2, xp)
+    g1, g2 = gravity_components(model, th1, th2, xp)
+    f1, f2 = friction_components(model, d1, d2, xp)
+    r1, r2 = u1 - c1 - g1 - f1, u2 - c2 - g2 - f2
+    det = m11 * m22 - m12 * m12
+    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
+
+
+# Array API (Pinocchio style): theta, dtheta of shape (..., 2).
+
+def _split(v):
+    v = np.asarray(v, float)
+    return v[..., 0], v[..., 1]
+
+
+def mass_matrix(model: ArmModel, theta) -> np.ndarray:
+    """M(theta), eq 43. theta: (..., 2) -> (..., 2, 2)."""
+    th2 = np.asarray(theta, float)[..., 1]
+    m11, m12, m22 = mass_components(model, th2)
+    return np.stack([np.stack([m11, m12], -1), np.stack([m12, np.full_like(th2, m22)], -1)], -2)
+
+
+def coriolis(model: ArmModel, theta, dtheta) -> np.ndarray:
+    """C(theta, dtheta) in Christoffel form; C @ dtheta equals eq 43's."""
+    _, h = _coupling(model, np.asarray(theta, float)[..., 1], np)
+    d1, d2 = _split(dtheta)
+    return np.stack([np.stack([-h * d2, -h * (d1 + d2)], -1), np.stack([h * d1, 0.0 * d1], -1)], -2)
+
+
+def coriolis_vector(model: ArmModel, theta, dtheta) -> np.ndarray:
+    """C(theta, dtheta) dtheta."""
+    return np.stack(coriolis_components(model, np.asarray(theta, float)[..., 1], *_split(dtheta)), -1)
+
+
+def gravity(model: ArmModel, theta) -> np.ndarray:
+    """G(theta), eq 43."""
+    return np.stack(gravity_components(model, *_split(theta)), -1)
+
+
+def friction(model: ArmModel, dtheta) -> np.ndarray:
+    """F(dtheta), eq 44 (see friction_components for the Coulomb sign)."""
+    return np.stack(friction_components(model, *_split(dtheta)), -1)
+
+
+def potential_energy(model: ArmModel, theta):
+    """P(theta) with dP/dtheta = G(theta) (eq 43's G is conservative)."""
+    th1, th2 = _split(theta)
+    t12 = th1 + th2
+    return model.e2 * (
+        model.delta * np.sin(t12) - model.eta * np.cos(t12)
+        + (model.alpha - model.beta + model.e1) * np.sin(th1)
+    )
+
+
+def kinetic_energy(model: ArmModel, theta, dtheta):
+    """0.5 dtheta^T M(theta) dtheta."""
+    return 0.5 * np.einsum("...i,...i->...", np.asarray(dtheta, float), matvec(mass_matrix(model, theta), dtheta))
+
+
+def inverse_dynamics(model: ArmModel, theta, dtheta, ddtheta, disturbance=0.0) -> np.ndarray:
+    """tau from eq 1: M ddtheta + C dtheta + G + F + tau_d."""
+    return (
+        matvec(mass_matrix(model, theta), np.asarray(ddtheta, float))
+        + coriolis_vector(model, theta, dtheta)
+        + gravity(model, theta)
+        + friction(model, dtheta)
+        + disturbance
+    )
+
+
+def forward_dynamics(model: ArmModel, theta, dtheta, torque, disturbance=0.0) -> np.ndarray:
+    """Joint acceleration from eq 1: M^-1 (tau - C dtheta - G - F - tau_d).
+
+    `disturbance` is the external disturbance torque tau_d of eq 1 (it enters
+    with a minus sign, as in the paper).
+    """
+    u = np.asarray(torque, float) - disturbance
+    return np.stack(acceleration_components(model, *_split(theta), *_split(dtheta), *_split(u)), -1)

@@ -1,0 +1,67 @@
+"""Parameter checks shared by every module: a ValueError names the field,
+the value it got and the valid range."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _as_float(name: str, value) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    return x
+
+
+def require_finite(name: str, value) -> float:
+    x = _as_float(name, value)
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return x
+
+
+def require_positive(name: str, value) -> float:
+    x = require_finite(name, value)
+    if not x > 0.0:
+        raise ValueError(f"{name} must be > 0 (valid range: (0, inf)), got {value!r}")
+    return x
+
+
+def require_nonnegative(name: str, value) -> float:
+    x = require_finite(name, value)
+    if not x >= 0.0:
+        raise ValueError(f"{name} must be >= 0 (valid range: [0, inf)), got {value!r}")
+    return x
+
+
+def require_in_range(name: str, value, low: float, high: float) -> float:
+    """low <= value <= high."""
+    x = require_finite(name, value)
+    if not low <= x <= high:
+        raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
+    return x
+
+
+def require_vector(name: str, value, size: int, *, positive: bool = False) -> np.ndarray:
+    """A finite float vector of exactly `size` entries (a scalar is broadcast)."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a list of {size} real numbers, got {value!r}") from None
+    if a.ndim == 0:
+        a = np.full(size, float(a))
+    if a.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite, got {a.tolist()}")
+    if positive and not np.all(a > 0.0):
+        raise ValueError(f"{name} must be > 0 element-wise (valid range: (0, inf)), got {a.tolist()}")
+    return a
+
+
+def require_choice(name: str, value, choices) -> str:
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(str, choices))}; got {value!r}")
+    return value

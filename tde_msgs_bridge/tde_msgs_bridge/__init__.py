@@ -1,0 +1,1 @@
+"""Message conversion, ROS environment defaults and the bag recorder node."""

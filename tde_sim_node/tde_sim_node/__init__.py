@@ -1,0 +1,1 @@
+"""ROS 2 simulator node for the TDE arm."""
