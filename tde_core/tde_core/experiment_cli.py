@@ -1,0 +1,85 @@
+"""tde-experiment: the paper's comparison in-process (no ROS), as a table, JSON and figures."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from .experiment import log_as_run, ratio_rows, run_comparison
+from .laws import VARIANTS
+from .scenarios import CASES, DEFAULT_READING, READINGS, make_scenario
+
+
+def _variants(text: str):
+    out = [v.strip() for v in text.split(",") if v.strip()]
+    bad = [v for v in out if v not in VARIANTS]
+    if bad or not out:
+        raise argparse.ArgumentTypeError(f"unknown variant(s) {', '.join(bad) or '(none)'}; valid: {', '.join(VARIANTS)}")
+    return out
+
+
+def format_table(metrics, case, reading) -> str:
+    lines = [f"case {case} (reading {reading}), window {metrics[next(iter(metrics))]['window']} s",
+             f"{'variant':<12} {'MAX [m]':>12} {'RMS [m]':>12} {'conv. [s]':>10}"]
+    for v, m in metrics.items():
+        conv = "-" if m["convergence_time"] is None else f"{m['convergence_time']:.2f}"
+        lines.append(f"{v:<12} {m['max']:12.6f} {m['rms']:12.6f} {conv:>10}")
+    rows = ratio_rows(metrics, case)
+    if rows:
+        lines.append("")
+        lines.append(f"{'afntsm /':<8} {'joint_ntsm':>11} {'task_ntsm':>10}   {'paper':>16}")
+        for key, rj, rt, paper in rows:
+            ptxt = f"{paper[0] * 100:.1f} % {paper[1] * 100:.1f} %" if paper else "(not given)"
+            lines.append(f"{key.upper():<8} {rj * 100:10.1f} % {rt * 100:8.1f} %   {ptxt:>16}")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="tde-experiment", description=__doc__)
+    ap.add_argument("--case", choices=CASES, default="1")
+    ap.add_argument("--reading", choices=READINGS, default=DEFAULT_READING,
+                    help="case 1: whose link lengths vary (default: %(default)s)")
+    ap.add_argument("--variants", type=_variants, default=list(VARIANTS))
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--window", type=float, nargs=2, default=None, metavar=("T0", "T1"),
+                    help="scoring window [s] (default: the second period, 10 20)")
+    ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--plots", metavar="DIR")
+    args = ap.parse_args(argv)
+    window = tuple(args.window) if args.window else (10.0, min(20.0, args.duration))
+    try:
+        scenario = make_scenario(args.case, args.reading, args.seed)
+    except ValueError as exc:
+        ap.error(str(exc))
+    t0 = time.perf_counter()
+
+    def progress(v):
+        print(f"running {v} ({args.duration:g} s simulated) ...", file=sys.stderr, flush=True)
+
+    try:
+        logs, metrics = run_comparison(scenario, args.variants, args.duration, window, progress=progress)
+    except (ValueError, FloatingPointError) as exc:
+        print(f"tde-experiment: {exc}", file=sys.stderr)
+        return 1
+    print(format_table(metrics, args.case, args.reading))
+    print(f"({time.perf_counter() - t0:.1f} s wall)", file=sys.stderr)
+    if args.json:
+        doc = {"case": args.case, "reading": args.reading, "seed": args.seed, "duration": args.duration,
+               "window": list(window), "results": metrics,
+               "ratios": {key: {"afntsm/joint_ntsm": rj, "afntsm/task_ntsm": rt, "paper": paper}
+                          for key, rj, rt, paper in ratio_rows(metrics, args.case)}}
+        with open(args.json, "w") as f:
+            json.dump(doc, f, indent=2)
+    if args.plots:
+        from .figures import write_figures
+
+        paths = write_figures({v: log_as_run(l) for v, l in logs.items()}, metrics, args.plots,
+                              f"case {args.case} ({args.reading})")
+        print(f"figures: {', '.join(sorted(paths.values()))}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

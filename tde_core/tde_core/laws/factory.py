@@ -1,0 +1,121 @@
+"""Build a law by variant name with the paper's gains (section 4.1) as defaults.
+
+Variants (the names the controller node takes as `variant`):
+  joint_ntsm  controller 1, eq 46: joint space, K_sw sat(s, Phi)
+  task_ntsm   controller 2, eq 15 with sat (eq 47): task space, K_sw sat(s, Phi)
+  afntsm      controller 3, eq 22: task space, adaptive fuzzy k + rho s (eqs 24-34)
+
+Choices where the paper is silent are parameters too (README "Choices").
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..kinematics import ELBOWS
+from ..trajectory import circle
+from ..validation import require_choice, require_nonnegative, require_positive, require_vector
+from .law import TDELaw
+from .ntsm import validate_pq
+from .spaces import VELOCITY_SOURCES, JointSpace, TaskSpace
+from .switching import AdaptiveFuzzySwitching, SaturationSwitching
+
+VARIANTS = ("joint_ntsm", "task_ntsm", "afntsm")
+
+# Every parameter of every law, with its default. Vectors have one entry per
+# joint/task axis (n = 2); fuzzy vectors one entry per fuzzy set (M = 5).
+DEFAULTS = {
+    "period": 0.001,               # L = control period [s]
+    "mbar": [0.15, 0.15],          # diag(Mbar)
+    "K": [0.9, 0.9],               # diag(K), eq 11
+    "p": 5, "q": 3,                # eq 11
+    "k_sw": [10.0, 10.0],          # diag(K_sw), eqs 12/46 (sat variants)
+    "phi": [0.04, 0.04],           # boundary layer Phi, eq 47 (sat variants)
+    "a": [200.0, 200.0],           # rho = a + sigma (afntsm)
+    "eta_gamma": [10.0, 10.0],     # eq 34
+    "eta_sigma": [200.0, 200.0],   # eq 34
+    "sigma0": [0.0, 0.0],          # initial sigma (not in the paper)
+    "sigma_max": [100.0, 100.0],   # projection bound on sigma (not in the paper)
+    "gamma_max": [50.0, 50.0],     # projection bound on |gamma| (not in the paper)
+    "fuzzy_centres": [-0.04, -0.02, 0.0, 0.02, 0.04],   # NB NS ZE PS PB of s (not in the paper)
+    "fuzzy_widths": [0.02, 0.02, 0.02, 0.02, 0.02],     # eq 25 widths (not in the paper)
+    "gamma0": [-10.0, -5.0, 0.0, 5.0, 10.0],            # initial consequents (not in the paper)
+    "l1_hat": 1.2, "l2_hat": 1.3,  # estimated link lengths (paper 4.1)
+    "elbow": "up",                 # IK branch for joint_ntsm
+    "velocity_source": "difference",  # how dx is obtained (task-space laws)
+    "tau_init": [0.0, 0.0],        # tau(-L) of the TDE history
+}
+
+USED_BY = {
+    "joint_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "elbow", "tau_init"},
+    "task_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "velocity_source",
+                  "tau_init"},
+    "afntsm": {"period", "mbar", "K", "p", "q", "a", "eta_gamma", "eta_sigma", "sigma0", "sigma_max", "gamma_max", "fuzzy_centres",
+               "fuzzy_widths", "gamma0", "l1_hat", "l2_hat", "velocity_source", "tau_init"},
+}
+
+
+def default_params(variant: str) -> dict:
+    """The defaults used by `variant` (a fresh copy)."""
+    require_choice("variant", variant, VARIANTS)
+    return {k: (list(v) if isinstance(v, list) else v) for k, v in DEFAULTS.items() if k in USED_BY[variant]}
+
+
+def validate_params(variant: str, params: dict) -> dict:
+    """Merge `params` over the defaults and check every value; ValueError says what and what is valid."""
+    require_choice("variant", variant, VARIANTS)
+    unknown = set(params) - USED_BY[variant]
+    if unknown:
+        raise ValueError(f"unknown parameter(s) for variant {variant}: {', '.join(sorted(unknown))}; "
+                         f"valid: {', '.join(sorted(USED_BY[variant]))}")
+    v = {**default_params(variant), **params}
+    out = {"period": require_positive("period", v["period"])}
+    out["p"], out["q"] = validate_pq(v["p"], v["q"])
+    out["mbar"] = require_vector("mbar", v["mbar"], 2, positive=True)
+    out["K"] = require_vector("K", v["K"], 2, positive=True)
+    out["l1_hat"] = require_positive("l1_hat", v["l1_hat"])
+    out["l2_hat"] = require_positive("l2_hat", v["l2_hat"])
+    out["tau_init"] = require_vector("tau_init", v["tau_init"], 2)
+    if "k_sw" in v:
+        out["k_sw"] = require_vector("k_sw", v["k_sw"], 2)
+        if np.any(out["k_sw"] < 0):
+            raise ValueError(f"k_sw must be >= 0 element-wise, got {out['k_sw'].tolist()}")
+        out["phi"] = require_vector("phi", v["phi"], 2, positive=True)
+    if "elbow" in v:
+        out["elbow"] = require_choice("elbow", v["elbow"], ELBOWS)
+    if "velocity_source" in v:
+        out["velocity_source"] = require_choice("velocity_source", v["velocity_source"], VELOCITY_SOURCES)
+    if variant == "afntsm":
+        out["a"] = require_vector("a", v["a"], 2, positive=True)
+        for name in ("eta_gamma", "eta_sigma", "sigma0", "sigma_max", "gamma_max"):
+            out[name] = require_vector(name, v[name], 2)
+            if np.any(out[name] < 0):
+                raise ValueError(f"{name} must be >= 0 element-wise, got {out[name].tolist()}")
+        out["fuzzy_centres"] = require_vector("fuzzy_centres", v["fuzzy_centres"], 5)
+        if not np.all(np.diff(out["fuzzy_centres"]) > 0):
+            raise ValueError(f"fuzzy_centres must be strictly increasing (NB < NS < ZE < PS < PB), "
+                             f"got {out['fuzzy_centres'].tolist()}")
+        out["fuzzy_widths"] = require_vector("fuzzy_widths", v["fuzzy_widths"], 5, positive=True)
+        out["gamma0"] = require_vector("gamma0", v["gamma0"], 5)
+    return out
+
+
+def make_law(variant: str, trajectory=None, lengths=None, **params) -> TDELaw:
+    """A ready law. `trajectory` defaults to the paper's circle (eq 45);
+    `lengths` is a callable t -> (l1_hat, l2_hat) that overrides the constant
+    estimate (case 1, "estimate" reading)."""
+    p = validate_params(variant, params)
+    trajectory = circle() if trajectory is None else trajectory
+    if lengths is None:
+        fixed = np.array([p["l1_hat"], p["l2_hat"]])
+        lengths = lambda t: fixed  # noqa: E731
+    if variant == "joint_ntsm":
+        space = JointSpace(trajectory, lengths, p["elbow"])
+    else:
+        space = TaskSpace(trajectory, lengths, p["velocity_source"])
+    if variant == "afntsm":
+        switching = AdaptiveFuzzySwitching(p["fuzzy_centres"], p["fuzzy_widths"], np.tile(p["gamma0"], (2, 1)),
+                                           p["a"], p["eta_gamma"], p["eta_sigma"], p["sigma0"],
+                                           p["sigma_max"], p["gamma_max"])
+    else:
+        switching = SaturationSwitching(p["k_sw"], p["phi"])
+    return TDELaw(variant, space, switching, p["mbar"], p["K"], p["p"], p["q"], p["period"], p["tau_init"])

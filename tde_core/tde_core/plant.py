@@ -1,0 +1,77 @@
+"""The simulated plant: arm model + scenario + state, stepped once per
+control period. Shared by the in-process loop and the simulator node, so the
+two give the same numbers for the same seed."""
+from __future__ import annotations
+
+import dataclasses
+from typing import Optional
+
+import numpy as np
+
+from .integrator import DEFAULT_SUBSTEPS, ArmState, rk4_step
+from .kinematics import forward_kinematics, inverse_kinematics
+from .model import ArmModel
+from .scenarios import Scenario
+from .trajectory import circle
+
+
+@dataclasses.dataclass
+class PlantOutput:
+    """What the plant's sensors give at step k."""
+
+    k: int
+    t: float
+    theta: np.ndarray
+    dtheta: np.ndarray
+    x_true: np.ndarray      # noise-free end-effector position (scoring only)
+    x_measured: np.ndarray  # what the end-effector sensor reports
+
+
+class Plant:
+    def __init__(self, model: ArmModel = ArmModel(), scenario: Scenario = Scenario(), trajectory=None,
+                 period: float = 1e-3, substeps: int = DEFAULT_SUBSTEPS,
+                 initial_theta: Optional[np.ndarray] = None, initial_dtheta: Optional[np.ndarray] = None):
+        self.model = model
+        self.scenario = scenario
+        self.trajectory = circle() if trajectory is None else trajectory
+        self.period = float(period)
+        self.substeps = int(substeps)
+        if initial_theta is None:
+            # At rest at the start of the reference, under the real arm's kinematics.
+            x0 = self.trajectory.sample(0.0)[0]
+            initial_theta = inverse_kinematics(self.lengths(0.0), x0, "up")
+        self.initial_theta = np.asarray(initial_theta, float)
+        self.initial_dtheta = np.zeros(2) if initial_dtheta is None else np.asarray(initial_dtheta, float)
+        self.reset()
+
+    def lengths(self, t: float) -> np.ndarray:
+        return self.scenario.plant_lengths(t, self.model.link_lengths)
+
+    def reset(self) -> None:
+        self.k = 0
+        self.state = ArmState(0.0, self.initial_theta.copy(), self.initial_dtheta.copy())
+        self._noise = self.scenario.noise()
+        self._disturbance = self.scenario.disturbance()
+        self._output: Optional[PlantOutput] = None
+
+    def time(self, k: int) -> float:
+        return k * self.period
+
+    def output(self) -> PlantOutput:
+        """Sensor readings at the current step (computed once per step)."""
+        if self._output is None or self._output.k != self.k:
+            t = self.time(self.k)
+            x_true = forward_kinematics(self.lengths(t), self.state.theta)
+            x_meas = x_true if self._noise is None else x_true + self._noise.sample(t, self.period)
+            self._output = PlantOutput(self.k, t, self.state.theta.copy(), self.state.dtheta.copy(), x_true, x_meas)
+        return self._output
+
+    def advance(self, torque) -> None:
+        """Apply `torque` (held over one period) and step k -> k+1."""
+        self.output()  # the sensors sample every step, so the noise sequence does not depend on callers
+        self.state = rk4_step(self.model, self.state, torque, self.period, self.substeps, self._disturbance)
+        self.state.t = self.time(self.k + 1)
+        self.k += 1
+
+    def disturbance_at(self, t: float) -> np.ndarray:
+        return np.zeros(2) if self._disturbance is None else np.asarray(self._disturbance(t), float)

@@ -1,0 +1,123 @@
+"""The paper's simulation cases (section 4.2), seeded and deterministic.
+
+nominal  Table 1 plant, controllers with the estimated lengths l1 = 1.2, l2 = 1.3.
+case 1   kinematic uncertainty l1 = 1.2 + 0.1 sin(2 pi t), l2 = 1.3 + 0.1 sin(2 pi t);
+         reading "plant": the real arm's link lengths vary (its end-effector,
+         and so the measured x, follows them; the dynamics keep Table 1), the
+         controllers keep the fixed estimate; reading "estimate": the plant is
+         Table 1 and the controllers' kinematic estimate varies.
+case 2   external disturbance torque tau_d (eq 1): sinusoids and steps of a few
+         N m (the paper's Fig. 10 is not in our copy), see `disturbance_torque`.
+case 3   measurement noise on the end-effector position x: Simulink's
+         band-limited white noise (power 4e-8, sample time 10 ms, i.e. a
+         100 Hz tracker: N(0, P/Ts) samples, sigma = 2 mm, held for Ts), then a
+         first-order discrete low-pass filter (50 Hz) run at the control rate.
+         Joint encoders stay noise-free.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Optional
+
+import numpy as np
+
+from .validation import require_choice, require_nonnegative, require_positive
+
+CASES = ("nominal", "1", "2", "3")
+READINGS = ("plant", "estimate")
+DEFAULT_READING = "plant"
+
+
+@dataclasses.dataclass(frozen=True)
+class Scenario:
+    case: str = "nominal"
+    reading: str = DEFAULT_READING
+    seed: int = 0
+    l_hat: tuple = (1.2, 1.3)              # the controllers' estimated lengths (paper 4.1)
+    length_amplitude: float = 0.1          # case 1
+    length_frequency: float = 1.0          # case 1 [Hz]
+    noise_power: float = 4e-8              # case 3, Simulink "noise power" [m^2 s]
+    noise_sample_time: float = 0.01        # case 3 [s]
+    noise_filter_cutoff: float = 50.0      # case 3, low-pass cutoff [Hz]
+
+    def __post_init__(self):
+        object.__setattr__(self, "case", str(self.case))
+        require_choice("case", self.case, CASES)
+        require_choice("reading", self.reading, READINGS)
+        require_nonnegative("length_amplitude", self.length_amplitude)
+        require_positive("length_frequency", self.length_frequency)
+        require_nonnegative("noise_power", self.noise_power)
+        require_positive("noise_sample_time", self.noise_sample_time)
+        require_positive("noise_filter_cutoff", self.noise_filter_cutoff)
+        if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+
+    def _varying_lengths(self, t: float) -> np.ndarray:
+        w = self.length_amplitude * math.sin(2.0 * math.pi * self.length_frequency * t)
+        return np.array([self.l_hat[0] + w, self.l_hat[1] + w])
+
+    def plant_lengths(self, t: float, nominal: np.ndarray) -> np.ndarray:
+        """The real arm's link lengths at t (what the end-effector sensor sees)."""
+        if self.case == "1" and self.reading == "plant":
+            return self._varying_lengths(t)
+        return nominal
+
+    def estimated_lengths(self):
+        """None (controllers keep their constant l_hat) or a callable t -> lengths."""
+        if self.case == "1" and self.reading == "estimate":
+            return self._varying_lengths
+        return None
+
+    def disturbance(self):
+        """None or a callable t -> tau_d (case 2)."""
+        return disturbance_torque if self.case == "2" else None
+
+    def noise(self) -> Optional["MeasurementNoise"]:
+        if self.case != "3":
+            return None
+        return MeasurementNoise(self.noise_power, self.noise_sample_time, self.noise_filter_cutoff, self.seed)
+
+
+def disturbance_torque(t: float) -> np.ndarray:
+    """Case 2 tau_d [N m]: a slow and a fast sinusoid on each joint, plus steps
+    at t = 3 s (joint 1, +2 N m), t = 7 s (joint 2, -1.5 N m) and their release
+    at t = 13 s and t = 17 s, so the scoring window [10, 20] s sees a step too."""
+    d1 = 2.0 * math.sin(0.8 * math.pi * t) + 0.5 * math.sin(6.0 * math.pi * t)
+    d2 = 1.0 * math.cos(0.6 * math.pi * t) + 0.3 * math.sin(8.0 * math.pi * t)
+    d1 += 2.0 if 3.0 <= t < 13.0 else 0.0
+    d2 += -1.5 if 7.0 <= t < 17.0 else 0.0
+    return np.array([d1, d2])
+
+
+class MeasurementNoise:
+    """Band-limited white noise + first-order low-pass, per task axis, seeded.
+
+    `sample(k, dt)` must be called for consecutive steps k = 0, 1, 2, ...
+    """
+
+    def __init__(self, power: float, sample_time: float, cutoff_hz: float, seed: int):
+        self.std = math.sqrt(power / sample_time)
+        self.sample_time = sample_time
+        self.cutoff_hz = cutoff_hz
+        self.rng = np.random.default_rng(seed)
+        self._held = np.zeros(2)
+        self._hold_index = -1
+        self._filtered = None
+
+    def sample(self, t: float, dt: float) -> np.ndarray:
+        """Filtered noise to add to x at time t (one call per control step)."""
+        index = int(math.floor(t / self.sample_time + 1e-9))
+        while self._hold_index < index:
+            self._held = self.rng.normal(0.0, self.std, 2)
+            self._hold_index += 1
+        alpha = 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * dt)
+        if self._filtered is None:
+            self._filtered = alpha * self._held
+        else:
+            self._filtered = self._filtered + alpha * (self._held - self._filtered)
+        return self._filtered.copy()
+
+
+def make_scenario(case="nominal", reading: str = DEFAULT_READING, seed: int = 0, **overrides) -> Scenario:
+    return Scenario(case=str(case), reading=reading, seed=seed, **overrides)

@@ -1,0 +1,162 @@
+"""Control-law pieces: eqs 11, 14, 24-26, 34, 47, and parameter validation."""
+import numpy as np
+import pytest
+
+from tde_core.laws import (VARIANTS, AdaptiveFuzzySwitching, Measurement, TimeDelayEstimator, default_params,
+                           fractional_power, fuzzy_basis, fuzzy_switching, make_law, ntsm_term, rate_factor, sat,
+                           sliding_surface, validate_pq)
+
+CENTRES = np.array([-0.04, -0.02, 0.0, 0.02, 0.04])
+WIDTHS = np.full(5, 0.02)
+
+
+def test_fractional_power_keeps_sign():
+    x = np.array([-8.0, -1e-6, 0.0, 1e-6, 8.0])
+    y = fractional_power(x, 5 / 3)
+    np.testing.assert_array_equal(np.sign(y), np.sign(x))
+    np.testing.assert_allclose(y[[0, 4]], [-32.0, 32.0])
+    np.testing.assert_allclose(fractional_power(-27.0, 1 / 3), -3.0)
+
+
+def test_sliding_surface_and_ntsm_term():
+    e, de, K = np.array([0.1, -0.2]), np.array([-8.0, 1.0]), np.array([0.9, 0.9])
+    np.testing.assert_allclose(sliding_surface(e, de, K, 5, 3), e + K * np.array([-32.0, 1.0]))
+    np.testing.assert_allclose(ntsm_term(de, K, 5, 3), 0.6 / 0.9 * np.array([-2.0, 1.0]))
+    assert np.all(rate_factor(np.array([-1.0, 1.0]), K, 5, 3) > 0)
+
+
+def test_sat_eq47():
+    phi = np.array([0.04, 0.04])
+    np.testing.assert_allclose(sat(np.array([0.02, -0.02]), phi), [0.5, -0.5])
+    np.testing.assert_array_equal(sat(np.array([0.04, -3.0]), phi), [1.0, -1.0])
+    np.testing.assert_array_equal(sat(np.array([0.0, 1e9]), phi), [0.0, 1.0])
+
+
+@pytest.mark.parametrize("p, q", [(3, 3), (7, 3), (4, 3), (5, 2), (-5, 3), (5, 0), (5.5, 3), (1, 1), (9, 5.0001)])
+def test_invalid_p_q_rejected(p, q):
+    with pytest.raises(ValueError, match=r"(positive odd integer|p/q must lie in \(1, 2\))"):
+        validate_pq(p, q)
+
+
+@pytest.mark.parametrize("p, q", [(5, 3), (7, 5), (9, 7), (5.0, 3.0)])
+def test_valid_p_q_accepted(p, q):
+    assert validate_pq(p, q) == (int(p), int(q))
+
+
+def test_fuzzy_output_is_convex_combination_of_gamma():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        gamma = rng.normal(0, 10, 5)
+        s = rng.normal(0, 0.05)
+        psi = fuzzy_basis(s, CENTRES, WIDTHS)
+        assert np.all(psi >= 0) and psi.sum() == pytest.approx(1.0)
+        k = fuzzy_switching(s, gamma, CENTRES, WIDTHS)
+        assert gamma.min() - 1e-12 <= k <= gamma.max() + 1e-12
+
+
+def test_fuzzy_output_is_odd_for_symmetric_sets():
+    gamma = np.array([-10.0, -5.0, 0.0, 5.0, 10.0])
+    s = np.linspace(-0.2, 0.2, 101)
+    k = fuzzy_switching(s, gamma, CENTRES, WIDTHS)
+    np.testing.assert_allclose(k, -k[::-1], atol=1e-12)
+    assert abs(fuzzy_switching(0.0, gamma, CENTRES, WIDTHS)) < 1e-15
+    assert np.all(np.diff(k) > 0)  # same sign as s, increasing (rule base eq 24)
+
+
+def test_fuzzy_basis_stays_finite_far_outside_every_set():
+    psi = fuzzy_basis(np.array([1e3, -1e3]), CENTRES, WIDTHS)
+    np.testing.assert_allclose(psi, [[0, 0, 0, 0, 1], [1, 0, 0, 0, 0]])
+
+
+def _afntsm_switching():
+    return AdaptiveFuzzySwitching(CENTRES, WIDTHS, np.tile([-10.0, -5.0, 0.0, 5.0, 10.0], (2, 1)),
+                                  np.array([200.0, 200.0]), np.array([10.0, 10.0]), np.array([200.0, 200.0]),
+                                  np.zeros(2))
+
+
+@pytest.mark.parametrize("s", [np.array([0.01, -0.03]), np.array([-0.002, 0.05])])
+def test_adaptive_laws_move_gamma_and_sigma_to_lower_V(s):
+    """Eq 34: with s fixed, the next output k + rho s pushes harder against s,
+    so s^T (eps - k - rho s) in dV/dt (eq 23) decreases."""
+    sw = _afntsm_switching()
+    rate = rate_factor(np.array([0.3, -0.2]), np.array([0.9, 0.9]), 5, 3)
+    u0 = sw.output(s, None, rate, 1e-3)
+    g0, sig0 = sw.gamma.copy(), sw.sigma.copy()
+    u1 = sw.output(s, None, rate, 1e-3)
+    assert np.all(s * u1 > s * u0)
+    assert np.all(sw.sigma > sig0 - 1e-15) and np.all(sig0 > 0)  # sigma_dot = ... s^2 >= 0
+    psi = fuzzy_basis(s, CENTRES, WIDTHS)
+    # gamma moves along +s psi (eq 34), i.e. towards a larger k s
+    np.testing.assert_allclose(sw.gamma - g0, 1e-3 * (rate * 10.0 * s)[:, None] * psi, rtol=0, atol=1e-14)
+
+
+def test_adaptive_projection_bounds_sigma_and_gamma():
+    sw = AdaptiveFuzzySwitching(CENTRES, WIDTHS, np.zeros((2, 5)), np.ones(2), np.full(2, 1e6), np.full(2, 1e6),
+                                np.zeros(2), sigma_max=np.full(2, 5.0), gamma_max=np.full(2, 3.0))
+    for _ in range(100):
+        sw.output(np.array([1.0, -1.0]), None, np.ones(2), 1e-3)
+    assert np.all(sw.sigma <= 5.0) and np.all(np.abs(sw.gamma) <= 3.0)
+    assert np.all(sw.sigma == 5.0)
+
+
+def test_tde_recovers_constant_H_exactly():
+    """Plant Mbar theta_ddot + H = tau (eq 2) with constant H: eq 14 returns H."""
+    mbar, L, H = np.array([0.15, 0.15]), 1e-3, np.array([3.7, -1.2])
+    est = TimeDelayEstimator(mbar, L)
+    rng = np.random.default_rng(0)
+    th_prev = th = np.array([0.3, -0.4])
+    est.tde_estimate(th)
+    tau = rng.normal(0, 5, 2)
+    est.record_torque(tau)
+    for k in range(200):
+        a = (tau - H) / mbar                      # the plant's response to tau over [t_k, t_k+1]
+        th_prev, th = th, 2 * th - th_prev + L * L * a   # exact second-difference dynamics
+        np.testing.assert_allclose(est.tde_estimate(th), H, rtol=1e-9, atol=1e-9)
+        tau = rng.normal(0, 5, 2)
+        est.record_torque(tau)
+
+
+def test_tde_history_at_start_is_rest_with_tau_init():
+    est = TimeDelayEstimator(np.array([0.15, 0.15]), 1e-3, tau_init=np.array([1.0, 2.0]))
+    np.testing.assert_array_equal(est.tde_estimate(np.array([0.5, 0.5])), [1.0, 2.0])
+
+
+def test_unknown_variant_lists_the_valid_ones():
+    with pytest.raises(ValueError, match="variant must be one of joint_ntsm, task_ntsm, afntsm; got 'pid'"):
+        make_law("pid")
+
+
+@pytest.mark.parametrize("variant, params, message", [
+    ("afntsm", {"p": 7, "q": 3}, r"p/q must lie in \(1, 2\)"),
+    ("task_ntsm", {"phi": [0.04, 0.0]}, r"phi must be > 0"),
+    ("task_ntsm", {"mbar": [0.15]}, r"mbar must have shape \(2,\)"),
+    ("joint_ntsm", {"K": float("nan")}, r"K must be finite"),
+    ("afntsm", {"fuzzy_centres": [0, 1, 2, 3, 3]}, r"fuzzy_centres must be strictly increasing"),
+    ("afntsm", {"eta_sigma": -1.0}, r"eta_sigma must be >= 0"),
+    ("task_ntsm", {"a": 1.0}, r"unknown parameter\(s\) for variant task_ntsm: a"),
+    ("joint_ntsm", {"elbow": "left"}, r"elbow must be one of up, down"),
+    ("task_ntsm", {"velocity_source": "magic"}, r"velocity_source must be one of difference, jacobian"),
+])
+def test_invalid_law_parameters_rejected(variant, params, message):
+    with pytest.raises(ValueError, match=message):
+        make_law(variant, **params)
+
+
+def test_paper_gains_are_the_defaults():
+    for v in VARIANTS:
+        d = default_params(v)
+        assert d["mbar"] == [0.15, 0.15] and d["K"] == [0.9, 0.9] and (d["p"], d["q"]) == (5, 3)
+        assert (d["l1_hat"], d["l2_hat"]) == (1.2, 1.3)
+    assert default_params("task_ntsm")["k_sw"] == [10.0, 10.0] and default_params("task_ntsm")["phi"] == [0.04, 0.04]
+    a = default_params("afntsm")
+    assert a["eta_gamma"] == [10.0, 10.0] and a["eta_sigma"] == [200.0, 200.0] and a["a"] == [200.0, 200.0]
+
+
+def test_reset_restores_the_initial_state():
+    law = make_law("afntsm")
+    m = Measurement(np.array([0.1, 1.0]), np.array([0.2, -0.1]), np.array([1.5, 1.1]))
+    first = law.update(0.0, m)
+    for k in range(1, 50):
+        law.update(k * 1e-3, m)
+    law.reset()
+    np.testing.assert_array_equal(law.update(0.0, m), first)
