@@ -34,6 +34,7 @@ setup(
     entry_points={
         'console_scripts': [
             'recorder = tde_msgs_bridge.recorder:main',
+            'tde-graph = tde_msgs_bridge.graph:main',
         ],
     },
 )

@@ -1,5 +1,19 @@
-"""The controller node (placeholder)."""
+"""The controller node: a tde_core law fed by /joint_states (+ /ee_pose for
+the task-space laws), writing /effort_controller/commands.
+
+`variant` picks the law; every gain of that law is a parameter with the
+paper's default. A gain changed at run time is validated (rejected with the
+reason on error); an accepted change rebuilds the law, restarting the TDE
+history from the current state with tau(t-L) = the last command (no torque
+step) and the adaptive states from their initial values.
+"""
+from __future__ import annotations
+
+import math
 import sys
+import time
+
+import numpy as np
 
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 
@@ -7,14 +21,160 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 def main(args=None):
     apply_ros_defaults()
     import rclpy
+    from rcl_interfaces.msg import SetParametersResult
+    from rclpy.node import Node
+    from rcl_interfaces.msg import ParameterDescriptor
 
-    rclpy.init(args=args)
-    node = rclpy.create_node('controller')
-    node.get_logger().info('controller: not implemented yet')
-    node.destroy_node()
-    rclpy.shutdown()
+    from tde_msgs_bridge.node_runner import shutdown, spin_until, start_node
+
+    from tde_core.laws import VARIANTS, Measurement, default_params, make_law
+    from tde_core.laws.factory import validate_params
+    from tde_core.scenarios import DEFAULT_READING, make_scenario
+    from tde_core.trajectory import circle
+    from tde_msgs_bridge import contract as c
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    class Controller(Node):
+        def __init__(self):
+            super().__init__("controller")
+            self.variant = self.declare_parameter("variant", "afntsm").value
+            if self.variant not in VARIANTS:
+                raise ValueError(f"unknown variant {self.variant!r}; valid variants: {', '.join(VARIANTS)}")
+            self.gains = default_params(self.variant)
+            for name, val in self.gains.items():
+                self.declare_parameter(name, val)
+            self.gains = {name: self.get_parameter(name).value for name in self.gains}
+            # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
+            case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
+            other = self.declare_parameters("", [
+                ("joints", list(c.JOINT_NAMES)), ("reading", DEFAULT_READING),
+                ("sync", "exact"), ("tde_torque_source", "measured"), ("diagnostics_decimation", 1), ("trajectory_centre", [1.0, 1.0]), ("trajectory_radius", 0.6),
+                ("trajectory_omega", math.pi / 5.0),
+            ])
+            o = {x.name: x.value for x in other}
+            if o["sync"] not in ("exact", "latest"):
+                raise ValueError(f"sync must be one of exact, latest; got {o['sync']!r}")
+            if o["tde_torque_source"] not in ("measured", "commanded"):
+                raise ValueError(f"tde_torque_source must be one of measured, commanded; got {o['tde_torque_source']!r}")
+            # tau(t-L) of eq 14: the effort reported with the state (the torque really applied over the
+            # last period, also when a command was late or clamped) or the law's own last output.
+            self.use_measured_torque = o["tde_torque_source"] == "measured"
+            self.diag_every = int(o["diagnostics_decimation"])
+            if self.diag_every < 1:
+                raise ValueError(f"diagnostics_decimation must be >= 1, got {self.diag_every}")
+            self.joints = list(o["joints"])
+            self.scenario = make_scenario(case, o["reading"])
+            self.trajectory = circle(o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"])
+            self.sync = o["sync"]
+            self.law = self.build_law(self.gains)
+            self.needs_pose = self.variant != "joint_ntsm"
+            self.last_tau = np.zeros(2)
+            self.poses = {}          # stamp ns -> xy
+            self.latest_pose = None
+            self.states = {}         # stamp ns -> (stamp, theta, dtheta)
+            self.counts = {"updates": 0, "bad_input": 0, "diagnostics": 0}
+            q = c.data_qos()
+            self.pub_cmd = self.create_publisher(Float64MultiArray, c.COMMANDS, q)
+            self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
+            self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
+            self.create_subscription(JointState, c.JOINT_STATES, self.on_joint_state, q)
+            if self.needs_pose:
+                self.create_subscription(PoseStamped, c.EE_POSE, self.on_pose, q)
+            self.add_on_set_parameters_callback(self.on_set_parameters)
+            self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
+
+        def build_law(self, gains, tau_init=None):
+            g = dict(gains)
+            if tau_init is not None:
+                g["tau_init"] = list(tau_init)
+            return make_law(self.variant, trajectory=self.trajectory, lengths=self.scenario.estimated_lengths(), **g)
+
+        def on_set_parameters(self, params):
+            new = dict(self.gains)
+            for prm in params:
+                if prm.name in ("variant", "joints", "case", "reading", "sync", "tde_torque_source", "diagnostics_decimation") or prm.name.startswith("trajectory_"):
+                    return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
+                if prm.name in new:
+                    new[prm.name] = prm.value
+            try:
+                validate_params(self.variant, new)
+                law = self.build_law(new, tau_init=self.last_tau)
+            except (ValueError, TypeError) as exc:
+                return SetParametersResult(successful=False, reason=str(exc))
+            self.gains, self.law = new, law
+            return SetParametersResult(successful=True)
+
+        def on_pose(self, msg):
+            try:
+                xy = c.pose_xy(msg)
+            except ValueError as exc:
+                self.bad(exc)
+                return
+            ns = c.stamp_to_ns(msg.header.stamp)
+            self.latest_pose = xy
+            self.poses[ns] = xy
+            if ns in self.states:
+                self.compute(*self.states.pop(ns), xy)
+
+        def on_joint_state(self, msg):
+            try:
+                theta, dtheta, effort = c.joint_state_arrays(msg, self.joints)
+            except ValueError as exc:
+                self.bad(exc)
+                return
+            ns = c.stamp_to_ns(msg.header.stamp)
+            state = (msg.header.stamp, theta, dtheta, effort)
+            if not self.needs_pose:
+                self.compute(*state, None)
+            elif self.sync == "latest":
+                if self.latest_pose is not None:
+                    self.compute(*state, self.latest_pose)
+            elif ns in self.poses:
+                self.compute(*state, self.poses.pop(ns))
+            else:
+                self.states[ns] = state
+            for d in (self.poses, self.states):   # forget unmatched old entries
+                while len(d) > 100:
+                    d.pop(next(iter(d)))
+
+        def bad(self, exc):
+            self.counts["bad_input"] += 1
+            self.get_logger().warn(f"rejected input ({self.counts['bad_input']} so far): {exc}",
+                                   throttle_duration_sec=1.0)
+
+        def compute(self, stamp, theta, dtheta, effort, xy):
+            t = c.stamp_to_ns(stamp) / 1e9
+            t0 = time.perf_counter()
+            if self.use_measured_torque and effort is not None and np.all(np.isfinite(effort)):
+                self.law.applied(effort)
+            tau = self.law.update(t, Measurement(theta, dtheta, xy))
+            dt_us = (time.perf_counter() - t0) * 1e6
+            self.last_tau = tau
+            self.counts["updates"] += 1
+            # Reference and diagnostics first: the command releases the simulator's next step.
+            ref = c.pose_msg(0, 1, self.law.internals.get("x_d", self.trajectory.sample(t)[0]))
+            ref.header.stamp = stamp
+            self.pub_ref.publish(ref)
+            if self.counts["updates"] % self.diag_every == 1 % self.diag_every:
+                fields = {k: v for k, v in self.law.internals.items() if k not in ("gamma", "x_d", "theta_d")}
+                fields["compute_time_us"] = dt_us
+                self.pub_diag.publish(c.diagnostics_msg(stamp, fields))
+                self.counts["diagnostics"] += 1
+            self.pub_cmd.publish(c.command_msg(tau))
+
+    started = start_node("controller", Controller, args)
+    if started is None:
+        return 2
+    node, executor, stop = started
+    try:
+        spin_until(executor, stop)
+    finally:
+        node.get_logger().info(f"stopping ({stop.reason}): {node.counts}")
+        shutdown(executor, node)
     return 0
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

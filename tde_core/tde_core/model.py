@@ -15,6 +15,7 @@ makes dM/dt - 2C skew-symmetric (the passivity property).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -67,28 +68,28 @@ class ArmModel:
     def link_lengths(self) -> np.ndarray:
         return np.array([self.l1, self.l2])
 
-    # Lumped parameters below eq 44.
-    @property
+    # Lumped parameters below eq 44 (cached: the model is immutable).
+    @functools.cached_property
     def alpha(self) -> float:
         return self.I1 + self.m1 * self.lc1**2 + self.Ie + self.me * self.lce**2 + self.me * self.l1**2
 
-    @property
+    @functools.cached_property
     def beta(self) -> float:
         return self.Ie + self.me * self.lce**2
 
-    @property
+    @functools.cached_property
     def delta(self) -> float:
         return self.me * self.l1 * self.lce * math.cos(self.delta_e)
 
-    @property
+    @functools.cached_property
     def eta(self) -> float:
         return self.me * self.l1 * self.lce * math.sin(self.delta_e)
 
-    @property
+    @functools.cached_property
     def e1(self) -> float:
         return self.m1 * self.l1 * self.lc1 - self.I1 - self.m1 * self.l1**2
 
-    @property
+    @functools.cached_property
     def e2(self) -> float:
         return self.g / self.l1
 
@@ -114,16 +115,22 @@ def _coupling(model: ArmModel, th2, xp):
     return model.delta * c2 + model.eta * s2, model.delta * s2 - model.eta * c2
 
 
+def _mass_from_coupling(model: ArmModel, m):
+    return model.alpha + 2.0 * m, model.beta + m, model.beta
+
+
+def _coriolis_from_coupling(h, d1, d2):
+    return -h * (2.0 * d1 * d2 + d2 * d2), h * d1 * d1
+
+
 def mass_components(model: ArmModel, th2, xp=np):
     """(M11, M12, M22) of eq 43."""
-    m, _ = _coupling(model, th2, xp)
-    return model.alpha + 2.0 * m, model.beta + m, model.beta
+    return _mass_from_coupling(model, _coupling(model, th2, xp)[0])
 
 
 def coriolis_components(model: ArmModel, th2, d1, d2, xp=np):
     """C(theta, dtheta) dtheta, component-wise."""
-    _, h = _coupling(model, th2, xp)
-    return -h * (2.0 * d1 * d2 + d2 * d2), h * d1 * d1
+    return _coriolis_from_coupling(_coupling(model, th2, xp)[1], d1, d2)
 
 
 def gravity_components(model: ArmModel, th1, th2, xp=np):
@@ -154,8 +161,9 @@ def friction_components(model: ArmModel, d1, d2, xp=np):
 
 def acceleration_components(model: ArmModel, th1, th2, d1, d2, u1, u2, xp=np):
     """Joint acceleration of eq 1 for the net input u = tau - tau_d."""
-    m11, m12, m22 = mass_components(model, th2, xp)
-    c1, c2 = coriolis_components(model, th2, d1, d2, xp)
+    m, h = _coupling(model, th2, xp)          # shared by M and C
+    m11, m12, m22 = _mass_from_coupling(model, m)
+    c1, c2 = _coriolis_from_coupling(h, d1, d2)
     g1, g2 = gravity_components(model, th1, th2, xp)
     f1, f2 = friction_components(model, d1, d2, xp)
     r1, r2 = u1 - c1 - g1 - f1, u2 - c2 - g2 - f2

@@ -35,6 +35,7 @@ class Plant:
         self.scenario = scenario
         self.trajectory = circle() if trajectory is None else trajectory
         self.period = float(period)
+        self.period_ns = int(round(self.period * 1e9))
         self.substeps = int(substeps)
         if initial_theta is None:
             # At rest at the start of the reference, under the real arm's kinematics.
@@ -55,7 +56,8 @@ class Plant:
         self._output: Optional[PlantOutput] = None
 
     def time(self, k: int) -> float:
-        return k * self.period
+        """t_k from integer nanoseconds, exactly what a ROS stamp of step k gives."""
+        return (k * self.period_ns) / 1e9
 
     def output(self) -> PlantOutput:
         """Sensor readings at the current step (computed once per step)."""

@@ -1,5 +1,18 @@
-"""The simulator node (placeholder)."""
+"""The simulator node: tde_core.Plant at 1 kHz over ROS.
+
+Lock-step (default): state k is published; step k -> k+1 happens only when
+the command computed from state k has arrived. Deterministic, as fast as the
+loop allows. Real-time (`lockstep:=false`): a wall-clock 1 kHz loop that
+holds the last command, counts late/missing commands, and applies zero torque
+when no command came for `command_timeout_s`.
+"""
+from __future__ import annotations
+
 import sys
+import threading
+import time
+
+import numpy as np
 
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 
@@ -7,14 +20,201 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 def main(args=None):
     apply_ros_defaults()
     import rclpy
+    from rclpy.node import Node
+    from rcl_interfaces.msg import ParameterDescriptor
 
-    rclpy.init(args=args)
-    node = rclpy.create_node('simulator')
-    node.get_logger().info('simulator: not implemented yet')
-    node.destroy_node()
-    rclpy.shutdown()
-    return 0
+    from tde_msgs_bridge.node_runner import shutdown, spin_until, start_node
+
+    from tde_core.model import ArmModel
+    from tde_core.plant import Plant
+    from tde_core.scenarios import DEFAULT_READING, make_scenario
+    from tde_msgs_bridge import contract as c
+    from rosgraph_msgs.msg import Clock
+    from geometry_msgs.msg import PoseStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, String
+
+    class Simulator(Node):
+        def __init__(self):
+            super().__init__("simulator")
+            # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
+            case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
+            p = self.declare_parameters("", [
+                ("reading", DEFAULT_READING), ("seed", 0), ("duration_s", 20.0),
+                ("period_s", 0.001), ("substeps", 10), ("lockstep", True), ("initial_theta", [0.0, 0.0]),
+                ("use_default_initial_state", True), ("expected_subscribers", 1), ("command_timeout_s", 0.1),
+                ("startup_timeout_s", 30.0), ("startup_settle_s", 1.0), ("clock_decimation", 1), ("joints", list(c.JOINT_NAMES)),
+            ])
+            g = {x.name: x.value for x in p}
+            scenario = make_scenario(case, g["reading"], int(g["seed"]))
+            g["case"] = case
+            init = None if g["use_default_initial_state"] else np.array(g["initial_theta"], float)
+            self.plant = Plant(ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]),
+                               initial_theta=init)
+            self.g = g
+            self.joints = list(g["joints"])
+            self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
+            q = c.data_qos()
+            self.pub_js = self.create_publisher(JointState, c.JOINT_STATES, q)
+            self.pub_pose = self.create_publisher(PoseStamped, c.EE_POSE, q)
+            self.pub_true = self.create_publisher(PoseStamped, c.EE_POSE_TRUE, q)
+            self.pub_clock = self.create_publisher(Clock, c.CLOCK, q)
+            self.pub_status = self.create_publisher(String, c.SIM_STATUS, c.status_qos())
+            self.create_subscription(Float64MultiArray, c.COMMANDS, self.on_command, q)
+            self.tau = np.zeros(2)           # command being applied
+            self.last_valid = np.zeros(2)
+            self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0}
+            self.published = 0
+            self.clock_published = 0
+            self.clock_every = max(1, int(g["clock_decimation"]))
+            self.started = False
+            self.done = threading.Event()
+            self.result = 0
+            self.last_command_wall = None
+            self.t_start = time.monotonic()
+            self.ready_since = None
+            self.wait_timer = self.create_timer(0.05, self.try_start)
+
+        # -- start-up: wait until the graph is connected ---------------------
+        def try_start(self):
+            n = int(self.g["expected_subscribers"])
+            # n subscribers: the controller (and the recorder when n >= 2) on our topics and on the
+            # controller's. Graph counts come slightly before DDS matching, hence the settle time.
+            ready = (self.pub_js.get_subscription_count() >= n and self.count_publishers(c.COMMANDS) >= 1
+                     and self.count_subscribers(c.COMMANDS) >= n and self.pub_true.get_subscription_count() >= n - 1
+                     and self.count_subscribers(c.REFERENCE) >= n - 1)
+            if ready and self.ready_since is None:
+                self.ready_since = time.monotonic()
+            if not ready:
+                self.ready_since = None
+            if not ready or time.monotonic() - self.ready_since < float(self.g["startup_settle_s"]):
+                if time.monotonic() - self.t_start > float(self.g["startup_timeout_s"]):
+                    self.get_logger().error(f"no controller/recorder connected within {self.g['startup_timeout_s']} s")
+                    self.finish("error", reason="start-up timeout")
+                return
+            self.wait_timer.cancel()
+            self.started = True
+            self.get_logger().info(f"starting {self.n_steps} steps, case {self.g['case']}, "
+                                   f"{'lock-step' if self.g['lockstep'] else 'real-time'}")
+            self.pub_status.publish(c.status_msg("running", steps=self.n_steps + 1))
+            if self.g["lockstep"]:
+                self.publish_state()
+            # real-time: main() runs realtime_loop once started
+
+        def publish_state(self):
+            out = self.plant.output()
+            k, pns = out.k, self.plant.period_ns
+            if k % self.clock_every == 0:
+                clock = Clock()
+                clock.clock.sec, clock.clock.nanosec = c.stamp_of_step(k, pns)
+                self.pub_clock.publish(clock)
+                self.clock_published += 1
+            self.pub_true.publish(c.pose_msg(k, pns, out.x_true))
+            self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured))
+            self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints))
+            self.published += 1
+
+        # -- commands ----------------------------------------------------------
+        def on_command(self, msg):
+            try:
+                tau = c.command_array(msg, 2)
+                self.last_valid = tau
+            except ValueError as exc:
+                self.counts["rejected"] += 1
+                self.get_logger().warn(f"rejected command: {exc}", throttle_duration_sec=1.0)
+                tau = self.last_valid
+            self.counts["commands"] += 1
+            self.last_command_wall = time.monotonic()
+            if not self.started or not self.g["lockstep"] or self.done.is_set():
+                return
+            if self.plant.k >= self.n_steps:        # the command of the last state: not applied
+                self.finish("finished")
+                return
+            self.step(tau)
+            self.publish_state()
+
+        def step(self, tau):
+            self.tau = np.asarray(tau, float)
+            self.plant.advance(self.tau)
+            if not (np.all(np.isfinite(self.plant.state.theta)) and np.all(np.isfinite(self.plant.state.dtheta))):
+                self.get_logger().error(f"numerical blow-up at t = {self.plant.time(self.plant.k):.3f} s")
+                self.finish("error", reason="numerical blow-up", t=self.plant.time(self.plant.k))
+
+        # -- real time -----------------------------------------------------------
+        def realtime_loop(self, executor, stop):
+            """Wall-clock ticks in this (the executor's) thread: commands are taken between ticks."""
+            period = self.plant.period
+            self.publish_state()
+            # The wall clock starts once the controller answered state 0 (a real arm waits on its
+            # brakes until the controller is up), so start-up latency is not a free fall.
+            deadline = time.monotonic() + float(self.g["startup_timeout_s"])
+            while self.counts["commands"] == 0 and not stop and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.01)
+            if self.counts["commands"] == 0:
+                self.finish("error", reason="no first command")
+                return
+            next_t = time.monotonic()
+            seen = 0
+            while not self.done.is_set() and not stop and self.plant.k < self.n_steps:
+                next_t += period
+                while (remaining := next_t - time.monotonic()) > 0:
+                    executor.spin_once(timeout_sec=remaining)
+                if -remaining > period:            # overran a whole period: resync, do not burst
+                    self.counts["overruns"] += 1
+                    next_t = time.monotonic()
+                got, seen = self.counts["commands"] > seen, self.counts["commands"]
+                tau = self.last_valid
+                if not got:
+                    self.counts["late"] += 1
+                if self.last_command_wall is None or time.monotonic() - self.last_command_wall > float(
+                        self.g["command_timeout_s"]):
+                    self.counts["timeouts"] += 1
+                    tau = np.zeros(2)
+                self.step(tau)
+                if not self.done.is_set():
+                    self.publish_state()
+            if not self.done.is_set() and not stop:
+                # the command of the last state, then finish
+                deadline = time.monotonic() + 0.1
+                while self.counts["commands"] <= seen and time.monotonic() < deadline:
+                    executor.spin_once(timeout_sec=0.01)
+                self.finish("finished")
+
+        def finish(self, state, **info):
+            if self.done.is_set():
+                return
+            n = self.published
+            published = {c.JOINT_STATES: n, c.EE_POSE: n, c.EE_POSE_TRUE: n, c.CLOCK: self.clock_published,
+                         c.COMMANDS: self.counts["commands"]}
+            # For the recorder's drain: our own topics exactly; the controller's (one command and one
+            # reference per state) at least as many as we received.
+            published[c.REFERENCE] = self.counts["commands"]
+            self.pub_status.publish(c.status_msg(state, published=published, steps=n, **self.counts, **info))
+            self.get_logger().info(f"{state}: {n} states published, {self.counts}")
+            self.result = 0 if state == "finished" else 1
+            self.done.set()
+
+    started = start_node("simulator: invalid parameter", Simulator, args)
+    if started is None:
+        return 2
+    node, executor, stop = started
+
+    def check():
+        if node.done.is_set():
+            stop.set("run ended")
+        elif node.started and not node.g["lockstep"]:
+            node.realtime_loop(executor, stop)
+
+    spin_until(executor, stop, check)
+    if not node.done.is_set():
+        node.finish("error", reason=f"stopped by {stop.reason}")
+    deadline = time.monotonic() + 0.3   # let the final status go out
+    while time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    rc = node.result
+    shutdown(executor, node)
+    return rc
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

@@ -1,0 +1,44 @@
+"""ros2 launch tde_msgs_bridge tde_graph.launch.py variant:=afntsm case:=1 duration_s:=20.0
+
+The same three nodes that `tde-graph` starts: recorder, controller (with its
+variant's parameter file), simulator. Localhost-only discovery by default.
+The launch ends when the recorder exits: it closes its bag by itself once
+the simulator reported the end of the run and every message has arrived.
+"""
+import os
+
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, EmitEvent, RegisterEventHandler, SetEnvironmentVariable
+from launch.event_handlers import OnProcessExit
+from launch.events import Shutdown
+from launch.substitutions import LaunchConfiguration, PathJoinSubstitution
+from launch_ros.actions import Node
+from launch_ros.substitutions import FindPackageShare
+
+
+def generate_launch_description():
+    args = {
+        "variant": "afntsm", "case": "1", "reading": "plant", "seed": "0", "duration_s": "20.0",
+        "lockstep": "true", "out": os.path.join("bags", "launch_run"),
+    }
+    cfg = {k: LaunchConfiguration(k) for k in args}
+    params_file = PathJoinSubstitution([FindPackageShare("tde_controller_node"), "config",
+                                        [cfg["variant"], ".yaml"]])
+    simulator = Node(package="tde_sim_node", executable="simulator", name="simulator", output="screen",
+                     parameters=[{"case": cfg["case"], "reading": cfg["reading"], "seed": cfg["seed"],
+                                  "duration_s": cfg["duration_s"], "lockstep": cfg["lockstep"],
+                                  "expected_subscribers": 2}])
+    recorder = Node(package="tde_msgs_bridge", executable="recorder", name="recorder", output="screen",
+                    parameters=[{"out": cfg["out"], "use_sim_time": True}])
+    return LaunchDescription(
+        [DeclareLaunchArgument(k, default_value=v) for k, v in args.items()]
+        + [
+            SetEnvironmentVariable("ROS_AUTOMATIC_DISCOVERY_RANGE",
+                                   os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")),
+            recorder,
+            Node(package="tde_controller_node", executable="controller", name="controller", output="screen",
+                 parameters=[params_file, {"case": cfg["case"], "reading": cfg["reading"], "use_sim_time": True}]),
+            simulator,
+            RegisterEventHandler(OnProcessExit(target_action=recorder, on_exit=[EmitEvent(event=Shutdown())])),
+        ]
+    )

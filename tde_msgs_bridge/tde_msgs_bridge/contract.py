@@ -1,0 +1,187 @@
+"""The topic contract shared by every node: names, types, QoS and
+message <-> numpy conversions. Standard messages only.
+
+/joint_states                sensor_msgs/JointState       joints by name; position, velocity, effort (applied torque); stamp = sim time
+/ee_pose                     geometry_msgs/PoseStamped     measured end-effector position (scenario noise)
+/sim/ee_pose_true            geometry_msgs/PoseStamped     noise-free position, for scoring (a real arm has none)
+/effort_controller/commands  std_msgs/Float64MultiArray    torques in the controller's `joints` order (ros2_control
+                                                            effort_controllers/JointGroupEffortController)
+/clock                       rosgraph_msgs/Clock           from the simulator
+/tde/reference               geometry_msgs/PoseStamped     x_d
+/tde/diagnostics             sensor_msgs/JointState        named fields (name[i] = field, position[i] = value), so
+                                                            PlotJuggler/Foxglove plot them by name
+/sim/status                  std_msgs/String               JSON: {"state": "running"|"finished"|"error", ...}
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+JOINT_NAMES = ("joint1", "joint2")
+
+JOINT_STATES = "/joint_states"
+EE_POSE = "/ee_pose"
+EE_POSE_TRUE = "/sim/ee_pose_true"
+COMMANDS = "/effort_controller/commands"
+CLOCK = "/clock"
+REFERENCE = "/tde/reference"
+DIAGNOSTICS = "/tde/diagnostics"
+SIM_STATUS = "/sim/status"
+
+FRAME_ID = "base_link"
+
+TOPIC_TYPES = {
+    JOINT_STATES: "sensor_msgs/msg/JointState",
+    EE_POSE: "geometry_msgs/msg/PoseStamped",
+    EE_POSE_TRUE: "geometry_msgs/msg/PoseStamped",
+    COMMANDS: "std_msgs/msg/Float64MultiArray",
+    CLOCK: "rosgraph_msgs/msg/Clock",
+    REFERENCE: "geometry_msgs/msg/PoseStamped",
+    DIAGNOSTICS: "sensor_msgs/msg/JointState",
+    SIM_STATUS: "std_msgs/msg/String",
+}
+
+
+def msg_class(type_name: str):
+    """'sensor_msgs/msg/JointState' -> the Python class (no rosidl_runtime_py here)."""
+    import importlib
+
+    pkg, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{pkg}.msg"), name)
+
+
+def data_qos():
+    """Reliable, keep-all: in lock-step nothing may be dropped between publisher and bag."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
+
+
+def status_qos():
+    """Transient-local so a late joiner still sees the last status."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+# ---- time ---------------------------------------------------------------
+
+def stamp_of_step(k: int, period_ns: int):
+    """(sec, nanosec) of step k: integer nanoseconds, no float rounding."""
+    ns = k * period_ns
+    return ns // 1_000_000_000, ns % 1_000_000_000
+
+
+def stamp_to_ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def _set_stamp(header, k, period_ns):
+    header.stamp.sec, header.stamp.nanosec = stamp_of_step(k, period_ns)
+    header.frame_id = FRAME_ID
+
+
+# ---- builders -------------------------------------------------------------
+
+def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES):
+    from sensor_msgs.msg import JointState
+
+    m = JointState()
+    _set_stamp(m.header, k, period_ns)
+    m.name = list(names)
+    m.position = [float(v) for v in theta]
+    m.velocity = [float(v) for v in dtheta]
+    m.effort = [float(v) for v in effort]
+    return m
+
+
+def pose_msg(k, period_ns, xy):
+    from geometry_msgs.msg import PoseStamped
+
+    m = PoseStamped()
+    _set_stamp(m.header, k, period_ns)
+    m.pose.position.x, m.pose.position.y = float(xy[0]), float(xy[1])
+    m.pose.orientation.w = 1.0
+    return m
+
+
+def command_msg(tau):
+    from std_msgs.msg import Float64MultiArray
+
+    m = Float64MultiArray()
+    m.data = [float(v) for v in tau]
+    return m
+
+
+def diagnostics_msg(stamp, fields: dict):
+    """Flatten {name: scalar or vector} into a JointState of named values."""
+    from sensor_msgs.msg import JointState
+
+    m = JointState()
+    m.header.stamp = stamp
+    names, values = [], []
+    for key, val in fields.items():
+        arr = np.atleast_1d(np.asarray(val, float)).ravel()
+        if arr.size == 1:
+            names.append(key)
+            values.append(float(arr[0]))
+        else:
+            for i, v in enumerate(arr):
+                names.append(f"{key}_{i}")
+                values.append(float(v))
+    m.name, m.position = names, values
+    return m
+
+
+def status_msg(state: str, **info):
+    from std_msgs.msg import String
+
+    m = String()
+    m.data = json.dumps({"state": state, **info})
+    return m
+
+
+# ---- readers (validate; raise ValueError with what was wrong) --------------
+
+def joint_state_arrays(msg, names=JOINT_NAMES):
+    """(theta, dtheta, effort or None) in `names` order, matched by name.
+
+    Raises ValueError for missing or duplicate names, length mismatches or
+    non-finite position/velocity."""
+    got = list(msg.name)
+    if len(set(got)) != len(got):
+        raise ValueError(f"duplicate joint names {got}")
+    missing = [n for n in names if n not in got]
+    if missing:
+        raise ValueError(f"joint state lacks joint(s) {missing}; got names {got}, expected {list(names)}")
+    if len(msg.position) != len(got) or len(msg.velocity) != len(got):
+        raise ValueError(f"joint state has {len(got)} names but {len(msg.position)} positions and "
+                         f"{len(msg.velocity)} velocities")
+    idx = [got.index(n) for n in names]
+    theta = np.array([msg.position[i] for i in idx], float)
+    dtheta = np.array([msg.velocity[i] for i in idx], float)
+    if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(dtheta))):
+        raise ValueError(f"non-finite joint state: position {theta.tolist()}, velocity {dtheta.tolist()}")
+    effort = None
+    if len(msg.effort) == len(got):
+        effort = np.array([msg.effort[i] for i in idx], float)
+    return theta, dtheta, effort
+
+
+def pose_xy(msg) -> np.ndarray:
+    xy = np.array([msg.pose.position.x, msg.pose.position.y], float)
+    if not np.all(np.isfinite(xy)):
+        raise ValueError(f"non-finite end-effector position {xy.tolist()}")
+    return xy
+
+
+def command_array(msg, n: int = 2) -> np.ndarray:
+    data = np.asarray(msg.data, float)
+    if data.shape != (n,):
+        raise ValueError(f"command has {data.size} values, expected {n} (one torque per joint)")
+    if not np.all(np.isfinite(data)):
+        raise ValueError(f"non-finite command {data.tolist()}")
+    return data
+

@@ -1,0 +1,193 @@
+"""tde-graph: start recorder, controller and simulator as three processes
+(the stand-in for `ros2 launch tde_msgs_bridge tde_graph.launch.py`, which
+this machine lacks), wait for the run to end, shut all down cleanly and print
+the bag path.
+
+Each child runs the installed executable `<prefix>/lib/<pkg>/<exe>` exactly
+as `ros2 run` would, with localhost-only discovery and one ROS_DOMAIN_ID.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+
+PACKAGES = ("tde_core", "tde_sim_node", "tde_controller_node", "tde_msgs_bridge")
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def workspace_env(environ=None) -> dict:
+    """The environment for the installed executables: project ROS defaults and
+    this repo's ros2_ws/install prefixes on AMENT_PREFIX_PATH."""
+    env = dict(os.environ if environ is None else environ)
+    install = REPO_ROOT / "ros2_ws" / "install"
+    prefixes = [str(install / p) for p in PACKAGES if (install / p).is_dir()]
+    current = [p for p in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep) if p]
+    env["AMENT_PREFIX_PATH"] = os.pathsep.join(dict.fromkeys(prefixes + current))
+    return apply_ros_defaults(env)
+
+
+def executable(pkg: str, exe: str, env: dict) -> str:
+    """<prefix>/lib/<pkg>/<exe>, found through the ament index like `ros2 run`."""
+    for prefix in env.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
+        path = Path(prefix) / "lib" / pkg / exe
+        if prefix and path.is_file() and os.access(path, os.X_OK):
+            return str(path)
+    raise FileNotFoundError(f"no executable {exe} of package {pkg} on AMENT_PREFIX_PATH; run `make setup` "
+                            f"(colcon build in ros2_ws) first")
+
+
+def _ros_args(params: dict) -> list:
+    out = ["--ros-args"]
+    for name, value in params.items():
+        out += ["-p", f"{name}:={value}"]
+    return out
+
+
+def _parse_params(items) -> dict:
+    out = {}
+    for item in items or []:
+        name, sep, value = item.partition(":=")
+        if not sep or not name:
+            raise argparse.ArgumentTypeError(f"--param takes name:=value, got {item!r}")
+        out[name] = value
+    return out
+
+
+class Graph:
+    """The three processes of one run."""
+
+    def __init__(self, env: dict, quiet: bool = True):
+        self.env = env
+        self.procs: dict = {}
+        self.quiet = quiet
+        self.logs: dict = {}
+
+    def start(self, name, pkg, exe, params, log_dir: Path):
+        log_dir.mkdir(parents=True, exist_ok=True)
+        log = open(log_dir / f"{name}.log", "w")
+        self.logs[name] = log
+        cmd = [executable(pkg, exe, self.env)] + _ros_args(params)
+        # Own session: a terminal Ctrl-C reaches only tde-graph, which forwards it in order.
+        self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
+                                            start_new_session=True)
+
+    def wait(self, name, timeout):
+        try:
+            return self.procs[name].wait(timeout)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def stop(self, name, timeout=5.0):
+        """SIGINT, then SIGTERM, then SIGKILL: no orphans."""
+        p = self.procs.get(name)
+        if p is None or p.poll() is not None:
+            return None if p is None else p.returncode
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            try:
+                p.send_signal(sig)
+            except ProcessLookupError:
+                break
+            try:
+                return p.wait(timeout)
+            except subprocess.TimeoutExpired:
+                continue
+        return p.wait()
+
+    def stop_all(self):
+        for name in ("simulator", "controller", "recorder"):
+            self.stop(name)
+        for log in self.logs.values():
+            log.close()
+
+
+def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False,
+              controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None) -> dict:
+    """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}."""
+    env = workspace_env(env)
+    out = Path(out).absolute()
+    log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
+    g = Graph(env)
+    interrupted = []
+    previous = signal.signal(signal.SIGINT, lambda *_: interrupted.append("SIGINT"))
+    previous_term = signal.signal(signal.SIGTERM, lambda *_: interrupted.append("SIGTERM"))
+    rc = {}
+    try:
+        g.start("recorder", "tde_msgs_bridge", "recorder", {"out": str(out), "use_sim_time": "true"}, log_dir)
+        # Real time: /clock and diagnostics at 100 Hz to leave CPU for the 1 kHz loop (README).
+        decimation = 10 if realtime else 1
+        g.start("controller", "tde_controller_node", "controller",
+                {"variant": variant, "case": case, "reading": reading, "use_sim_time": "true",
+                 "diagnostics_decimation": decimation, **(controller_params or {})}, log_dir)
+        g.start("simulator", "tde_sim_node", "simulator",
+                {"case": case, "reading": reading, "seed": seed, "duration_s": float(duration),
+                 "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
+                 "clock_decimation": decimation, **(sim_params or {})}, log_dir)
+        limit = time.monotonic() + (timeout if timeout else 120.0 + 20.0 * float(duration))
+        while not interrupted and time.monotonic() < limit:
+            if g.procs["simulator"].poll() is not None:
+                break
+            if g.procs["controller"].poll() is not None or g.procs["recorder"].poll() is not None:
+                break
+            time.sleep(0.05)
+        if not interrupted:
+            g.wait("simulator", 10.0)      # it sends its final status, then exits
+            g.wait("recorder", 30.0)       # it drains and closes by itself after that status
+    finally:
+        g.stop_all()
+        signal.signal(signal.SIGINT, previous)
+        signal.signal(signal.SIGTERM, previous_term)
+    rc = {name: p.returncode for name, p in g.procs.items()}
+    return {"bag": str(out), "returncodes": rc, "interrupted": interrupted[0] if interrupted else None,
+            "logs": str(log_dir)}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="tde-graph", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--variant", default="afntsm")
+    ap.add_argument("--case", default="1")
+    ap.add_argument("--reading", default="plant")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--out", help="bag directory to create (default bags/<variant>_case<case>_<UTC time>)")
+    ap.add_argument("--realtime", action="store_true", help="wall-clock 1 kHz instead of lock-step")
+    ap.add_argument("--param", action="append", metavar="NAME:=VALUE", help="controller parameter (repeatable)")
+    ap.add_argument("--sim-param", action="append", metavar="NAME:=VALUE", help="simulator parameter (repeatable)")
+    args = ap.parse_args(argv)
+    try:
+        cparams, sparams = _parse_params(args.param), _parse_params(args.sim_param)
+    except argparse.ArgumentTypeError as exc:
+        ap.error(str(exc))
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    out = Path(args.out or REPO_ROOT / "bags" / f"{args.variant}_case{args.case}_{stamp}")
+    if out.exists():
+        ap.error(f"--out {out} exists already; give a new directory")
+    print(f"tde-graph: {args.variant}, case {args.case}, {args.duration:g} s, "
+          f"{'real-time' if args.realtime else 'lock-step'} ...", file=sys.stderr, flush=True)
+    try:
+        res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
+                        cparams, sparams)
+    except FileNotFoundError as exc:
+        print(f"tde-graph: {exc}", file=sys.stderr)
+        return 2
+    bad = {n: c for n, c in res["returncodes"].items() if c not in (0, None)}
+    if res["interrupted"]:
+        print(f"tde-graph: interrupted ({res['interrupted']}); all processes stopped", file=sys.stderr)
+    if bad and not res["interrupted"]:
+        print(f"tde-graph: process(es) failed: {bad}; logs in {res['logs']}", file=sys.stderr)
+        for name in bad:
+            tail = (Path(res["logs"]) / f"{name}.log").read_text().strip().splitlines()[-5:]
+            print(f"--- {name} ---\n" + "\n".join(tail), file=sys.stderr)
+    print(res["bag"])
+    return 1 if (bad or res["interrupted"]) else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,77 @@
+"""How every node of the project starts, spins and stops.
+
+- rclpy.init with our own SIGINT/SIGTERM handlers that only set a flag, so a
+  node always leaves its loop and cleans up (closes its bag, logs its counts).
+- EventsExecutor driven by spin_once(timeout): here its spin() busy-loops at
+  100 % CPU and does not return on shutdown (measured with the PyPI wheels).
+Call `apply_ros_defaults()` before importing this module's users' rclpy.
+"""
+from __future__ import annotations
+
+import signal
+import sys
+from typing import Callable, Optional
+
+
+class StopFlag:
+    def __init__(self):
+        self.reason: Optional[str] = None
+
+    def set(self, reason: str) -> None:
+        if self.reason is None:
+            self.reason = reason
+
+    def __bool__(self) -> bool:
+        return self.reason is not None
+
+
+def init_ros(args=None) -> StopFlag:
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = StopFlag()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda num, _frame: stop.set(signal.Signals(num).name))
+    return stop
+
+
+def start_node(label: str, factory, args=None):
+    """init_ros, build the node, attach an executor: (node, executor, stop), or None after printing
+    why the node could not be built (invalid parameter values or types); the caller exits 2."""
+    import rclpy
+
+    stop = init_ros(args)
+    try:
+        node = factory()
+    except Exception as exc:  # rclpy's parameter-type errors are not ValueErrors
+        print(f"{label}: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return None
+    return node, make_executor(node), stop
+
+
+def make_executor(node):
+    from rclpy.experimental import EventsExecutor
+
+    executor = EventsExecutor()
+    executor.add_node(node)
+    return executor
+
+
+def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = None, timeout_sec: float = 0.05):
+    """spin_once until `stop` is set (by a signal, or by `check`, called after every spin)."""
+    import rclpy
+
+    while rclpy.ok() and not stop:
+        executor.spin_once(timeout_sec=timeout_sec)
+        if check is not None:
+            check()
+
+
+def shutdown(executor, node) -> None:
+    import rclpy
+
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown()

@@ -1,0 +1,145 @@
+"""The ROS 2 node graph over real rclpy and Fast DDS (localhost discovery only):
+installed executables, lock-step determinism against the in-process loop,
+real-time mode, parameters."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ros_helpers import exe, start, stop, wait_for_text
+from tde_core.closed_loop import simulate
+from tde_core.metrics import tracking_metrics
+from tde_core.scenarios import Scenario
+from tde_msgs_bridge import contract as c
+from tde_msgs_bridge.bag import read_bag
+from tde_msgs_bridge.bag_run import load_run
+from tde_msgs_bridge.graph import run_graph
+
+CONTROLLER = exe("tde_controller_node", "controller")
+
+
+def _env(ros_env, domain):
+    env = ros_env(domain)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    return env
+
+
+def test_installed_controller_reports_its_variant(ros_env, tmp_path):
+    log = tmp_path / "c.log"
+    p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm"], _env(ros_env, 181), log)
+    try:
+        assert wait_for_text(log, "variant task_ntsm"), log.read_text()
+    finally:
+        assert stop(p) == 0
+    assert "stopping (SIGINT)" in log.read_text()
+
+
+def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
+    r = subprocess.run([CONTROLLER, "--ros-args", "-p", "variant:=pid"], env=_env(ros_env, 182),
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode != 0
+    assert "unknown variant 'pid'; valid variants: joint_ntsm, task_ntsm, afntsm" in r.stderr
+
+
+@pytest.mark.parametrize("arg, message", [
+    ("p:=4", "p must be a positive odd integer"),
+    ("phi:=[0.04, -1.0]", "phi must be > 0"),
+    ("sync:=sometimes", "sync must be one of exact, latest"),
+])
+def test_invalid_startup_parameter_exits_with_reason(ros_env, arg, message):
+    r = subprocess.run([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", arg], env=_env(ros_env, 183),
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode != 0 and message in r.stderr, r.stderr
+
+
+def test_parameter_file_loads_and_command_line_wins(ros_env, tmp_path, repo_root):
+    cfg = repo_root / "ros2_ws/install/tde_controller_node/share/tde_controller_node/config/afntsm.yaml"
+    log = tmp_path / "c.log"
+    p = start([CONTROLLER, "--ros-args", "--params-file", str(cfg), "-p", "a:=[150.0, 150.0]"],
+              _env(ros_env, 184), log)
+    try:
+        assert wait_for_text(log, "variant afntsm"), log.read_text()
+    finally:
+        stop(p)
+    text = log.read_text()
+    assert "a=[150.0, 150.0]" in text and "eta_sigma=[200.0, 200.0]" in text
+
+
+SET_PARAMS = r"""
+import os, sys, rclpy
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
+rclpy.init()
+node = rclpy.create_node("param_client")
+client = AsyncParameterClient(node, "controller")
+assert client.wait_for_services(timeout_sec=20.0)
+for name, value in [("p", 4), ("K", [0.5, 0.5]), ("variant", "joint_ntsm")]:
+    fut = client.set_parameters([Parameter(name, value=value)])
+    rclpy.spin_until_future_complete(node, fut, timeout_sec=10.0)
+    r = fut.result().results[0]
+    print(f"{name}: {r.successful} {r.reason}", flush=True)
+fut = client.get_parameters(["K"])
+rclpy.spin_until_future_complete(node, fut, timeout_sec=10.0)
+print("K now", list(fut.result().values[0].double_array_value), flush=True)
+rclpy.shutdown()
+"""
+
+
+def test_runtime_gain_change_is_validated(ros_env, tmp_path):
+    env = _env(ros_env, 185)
+    log = tmp_path / "c.log"
+    p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm"], env, log)
+    try:
+        assert wait_for_text(log, "variant task_ntsm")
+        r = subprocess.run([sys.executable, "-c", SET_PARAMS], env=env, capture_output=True, text=True, timeout=60)
+    finally:
+        stop(p)
+    assert r.returncode == 0, r.stderr
+    assert "p: False p must be a positive odd integer" in r.stdout
+    assert "K: True" in r.stdout
+    assert "variant: False variant is fixed at start-up" in r.stdout
+    assert "K now [0.5, 0.5]" in r.stdout
+
+
+@pytest.mark.parametrize("variant, case", [("afntsm", "1"), ("task_ntsm", "3")])
+def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case):
+    """Three processes over DDS; the bag has exactly one state and one command per step, and the
+    tracking metrics equal the in-process run with the same seed."""
+    env = _env(ros_env, 186 if case == "1" else 187)
+    res = run_graph(variant, case, 2.0, tmp_path / "bag", seed=3, env=env, timeout=120)
+    assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
+    counts = {t: len(v) for t, v in read_bag(tmp_path / "bag").items()}
+    steps = 2001  # states k = 0..2000 at 1 ms, one command each
+    assert counts[c.JOINT_STATES] == steps and counts[c.COMMANDS] == steps, counts
+    assert counts[c.EE_POSE] == counts[c.EE_POSE_TRUE] == counts[c.REFERENCE] == counts[c.DIAGNOSTICS] == steps
+    run = load_run(tmp_path / "bag")
+    log = simulate(variant, Scenario(case, seed=3), 2.0)
+    window = (0.0, 2.0)
+    mb, mi = tracking_metrics(run.t, run.error_norm, window), tracking_metrics(log.t, log.error_norm, window)
+    for key in ("max", "rms", "mean"):
+        assert mb[key] == pytest.approx(mi[key], rel=1e-9, abs=0)
+    np.testing.assert_allclose(run.tau, log.tau, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(run.theta, log.theta, rtol=1e-9, atol=1e-12)
+
+
+def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path):
+    env = _env(ros_env, 188)
+    res = run_graph("task_ntsm", "nominal", 3.0, tmp_path / "bag", realtime=True, env=env, timeout=120)
+    assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
+    msgs = read_bag(tmp_path / "bag")
+    final = json.loads(msgs[c.SIM_STATUS][-1][1].data)
+    assert final["state"] == "finished" and final["steps"] == 3001
+    for topic, n in final["published"].items():
+        # the simulator's own topics exactly; the controller's at least as many as the simulator received
+        exact = topic in (c.JOINT_STATES, c.EE_POSE, c.EE_POSE_TRUE, c.CLOCK)
+        assert (len(msgs[topic]) == n) if exact else (len(msgs[topic]) >= n), (topic, len(msgs[topic]), n)
+    assert final["commands"] > 0.9 * 3001                            # the loop was closed
+    assert {"late", "timeouts", "overruns", "rejected"} <= set(final)
+    run = load_run(tmp_path / "bag")
+    # No tracking bound: this VM stalls processes for 5-100 ms now and then (README), which a
+    # 1 kHz loop feels. The loop stays closed: finite, bounded motion and torques.
+    assert np.all(np.isfinite(run.error_norm)) and np.all(np.abs(run.theta) < 10.0)
+    assert np.all(np.isfinite(run.tau))
