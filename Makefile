@@ -65,7 +65,7 @@ test: setup
 	$(RUN_ENV) $(PY) -m pytest tests -q
 
 demo: setup
-	$(RUN_ENV) $(VENV)/bin/tde-demo-swing
+	$(RUN_ENV) $(VENV)/bin/tde-demo
 
 bench: setup
 	@if [ -x $(VENV)/bin/tde-bench ]; then $(RUN_ENV) $(VENV)/bin/tde-bench; else echo "no benchmarks yet"; fi

@@ -35,6 +35,10 @@ setup(
         'console_scripts': [
             'recorder = tde_msgs_bridge.recorder:main',
             'tde-graph = tde_msgs_bridge.graph:main',
+            'tde-score = tde_msgs_bridge.score:main',
+            'score = tde_msgs_bridge.score:main',
+            'tde-replay = tde_msgs_bridge.replay:main',
+            'tde-demo = tde_msgs_bridge.demo:main',
         ],
     },
 )

@@ -106,7 +106,7 @@ def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_pa
         assert qos, entry
         name = entry['topic_metadata']['name']
         assert qos[0]['reliability'] == 'reliable'
-        assert qos[0]['durability'] == ('transient_local' if name == contract.SIM_STATUS else 'volatile')
+        assert qos[0]['durability'] == ('transient_local' if name in contract.LATCHED_TOPICS else 'volatile')
 
     msgs = read_bag(out)
     _check_content(msgs, N)

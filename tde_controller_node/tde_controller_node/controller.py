@@ -9,6 +9,7 @@ step) and the adaptive states from their initial values.
 """
 from __future__ import annotations
 
+import array
 import math
 import sys
 import time
@@ -34,7 +35,7 @@ def main(args=None):
     from tde_msgs_bridge import contract as c
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
+    from std_msgs.msg import Float64MultiArray, String
 
     class Controller(Node):
         def __init__(self):
@@ -66,6 +67,7 @@ def main(args=None):
                 raise ValueError(f"diagnostics_decimation must be >= 1, got {self.diag_every}")
             self.joints = list(o["joints"])
             self.scenario = make_scenario(case, o["reading"])
+            self.case, self.reading = case, o["reading"]
             self.trajectory = circle(o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"])
             self.sync = o["sync"]
             self.law = self.build_law(self.gains)
@@ -79,11 +81,18 @@ def main(args=None):
             self.pub_cmd = self.create_publisher(Float64MultiArray, c.COMMANDS, q)
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
+            self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
+            self.publish_config()
             self.create_subscription(JointState, c.JOINT_STATES, self.on_joint_state, q)
             if self.needs_pose:
                 self.create_subscription(PoseStamped, c.EE_POSE, self.on_pose, q)
             self.add_on_set_parameters_callback(self.on_set_parameters)
             self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
+
+        def publish_config(self):
+            params = {k: (list(v) if isinstance(v, (list, tuple, array.array)) else v) for k, v in self.gains.items()}
+            self.pub_config.publish(c.json_msg({"variant": self.variant, "params": params,
+                                                "case": self.case, "reading": self.reading}))
 
         def build_law(self, gains, tau_init=None):
             g = dict(gains)
@@ -101,9 +110,10 @@ def main(args=None):
             try:
                 validate_params(self.variant, new)
                 law = self.build_law(new, tau_init=self.last_tau)
-            except (ValueError, TypeError) as exc:
+            except Exception as exc:  # never let a bad value take the node down
                 return SetParametersResult(successful=False, reason=str(exc))
             self.gains, self.law = new, law
+            self.publish_config()
             return SetParametersResult(successful=True)
 
         def on_pose(self, msg):

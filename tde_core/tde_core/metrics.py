@@ -37,3 +37,30 @@ def tracking_metrics(t, error_norm, window=DEFAULT_WINDOW, threshold: float = 1e
         "convergence_time": conv, "convergence_threshold": threshold, "samples": int(w.size),
         "window": [float(window[0]), float(window[1])],
     }
+
+
+def axis_metrics(t, x_d, x, window=DEFAULT_WINDOW) -> dict:
+    """Per task axis: MAX |e| and RMS e in the window."""
+    m = window_mask(t, window)
+    e = (np.asarray(x_d, float) - np.asarray(x, float))[m]
+    return {f"{key}_{axis}": float(fn(e[:, i])) for i, axis in enumerate("xy")
+            for key, fn in (("max_abs", lambda v: np.max(np.abs(v))), ("rms", lambda v: np.sqrt(np.mean(v * v))))}
+
+
+def torque_metrics(t, tau, window=DEFAULT_WINDOW) -> dict:
+    """Per joint: RMS and peak |tau|, and the chattering index = total variation sum |tau_k+1 - tau_k|
+    in the window (also per second)."""
+    t = np.asarray(t, float)
+    m = window_mask(t, window)
+    tau = np.asarray(tau, float)[m]
+    ok = np.all(np.isfinite(tau), axis=1)
+    tau = tau[ok]
+    span = float(t[m][-1] - t[m][0]) if np.count_nonzero(m) > 1 else 0.0
+    out = {}
+    for j in range(tau.shape[1]):
+        tv = float(np.sum(np.abs(np.diff(tau[:, j])))) if len(tau) > 1 else 0.0
+        out[f"tau_rms_{j + 1}"] = float(np.sqrt(np.mean(tau[:, j] ** 2))) if len(tau) else float("nan")
+        out[f"tau_peak_{j + 1}"] = float(np.max(np.abs(tau[:, j]))) if len(tau) else float("nan")
+        out[f"chattering_{j + 1}"] = tv
+        out[f"chattering_per_s_{j + 1}"] = tv / span if span > 0 else float("nan")
+    return out

@@ -36,15 +36,87 @@ def _reader(path):
 
 
 def read_bag(path, topics=None) -> dict[str, list[tuple[int, object]]]:
-    """topic -> [(log_time_ns, message), ...] in log-time order; only ``topics`` if given."""
-    out: dict[str, list[tuple[int, object]]] = {}
-    with _reader(path) as reader:
+    """topic -> [(log_time_ns, message), ...] in log-time order; only ``topics`` if given.
+
+    A bag cut short (recorder killed: no metadata.yaml, no MCAP summary) is read as far as its
+    last complete chunk; `open_bag` says whether that happened."""
+    return open_bag(path, topics).messages
+
+
+class BagContents:
+    def __init__(self, messages, partial: bool, reason: str = "", raw=None, types=None):
+        self.messages = messages      # topic -> [(log_time_ns, message)]
+        self.partial = partial        # True: the file was cut short, read up to its last whole chunk
+        self.reason = reason
+        self.raw = raw                # topic -> [(log_time_ns, cdr bytes)] when asked for
+        self.types = types or {}      # topic -> msgtype
+
+
+def open_bag(path, topics=None, raw: bool = False) -> BagContents:
+    src = _source(path)
+    try:
+        return _read_indexed(src, topics, raw)
+    except Exception as exc:  # rosbags: "File end magic is invalid" and kin for a cut-short file
+        mcap = src if src.is_file() else next(iter(sorted(Path(src).glob("*.mcap"))), None)
+        if mcap is None:
+            raise ValueError(f"{path}: cannot read the bag ({exc})") from exc
+        return _read_stream(mcap, topics, raw, f"{exc}")
+
+
+def _read_indexed(src, topics, raw) -> BagContents:
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    out: dict = {}
+    raws: dict = {}
+    types: dict = {}
+    with AnyReader([src], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
         for c in conns:
             out.setdefault(c.topic, [])
-        for conn, t_ns, raw in reader.messages(connections=conns):
-            out[conn.topic].append((t_ns, reader.deserialize(raw, conn.msgtype)))
-    return out
+            types[c.topic] = c.msgtype
+        for conn, t_ns, data in reader.messages(connections=conns):
+            out[conn.topic].append((t_ns, reader.deserialize(data, conn.msgtype)))
+            if raw:
+                raws.setdefault(conn.topic, []).append((t_ns, bytes(data)))
+    partial = Path(src).is_file()  # a lone .mcap: metadata.yaml is missing
+    return BagContents(out, partial, "metadata.yaml missing" if partial else "", raws if raw else None, types)
+
+
+def _read_stream(mcap_path: Path, topics, raw, why: str) -> BagContents:
+    """Read an MCAP file front to back without its index (mcap's StreamReader), decoding with the
+    Jazzy typestore, until the data ends."""
+    from mcap.exceptions import McapError
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    schemas, channels = {}, {}
+    out: dict = {}
+    raws: dict = {}
+    types: dict = {}
+    with open(mcap_path, "rb") as f:
+        try:
+            for rec in StreamReader(f, emit_chunks=False).records:
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec.name
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = (rec.topic, schemas.get(rec.schema_id))
+                elif isinstance(rec, Message) and rec.channel_id in channels:
+                    topic, msgtype = channels[rec.channel_id]
+                    if topics is not None and topic not in topics:
+                        continue
+                    types[topic] = msgtype
+                    out.setdefault(topic, []).append((rec.log_time, store.deserialize_cdr(rec.data, msgtype)))
+                    if raw:
+                        raws.setdefault(topic, []).append((rec.log_time, bytes(rec.data)))
+        except (McapError, EOFError, ValueError, OSError):
+            pass  # the cut: everything before the last complete chunk is in `out`
+    for v in out.values():
+        v.sort(key=lambda e: e[0])
+    return BagContents(out, True, f"cut short ({why}); read up to the last complete chunk",
+                       raws if raw else None, types)
 
 
 def bag_info(path) -> dict:
@@ -61,3 +133,25 @@ def bag_info(path) -> dict:
             'message_count': reader.message_count,
             'topics': topics,
         }
+
+
+def write_bag(path, records) -> Path:
+    """Write a rosbag2 (v9, MCAP) bag from (topic, msgtype, log_time_ns, message) records, where
+    message is a rosbags message object or CDR bytes. For tests, tools and repairs."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    conns = {}
+    path = Path(path)
+    writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer.open()
+    try:
+        for topic, msgtype, t_ns, msg in records:
+            if topic not in conns:
+                conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
+            data = msg if isinstance(msg, (bytes, bytearray, memoryview)) else store.serialize_cdr(msg, msgtype)
+            writer.write(conns[topic], int(t_ns), bytes(data))
+    finally:
+        writer.close()
+    return path

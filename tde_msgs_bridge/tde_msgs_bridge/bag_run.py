@@ -13,7 +13,7 @@ import dataclasses
 import numpy as np
 
 from . import contract as c
-from .bag import read_bag
+from .bag import BagContents, open_bag
 
 
 @dataclasses.dataclass
@@ -40,8 +40,8 @@ def _by_stamp(entries):
     return {c.stamp_to_ns(m.header.stamp): m for _, m in entries}
 
 
-def load_run(path) -> BagRun:
-    msgs = read_bag(path)
+def load_run(path, contents: BagContents | None = None) -> BagRun:
+    msgs = (contents or open_bag(path)).messages
     counts = {t: len(v) for t, v in msgs.items()}
     missing = [t for t in (c.JOINT_STATES, c.REFERENCE) if not msgs.get(t)]
     x_topic = c.EE_POSE_TRUE if msgs.get(c.EE_POSE_TRUE) else c.EE_POSE

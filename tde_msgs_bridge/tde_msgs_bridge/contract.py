@@ -11,6 +11,8 @@ message <-> numpy conversions. Standard messages only.
 /tde/diagnostics             sensor_msgs/JointState        named fields (name[i] = field, position[i] = value), so
                                                             PlotJuggler/Foxglove plot them by name
 /sim/status                  std_msgs/String               JSON: {"state": "running"|"finished"|"error", ...}
+/tde/controller_config       std_msgs/String               JSON: {"variant": ..., "params": {...}} (transient local),
+                                                            so a bag says which law and gains produced it
 """
 from __future__ import annotations
 
@@ -28,6 +30,8 @@ CLOCK = "/clock"
 REFERENCE = "/tde/reference"
 DIAGNOSTICS = "/tde/diagnostics"
 SIM_STATUS = "/sim/status"
+CONTROLLER_CONFIG = "/tde/controller_config"
+LATCHED_TOPICS = (SIM_STATUS, CONTROLLER_CONFIG)
 
 FRAME_ID = "base_link"
 
@@ -40,6 +44,7 @@ TOPIC_TYPES = {
     REFERENCE: "geometry_msgs/msg/PoseStamped",
     DIAGNOSTICS: "sensor_msgs/msg/JointState",
     SIM_STATUS: "std_msgs/msg/String",
+    CONTROLLER_CONFIG: "std_msgs/msg/String",
 }
 
 
@@ -135,12 +140,16 @@ def diagnostics_msg(stamp, fields: dict):
     return m
 
 
-def status_msg(state: str, **info):
+def json_msg(doc: dict):
     from std_msgs.msg import String
 
     m = String()
-    m.data = json.dumps({"state": state, **info})
+    m.data = json.dumps(doc)
     return m
+
+
+def status_msg(state: str, **info):
+    return json_msg({"state": state, **info})
 
 
 # ---- readers (validate; raise ValueError with what was wrong) --------------

@@ -108,9 +108,27 @@ class Graph:
             log.close()
 
 
+def sim_progress(log_path: Path) -> float:
+    """Fraction of the run done, from the simulator's "progress k/n steps" log lines."""
+    try:
+        text = log_path.read_text()
+    except OSError:
+        return 0.0
+    i = text.rfind("progress ")
+    if i < 0:
+        return 0.0
+    try:
+        k, n = text[i + 9:].split(" ", 1)[0].split("/")
+        return min(1.0, int(k) / max(int(n), 1))
+    except ValueError:
+        return 0.0
+
+
 def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False,
-              controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None) -> dict:
-    """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}."""
+              controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None,
+              progress=None) -> dict:
+    """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
+    `progress(fraction)` is called while it runs."""
     env = workspace_env(env)
     out = Path(out).absolute()
     log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
@@ -136,7 +154,9 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
                 break
             if g.procs["controller"].poll() is not None or g.procs["recorder"].poll() is not None:
                 break
-            time.sleep(0.05)
+            if progress:
+                progress(sim_progress(log_dir / "simulator.log"))
+            time.sleep(0.25)
         if not interrupted:
             g.wait("simulator", 10.0)      # it sends its final status, then exits
             g.wait("recorder", 30.0)       # it drains and closes by itself after that status
@@ -171,9 +191,13 @@ def main(argv=None) -> int:
         ap.error(f"--out {out} exists already; give a new directory")
     print(f"tde-graph: {args.variant}, case {args.case}, {args.duration:g} s, "
           f"{'real-time' if args.realtime else 'lock-step'} ...", file=sys.stderr, flush=True)
+    def show(fraction):
+        bar = "#" * int(30 * fraction)
+        print(f"\r  [{bar:<30}] {fraction * 100:5.1f} %", end="", file=sys.stderr, flush=True)
+
     try:
         res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
-                        cparams, sparams)
+                        cparams, sparams, progress=show if sys.stderr.isatty() else None)
     except FileNotFoundError as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)
         return 2

@@ -67,6 +67,7 @@ def main(args=None):
             self.published = 0
             self.clock_published = 0
             self.clock_every = max(1, int(g["clock_decimation"]))
+            self.progress_every = max(1, int(round(1.0 / self.plant.period)))  # one line per simulated second
             self.started = False
             self.done = threading.Event()
             self.result = 0
@@ -136,6 +137,8 @@ def main(args=None):
         def step(self, tau):
             self.tau = np.asarray(tau, float)
             self.plant.advance(self.tau)
+            if self.plant.k % self.progress_every == 0:
+                self.get_logger().info(f"progress {self.plant.k}/{self.n_steps} steps")
             if not (np.all(np.isfinite(self.plant.state.theta)) and np.all(np.isfinite(self.plant.state.dtheta))):
                 self.get_logger().error(f"numerical blow-up at t = {self.plant.time(self.plant.k):.3f} s")
                 self.finish("error", reason="numerical blow-up", t=self.plant.time(self.plant.k))

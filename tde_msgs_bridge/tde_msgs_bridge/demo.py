@@ -1,0 +1,74 @@
+"""tde-demo (`make demo`): the paper's case 1 over the ROS graph.
+
+Runs simulator, controller and recorder in lock-step for the three
+controllers on case 1 (20 s each), records three bags under bags/, scores
+them side by side, prints the MAX/RMS table with the ratios beside the
+paper's, and writes the report with figures.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from tde_core.laws import VARIANTS
+
+from .graph import REPO_ROOT, run_graph
+from .score import format_table, score_bag, write_report
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="tde-demo", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--case", default="1")
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--out", help="folder for the bags and the report (default bags/demo_<UTC time>)")
+    args = ap.parse_args(argv)
+    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    out = Path(args.out or REPO_ROOT / "bags" / f"demo_{stamp}").absolute()
+    out.mkdir(parents=True, exist_ok=False)
+    t_start = time.monotonic()
+    bags = []
+    for i, variant in enumerate(VARIANTS, 1):
+        t0 = time.monotonic()
+        label = f"[{i}/{len(VARIANTS)}] {variant:<10} case {args.case}, {args.duration:g} s lock-step"
+
+        tty = sys.stderr.isatty()
+        shown = [-1]
+
+        def show(fraction, label=label, t0=t0, tty=tty, shown=shown):
+            if not tty and int(fraction * 4) == shown[0]:   # a log file gets a line per quarter
+                return
+            shown[0] = int(fraction * 4)
+            bar = "#" * int(30 * fraction)
+            start = "\r" if tty else ""
+            print(f"{start}{label} [{bar:<30}] {fraction * 100:5.1f} %  {time.monotonic() - t0:5.1f} s",
+                  end="" if tty else "\n", file=sys.stderr, flush=True)
+
+        show(0.0)
+        res = run_graph(variant, args.case, args.duration, out / variant, log_dir=out / "logs" / variant,
+                        progress=show)
+        show(1.0)
+        if tty:
+            print(file=sys.stderr)
+        bad = {n: c for n, c in res["returncodes"].items() if c != 0}
+        if bad or res["interrupted"]:
+            print(f"tde-demo: {variant} run failed {bad or res['interrupted']}; logs in {out / 'logs' / variant}",
+                  file=sys.stderr)
+            return 1
+        bags.append(out / variant)
+    print("scoring ...", file=sys.stderr, flush=True)
+    scores = [score_bag(b) for b in bags]
+    write_report(scores, out / "report")
+    print()
+    print(format_table(scores))
+    print()
+    print(f"bags:   {', '.join(str(b) for b in bags)}")
+    print(f"report: {out / 'report' / 'report.md'} (figures beside it)")
+    print(f"({time.monotonic() - t_start:.0f} s)", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

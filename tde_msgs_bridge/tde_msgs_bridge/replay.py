@@ -1,0 +1,162 @@
+"""tde-replay: republish a bag on ROS at its recorded timing (the stand-in for
+`ros2 bag play`, which this machine lacks), or feed its measurements to
+another controller variant in-process (--counterfactual).
+
+Republishing sends the recorded CDR bytes untouched, in log-time order, with
+the gaps between log times divided by --rate.
+
+Counterfactual: the recorded /joint_states (+ /ee_pose) go through
+tde_core's law for VARIANT, step by step, as the controller node would have
+received them (tau(t-L) from the recorded effort, as the node's default), and
+the computed commands are compared with the recorded ones. For bags from a
+real arm, where the loop cannot be re-run.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+from . import contract as c
+from .bag import open_bag
+from .ros_env import apply_ros_defaults
+
+
+def republish(path, rate: float = 1.0, topics=None, wait_subscribers: int = 0, wait_timeout: float = 30.0) -> dict:
+    """Publish the bag's messages on ROS; returns {topic: count published}."""
+    if not rate > 0:
+        raise ValueError(f"--rate must be > 0, got {rate}")
+    contents = open_bag(path, topics, raw=True)
+    if topics:
+        missing = [t for t in topics if t not in contents.raw]
+        if missing:
+            raise ValueError(f"{path}: no topic(s) {missing} in the bag; it has {sorted(contents.raw)}")
+    stream = sorted(((t_ns, topic, data) for topic, entries in contents.raw.items() for t_ns, data in entries),
+                    key=lambda e: e[0])
+    apply_ros_defaults()
+    import rclpy
+
+    from .node_runner import init_ros, make_executor, shutdown
+
+    stop = init_ros()
+    node = rclpy.create_node("replay")
+    pubs = {}
+    for topic in contents.raw:
+        qos = c.status_qos() if topic in c.LATCHED_TOPICS else c.data_qos()
+        pubs[topic] = node.create_publisher(c.msg_class(contents.types[topic]), topic, qos)
+    executor = make_executor(node)
+    deadline = time.monotonic() + wait_timeout
+    while wait_subscribers and not stop and time.monotonic() < deadline:
+        if all(p.get_subscription_count() >= wait_subscribers for p in pubs.values()):
+            break
+        executor.spin_once(timeout_sec=0.05)
+    time.sleep(0.5 if wait_subscribers else 0.0)
+    counts = {t: 0 for t in pubs}
+    t0_bag, t0_wall = (stream[0][0] if stream else 0), time.monotonic()
+    for t_ns, topic, data in stream:
+        if stop:
+            break
+        delay = t0_wall + (t_ns - t0_bag) / 1e9 / rate - time.monotonic()
+        if delay > 0:
+            time.sleep(delay)
+        pubs[topic].publish(data)   # rclpy publishes serialized bytes as they are
+        counts[topic] += 1
+    executor.spin_once(timeout_sec=0.2)
+    time.sleep(0.5)
+    shutdown(executor, node)
+    return counts
+
+
+def counterfactual(path, variant: str, params: dict) -> dict:
+    """Commands VARIANT would have sent on the recorded measurements, against the recorded ones."""
+    from tde_core.laws import Measurement, make_law
+    from tde_core.scenarios import make_scenario
+
+    msgs = open_bag(path).messages
+    if not msgs.get(c.JOINT_STATES):
+        raise ValueError(f"{path}: bag has no {c.JOINT_STATES}")
+    config = [json.loads(m.data) for _, m in msgs.get(c.CONTROLLER_CONFIG, [])]
+    recorded = config[-1] if config else {}
+    # The recorded gains when replaying the recorded variant, then the given overrides.
+    params = {**(recorded.get("params") or {}), **params} if variant == recorded.get("variant") else dict(params)
+    case = str(params.pop("case", recorded.get("case", "nominal")))
+    reading = params.pop("reading", recorded.get("reading", "plant"))
+    joints = params.pop("joints", list(c.JOINT_NAMES))
+    law = make_law(variant, lengths=make_scenario(case, reading).estimated_lengths(), **params)
+    poses = {c.stamp_to_ns(m.header.stamp): m for _, m in msgs.get(c.EE_POSE, [])}
+    ours, stamps = [], []
+    for _, js in msgs[c.JOINT_STATES]:
+        ns = c.stamp_to_ns(js.header.stamp)
+        if variant != "joint_ntsm" and ns not in poses:
+            continue
+        names = list(js.name)
+        idx = [names.index(j) for j in joints]
+        theta = np.asarray(js.position, float)[idx]
+        dtheta = np.asarray(js.velocity, float)[idx]
+        if len(js.effort) == len(names):
+            law.applied(np.asarray(js.effort, float)[idx])
+        x = None
+        if variant != "joint_ntsm":
+            p = poses[ns].pose.position
+            x = np.array([p.x, p.y])
+        ours.append(law.update(ns / 1e9, Measurement(theta, dtheta, x)))
+        stamps.append(ns)
+    cmds = [np.asarray(m.data, float) for _, m in msgs.get(c.COMMANDS, [])]
+    n = min(len(cmds), len(ours))
+    diff = np.array(ours[:n]) - np.array(cmds[:n]) if n else np.zeros((0, 2))
+    scale = np.maximum(np.abs(np.array(cmds[:n])), 1e-12) if n else np.ones((0, 2))
+    return {
+        "bag": str(path), "variant": variant, "recorded_variant": recorded.get("variant"), "steps": len(ours),
+        "compared": n, "max_abs_diff": diff.__abs__().max(axis=0).tolist() if n else None,
+        "rms_diff": np.sqrt(np.mean(diff ** 2, axis=0)).tolist() if n else None,
+        "max_rel_diff": float(np.max(np.abs(diff) / scale)) if n else None,
+        "commands": np.array(ours), "recorded_commands": np.array(cmds), "stamps_ns": np.array(stamps),
+    }
+
+
+def _params(items):
+    out = {}
+    for item in items or []:
+        name, sep, value = item.partition(":=")
+        if not sep:
+            raise ValueError(f"--param takes name:=value, got {item!r}")
+        try:
+            val = json.loads(value)
+        except ValueError:
+            val = value
+        out[name] = val
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="tde-replay", description=__doc__.split("\n\n")[0])
+    ap.add_argument("bag")
+    ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
+    ap.add_argument("--topics", nargs="+", help="only these topics")
+    ap.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
+                    help="wait until every topic has N subscribers before playing")
+    ap.add_argument("--counterfactual", metavar="VARIANT")
+    ap.add_argument("--param", action="append", metavar="NAME:=VALUE")
+    args = ap.parse_args(argv)
+    try:
+        if args.counterfactual:
+            res = counterfactual(args.bag, args.counterfactual, _params(args.param))
+            print(f"{res['variant']} on {res['bag']} (recorded: {res['recorded_variant']}): {res['steps']} steps, "
+                  f"{res['compared']} compared")
+            if res["compared"]:
+                print(f"  |command - recorded| max {np.round(res['max_abs_diff'], 6).tolist()} N m, "
+                      f"RMS {np.round(res['rms_diff'], 6).tolist()} N m, max relative {res['max_rel_diff']:.3g}")
+            return 0
+        counts = republish(args.bag, args.rate, args.topics, args.wait_subscribers)
+        print("published " + ", ".join(f"{t}={n}" for t, n in counts.items()))
+        return 0
+    except ValueError as exc:
+        print(f"tde-replay: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

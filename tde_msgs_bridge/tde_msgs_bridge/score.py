@@ -1,0 +1,212 @@
+"""tde-score: score recorded runs offline (rosbag2 MCAP bags, read with rosbags).
+
+For each bag: MAX, RMS, mean, median, std, min of ||x_d - x|| over the window
+(default: the second period of the reference, t in [10, 20] s), per-axis
+errors, convergence time, torque RMS and peak, and the chattering index (total
+variation of the torque). x is /sim/ee_pose_true when the bag has it, else
+/ee_pose (a real arm), and the output says which. Several bags: a side-by-side
+table with the ratio of each to each other, and the paper's ratios where the
+bags are the three controllers on case 1 or 2.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from tde_core.experiment import PAPER_RATIOS
+from tde_core.metrics import DEFAULT_WINDOW, axis_metrics, torque_metrics, tracking_metrics
+
+from . import contract as c
+from .bag import open_bag
+from .bag_run import load_run
+
+
+class Progress:
+    """A one-line progress bar on stderr (plain lines when stderr is not a terminal)."""
+
+    def __init__(self, total: int, label: str = "", stream=sys.stderr):
+        self.total, self.label, self.stream, self.done = total, label, stream, 0
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+
+    def step(self, what: str) -> None:
+        self.done += 1
+        width = 30
+        fill = int(width * self.done / max(self.total, 1))
+        line = f"{self.label} [{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} {what}"
+        if self.tty:
+            self.stream.write("\r" + line[:120].ljust(120) + ("\n" if self.done == self.total else ""))
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+
+def _json_of(entries):
+    docs = []
+    for _, m in entries or []:
+        try:
+            docs.append(json.loads(m.data))
+        except ValueError:
+            pass
+    return docs
+
+
+def default_window(t_end: float, period: float = 10.0):
+    """The second period [T, 2T] if the run covers it, else what there is."""
+    if t_end >= 2 * period - 1e-9:
+        return (period, 2 * period), "the second period"
+    if t_end > period:
+        return (period, t_end), f"[{period:g}, {t_end:g}] s: the run is shorter than two periods"
+    return (0.0, t_end), f"[0, {t_end:g}] s: the run is shorter than one period"
+
+
+def score_bag(path, window=None, threshold: float = 1e-3) -> dict:
+    """Metrics of one bag (ValueError if it is no bag or lacks the needed topics)."""
+    contents = open_bag(path)
+    run = load_run(path, contents)
+    if run.t.size == 0:
+        raise ValueError(f"{path}: no complete sample (state, reference and position with the same stamp)")
+    status = _json_of(contents.messages.get(c.SIM_STATUS))
+    config = _json_of(contents.messages.get(c.CONTROLLER_CONFIG))
+    final = next((s for s in reversed(status) if s.get("state") in ("finished", "error")), None)
+    reasons = []
+    if contents.partial:
+        reasons.append(contents.reason)
+    if final is None:
+        reasons.append("no final simulator status (run not finished when recording stopped)")
+    else:
+        if final.get("state") != "finished":
+            reasons.append(f"simulator ended with {final.get('state')}: {final.get('reason', '')}".strip())
+        short = {t: (run.counts.get(t, 0), n) for t, n in (final.get("published") or {}).items()
+                 if t in (c.JOINT_STATES, c.EE_POSE_TRUE) and run.counts.get(t, 0) < n}
+        if short:
+            reasons.append("messages missing: " + ", ".join(f"{t} {got}/{n}" for t, (got, n) in short.items()))
+    if window is None:
+        window, window_note = default_window(float(run.t[-1]))
+    else:
+        window, window_note = tuple(window), "given"
+    metrics = tracking_metrics(run.t, run.error_norm, window, threshold)
+    metrics.update(axis_metrics(run.t, run.x_d, run.x, window))
+    metrics.update(torque_metrics(run.t, run.tau, window))
+    cfg = config[-1] if config else {}
+    return {
+        "bag": str(Path(path)), "label": cfg.get("variant") or Path(path).name,
+        "variant": cfg.get("variant"), "case": cfg.get("case"), "reading": cfg.get("reading"),
+        "params": cfg.get("params"), "x_source": run.x_source,
+        "partial": bool(reasons), "partial_reasons": reasons, "window_note": window_note,
+        "t_end": float(run.t[-1]), "samples_total": int(run.t.size), "metrics": metrics,
+        "_run": run,
+    }
+
+
+def format_table(scores) -> str:
+    lines = []
+    w = max(12, *(len(s["label"]) for s in scores))
+    lines.append(f"{'run':<{w}} {'MAX [m]':>11} {'RMS [m]':>11} {'mean [m]':>11} {'conv [s]':>8} "
+                 f"{'tau rms 1/2 [Nm]':>17} {'chatter/s 1/2':>15}  x from")
+    for s in scores:
+        m = s["metrics"]
+        conv = "-" if m["convergence_time"] is None else f"{m['convergence_time']:.2f}"
+        flag = "  PARTIAL" if s["partial"] else ""
+        lines.append(f"{s['label']:<{w}} {m['max']:11.6f} {m['rms']:11.6f} {m['mean']:11.6f} {conv:>8} "
+                     f"{m['tau_rms_1']:8.2f}/{m['tau_rms_2']:<8.2f} {m['chattering_per_s_1']:7.0f}/"
+                     f"{m['chattering_per_s_2']:<7.0f}  {s['x_source']}{flag}")
+    if len(scores) > 1:
+        for key in ("max", "rms"):
+            lines.append("")
+            lines.append(f"{key.upper()} ratio row/column " + " ".join(f"{s['label']:>{w}}" for s in scores))
+            for a in scores:
+                cells = " ".join(f"{a['metrics'][key] / b['metrics'][key] * 100:>{w - 1}.1f}%" for b in scores)
+                lines.append(f"{a['label']:<{len('MAX ratio row/column')}} {cells}")
+    paper = paper_comparison(scores)
+    if paper:
+        lines.append("")
+        lines.append(f"case {paper['case']}: afntsm / joint_ntsm, afntsm / task_ntsm (paper)")
+        for key, (rj, rt, pj, pt) in paper["rows"].items():
+            lines.append(f"  {key.upper()}: {rj * 100:.1f} %, {rt * 100:.1f} %   (paper {pj * 100:.1f} %, {pt * 100:.1f} %)")
+    for s in scores:
+        if s["partial"]:
+            lines.append(f"PARTIAL {s['bag']}: " + "; ".join(s["partial_reasons"]))
+        if s["window_note"] != "the second period":
+            lines.append(f"window of {s['label']}: {s['window_note']}")
+    return "\n".join(lines)
+
+
+def paper_comparison(scores):
+    by = {s["variant"]: s for s in scores if s["variant"]}
+    cases = {s["case"] for s in scores}
+    if not {"afntsm", "joint_ntsm", "task_ntsm"} <= set(by) or len(cases) != 1:
+        return None
+    case = cases.pop()
+    if case not in PAPER_RATIOS:
+        return None
+    rows = {}
+    for key in ("max", "rms"):
+        a = by["afntsm"]["metrics"][key]
+        rows[key] = (a / by["joint_ntsm"]["metrics"][key], a / by["task_ntsm"]["metrics"][key],
+                     *PAPER_RATIOS[case][key])
+    return {"case": case, "rows": rows}
+
+
+def public(score) -> dict:
+    return {k: v for k, v in score.items() if not k.startswith("_")}
+
+
+def write_report(scores, out_dir) -> dict:
+    from tde_core.figures import write_figures
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    labels = {}
+    for s in scores:  # unique labels for the figures
+        label = s["label"]
+        labels[label] = labels.get(label, 0) + 1
+        if labels[label] > 1:
+            s["label"] = f"{label}#{labels[label]}"
+    runs = {s["label"]: s["_run"].as_run() for s in scores}
+    metrics = {s["label"]: s["metrics"] for s in scores}
+    figures = write_figures(runs, metrics, str(out))
+    (out / "metrics.json").write_text(json.dumps({"runs": [public(s) for s in scores],
+                                                  "paper": paper_comparison(scores)}, indent=2))
+    md = ["# Tracking report", "", "```", format_table(scores), "```", ""]
+    md += [f"- `{s['bag']}`: {s['variant'] or 'unknown variant'}, case {s['case']}, x from `{s['x_source']}`, "
+           f"window {s['metrics']['window']} s ({s['window_note']})" + (" — **partial**" if s["partial"] else "")
+           for s in scores]
+    md += [""] + [f"![{name}]({Path(p).name})" for name, p in figures.items()]
+    (out / "report.md").write_text("\n".join(md) + "\n")
+    return figures
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="tde-score", description=__doc__.split("\n\n")[0])
+    ap.add_argument("bags", nargs="+", metavar="BAG")
+    ap.add_argument("--window", type=float, nargs=2, metavar=("T0", "T1"))
+    ap.add_argument("--threshold", type=float, default=1e-3, help="convergence threshold [m] (default 1e-3)")
+    ap.add_argument("--json", metavar="FILE")
+    ap.add_argument("--report", metavar="DIR")
+    args = ap.parse_args(argv)
+    progress = Progress(len(args.bags), "scoring")
+    scores = []
+    for path in args.bags:
+        try:
+            scores.append(score_bag(path, args.window, args.threshold))
+        except ValueError as exc:
+            print(f"tde-score: {exc}", file=sys.stderr)
+            return 2
+        progress.step(os.path.basename(os.path.normpath(path)))
+    if args.report:
+        write_report(scores, args.report)
+    print(format_table(scores))
+    if args.json:
+        Path(args.json).write_text(json.dumps([public(s) for s in scores], indent=2))
+    if args.report:
+        print(f"report: {Path(args.report).absolute() / 'report.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,65 @@
+"""Bags with known content, written with rosbags (no ROS processes)."""
+import json
+
+import numpy as np
+from rosbags.typesys import Stores, get_typestore
+
+from tde_msgs_bridge import contract as c
+from tde_msgs_bridge.bag import write_bag
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+T = STORE.types
+PERIOD_NS = 1_000_000
+
+
+def _header(k):
+    sec, ns = c.stamp_of_step(k, PERIOD_NS)
+    return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=sec, nanosec=ns), frame_id="base_link")
+
+
+def _pose(k, xy):
+    P = T["geometry_msgs/msg/Pose"]
+    return T["geometry_msgs/msg/PoseStamped"](
+        header=_header(k), pose=P(position=T["geometry_msgs/msg/Point"](x=float(xy[0]), y=float(xy[1]), z=0.0),
+                                  orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)))
+
+
+def _string(doc):
+    return T["std_msgs/msg/String"](data=json.dumps(doc))
+
+
+def known_error_records(duration=20.0, with_true=True, variant="task_ntsm"):
+    """x_d on the circle, x = x_d - e(t) with e known; torque tau_k = (sin k, cos k)."""
+    n = int(round(duration * 1000)) + 1
+    t = np.arange(n) / 1000.0
+    e = np.stack([0.002 * np.sin(2 * np.pi * 0.3 * t) + 0.001, -0.003 * np.cos(2 * np.pi * 0.7 * t)], axis=1)
+    x_d = np.stack([1 + 0.6 * np.cos(np.pi * t / 5), 1 + 0.6 * np.sin(np.pi * t / 5)], axis=1)
+    x = x_d - e
+    tau = np.stack([np.sin(np.arange(n) * 0.01), np.cos(np.arange(n) * 0.01)], axis=1)
+    recs = [(c.CONTROLLER_CONFIG, "std_msgs/msg/String", 1,
+             _string({"variant": variant, "params": {}, "case": "1", "reading": "plant"}))]
+    JS = T["sensor_msgs/msg/JointState"]
+    MA = T["std_msgs/msg/Float64MultiArray"]
+    layout = T["std_msgs/msg/MultiArrayLayout"](dim=[], data_offset=0)
+    for k in range(n):
+        log = 10_000 + k * PERIOD_NS
+        recs.append((c.JOINT_STATES, "sensor_msgs/msg/JointState", log,
+                     JS(header=_header(k), name=list(c.JOINT_NAMES), position=np.array([0.1, 0.2]),
+                        velocity=np.zeros(2), effort=np.zeros(2))))
+        recs.append((c.EE_POSE, "geometry_msgs/msg/PoseStamped", log + 1, _pose(k, x[k] + 0.01)))
+        if with_true:
+            recs.append((c.EE_POSE_TRUE, "geometry_msgs/msg/PoseStamped", log + 2, _pose(k, x[k])))
+        recs.append((c.REFERENCE, "geometry_msgs/msg/PoseStamped", log + 3, _pose(k, x_d[k])))
+        recs.append((c.COMMANDS, "std_msgs/msg/Float64MultiArray", log + 4, MA(layout=layout, data=tau[k])))
+    published = {c.JOINT_STATES: n, c.EE_POSE: n, c.COMMANDS: n, c.REFERENCE: n}
+    if with_true:
+        published[c.EE_POSE_TRUE] = n
+    recs.append((c.SIM_STATUS, "std_msgs/msg/String", 10_000 + n * PERIOD_NS,
+                 _string({"state": "finished", "published": published, "steps": n})))
+    return recs, {"t": t, "e": e, "x": x, "x_d": x_d, "tau": tau}
+
+
+def write_known_bag(path, **kw):
+    recs, truth = known_error_records(**kw)
+    write_bag(path, recs)
+    return truth

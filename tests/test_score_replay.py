@@ -1,0 +1,126 @@
+"""Offline scoring of bags, replay and counterfactual replay (issue 5)."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ros_helpers import exe, start, stop
+from synthetic_bags import write_known_bag
+from tde_msgs_bridge import contract as c
+from tde_msgs_bridge.bag import open_bag, write_bag
+from tde_msgs_bridge.graph import run_graph
+from tde_msgs_bridge.replay import counterfactual
+from tde_msgs_bridge.score import main as score_main
+from tde_msgs_bridge.score import score_bag
+
+
+def test_score_of_known_errors_is_exact(tmp_path):
+    truth = write_known_bag(tmp_path / "known")
+    s = score_bag(tmp_path / "known")
+    m = (truth["t"] >= 10.0 - 1e-9) & (truth["t"] <= 20.0 + 1e-9)
+    err = np.linalg.norm(truth["x_d"] - truth["x"], axis=1)[m]
+    assert s["x_source"] == c.EE_POSE_TRUE and not s["partial"]
+    assert s["metrics"]["window"] == [10.0, 20.0] and s["metrics"]["samples"] == 10001
+    assert s["metrics"]["max"] == pytest.approx(err.max(), rel=1e-12)
+    assert s["metrics"]["rms"] == pytest.approx(np.sqrt(np.mean(err ** 2)), rel=1e-12)
+    assert s["metrics"]["min"] == pytest.approx(err.min(), rel=1e-12)
+    e = truth["e"][m]
+    assert s["metrics"]["max_abs_x"] == pytest.approx(np.abs(e[:, 0]).max(), rel=1e-9)
+    assert s["metrics"]["rms_y"] == pytest.approx(np.sqrt(np.mean(e[:, 1] ** 2)), rel=1e-9)
+    tau = truth["tau"][m]
+    assert s["metrics"]["tau_peak_1"] == pytest.approx(np.abs(tau[:, 0]).max(), rel=1e-12)
+    assert s["metrics"]["chattering_2"] == pytest.approx(np.sum(np.abs(np.diff(tau[:, 1]))), rel=1e-9)
+    assert s["label"] == "task_ntsm"
+
+
+def test_score_falls_back_to_measured_pose_and_says_so(tmp_path):
+    write_known_bag(tmp_path / "arm", with_true=False)
+    s = score_bag(tmp_path / "arm")
+    assert s["x_source"] == c.EE_POSE
+    assert s["metrics"]["max"] > 0.01  # /ee_pose carries a 1 cm offset per axis in this bag
+
+
+def test_truncated_bag_is_scored_as_partial(tmp_path):
+    write_known_bag(tmp_path / "full")
+    mcap = next((tmp_path / "full").glob("*.mcap"))
+    data = mcap.read_bytes()
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    (cut / "cut.mcap").write_bytes(data[: int(len(data) * 0.6)])   # the recorder was killed: no summary, no yaml
+    s = score_bag(cut)
+    assert s["partial"] and any("cut short" in r for r in s["partial_reasons"])
+    assert 0 < s["samples_total"] < 20001
+    out = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.score", str(cut)], capture_output=True, text=True)
+    assert out.returncode == 0 and "PARTIAL" in out.stdout
+
+
+def test_non_bag_folder_is_a_clear_error(tmp_path, capsys):
+    (tmp_path / "notes.txt").write_text("hello")
+    assert score_main([str(tmp_path)]) == 2
+    assert f"{tmp_path} is no bag: it has no metadata.yaml and no .mcap file" in capsys.readouterr().err
+
+
+def test_bag_without_needed_topics_names_them(tmp_path, capsys):
+    recs = [r for r in __import__("synthetic_bags").known_error_records(1.0)[0] if r[0] != c.REFERENCE]
+    write_bag(tmp_path / "noref", recs)
+    assert score_main([str(tmp_path / "noref")]) == 2
+    assert "lacks the topic(s) needed for scoring: /tde/reference" in capsys.readouterr().err
+
+
+def test_several_bags_side_by_side_with_report(tmp_path, capsys):
+    write_known_bag(tmp_path / "a", variant="task_ntsm")
+    write_known_bag(tmp_path / "b", variant="afntsm")
+    assert score_main([str(tmp_path / "a"), str(tmp_path / "b"), "--report", str(tmp_path / "rep"),
+                       "--json", str(tmp_path / "m.json")]) == 0
+    out = capsys.readouterr().out
+    assert "MAX ratio row/column" in out and "100.0%" in out
+    doc = json.loads((tmp_path / "rep" / "metrics.json").read_text())
+    assert [r["label"] for r in doc["runs"]] == ["task_ntsm", "afntsm"]
+    assert (tmp_path / "rep" / "report.md").read_text().startswith("# Tracking report")
+    assert (tmp_path / "rep" / "error_norm.png").stat().st_size > 1000
+
+
+def test_replay_republishes_exactly_the_recorded_messages(ros_env, tmp_path):
+    write_known_bag(tmp_path / "orig", duration=1.0)
+    env = ros_env(189)
+    rec = start([exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'again'}"], env,
+                tmp_path / "rec.log")
+    try:
+        r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.replay", str(tmp_path / "orig"), "--rate", "4",
+                            "--wait-subscribers", "1"], env=env, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        assert rec.wait(60) == 0, (tmp_path / "rec.log").read_text()
+    finally:
+        stop(rec)
+    a = open_bag(tmp_path / "orig").messages
+    b = {t: v for t, v in open_bag(tmp_path / "again").messages.items() if v}
+    assert set(a) == set(b)
+    for topic in a:
+        assert len(a[topic]) == len(b[topic]), topic
+        for (_, ma), (_, mb) in zip(a[topic], b[topic]):
+            assert _fields(ma) == _fields(mb), topic
+
+
+def _fields(msg):
+    """A message as plain Python values, field by field (CDR padding aside, the bytes are equal too)."""
+    if hasattr(msg, "__dataclass_fields__"):
+        return {k: _fields(getattr(msg, k)) for k in msg.__dataclass_fields__ if k != "__msgtype__"}
+    if isinstance(msg, np.ndarray):
+        return msg.tolist()
+    if isinstance(msg, list):
+        return [_fields(v) for v in msg]
+    return msg
+
+
+def test_counterfactual_with_its_own_variant_reproduces_the_commands(ros_env, tmp_path):
+    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(190), timeout=120)
+    assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
+    same = counterfactual(tmp_path / "bag", "afntsm", {})
+    assert same["compared"] == same["steps"] == 1001
+    assert same["max_rel_diff"] <= 1e-9
+    other = counterfactual(tmp_path / "bag", "task_ntsm", {})
+    assert other["max_rel_diff"] > 1e-3
+    tweaked = counterfactual(tmp_path / "bag", "afntsm", {"a": [100.0, 100.0]})
+    assert tweaked["max_rel_diff"] > 1e-6
