@@ -68,7 +68,7 @@ demo: setup
 	$(RUN_ENV) $(VENV)/bin/tde-demo
 
 bench: setup
-	@if [ -x $(VENV)/bin/tde-bench ]; then $(RUN_ENV) $(VENV)/bin/tde-bench; else echo "no benchmarks yet"; fi
+	$(RUN_ENV) $(VENV)/bin/tde-bench --json bench/results.json --markdown bench/results.md
 
 # Shell exports for running nodes by hand: eval "$(make -s env)"
 env: setup

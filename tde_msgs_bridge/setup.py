@@ -39,6 +39,7 @@ setup(
             'score = tde_msgs_bridge.score:main',
             'tde-replay = tde_msgs_bridge.replay:main',
             'tde-demo = tde_msgs_bridge.demo:main',
+            'tde-bench = tde_msgs_bridge.bench:main',
         ],
     },
 )

@@ -160,3 +160,19 @@ def test_reset_restores_the_initial_state():
         law.update(k * 1e-3, m)
     law.reset()
     np.testing.assert_array_equal(law.update(0.0, m), first)
+
+
+def test_tde_second_difference_with_a_skipped_sample_is_exact_for_constant_acceleration():
+    est = TimeDelayEstimator(np.array([0.15, 0.15]), 1e-3)
+    a = np.array([2.0, -3.0])
+    for t in (0.0, 1e-3, 3e-3, 4e-3):          # the sample at 2 ms was skipped
+        est.tde_estimate(0.5 * a * t * t, t)
+    np.testing.assert_allclose(est.acceleration, a, rtol=1e-6)
+
+
+def test_law_rejects_a_time_that_does_not_increase():
+    law = make_law("task_ntsm")
+    m = Measurement(np.array([0.1, 1.0]), np.zeros(2), np.array([1.5, 1.1]))
+    law.update(0.001, m)
+    with pytest.raises(ValueError, match="not after the previous one"):
+        law.update(0.001, m)

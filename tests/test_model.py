@@ -81,9 +81,13 @@ def test_energy_conserved_without_friction_and_torque():
 
 
 def test_friction_viscous_plus_coulomb_and_zero_at_rest():
-    m = ArmModel(Fv1=2.0, Fc1=3.0, Fv2=4.0, Fc2=5.0)
-    np.testing.assert_allclose(friction(m, [1.0, -2.0]), [2.0 + 3.0, -8.0 - 5.0])
-    np.testing.assert_array_equal(friction(m, [0.0, 0.0]), [0.0, 0.0])
+    exact = ArmModel(Fv1=2.0, Fc1=3.0, Fv2=4.0, Fc2=5.0, stiction_tolerance=0.0)
+    np.testing.assert_allclose(friction(exact, [1.0, -2.0]), [2.0 + 3.0, -8.0 - 5.0])
+    np.testing.assert_array_equal(friction(exact, [0.0, 0.0]), [0.0, 0.0])
+    smooth = exact.replace(stiction_tolerance=0.01)
+    np.testing.assert_allclose(friction(smooth, [1.0, -2.0]), [2.0 + 3.0, -8.0 - 5.0], rtol=1e-4)
+    np.testing.assert_array_equal(friction(smooth, [0.0, 0.0]), [0.0, 0.0])
+    np.testing.assert_allclose(friction(smooth, [0.01, 0.0]), [0.02 + 3.0 / np.sqrt(2.0), 0.0])
 
 
 def test_forward_dynamics_inverts_inverse_dynamics_with_disturbance():

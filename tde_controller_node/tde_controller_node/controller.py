@@ -83,9 +83,12 @@ def main(args=None):
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
             self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
             self.publish_config()
-            self.create_subscription(JointState, c.JOINT_STATES, self.on_joint_state, q)
+            # Inputs keep only the newest message: a late controller answers the current state, not a
+            # backlog (a queue of stale states made the round trip grow to 15 ms and afntsm diverge).
+            qin = c.latest_qos()
+            self.create_subscription(JointState, c.JOINT_STATES, self.on_joint_state, qin)
             if self.needs_pose:
-                self.create_subscription(PoseStamped, c.EE_POSE, self.on_pose, q)
+                self.create_subscription(PoseStamped, c.EE_POSE, self.on_pose, qin)
             self.add_on_set_parameters_callback(self.on_set_parameters)
             self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
 
@@ -159,7 +162,11 @@ def main(args=None):
             t0 = time.perf_counter()
             if self.use_measured_torque and effort is not None and np.all(np.isfinite(effort)):
                 self.law.applied(effort)
-            tau = self.law.update(t, Measurement(theta, dtheta, xy))
+            try:
+                tau = self.law.update(t, Measurement(theta, dtheta, xy))
+            except ValueError as exc:   # e.g. a stamp that does not increase
+                self.bad(exc)
+                return
             dt_us = (time.perf_counter() - t0) * 1e6
             self.last_tau = tau
             self.counts["updates"] += 1

@@ -11,9 +11,9 @@ from typing import Dict, Optional
 
 import numpy as np
 
-from .laws import Measurement, make_law
+from .laws import Measurement, make_batch_law, make_law
 from .model import ArmModel
-from .plant import Plant
+from .plant import BatchPlant, Plant
 from .scenarios import Scenario
 
 
@@ -52,10 +52,33 @@ def simulate(variant: str, scenario: Scenario = Scenario(), duration: float = 20
              law_params: Optional[dict] = None, model: ArmModel = ArmModel(), trajectory=None,
              **plant_kwargs) -> Log:
     plant, law = make_plant_and_law(variant, scenario, law_params, model, trajectory, **plant_kwargs)
+    return _run(variant, scenario, plant, law, duration, internals=True)
+
+
+def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=None,
+                   model: ArmModel = ArmModel(), trajectory=None, internals: bool = False, **plant_kwargs) -> Log:
+    """B closed loops at once (arrays with a batch axis after time: theta (N+1, B, 2), ...).
+
+    `scenarios`: one per loop (same case and reading, any seeds); `law_params`: one dict per loop
+    or None. Gives the same numbers as B calls of `simulate` (tests/test_batch.py)."""
+    scenarios = list(scenarios)
+    params = [dict(p or {}) for p in (law_params or [None] * len(scenarios))]
+    if len(params) != len(scenarios):
+        raise ValueError(f"law_params has {len(params)} entries for {len(scenarios)} scenarios")
+    period = params[0].get("period", 1e-3)
+    plant = BatchPlant(model, scenarios, trajectory, period=period, **plant_kwargs)
+    sc = scenarios[0]
+    law = make_batch_law(variant, [{"l1_hat": sc.l_hat[0], "l2_hat": sc.l_hat[1], **p} for p in params],
+                         trajectory=plant.trajectory, lengths=sc.estimated_lengths())
+    return _run(variant, sc, plant, law, duration, internals)
+
+
+def _run(variant, scenario, plant, law, duration, internals: bool) -> Log:
     n = int(round(duration / plant.period))
-    rows = {name: np.empty((n + 1, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured", "x_d")}
+    shape = np.shape(plant.state.theta)
+    rows = {name: np.empty((n + 1,) + shape) for name in ("theta", "dtheta", "tau", "x_true", "x_measured", "x_d")}
     t = np.empty(n + 1)
-    internals: Dict[str, list] = {}
+    logged: Dict[str, list] = {}
     for k in range(n + 1):
         out = plant.output()
         tau = law.update(out.t, measurement_of(out))
@@ -63,10 +86,11 @@ def simulate(variant: str, scenario: Scenario = Scenario(), duration: float = 20
         rows["theta"][k], rows["dtheta"][k], rows["tau"][k] = out.theta, out.dtheta, tau
         rows["x_true"][k], rows["x_measured"][k] = out.x_true, out.x_measured
         rows["x_d"][k] = plant.trajectory.sample(out.t)[0]
-        for key, val in law.internals.items():
-            internals.setdefault(key, []).append(val)
+        if internals:
+            for key, val in law.internals.items():
+                logged.setdefault(key, []).append(val)
         if not np.all(np.isfinite(tau)):
             raise FloatingPointError(f"{variant}: non-finite torque {tau} at t = {out.t:.3f} s")
         if k < n:
             plant.advance(tau)
-    return Log(variant, scenario, t, **rows, internals={k: np.asarray(v) for k, v in internals.items()})
+    return Log(variant, scenario, t, **rows, internals={k: np.asarray(v) for k, v in logged.items()})

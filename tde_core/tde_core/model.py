@@ -97,7 +97,7 @@ class ArmModel:
 class _ScalarMath:
     """The `xp` namespace for plain floats (fast path of one simulation)."""
 
-    cos, sin, tanh = math.cos, math.sin, math.tanh
+    cos, sin, sqrt = math.cos, math.sin, math.sqrt
 
     @staticmethod
     def sign(v):
@@ -143,17 +143,19 @@ def gravity_components(model: ArmModel, th1, th2, xp=np):
 def friction_components(model: ArmModel, d1, d2, xp=np):
     """F(dtheta), eq 44: viscous + Coulomb, Fv dtheta + Fc sgn(dtheta).
 
-    The Coulomb sign is regularised as tanh(dtheta / v_s) with
-    v_s = model.stiction_tolerance (0.01 rad/s by default; Drake's
-    "stiction tolerance" idea). Beyond 2 v_s it is within 4 % of sgn, and the
+    The Coulomb sign is regularised as dtheta / sqrt(dtheta^2 + v_s^2) with
+    v_s = model.stiction_tolerance (0.01 rad/s by default; Drake's "stiction
+    tolerance" idea): within 0.5 % of sgn beyond 10 v_s = 0.1 rad/s. The
     dynamics stay smooth, so RK4 keeps its 4th order and converges in the
-    sub-step count (tests/test_integrator.py). With v_s = 0 the exact sgn is
-    used, sgn(0) = 0 (no stiction); then a fixed-step integrator converges
-    only at 1st order while a joint sticks.
+    sub-step count (tests/test_integrator.py). It uses only +, *, / and sqrt,
+    which IEEE 754 rounds exactly, so the float and the numpy paths agree to
+    the bit (tanh does not: libm and numpy differ in the last place). With
+    v_s = 0 the exact sgn is used, sgn(0) = 0 (no stiction); then a
+    fixed-step integrator converges only at 1st order while a joint sticks.
     """
     vs = model.stiction_tolerance
     if vs > 0.0:
-        s1, s2 = xp.tanh(d1 / vs), xp.tanh(d2 / vs)
+        s1, s2 = d1 / xp.sqrt(d1 * d1 + vs * vs), d2 / xp.sqrt(d2 * d2 + vs * vs)
     else:
         s1, s2 = xp.sign(d1), xp.sign(d2)
     return model.Fv1 * d1 + model.Fc1 * s1, model.Fv2 * d2 + model.Fc2 * s2

@@ -105,18 +105,24 @@ class MeasurementNoise:
         self._hold_index = -1
         self._filtered = None
 
-    def sample(self, t: float, dt: float) -> np.ndarray:
-        """Filtered noise to add to x at time t (one call per control step)."""
+    def held(self, t: float) -> np.ndarray:
+        """The band-limited white noise sample held at time t (drawn every sample_time)."""
         index = int(math.floor(t / self.sample_time + 1e-9))
         while self._hold_index < index:
             self._held = self.rng.normal(0.0, self.std, 2)
             self._hold_index += 1
-        alpha = 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * dt)
-        if self._filtered is None:
-            self._filtered = alpha * self._held
-        else:
-            self._filtered = self._filtered + alpha * (self._held - self._filtered)
+        return self._held
+
+    def sample(self, t: float, dt: float) -> np.ndarray:
+        """Filtered noise to add to x at time t (one call per control step)."""
+        self._filtered = lowpass_step(self._filtered, self.held(t), self.cutoff_hz, dt)
         return self._filtered.copy()
+
+
+def lowpass_step(previous, u, cutoff_hz: float, dt: float):
+    """One step of the first-order discrete low-pass y += alpha (u - y), started at alpha u."""
+    alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+    return alpha * u if previous is None else previous + alpha * (u - previous)
 
 
 def make_scenario(case="nominal", reading: str = DEFAULT_READING, seed: int = 0, **overrides) -> Scenario:

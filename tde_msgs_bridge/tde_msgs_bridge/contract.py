@@ -63,6 +63,14 @@ def data_qos():
     return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
 
 
+def latest_qos():
+    """Reliable, keep-last 1: what a real-time consumer wants (the newest state, never a backlog).
+    Compatible with the keep-all publishers; in lock-step only one state is outstanding anyway."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE, depth=1)
+
+
 def status_qos():
     """Transient-local so a late joiner still sees the last status."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy

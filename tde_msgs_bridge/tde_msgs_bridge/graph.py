@@ -124,6 +124,14 @@ def sim_progress(log_path: Path) -> float:
         return 0.0
 
 
+def _children_cpu() -> float:
+    """User + system CPU seconds of all reaped child processes so far."""
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False,
               controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None,
               progress=None) -> dict:
@@ -136,7 +144,7 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
     interrupted = []
     previous = signal.signal(signal.SIGINT, lambda *_: interrupted.append("SIGINT"))
     previous_term = signal.signal(signal.SIGTERM, lambda *_: interrupted.append("SIGTERM"))
-    rc = {}
+    t_start, cpu_start = time.monotonic(), _children_cpu()
     try:
         g.start("recorder", "tde_msgs_bridge", "recorder", {"out": str(out), "use_sim_time": "true"}, log_dir)
         # Real time: /clock and diagnostics at 100 Hz to leave CPU for the 1 kHz loop (README).
@@ -166,7 +174,7 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
         signal.signal(signal.SIGTERM, previous_term)
     rc = {name: p.returncode for name, p in g.procs.items()}
     return {"bag": str(out), "returncodes": rc, "interrupted": interrupted[0] if interrupted else None,
-            "logs": str(log_dir)}
+            "logs": str(log_dir), "cpu_s": _children_cpu() - cpu_start, "wall_s": time.monotonic() - t_start}
 
 
 def main(argv=None) -> int:

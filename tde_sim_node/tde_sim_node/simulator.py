@@ -65,6 +65,7 @@ def main(args=None):
             self.last_valid = np.zeros(2)
             self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0}
             self.published = 0
+            self.publish_times = []   # perf_counter at each /joint_states publish
             self.clock_published = 0
             self.clock_every = max(1, int(g["clock_decimation"]))
             self.progress_every = max(1, int(round(1.0 / self.plant.period)))  # one line per simulated second
@@ -113,6 +114,7 @@ def main(args=None):
             self.pub_true.publish(c.pose_msg(k, pns, out.x_true))
             self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured))
             self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints))
+            self.publish_times.append(time.perf_counter())
             self.published += 1
 
         # -- commands ----------------------------------------------------------
@@ -192,7 +194,14 @@ def main(args=None):
             # For the recorder's drain: our own topics exactly; the controller's (one command and one
             # reference per state) at least as many as we received.
             published[c.REFERENCE] = self.counts["commands"]
-            self.pub_status.publish(c.status_msg(state, published=published, steps=n, **self.counts, **info))
+            timing = {}
+            if len(self.publish_times) > 2:
+                period = np.diff(self.publish_times) * 1e6
+                timing = {"wall_s": self.publish_times[-1] - self.publish_times[0],
+                          "rate_hz": (len(self.publish_times) - 1) / (self.publish_times[-1] - self.publish_times[0]),
+                          "period_us": {q: float(np.percentile(period, q)) for q in (50, 99, 100)}}
+            self.pub_status.publish(c.status_msg(state, published=published, steps=n, timing=timing,
+                                                 **self.counts, **info))
             self.get_logger().info(f"{state}: {n} states published, {self.counts}")
             self.result = 0 if state == "finished" else 1
             self.done.set()

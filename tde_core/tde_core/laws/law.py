@@ -46,17 +46,25 @@ class TDELaw:
         self.space.reset()
         self.switching.reset()
         self._internals: dict = {}
+        self._t_prev = None
 
     def update(self, t: float, meas: Measurement) -> np.ndarray:
-        h_hat = self.tde.tde_estimate(meas.theta)                          # eq 14
-        e, de, a_ref, extra = self.space.errors(t, meas, self.period)
+        """tau for the measurement at time t. Differences and the adaptive integration use the time
+        since the previous update (the period L when samples are uniform, more when one was
+        skipped); a time that does not increase is a ValueError and changes nothing."""
+        if self._t_prev is not None and not t > self._t_prev:
+            raise ValueError(f"measurement time {t!r} s is not after the previous one ({self._t_prev!r} s)")
+        dt = self.period if self._t_prev is None else t - self._t_prev
+        h_hat = self.tde.tde_estimate(meas.theta, t)                       # eq 14
+        e, de, a_ref, extra = self.space.errors(t, meas, dt)
         s = sliding_surface(e, de, self.K, self.p, self.q)                 # eq 11
-        u_sw = self.switching.output(s, de, rate_factor(de, self.K, self.p, self.q), self.period)
+        u_sw = self.switching.output(s, de, rate_factor(de, self.K, self.p, self.q), dt)
         accel = a_ref + ntsm_term(de, self.K, self.p, self.q) + u_sw      # brackets of eqs 15/22/46
         tau = h_hat + self.mbar * self.space.to_joint(t, accel, meas)
         self.tde.record_torque(tau)
         self._internals = {"e": e, "de": de, "s": s, "u_sw": u_sw, "h_hat": h_hat, **extra,
                            **self.switching.internals()}
+        self._t_prev = t
         return tau
 
     def applied(self, tau) -> None:

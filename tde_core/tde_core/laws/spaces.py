@@ -29,7 +29,7 @@ class JointSpace:
     def reset(self) -> None:
         pass
 
-    def errors(self, t, meas, period):
+    def errors(self, t, meas, dt):
         th_d, dth_d, ddth_d = joint_reference(self.lengths(t), self.trajectory.sample(t), self.elbow)
         return th_d - meas.theta, dth_d - meas.dtheta, ddth_d, {"theta_d": th_d}
 
@@ -59,11 +59,12 @@ class TaskSpace:
     def reset(self) -> None:
         self._x_prev = None
 
-    def errors(self, t, meas, period):
+    def errors(self, t, meas, dt):
+        """dt: the time since the previous measurement."""
         x_d, dx_d, ddx_d = self.trajectory.sample(t)
         x = np.asarray(meas.x, float)
         if self.velocity_source == "difference" and self._x_prev is not None:
-            dx = (x - self._x_prev) / period
+            dx = (x - self._x_prev) / dt
         else:
             dx = matvec(jacobian(self.lengths(t), meas.theta), meas.dtheta)
         self._x_prev = x.copy()

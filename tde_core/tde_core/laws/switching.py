@@ -30,7 +30,8 @@ class SaturationSwitching:
 class AdaptiveFuzzySwitching:
     """k + rho s (eq 22) with gamma, sigma adapted by eq 34 (explicit Euler over one period).
 
-    gamma: (n, M) consequent centres, one row per task axis; sigma: (n,).
+    gamma: (n, M) consequent centres, one row per task axis; sigma: (n,). A batch of
+    B laws adds a leading axis: gamma (B, n, M), sigma (B, n), centres/widths (B, 1, M).
     The output at step k uses gamma, sigma *before* this step's update.
 
     Projection (not in the paper): after each update sigma is kept in
@@ -67,9 +68,9 @@ class AdaptiveFuzzySwitching:
         self.rho = self.a + self.sigma                           # rho = a + sigma
         u = self.k + self.rho * s
         # eq 34 (gamma_tilde and sigma_tilde differ from gamma, sigma by constants)
-        gamma = self.gamma + dt * (rate * self.eta_gamma * s)[:, None] * psi
+        gamma = self.gamma + dt * (rate * self.eta_gamma * s)[..., None] * psi
         sigma = self.sigma + dt * rate * self.eta_sigma * s * s
-        self.gamma = np.clip(gamma, -self.gamma_max[:, None], self.gamma_max[:, None])
+        self.gamma = np.clip(gamma, -self.gamma_max[..., None], self.gamma_max[..., None])
         self.sigma = np.clip(sigma, 0.0, self.sigma_max)
         return u
 
