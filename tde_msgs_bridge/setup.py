@@ -40,6 +40,7 @@ setup(
             'tde-replay = tde_msgs_bridge.replay:main',
             'tde-demo = tde_msgs_bridge.demo:main',
             'tde-bench = tde_msgs_bridge.bench:main',
+            'tde-bag-repair = tde_msgs_bridge.bag_repair:main',
         ],
     },
 )

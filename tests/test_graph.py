@@ -48,6 +48,12 @@ def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
     ("p:=4", "p must be a positive odd integer"),
     ("phi:=[0.04, -1.0]", "phi must be > 0"),
     ("sync:=sometimes", "sync must be one of exact, latest"),
+    ("on_bad_input:=explode", "on_bad_input must be one of hold, zero"),
+    ("effort_limit:=[100.0, 0.0]", "effort_limit must be > 0"),
+    ("state_timeout_s:=-1.0", "state_timeout_s must be >= 0"),
+    ("input_queue_depth:=0", "input_queue_depth must be >= 1"),
+    ("diagnostics_decimation:=0", "diagnostics_decimation must be >= 1"),
+    ("K:=0.9", "K"),   # a double where a double array is declared: rclpy's type error, passed on
 ])
 def test_invalid_startup_parameter_exits_with_reason(ros_env, arg, message):
     r = subprocess.run([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", arg], env=_env(ros_env, 183),

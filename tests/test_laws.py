@@ -176,3 +176,20 @@ def test_law_rejects_a_time_that_does_not_increase():
     law.update(0.001, m)
     with pytest.raises(ValueError, match="not after the previous one"):
         law.update(0.001, m)
+
+
+def test_joint_states_are_matched_by_name_not_index():
+    from sensor_msgs.msg import JointState
+
+    from tde_msgs_bridge.contract import joint_state_arrays
+
+    m = JointState()
+    m.name, m.position, m.velocity, m.effort = ["extra", "joint2", "joint1"], [9.0, 2.0, 1.0], [0.0, 20.0, 10.0], []
+    theta, dtheta, effort = joint_state_arrays(m)
+    assert theta.tolist() == [1.0, 2.0] and dtheta.tolist() == [10.0, 20.0] and effort is None
+    m.name = ["joint1", "joint1", "joint2"]
+    with pytest.raises(ValueError, match="duplicate joint names"):
+        joint_state_arrays(m)
+    m.name = ["a", "b", "joint2"]
+    with pytest.raises(ValueError, match=r"lacks joint\(s\) \['joint1'\]"):
+        joint_state_arrays(m)

@@ -32,6 +32,8 @@ def main(args=None):
     from tde_core.laws.factory import validate_params
     from tde_core.scenarios import DEFAULT_READING, make_scenario
     from tde_core.trajectory import circle
+    from tde_core.validation import require_nonnegative, require_vector
+    from rclpy.clock import Clock, ClockType
     from tde_msgs_bridge import contract as c
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
@@ -51,8 +53,10 @@ def main(args=None):
             case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
             other = self.declare_parameters("", [
                 ("joints", list(c.JOINT_NAMES)), ("reading", DEFAULT_READING),
-                ("sync", "exact"), ("tde_torque_source", "measured"), ("diagnostics_decimation", 1), ("trajectory_centre", [1.0, 1.0]), ("trajectory_radius", 0.6),
-                ("trajectory_omega", math.pi / 5.0),
+                ("sync", "exact"), ("tde_torque_source", "measured"), ("diagnostics_decimation", 1),
+                ("trajectory_centre", [1.0, 1.0]), ("trajectory_radius", 0.6), ("trajectory_omega", math.pi / 5.0),
+                ("on_bad_input", "hold"), ("effort_limit", [500.0, 500.0]), ("state_timeout_s", 0.25),
+                ("input_queue_depth", 1),
             ])
             o = {x.name: x.value for x in other}
             if o["sync"] not in ("exact", "latest"):
@@ -62,6 +66,14 @@ def main(args=None):
             # tau(t-L) of eq 14: the effort reported with the state (the torque really applied over the
             # last period, also when a command was late or clamped) or the law's own last output.
             self.use_measured_torque = o["tde_torque_source"] == "measured"
+            if o["on_bad_input"] not in ("hold", "zero"):
+                raise ValueError(f"on_bad_input must be one of hold, zero; got {o['on_bad_input']!r}")
+            self.hold_on_bad = o["on_bad_input"] == "hold"
+            self.effort_limit = require_vector("effort_limit", o["effort_limit"], 2, positive=True)
+            self.state_timeout = require_nonnegative("state_timeout_s", o["state_timeout_s"])
+            self.input_depth = int(o["input_queue_depth"])
+            if self.input_depth < 1:
+                raise ValueError(f"input_queue_depth must be >= 1, got {self.input_depth}")
             self.diag_every = int(o["diagnostics_decimation"])
             if self.diag_every < 1:
                 raise ValueError(f"diagnostics_decimation must be >= 1, got {self.diag_every}")
@@ -76,7 +88,10 @@ def main(args=None):
             self.poses = {}          # stamp ns -> xy
             self.latest_pose = None
             self.states = {}         # stamp ns -> (stamp, theta, dtheta)
-            self.counts = {"updates": 0, "bad_input": 0, "diagnostics": 0}
+            self.counts = {"updates": 0, "bad_input": 0, "diagnostics": 0, "clamped": 0, "safe_commands": 0,
+                           "watchdog": 0, "restarts": 0}
+            self.last_state_wall = None
+            self.stale = False
             q = c.data_qos()
             self.pub_cmd = self.create_publisher(Float64MultiArray, c.COMMANDS, q)
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
@@ -85,11 +100,14 @@ def main(args=None):
             self.publish_config()
             # Inputs keep only the newest message: a late controller answers the current state, not a
             # backlog (a queue of stale states made the round trip grow to 15 ms and afntsm diverge).
-            qin = c.latest_qos()
+            qin = c.latest_qos(self.input_depth)
             self.create_subscription(JointState, c.JOINT_STATES, self.on_joint_state, qin)
             if self.needs_pose:
                 self.create_subscription(PoseStamped, c.EE_POSE, self.on_pose, qin)
             self.add_on_set_parameters_callback(self.on_set_parameters)
+            if self.state_timeout > 0:   # a wall-clock watchdog: sim time stops when the states stop
+                self.create_timer(min(0.02, self.state_timeout / 2), self.watchdog,
+                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
             self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
 
         def publish_config(self):
@@ -106,7 +124,9 @@ def main(args=None):
         def on_set_parameters(self, params):
             new = dict(self.gains)
             for prm in params:
-                if prm.name in ("variant", "joints", "case", "reading", "sync", "tde_torque_source", "diagnostics_decimation") or prm.name.startswith("trajectory_"):
+                if prm.name in ("variant", "joints", "case", "reading", "sync", "tde_torque_source",
+                                "diagnostics_decimation", "on_bad_input", "effort_limit", "state_timeout_s",
+                                "input_queue_depth") or prm.name.startswith("trajectory_"):
                     return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
                 if prm.name in new:
                     new[prm.name] = prm.value
@@ -153,13 +173,39 @@ def main(args=None):
                     d.pop(next(iter(d)))
 
         def bad(self, exc):
+            """Reject a message: count, log (throttled), answer with the safe command."""
             self.counts["bad_input"] += 1
             self.get_logger().warn(f"rejected input ({self.counts['bad_input']} so far): {exc}",
                                    throttle_duration_sec=1.0)
+            self.publish_safe()
+
+        def publish_safe(self):
+            tau = self.last_tau if self.hold_on_bad else np.zeros(2)
+            self.counts["safe_commands"] += 1
+            self.pub_cmd.publish(c.command_msg(tau))
+
+        def watchdog(self):
+            if self.last_state_wall is None or time.monotonic() - self.last_state_wall < self.state_timeout:
+                return
+            if not self.stale:
+                self.get_logger().warn(f"no fresh state for {self.state_timeout} s: sending the safe command "
+                                       f"({'hold' if self.hold_on_bad else 'zero'})")
+            self.stale = True
+            self.counts["watchdog"] += 1
+            self.publish_safe()
 
         def compute(self, stamp, theta, dtheta, effort, xy):
             t = c.stamp_to_ns(stamp) / 1e9
             t0 = time.perf_counter()
+            self.last_state_wall = time.monotonic()
+            if self.stale:
+                # Fresh data after a gap: restart TDE history and adaptive states; tau(t-L) starts at the
+                # torque being applied, so there is no spike from a stale delay line.
+                applied = effort if effort is not None and np.all(np.isfinite(effort)) else self.last_tau
+                self.law = self.build_law(self.gains, tau_init=applied)
+                self.stale = False
+                self.counts["restarts"] += 1
+                self.get_logger().info("fresh state again: law restarted")
             if self.use_measured_torque and effort is not None and np.all(np.isfinite(effort)):
                 self.law.applied(effort)
             try:
@@ -167,6 +213,15 @@ def main(args=None):
             except ValueError as exc:   # e.g. a stamp that does not increase
                 self.bad(exc)
                 return
+            if not np.all(np.isfinite(tau)):
+                self.bad(ValueError(f"the law produced a non-finite torque {tau.tolist()}; restarting it"))
+                self.law = self.build_law(self.gains, tau_init=self.last_tau)
+                return
+            limited = np.clip(tau, -self.effort_limit, self.effort_limit)
+            if np.any(limited != tau):
+                self.counts["clamped"] += 1
+                tau = limited
+                self.law.applied(tau)
             dt_us = (time.perf_counter() - t0) * 1e6
             self.last_tau = tau
             self.counts["updates"] += 1

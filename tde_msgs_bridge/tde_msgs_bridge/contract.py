@@ -57,18 +57,20 @@ def msg_class(type_name: str):
 
 
 def data_qos():
-    """Reliable, keep-all: in lock-step nothing may be dropped between publisher and bag."""
+    """Reliable, keep-last 1000 (1 s at 1 kHz). Not keep-all: a keep-all writer blocks, then fails
+    to publish, when a reader dies without saying so (a killed controller), and the simulator must
+    survive that. A reader more than 1000 messages behind would lose the oldest."""
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
 
 
-def latest_qos():
-    """Reliable, keep-last 1: what a real-time consumer wants (the newest state, never a backlog).
-    Compatible with the keep-all publishers; in lock-step only one state is outstanding anyway."""
+def latest_qos(depth: int = 1):
+    """Reliable, keep-last `depth` (1: what a real-time consumer wants, the newest state and never
+    a backlog). Compatible with the data_qos publishers; in lock-step one state is outstanding."""
     from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE, depth=1)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE, depth=depth)
 
 
 def status_qos():

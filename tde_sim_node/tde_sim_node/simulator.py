@@ -28,6 +28,7 @@ def main(args=None):
     from tde_core.model import ArmModel
     from tde_core.plant import Plant
     from tde_core.scenarios import DEFAULT_READING, make_scenario
+    from tde_core.validation import require_vector
     from tde_msgs_bridge import contract as c
     from rosgraph_msgs.msg import Clock
     from geometry_msgs.msg import PoseStamped
@@ -43,7 +44,8 @@ def main(args=None):
                 ("reading", DEFAULT_READING), ("seed", 0), ("duration_s", 20.0),
                 ("period_s", 0.001), ("substeps", 10), ("lockstep", True), ("initial_theta", [0.0, 0.0]),
                 ("use_default_initial_state", True), ("expected_subscribers", 1), ("command_timeout_s", 0.1),
-                ("startup_timeout_s", 30.0), ("startup_settle_s", 1.0), ("clock_decimation", 1), ("joints", list(c.JOINT_NAMES)),
+                ("startup_timeout_s", 30.0), ("startup_settle_s", 1.0), ("clock_decimation", 1),
+                ("effort_limit", [1000.0, 1000.0]), ("joints", list(c.JOINT_NAMES)),
             ])
             g = {x.name: x.value for x in p}
             scenario = make_scenario(case, g["reading"], int(g["seed"]))
@@ -53,6 +55,7 @@ def main(args=None):
                                initial_theta=init)
             self.g = g
             self.joints = list(g["joints"])
+            self.effort_limit = require_vector("effort_limit", g["effort_limit"], 2, positive=True)
             self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
             q = c.data_qos()
             self.pub_js = self.create_publisher(JointState, c.JOINT_STATES, q)
@@ -63,8 +66,9 @@ def main(args=None):
             self.create_subscription(Float64MultiArray, c.COMMANDS, self.on_command, q)
             self.tau = np.zeros(2)           # command being applied
             self.last_valid = np.zeros(2)
-            self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0}
+            self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0, "unsolicited": 0, "clamped": 0, "publish_errors": 0}
             self.published = 0
+            self.awaiting = False
             self.publish_times = []   # perf_counter at each /joint_states publish
             self.clock_published = 0
             self.clock_every = max(1, int(g["clock_decimation"]))
@@ -104,6 +108,13 @@ def main(args=None):
             # real-time: main() runs realtime_loop once started
 
         def publish_state(self):
+            try:
+                self._publish_state()
+            except Exception as exc:  # rclpy.RCLError: a dead reader must not take the simulator down
+                self.counts["publish_errors"] += 1
+                self.get_logger().warn(f"publish failed: {exc}", throttle_duration_sec=1.0)
+
+        def _publish_state(self):
             out = self.plant.output()
             k, pns = out.k, self.plant.period_ns
             if k % self.clock_every == 0:
@@ -115,12 +126,17 @@ def main(args=None):
             self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured))
             self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints))
             self.publish_times.append(time.perf_counter())
+            self.awaiting = True
             self.published += 1
 
         # -- commands ----------------------------------------------------------
         def on_command(self, msg):
             try:
                 tau = c.command_array(msg, 2)
+                limited = np.clip(tau, -self.effort_limit, self.effort_limit)   # actuator saturation
+                if np.any(limited != tau):
+                    self.counts["clamped"] += 1
+                    tau = limited
                 self.last_valid = tau
             except ValueError as exc:
                 self.counts["rejected"] += 1
@@ -130,6 +146,10 @@ def main(args=None):
             self.last_command_wall = time.monotonic()
             if not self.started or not self.g["lockstep"] or self.done.is_set():
                 return
+            if not self.awaiting:           # lock-step: one command per published state, no more
+                self.counts["unsolicited"] += 1
+                return
+            self.awaiting = False
             if self.plant.k >= self.n_steps:        # the command of the last state: not applied
                 self.finish("finished")
                 return

@@ -1,0 +1,82 @@
+"""Faults (issue 7): a recorder killed with SIGKILL, a controller killed and restarted."""
+import signal
+import time
+
+import numpy as np
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_typestore
+
+from ros_helpers import exe, start, stop, wait_for_text
+from tde_msgs_bridge import contract as c
+from tde_msgs_bridge.bag import open_bag
+from tde_msgs_bridge.bag_repair import main as repair_main
+from tde_msgs_bridge.bag_run import load_run
+from tde_msgs_bridge.score import score_bag
+
+
+def _nodes(env, tmp_path, realtime, duration, variant="task_ntsm"):
+    rec = start([exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"], env,
+                tmp_path / "recorder.log")
+    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", f"variant:={variant}"], env,
+                tmp_path / "controller.log")
+    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", f"duration_s:={duration}",
+                 "-p", f"lockstep:={'false' if realtime else 'true'}", "-p", "expected_subscribers:=2"], env,
+                tmp_path / "simulator.log")
+    return rec, ctl, sim
+
+
+def test_sigkill_recorder_then_score_partial_and_repair(ros_env, tmp_path):
+    rec, ctl, sim = _nodes(ros_env(193), tmp_path, realtime=False, duration=20.0)
+    try:
+        assert wait_for_text(tmp_path / "simulator.log", "progress 2000/", timeout=60)
+        rec.send_signal(signal.SIGKILL)
+        rec.wait(10)
+    finally:
+        for p in (sim, ctl, rec):
+            stop(p)
+    s = score_bag(tmp_path / "bag")
+    assert s["partial"] and any("cut short" in r for r in s["partial_reasons"])
+    recovered = open_bag(tmp_path / "bag").messages
+    n = sum(len(v) for v in recovered.values())
+    assert len(recovered[c.JOINT_STATES]) > 500
+    assert repair_main([str(tmp_path / "bag")]) == 0
+    with AnyReader([tmp_path / "bag"], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+        assert reader.message_count == n          # rosbags opens the repaired bag, in full
+    assert (tmp_path / "bag.cut").is_dir()        # the original is kept
+    assert not open_bag(tmp_path / "bag").partial
+
+
+def test_controller_killed_and_restarted(ros_env, tmp_path):
+    env = ros_env(194)
+    rec, ctl, sim = _nodes(env, tmp_path, realtime=True, duration=10.0)
+    try:
+        assert wait_for_text(tmp_path / "simulator.log", "progress 3000/", timeout=60)
+        ctl.send_signal(signal.SIGKILL)
+        t_kill = time.monotonic()
+        ctl.wait(10)
+        time.sleep(1.0)
+        ctl2 = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=task_ntsm"], env,
+                     tmp_path / "controller2.log")
+        assert sim.wait(60) == 0, (tmp_path / "simulator.log").read_text()[-2000:]   # it survived
+        assert rec.wait(30) == 0
+    finally:
+        for p in (sim, rec, ctl):
+            stop(p)
+        stop(ctl2)
+    assert time.monotonic() - t_kill > 1.0
+    msgs = open_bag(tmp_path / "bag").messages
+    cmd_t = np.array([t for t, _ in msgs[c.COMMANDS]]) / 1e9
+    assert np.max(np.diff(cmd_t)) > 0.9                    # the bag shows the gap
+    final = [m for _, m in msgs[c.SIM_STATUS]][-1]
+    assert '"timeouts": 0' not in final.data                 # zero torque was applied during the gap
+    run = load_run(tmp_path / "bag")
+    js = msgs[c.JOINT_STATES]
+    efforts = np.array([m.effort for _, m in js])
+    assert np.any(np.all(efforts == 0.0, axis=1)[3000:])    # zero torque during the gap
+    err = run.error_norm
+    i_gap = int(np.argmax(err))                               # the arm fell while no controller ran
+    peak = err[i_gap]
+    assert peak > 0.2
+    # Tracking recovers: after the peak the restarted controller brings the error back below a fifth
+    # of it. (Real-time tracking on this 2-core VM is coarse even without faults: README, benchmarks.)
+    assert err[i_gap:].min() < 0.2 * peak, (err[i_gap:].min(), peak)
