@@ -1,5 +1,4 @@
 """Helpers for tests that start the installed ROS executables."""
-import os
 import signal
 import subprocess
 import time
@@ -36,3 +35,22 @@ def stop(proc, timeout=10.0):
             proc.kill()
             proc.wait()
     return proc.returncode
+
+
+def start_controller(env, log_path, variant, *params):
+    """The installed controller with `variant` and extra `name:=value` parameters, once it is up."""
+    args = [exe("tde_controller_node", "controller"), "--ros-args", "-p", f"variant:={variant}"]
+    for p in params:
+        args += ["-p", p]
+    proc = start(args, env, log_path)
+    assert wait_for_text(log_path, f"variant {variant}"), Path(log_path).read_text()
+    return proc
+
+
+def controller_counts(log_path) -> dict:
+    """The counters the controller logs when it stops."""
+    import json
+    import re
+
+    text = Path(log_path).read_text()
+    return json.loads(re.search(r"stopping \(SIGINT\): (\{.*\})", text).group(1).replace("'", '"'))

@@ -5,7 +5,7 @@ import re
 import subprocess
 import sys
 
-from ros_helpers import exe, start, stop, wait_for_text
+from ros_helpers import controller_counts, exe, start, start_controller, stop
 
 FUZZER = r"""
 import json, math, sys, time
@@ -94,16 +94,14 @@ def test_fuzzing_the_controller(ros_env, tmp_path):
     log = tmp_path / "controller.log"
     # input_queue_depth 1000: with the default 1 DDS may drop a message before the controller sees
     # it (newest-state semantics), and a dropped message cannot be counted.
-    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm",
-                 "-p", "state_timeout_s:=0.0", "-p", "input_queue_depth:=1000"], env, log)
+    ctl = start_controller(env, log, "afntsm", "state_timeout_s:=0.0", "input_queue_depth:=1000")
     try:
-        assert wait_for_text(log, "variant afntsm")
         res = _fuzz(env, "controller")
         assert ctl.poll() is None, "the controller crashed"
     finally:
         rc = stop(ctl)
     assert rc == 0
-    counts = json.loads(re.search(r"stopping \(SIGINT\): (\{.*\})", log.read_text()).group(1).replace("'", '"'))
+    counts = controller_counts(log)
     sent = res["bad"]["joint_states"] + res["bad"]["ee_pose"]
     assert counts["bad_input"] == sent, (counts, res)      # every bad message counted
     assert counts["updates"] == 0

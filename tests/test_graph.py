@@ -2,7 +2,6 @@
 installed executables, lock-step determinism against the in-process loop,
 real-time mode, parameters."""
 import json
-import os
 import subprocess
 import sys
 

@@ -1,5 +1,4 @@
 """The paper's circle (eq 45): analytic derivatives against finite differences."""
-import math
 
 import numpy as np
 import pytest

@@ -21,7 +21,6 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 
 def main(args=None):
     apply_ros_defaults()
-    import rclpy
     from rcl_interfaces.msg import SetParametersResult
     from rclpy.node import Node
     from rcl_interfaces.msg import ParameterDescriptor

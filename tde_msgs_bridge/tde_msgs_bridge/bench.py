@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-PARTS = ("inprocess", "lockstep", "graph", "score")
+PARTS = ("inprocess", "lockstep", "graph", "score", "soak")
 
 
 def _row(name, target, measured, unit, ok, note=""):
@@ -152,6 +152,49 @@ def bench_score(bag=None) -> dict:
     return {"rows": rows, "profiles": profiles}
 
 
+def _rss_mb(pid: int):
+    try:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+def bench_soak(minutes=10.0) -> dict:
+    """Real-time graph for `minutes`: resident memory of each process after the first minute and at
+    the end (growth <= 10 MB per process)."""
+    from tde_msgs_bridge.graph import run_graph
+
+    duration = minutes * 60.0
+    samples: dict = {}
+    t0 = time.monotonic()
+
+    def monitor(procs):
+        el = time.monotonic() - t0
+        for name, p in procs.items():
+            rss = _rss_mb(p.pid)
+            if rss is None:
+                continue
+            s = samples.setdefault(name, {})
+            if el >= 60.0 and "start" not in s:
+                s["start"] = rss
+            s["end"] = rss
+
+    out = Path(tempfile.mkdtemp(prefix="tde-soak-")) / "bag"
+    res = run_graph("afntsm", "1", duration, out, realtime=True, timeout=duration + 300, monitor=monitor)
+    rows = []
+    for name, s in sorted(samples.items()):
+        if "start" in s:
+            growth = s["end"] - s["start"]
+            rows.append(_row(f"soak {minutes:g} min: {name} memory growth", "<= 10 MB", round(growth, 1), "MB",
+                             growth <= 10.0, f"RSS {s['start']:.0f} -> {s['end']:.0f} MB after minute 1"))
+    rows.append(_row(f"soak {minutes:g} min: processes ended cleanly", "all 0", json.dumps(res["returncodes"]), "",
+                     all(c == 0 for c in res["returncodes"].values())))
+    return {"rows": rows, "profiles": {}}
+
+
 def machine() -> dict:
     return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
             "python": platform.python_version(), "numpy": np.__version__,
@@ -178,6 +221,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--markdown", metavar="FILE")
     ap.add_argument("--graph-duration", type=float, default=30.0)
+    ap.add_argument("--soak-minutes", type=float, default=10.0)
     args = ap.parse_args(argv)
     bad = [p for p in args.parts if p not in PARTS]
     if bad:
@@ -195,6 +239,8 @@ def main(argv=None) -> int:
             bag = results[part].pop("bag")
         elif part == "score":
             results[part] = bench_score(bag)
+        elif part == "soak":
+            results[part] = bench_soak(args.soak_minutes)
         for r in results[part]["rows"]:
             print(f"  {r['figure']:<34} target {r['target']:<24} measured {r['measured']} {r['unit']}"
                   f"{'' if r['met'] else '   MISSED'}  {r['note']}", flush=True)

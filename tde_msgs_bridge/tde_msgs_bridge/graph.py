@@ -134,9 +134,9 @@ def _children_cpu() -> float:
 
 def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False,
               controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None,
-              progress=None) -> dict:
+              progress=None, monitor=None) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
-    `progress(fraction)` is called while it runs."""
+    `progress(fraction)` and `monitor({name: Popen})` are called while it runs."""
     env = workspace_env(env)
     out = Path(out).absolute()
     log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
@@ -167,6 +167,8 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
                 break
             if progress:
                 progress(sim_progress(log_dir / "simulator.log"))
+            if monitor:
+                monitor(g.procs)
             time.sleep(0.25)
         if not interrupted:
             g.wait("simulator", 10.0)      # it sends its final status, then exits

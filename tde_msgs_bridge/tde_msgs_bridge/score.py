@@ -16,10 +16,9 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
 
 from tde_core.experiment import PAPER_RATIOS
-from tde_core.metrics import DEFAULT_WINDOW, axis_metrics, torque_metrics, tracking_metrics
+from tde_core.metrics import axis_metrics, torque_metrics, tracking_metrics
 
 from . import contract as c
 from .bag import open_bag

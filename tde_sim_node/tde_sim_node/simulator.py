@@ -17,9 +17,41 @@ import numpy as np
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 
 
+class TickStats:
+    """Rate and period percentiles over a whole run in constant memory (a 10 us histogram to 200 ms)."""
+
+    BIN_US, BINS = 10.0, 20001
+
+    def __init__(self):
+        self.hist = np.zeros(self.BINS, np.int64)
+        self.first = self.last = None
+        self.count = 0
+        self.max_us = 0.0
+
+    def add(self, t: float) -> None:
+        if self.last is not None:
+            us = (t - self.last) * 1e6
+            self.hist[min(int(us / self.BIN_US), self.BINS - 1)] += 1
+            self.max_us = max(self.max_us, us)
+        else:
+            self.first = t
+        self.last = t
+        self.count += 1
+
+    def percentile(self, q: float) -> float:
+        cum = np.cumsum(self.hist)
+        return float((np.searchsorted(cum, q / 100.0 * cum[-1]) + 0.5) * self.BIN_US)
+
+    def summary(self) -> dict:
+        if self.count < 3:
+            return {}
+        wall = self.last - self.first
+        return {"wall_s": wall, "rate_hz": (self.count - 1) / wall,
+                "period_us": {50: self.percentile(50), 99: self.percentile(99), 100: self.max_us}}
+
+
 def main(args=None):
     apply_ros_defaults()
-    import rclpy
     from rclpy.node import Node
     from rcl_interfaces.msg import ParameterDescriptor
 
@@ -69,7 +101,7 @@ def main(args=None):
             self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0, "unsolicited": 0, "clamped": 0, "publish_errors": 0}
             self.published = 0
             self.awaiting = False
-            self.publish_times = []   # perf_counter at each /joint_states publish
+            self.tick_stats = TickStats()   # periods between /joint_states publishes, constant memory
             self.clock_published = 0
             self.clock_every = max(1, int(g["clock_decimation"]))
             self.progress_every = max(1, int(round(1.0 / self.plant.period)))  # one line per simulated second
@@ -125,7 +157,7 @@ def main(args=None):
             self.pub_true.publish(c.pose_msg(k, pns, out.x_true))
             self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured))
             self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints))
-            self.publish_times.append(time.perf_counter())
+            self.tick_stats.add(time.perf_counter())
             self.awaiting = True
             self.published += 1
 
@@ -214,12 +246,7 @@ def main(args=None):
             # For the recorder's drain: our own topics exactly; the controller's (one command and one
             # reference per state) at least as many as we received.
             published[c.REFERENCE] = self.counts["commands"]
-            timing = {}
-            if len(self.publish_times) > 2:
-                period = np.diff(self.publish_times) * 1e6
-                timing = {"wall_s": self.publish_times[-1] - self.publish_times[0],
-                          "rate_hz": (len(self.publish_times) - 1) / (self.publish_times[-1] - self.publish_times[0]),
-                          "period_us": {q: float(np.percentile(period, q)) for q in (50, 99, 100)}}
+            timing = self.tick_stats.summary()
             self.pub_status.publish(c.status_msg(state, published=published, steps=n, timing=timing,
                                                  **self.counts, **info))
             self.get_logger().info(f"{state}: {n} states published, {self.counts}")

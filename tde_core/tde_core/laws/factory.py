@@ -13,7 +13,7 @@ import numpy as np
 
 from ..kinematics import ELBOWS
 from ..trajectory import circle
-from ..validation import require_choice, require_nonnegative, require_positive, require_vector
+from ..validation import require_choice, require_positive, require_vector
 from .law import TDELaw
 from .ntsm import validate_pq
 from .spaces import VELOCITY_SOURCES, JointSpace, TaskSpace
