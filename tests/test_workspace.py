@@ -44,3 +44,23 @@ def test_simulator_rejects_unknown_case(repo_root, ros_env):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2
     assert 'case must be one of nominal, 1, 2, 3' in proc.stderr
+
+
+@pytest.mark.parametrize('arg, message', [
+    ('duration_s:=-1.0', 'duration_s must be > 0'),
+    ('period_s:=0.0', 'period_s must be > 0'),
+    ('substeps:=0', 'substeps must be an integer >= 1'),
+    ('seed:=-3', 'seed must be an integer >= 0'),
+    ('reading:=sideways', 'reading must be one of plant, estimate'),
+    ('effort_limit:=[10.0]', r'effort_limit must have shape (2,)'),
+    ('use_default_initial_state:=false', 'initial_theta'),
+    ('joints:=[a, a]', 'joints must name 2 distinct joints'),
+    ('command_timeout_s:=0.0', 'command_timeout_s must be > 0'),
+])
+def test_simulator_rejects_each_invalid_parameter(repo_root, ros_env, arg, message):
+    exe = repo_root / 'ros2_ws' / 'install' / 'tde_sim_node' / 'lib' / 'tde_sim_node' / 'simulator'
+    extra = ['-p', 'initial_theta:=[0.1]'] if 'initial_state' in arg else []
+    proc = subprocess.run([str(exe), '--ros-args', '-p', arg] + extra, env=ros_env(100 + os.getpid() % 50 + 60),
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr, proc.stderr

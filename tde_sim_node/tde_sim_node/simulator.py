@@ -60,7 +60,20 @@ def main(args=None):
     from tde_core.model import ArmModel
     from tde_core.plant import Plant
     from tde_core.scenarios import DEFAULT_READING, make_scenario
-    from tde_core.validation import require_vector
+    from rcl_interfaces.msg import SetParametersResult
+    from tde_core.validation import require_positive, require_vector
+
+    def validate_sim_params(g):
+        """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
+        for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s"):
+            require_positive(name, g[name])
+        for name, low in (("substeps", 1), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
+            if int(g[name]) < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {g[name]}")
+        if float(g["startup_settle_s"]) < 0:
+            raise ValueError(f"startup_settle_s must be >= 0, got {g['startup_settle_s']}")
+        if len(g["joints"]) != 2 or len(set(g["joints"])) != 2:
+            raise ValueError(f"joints must name 2 distinct joints, got {list(g['joints'])}")
     from tde_msgs_bridge import contract as c
     from rosgraph_msgs.msg import Clock
     from geometry_msgs.msg import PoseStamped
@@ -80,9 +93,10 @@ def main(args=None):
                 ("effort_limit", [1000.0, 1000.0]), ("joints", list(c.JOINT_NAMES)),
             ])
             g = {x.name: x.value for x in p}
+            validate_sim_params(g)
             scenario = make_scenario(case, g["reading"], int(g["seed"]))
             g["case"] = case
-            init = None if g["use_default_initial_state"] else np.array(g["initial_theta"], float)
+            init = None if g["use_default_initial_state"] else require_vector("initial_theta", g["initial_theta"], 2)
             self.plant = Plant(ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]),
                                initial_theta=init)
             self.g = g
@@ -112,6 +126,10 @@ def main(args=None):
             self.t_start = time.monotonic()
             self.ready_since = None
             self.wait_timer = self.create_timer(0.05, self.try_start)
+            self.add_on_set_parameters_callback(
+                lambda params: SetParametersResult(
+                    successful=False, reason=f"{params[0].name} is fixed once the simulator has started; "
+                                             f"restart it with the new value"))
 
         # -- start-up: wait until the graph is connected ---------------------
         def try_start(self):
