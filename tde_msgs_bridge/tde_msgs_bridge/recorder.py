@@ -66,6 +66,10 @@ def main(args=None):
     stop_on_finished = node.declare_parameter('stop_on_sim_finished', True).value
     drain_timeout_s = node.declare_parameter('drain_timeout_s', 5.0).value
 
+    from rcl_interfaces.msg import SetParametersResult
+
+    node.add_on_set_parameters_callback(lambda params: SetParametersResult(
+        successful=False, reason=f"{params[0].name} is fixed once recording has started"))
     unknown = [t for t in topics if t not in contract.TOPIC_TYPES]
     problem = check_out(out) or (unknown and f'unknown topic(s) {unknown}; known: {list(contract.TOPIC_TYPES)}')
     if problem:
