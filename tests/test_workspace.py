@@ -38,15 +38,8 @@ def test_simulator_without_controller_gives_up_with_a_reason(repo_root, ros_env)
     assert 'sim_test' in proc.stderr and 'no controller/recorder connected within 1.0 s' in proc.stderr
 
 
-def test_simulator_rejects_unknown_case(repo_root, ros_env):
-    exe = repo_root / 'ros2_ws' / 'install' / 'tde_sim_node' / 'lib' / 'tde_sim_node' / 'simulator'
-    proc = subprocess.run([str(exe), '--ros-args', '-p', 'case:=7'], env=ros_env(100 + os.getpid() % 50 + 50),
-                          capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2
-    assert 'case must be one of nominal, 1, 2, 3' in proc.stderr
-
-
 @pytest.mark.parametrize('arg, message', [
+    ('case:=7', 'case must be one of nominal, 1, 2, 3'),
     ('duration_s:=-1.0', 'duration_s must be > 0'),
     ('period_s:=0.0', 'period_s must be > 0'),
     ('substeps:=0', 'substeps must be an integer >= 1'),

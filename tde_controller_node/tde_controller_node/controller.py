@@ -28,7 +28,6 @@ def main(args=None):
     from tde_msgs_bridge.node_runner import shutdown, spin_until, start_node
 
     from tde_core.laws import VARIANTS, Measurement, default_params, make_law
-    from tde_core.laws.factory import validate_params
     from tde_core.scenarios import DEFAULT_READING, make_scenario
     from tde_core.trajectory import circle
     from tde_core.validation import require_nonnegative, require_vector
@@ -129,8 +128,7 @@ def main(args=None):
                     return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
                 if prm.name in new:
                     new[prm.name] = prm.value
-            try:
-                validate_params(self.variant, new)
+            try:   # make_law validates every value
                 law = self.build_law(new, tau_init=self.last_tau)
             except Exception as exc:  # never let a bad value take the node down
                 return SetParametersResult(successful=False, reason=str(exc))

@@ -8,6 +8,7 @@ import time
 
 from .experiment import log_as_run, ratio_rows, run_comparison
 from .laws import VARIANTS
+from .metrics import default_window
 from .scenarios import CASES, DEFAULT_READING, READINGS, make_scenario
 
 
@@ -48,7 +49,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--plots", metavar="DIR")
     args = ap.parse_args(argv)
-    window = tuple(args.window) if args.window else (10.0, min(20.0, args.duration))
+    window = tuple(args.window) if args.window else default_window(args.duration)[0]
     try:
         scenario = make_scenario(args.case, args.reading, args.seed)
     except ValueError as exc:

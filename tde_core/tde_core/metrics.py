@@ -7,6 +7,15 @@ import numpy as np
 DEFAULT_WINDOW = (10.0, 20.0)
 
 
+def default_window(t_end: float, period: float = 10.0):
+    """The second period [T, 2T] if the run covers it, else what there is."""
+    if t_end >= 2 * period - 1e-9:
+        return (period, 2 * period), "the second period"
+    if t_end > period:
+        return (period, t_end), f"[{period:g}, {t_end:g}] s: the run is shorter than two periods"
+    return (0.0, t_end), f"[0, {t_end:g}] s: the run is shorter than one period"
+
+
 def window_mask(t, window=DEFAULT_WINDOW) -> np.ndarray:
     t = np.asarray(t, float)
     eps = 1e-9

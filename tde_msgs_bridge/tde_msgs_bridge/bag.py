@@ -64,13 +64,10 @@ def open_bag(path, topics=None, raw: bool = False) -> BagContents:
 
 
 def _read_indexed(src, topics, raw) -> BagContents:
-    from rosbags.highlevel import AnyReader
-    from rosbags.typesys import Stores, get_typestore
-
     out: dict = {}
     raws: dict = {}
     types: dict = {}
-    with AnyReader([src], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as reader:
+    with _reader(src) as reader:
         conns = [c for c in reader.connections if topics is None or c.topic in topics]
         for c in conns:
             out.setdefault(c.topic, [])

@@ -14,6 +14,7 @@ import json
 import os
 import platform
 import pstats
+import subprocess
 import sys
 import tempfile
 import time
@@ -118,15 +119,80 @@ def bench_graph(duration=30.0) -> dict:
         _row("graph CPU (3 processes)", "<= 100 % of one core", round(cpu), "% of a core", cpu <= 100,
              f"{res['cpu_s']:.1f} s CPU over {res['wall_s']:.1f} s wall incl. start-up"),
     ]
-    return {"rows": rows, "profiles": {"graph": GRAPH_PROFILE_NOTE} if not all(r["met"] for r in rows) else {}}
+    return {"rows": rows, "profiles": {"graph": graph_profile()} if not all(r["met"] for r in rows) else {}}
 
 
-GRAPH_PROFILE_NOTE = (
-    "cProfile of simulator and controller in lock-step (README, 'The ROS 2 node graph'): per step the\n"
-    "simulator publishes 4 messages and the controller 3; each rclpy publish to a matched reliable\n"
-    "subscriber costs ~100-150 us here (_rclpy_pybind11.publish tottime / ncalls), the law ~90 us and the\n"
-    "plant ~80 us; with 3 Python processes on 2 cores one round trip takes ~2 ms. This VM also stalls a\n"
-    "bare busy-wait loop by > 6 ms at p99 (5-180 ms at worst), which no code here can hide.")
+_SUBSCRIBER = """
+import rclpy
+from sensor_msgs.msg import JointState
+from tde_msgs_bridge import contract as c
+rclpy.init()
+node = rclpy.create_node("bench_sub")
+node.create_subscription(JointState, "/bench/js", lambda m: None, c.data_qos())
+rclpy.spin(node)
+"""
+
+
+def graph_profile() -> str:
+    """Where a graph step's time goes, measured now: the cost of one rclpy publish to a matched
+    reliable subscriber, the law and plant cost of one step, and how late this machine wakes a
+    bare busy-wait loop."""
+    from tde_msgs_bridge.ros_env import apply_ros_defaults
+
+    apply_ros_defaults()
+    import rclpy
+    from sensor_msgs.msg import JointState
+
+    from tde_core.closed_loop import make_plant_and_law, measurement_of
+    from tde_core.scenarios import Scenario
+    from tde_msgs_bridge import contract as c
+
+    # The subscriber runs in another process, as in the graph (in one process Fast DDS delivers
+    # in-process and a publish is ~10x cheaper).
+    sub = subprocess.Popen([sys.executable, "-c", _SUBSCRIBER], env=dict(os.environ), stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL)
+    rclpy.init()
+    try:
+        node = rclpy.create_node("bench_pub")
+        pub = node.create_publisher(JointState, "/bench/js", c.data_qos())
+        deadline = time.monotonic() + 20.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        msg = c.joint_state_msg(0, 1_000_000, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0])
+        spent = []
+        for _ in range(2000):   # at about 1 kHz, timing the publish call alone
+            t0 = time.perf_counter()
+            pub.publish(msg)
+            spent.append(time.perf_counter() - t0)
+            time.sleep(0.0005)
+        publish_us = float(np.median(spent)) * 1e6
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+        sub.terminate()
+        sub.wait(10)
+    plant, law = make_plant_and_law("afntsm", Scenario("1"))
+    tl = tp = 0.0
+    for _ in range(1000):
+        out = plant.output()
+        a = time.perf_counter()
+        tau = law.update(out.t, measurement_of(out))
+        b = time.perf_counter()
+        plant.advance(tau)
+        tl, tp = tl + b - a, tp + time.perf_counter() - b
+    late = []
+    t = time.perf_counter()
+    for _ in range(3000):
+        t += 0.001
+        while time.perf_counter() < t:
+            pass
+        late.append((time.perf_counter() - t) * 1e3)
+    return (f"one rclpy publish of a JointState to a reliable subscriber in another process: "
+            f"{publish_us:.0f} us (median) (a step has 7: 4 from the simulator, 3 from the controller)\n"
+            f"one step of the law (afntsm): {tl * 1e3:.0f} us; of the plant: {tp * 1e3:.0f} us\n"
+            f"a bare 1 kHz busy-wait loop wakes late by p50 {np.percentile(late, 50):.3f} ms, "
+            f"p99 {np.percentile(late, 99):.2f} ms, max {max(late):.1f} ms on this machine\n"
+            f"three Python processes share {os.cpu_count()} cores")
 
 
 def bench_lockstep(duration=10.0) -> dict:
@@ -135,7 +201,7 @@ def bench_lockstep(duration=10.0) -> dict:
     rate = tm.get("rate_hz", 0.0)
     return {"rows": [_row("lock-step steps per second", ">= 3000", round(rate), "steps/s", rate >= 3000,
                           f"{final['steps']} steps, {sum(lost.values())} messages lost")],
-            "profiles": {"lockstep": GRAPH_PROFILE_NOTE} if rate < 3000 else {}, "bag": str(bag)}
+            "profiles": {"lockstep": graph_profile()} if rate < 3000 else {}, "bag": str(bag)}
 
 
 def bench_score(bag=None) -> dict:

@@ -16,6 +16,7 @@ from pathlib import Path
 from tde_core.laws import VARIANTS
 
 from .graph import REPO_ROOT, run_graph
+from .progress import ProgressLine
 from .score import format_table, score_bag, write_report
 
 
@@ -33,25 +34,16 @@ def main(argv=None) -> int:
     for i, variant in enumerate(VARIANTS, 1):
         t0 = time.monotonic()
         label = f"[{i}/{len(VARIANTS)}] {variant:<10} case {args.case}, {args.duration:g} s lock-step"
+        bar = ProgressLine(label)
 
-        tty = sys.stderr.isatty()
-        shown = [-1]
-
-        def show(fraction, label=label, t0=t0, tty=tty, shown=shown):
-            if not tty and int(fraction * 4) == shown[0]:   # a log file gets a line per quarter
-                return
-            shown[0] = int(fraction * 4)
-            bar = "#" * int(30 * fraction)
-            start = "\r" if tty else ""
-            print(f"{start}{label} [{bar:<30}] {fraction * 100:5.1f} %  {time.monotonic() - t0:5.1f} s",
-                  end="" if tty else "\n", file=sys.stderr, flush=True)
+        def show(fraction, bar=bar, t0=t0):
+            bar.update(fraction, f"{time.monotonic() - t0:5.1f} s")
 
         show(0.0)
         res = run_graph(variant, args.case, args.duration, out / variant, log_dir=out / "logs" / variant,
                         progress=show)
         show(1.0)
-        if tty:
-            print(file=sys.stderr)
+        bar.close()
         bad = {n: c for n, c in res["returncodes"].items() if c != 0}
         if bad or res["interrupted"]:
             print(f"tde-demo: {variant} run failed {bad or res['interrupted']}; logs in {out / 'logs' / variant}",

@@ -17,6 +17,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+from tde_msgs_bridge.progress import ProgressLine
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 
 PACKAGES = ("tde_core", "tde_sim_node", "tde_controller_node", "tde_msgs_bridge")
@@ -204,13 +205,11 @@ def main(argv=None) -> int:
         ap.error(f"--out {out} exists already; give a new directory")
     print(f"tde-graph: {args.variant}, case {args.case}, {args.duration:g} s, "
           f"{'real-time' if args.realtime else 'lock-step'} ...", file=sys.stderr, flush=True)
-    def show(fraction):
-        bar = "#" * int(30 * fraction)
-        print(f"\r  [{bar:<30}] {fraction * 100:5.1f} %", end="", file=sys.stderr, flush=True)
-
+    bar = ProgressLine(" ")
     try:
         res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
-                        cparams, sparams, progress=show if sys.stderr.isatty() else None)
+                        cparams, sparams, progress=bar.update)
+        bar.close()
     except FileNotFoundError as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)
         return 2

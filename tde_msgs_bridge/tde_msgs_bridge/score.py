@@ -18,30 +18,12 @@ from pathlib import Path
 
 
 from tde_core.experiment import PAPER_RATIOS
-from tde_core.metrics import axis_metrics, torque_metrics, tracking_metrics
+from tde_core.metrics import axis_metrics, default_window, torque_metrics, tracking_metrics
 
 from . import contract as c
 from .bag import open_bag
 from .bag_run import load_run
-
-
-class Progress:
-    """A one-line progress bar on stderr (plain lines when stderr is not a terminal)."""
-
-    def __init__(self, total: int, label: str = "", stream=sys.stderr):
-        self.total, self.label, self.stream, self.done = total, label, stream, 0
-        self.tty = hasattr(stream, "isatty") and stream.isatty()
-
-    def step(self, what: str) -> None:
-        self.done += 1
-        width = 30
-        fill = int(width * self.done / max(self.total, 1))
-        line = f"{self.label} [{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} {what}"
-        if self.tty:
-            self.stream.write("\r" + line[:120].ljust(120) + ("\n" if self.done == self.total else ""))
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
+from .progress import ProgressLine
 
 
 def _json_of(entries):
@@ -52,15 +34,6 @@ def _json_of(entries):
         except ValueError:
             pass
     return docs
-
-
-def default_window(t_end: float, period: float = 10.0):
-    """The second period [T, 2T] if the run covers it, else what there is."""
-    if t_end >= 2 * period - 1e-9:
-        return (period, 2 * period), "the second period"
-    if t_end > period:
-        return (period, t_end), f"[{period:g}, {t_end:g}] s: the run is shorter than two periods"
-    return (0.0, t_end), f"[0, {t_end:g}] s: the run is shorter than one period"
 
 
 def score_bag(path, window=None, threshold: float = 1e-3) -> dict:
@@ -188,15 +161,16 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--report", metavar="DIR")
     args = ap.parse_args(argv)
-    progress = Progress(len(args.bags), "scoring")
+    progress = ProgressLine("scoring")
     scores = []
-    for path in args.bags:
+    for i, path in enumerate(args.bags, 1):
         try:
             scores.append(score_bag(path, args.window, args.threshold))
         except ValueError as exc:
             print(f"tde-score: {exc}", file=sys.stderr)
             return 2
-        progress.step(os.path.basename(os.path.normpath(path)))
+        progress.update(i / len(args.bags), f"{i}/{len(args.bags)} {os.path.basename(os.path.normpath(path))}")
+    progress.close()
     if args.report:
         write_report(scores, args.report)
     print(format_table(scores))
