@@ -65,6 +65,15 @@ def data_qos():
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
 
 
+def lossless_qos():
+    """Reliable, keep-all: for the recorder's subscriptions (it then never drops what reaches it)
+    and for tde-replay's publishers (a burst waits for the readers instead of overwriting). Not for
+    the simulator or the controller, which must not block on a reader that died."""
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
+
+
 def latest_qos(depth: int = 1):
     """Reliable, keep-last `depth` (1: what a real-time consumer wants, the newest state and never
     a backlog). Compatible with the data_qos publishers; in lock-step one state is outstanding."""

@@ -69,9 +69,23 @@ def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = N
             check()
 
 
-def shutdown(executor, node) -> None:
-    import rclpy
+def shutdown(executor, node, ack_timeout_s: float = 2.0) -> None:
+    """Stop cleanly. Reliable messages still unacknowledged by a live reader would be lost with
+    the writer, so first wait (bounded, across all publishers) until they are acknowledged."""
+    import time
 
+    import rclpy
+    from rclpy.duration import Duration
+
+    deadline = time.monotonic() + ack_timeout_s
+    for pub in list(node.publishers):
+        left = deadline - time.monotonic()
+        if left <= 0:
+            break
+        try:
+            pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+        except Exception:  # a publisher already gone: nothing to wait for
+            pass
     executor.shutdown()
     node.destroy_node()
     rclpy.try_shutdown()

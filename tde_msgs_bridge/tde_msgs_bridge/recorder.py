@@ -108,7 +108,7 @@ def main(args=None):
         return on_message
 
     for topic in topics:
-        qos = contract.status_qos() if topic in contract.LATCHED_TOPICS else contract.data_qos()
+        qos = contract.status_qos() if topic in contract.LATCHED_TOPICS else contract.lossless_qos()
         msgtype = contract.TOPIC_TYPES[topic]
         conn = writer.add_connection(topic, msgtype, typestore=typestore, serialization_format='cdr',
                                      offered_qos_profiles=[rosbags_qos(qos)])

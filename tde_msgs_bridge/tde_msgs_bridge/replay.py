@@ -45,7 +45,7 @@ def republish(path, rate: float = 1.0, topics=None, wait_subscribers: int = 0, w
     node = rclpy.create_node("replay")
     pubs = {}
     for topic in contents.raw:
-        qos = c.status_qos() if topic in c.LATCHED_TOPICS else c.data_qos()
+        qos = c.status_qos() if topic in c.LATCHED_TOPICS else c.lossless_qos()
         pubs[topic] = node.create_publisher(c.msg_class(contents.types[topic]), topic, qos)
     executor = make_executor(node)
     deadline = time.monotonic() + wait_timeout
@@ -64,9 +64,7 @@ def republish(path, rate: float = 1.0, topics=None, wait_subscribers: int = 0, w
             time.sleep(delay)
         pubs[topic].publish(data)   # rclpy publishes serialized bytes as they are
         counts[topic] += 1
-    executor.spin_once(timeout_sec=0.2)
-    time.sleep(0.5)
-    shutdown(executor, node)
+    shutdown(executor, node, ack_timeout_s=30.0)   # every reliable reader has all of it
     return counts
 
 
