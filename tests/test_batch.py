@@ -6,23 +6,48 @@ from tde_core.closed_loop import simulate, simulate_batch
 from tde_core.laws import make_batch_law
 from tde_core.scenarios import Scenario
 
+GAINS = {
+    "afntsm": [{}, {"K": [0.8, 0.9]}, {"mbar": [0.12, 0.15], "p": 7, "q": 5}, {"velocity_source": "jacobian"}],
+    "task_ntsm": [{}, {"k_sw": [8.0, 12.0]}, {"p": 9, "q": 7}, {"phi": [0.02, 0.05]}],
+    "joint_ntsm": [{}, {"K": [0.8, 0.9]}, {"elbow": "up", "tau_init": [1.0, -1.0]}, {"mbar": [0.2, 0.1]}],
+}
+
 
 @pytest.mark.parametrize("variant, case", [("afntsm", "3"), ("task_ntsm", "1"), ("joint_ntsm", "2")])
 def test_batch_equals_single_runs(variant, case):
-    seeds = [0, 1, 2]
-    gains = [{}, {"K": [0.8, 0.9]}, {"mbar": [0.12, 0.15]}]
-    scenarios = [Scenario(case, seed=s) for s in seeds]
-    batch = simulate_batch(variant, scenarios, 1.0, gains)
-    assert batch.tau.shape == (1001, 3, 2)
+    """Different seeds and gains (p/q too) in one batch: the same numbers as one run each, to the bit."""
+    gains = GAINS[variant]
+    scenarios = [Scenario(case, seed=s) for s in range(len(gains))]
+    batch = simulate_batch(variant, scenarios, 1.0, gains, internals=True)
+    assert batch.tau.shape == (1001, len(gains), 2)
     for i, (sc, g) in enumerate(zip(scenarios, gains)):
         single = simulate(variant, sc, 1.0, law_params=g)
-        np.testing.assert_allclose(batch.tau[:, i], single.tau, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(batch.theta[:, i], single.theta, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(batch.x_measured[:, i], single.x_measured, rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(batch.tau[:, i], single.tau)
+        np.testing.assert_array_equal(batch.theta[:, i], single.theta)
+        np.testing.assert_array_equal(batch.x_measured[:, i], single.x_measured)
+        np.testing.assert_array_equal(batch.internals["s"][:, i], single.internals["s"])
+    assert not np.array_equal(batch.tau[:, 0], batch.tau[:, 1])   # the gains did change something
 
 
-def test_batch_rejects_mixed_scenarios_and_mixed_p_q():
+def test_batch_law_steps_like_single_laws():
+    from tde_core.laws import Measurement, make_law
+    params = [{}, {"p": 7, "q": 5, "K": [0.5, 0.7]}]
+    batch = make_batch_law("afntsm", params)
+    singles = [make_law("afntsm", **p) for p in params]
+    rng = np.random.default_rng(1)
+    for k in range(50):
+        th, dth, x = rng.normal(0, 0.5, (2, 2)), rng.normal(0, 0.5, (2, 2)), 1.0 + rng.normal(0, 0.1, (2, 2))
+        tau = batch.update(k * 1e-3, Measurement(th, dth, x))
+        for i, law in enumerate(singles):
+            np.testing.assert_array_equal(tau[i], law.update(k * 1e-3, Measurement(th[i], dth[i], x[i])))
+    with pytest.raises(ValueError, match="not after the previous one"):
+        batch.update(0.0, Measurement(th, dth, x))
+
+
+def test_batch_rejects_mixed_scenarios_and_mixed_periods():
     with pytest.raises(ValueError, match="may differ only in their seed"):
         simulate_batch("task_ntsm", [Scenario("1"), Scenario("2")], 0.01)
-    with pytest.raises(ValueError, match="p must be the same for every law of a batch"):
-        make_batch_law("task_ntsm", [{"p": 5, "q": 3}, {"p": 7, "q": 5}])
+    with pytest.raises(ValueError, match="period must be the same for every law of a batch"):
+        make_batch_law("task_ntsm", [{"period": 1e-3}, {"period": 2e-3}])
+    with pytest.raises(ValueError, match="law_params has 1 entries for 2 scenarios"):
+        simulate_batch("task_ntsm", [Scenario("1"), Scenario("1", seed=1)], 0.01, [{}])

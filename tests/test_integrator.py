@@ -53,5 +53,5 @@ def test_time_dependent_disturbance_is_evaluated_at_stage_times():
 
 
 def test_bad_substeps_rejected():
-    with pytest.raises(ValueError, match="substeps must be >= 1"):
+    with pytest.raises(ValueError, match="substeps must be an integer >= 1"):
         rk4_step(ArmModel(), ArmState(0.0, np.zeros(2), np.zeros(2)), np.zeros(2), 1e-3, 0)

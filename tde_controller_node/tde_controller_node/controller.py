@@ -81,6 +81,7 @@ def main(args=None):
             self.trajectory = circle(o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"])
             self.sync = o["sync"]
             self.law = self.build_law(self.gains)
+            self.law.warm_up()      # load the compiled law before the first state arrives
             self.needs_pose = self.variant != "joint_ntsm"
             self.last_tau = np.zeros(2)
             self.poses = {}          # stamp ns -> xy
@@ -222,8 +223,10 @@ def main(args=None):
             dt_us = (time.perf_counter() - t0) * 1e6
             self.last_tau = tau
             self.counts["updates"] += 1
-            # Reference and diagnostics first: the command releases the simulator's next step.
-            ref = c.pose_msg(0, 1, self.law.internals.get("x_d", self.trajectory.sample(t)[0]))
+            # The command first: it releases the simulator's next step, which runs while the reference
+            # and the diagnostics go out.
+            self.pub_cmd.publish(c.command_msg(tau))
+            ref = c.pose_msg(0, 1, self.law.reference[:2])
             ref.header.stamp = stamp
             self.pub_ref.publish(ref)
             if self.counts["updates"] % self.diag_every == 1 % self.diag_every:
@@ -231,7 +234,6 @@ def main(args=None):
                 fields["compute_time_us"] = dt_us
                 self.pub_diag.publish(c.diagnostics_msg(stamp, fields))
                 self.counts["diagnostics"] += 1
-            self.pub_cmd.publish(c.command_msg(tau))
 
     started = start_node("controller", Controller, args)
     if started is None:

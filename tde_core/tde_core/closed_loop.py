@@ -3,6 +3,12 @@
 At step k (t_k = k L): the plant's sensors are read, the law computes tau_k,
 the plant integrates with tau_k held over [t_k, t_k+1]. The log holds steps
 k = 0..N (N = duration / L); the command at k = N is computed but not applied.
+
+Everything that does not depend on the loop (reference, link lengths, noise,
+disturbance at the RK4 stage times) is sampled on the time grid first; then
+one compiled kernel runs the loop with the same `law_step` and `zoh_rk4` the
+ROS nodes call step by step (`Plant`, `TDELaw`). A batch runs B such loops
+(different seeds and gains) across the cores.
 """
 from __future__ import annotations
 
@@ -11,10 +17,16 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from .integrator import disturbance_samples, stage_times, zoh_rk4
+from .jit import njit, prange
+from .kinematics import forward_kinematics_components
 from .laws import Measurement, make_batch_law, make_law
+from .laws import layout as ly
+from .laws.law import law_step, raise_for
 from .model import ArmModel
-from .plant import BatchPlant, Plant
+from .plant import Plant
 from .scenarios import Scenario
+from .trajectory import reference_samples
 
 
 @dataclasses.dataclass
@@ -37,6 +49,7 @@ class Log:
 
 def make_plant_and_law(variant: str, scenario: Scenario, law_params: Optional[dict] = None,
                        model: ArmModel = ArmModel(), trajectory=None, **plant_kwargs):
+    """The plant and the law of one run, for stepping them by hand (as the ROS graph does)."""
     law_params = dict(law_params or {})
     plant = Plant(model, scenario, trajectory, period=law_params.get("period", 1e-3), **plant_kwargs)
     law = make_law(variant, trajectory=plant.trajectory, lengths=scenario.estimated_lengths(),
@@ -48,11 +61,74 @@ def measurement_of(out) -> Measurement:
     return Measurement(out.theta, out.dtheta, out.x_measured)
 
 
+@njit
+def closed_loop_kernel(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat, plant_lengths, noise, dist,
+                       theta, dtheta, tau, x_true, x_meas, O):
+    """Run one loop over the time grid t (N+1,) and fill the logs theta, dtheta, tau, x_true,
+    x_meas (N+1, 2) and O (N+1, N_OUT), or O (1, N_OUT) to keep only the last step's internals.
+    Returns (layout.OK, N), or (error code, step) when the law fails or tau is not finite."""
+    n = t.shape[0] - 1
+    q1, q2, v1, v2 = theta0[0], theta0[1], dtheta0[0], dtheta0[1]
+    keep = O.shape[0] > n
+    for k in range(n + 1):
+        o = O[k] if keep else O[0]
+        theta[k, 0], theta[k, 1], dtheta[k, 0], dtheta[k, 1] = q1, q2, v1, v2
+        x1, x2 = forward_kinematics_components(plant_lengths[k, 0], plant_lengths[k, 1], q1, q2)
+        x_true[k, 0], x_true[k, 1] = x1, x2
+        x_meas[k, 0], x_meas[k, 1] = x1 + noise[k, 0], x2 + noise[k, 1]
+        code = law_step(P, D, t[k], theta[k], dtheta[k], x_meas[k], ref[k], lhat[k], o)
+        if code != ly.OK:
+            return code, k
+        tau[k, 0], tau[k, 1] = o[ly.TAU], o[ly.TAU + 1]
+        if not (np.isfinite(tau[k, 0]) and np.isfinite(tau[k, 1])):
+            return ly.NON_FINITE, k
+        if k < n:
+            q1, q2, v1, v2 = zoh_rk4(mp, q1, q2, v1, v2, tau[k, 0], tau[k, 1], dist[k], period, substeps)
+    return ly.OK, n
+
+
+@njit(parallel=True)
+def closed_loop_batch(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat, plant_lengths, noise, dist,
+                      theta, dtheta, tau, x_true, x_meas, O, codes, steps):
+    """closed_loop_kernel for B loops (leading axis b of P, D, noise and the logs), across the cores."""
+    for b in prange(P.shape[0]):
+        codes[b], steps[b] = closed_loop_kernel(mp, P[b], D[b], theta0, dtheta0, period, substeps, t, ref, lhat,
+                                                plant_lengths, noise[b], dist, theta[b], dtheta[b], tau[b],
+                                                x_true[b], x_meas[b], O[b])
+
+
+def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
+    """The run's exogenous signals on the grid t_k = k L, k = 0..n, exactly as Plant and TDELaw
+    sample them step by step."""
+    t = (np.arange(n + 1, dtype=np.int64) * plant.period_ns) / 1e9
+    lhat = np.broadcast_to(np.asarray(law.lengths(t), float), (n + 1, 2)) if scenario.estimated_lengths() \
+        else np.tile(np.asarray(law.lengths(0.0), float).reshape(-1, 2)[0], (n + 1, 1))
+    stages = stage_times(t[:n, None], plant.period, plant.substeps)   # (n, 2 substeps + 1)
+    return {
+        "t": t,
+        "ref": reference_samples(plant.trajectory, t),
+        "lhat": np.ascontiguousarray(lhat),
+        "plant_lengths": np.ascontiguousarray(plant.lengths(t)),
+        "noise": np.stack([np.zeros((n + 1, 2)) if nz is None else nz.sequence(t, plant.period) for nz in noises]),
+        "dist": disturbance_samples(plant.scenario.disturbance(), stages),
+    }
+
+
 def simulate(variant: str, scenario: Scenario = Scenario(), duration: float = 20.0,
              law_params: Optional[dict] = None, model: ArmModel = ArmModel(), trajectory=None,
              **plant_kwargs) -> Log:
     plant, law = make_plant_and_law(variant, scenario, law_params, model, trajectory, **plant_kwargs)
-    return _run(variant, scenario, plant, law, duration, internals=True)
+    n = int(round(duration / plant.period))
+    sig = _signals(plant, scenario, law, n, [scenario.noise()])
+    logs = {name: np.empty((n + 1, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured")}
+    O = np.zeros((n + 1, ly.N_OUT))
+    code, k = closed_loop_kernel(model.params, law.P, law.D, plant.initial_theta, plant.initial_dtheta,
+                                 plant.period, plant.substeps, sig["t"], sig["ref"], sig["lhat"],
+                                 sig["plant_lengths"], sig["noise"][0], sig["dist"], logs["theta"], logs["dtheta"],
+                                 logs["tau"], logs["x_true"], logs["x_measured"], O)
+    _check(variant, code, k, sig)
+    return Log(variant, scenario, sig["t"], **logs, x_d=sig["ref"][:, :2].copy(),
+               internals=ly.internals_of(variant, O))
 
 
 def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=None,
@@ -60,37 +136,45 @@ def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=N
     """B closed loops at once (arrays with a batch axis after time: theta (N+1, B, 2), ...).
 
     `scenarios`: one per loop (same case and reading, any seeds); `law_params`: one dict per loop
-    or None. Gives the same numbers as B calls of `simulate` (tests/test_batch.py)."""
+    or None (gains, p/q and the rest may differ; the period may not). Gives the same numbers as B
+    calls of `simulate` (tests/test_batch.py)."""
     scenarios = list(scenarios)
+    if not scenarios:
+        raise ValueError("a batch needs at least one scenario")
+    base = dataclasses.replace(scenarios[0], seed=0)
+    if any(dataclasses.replace(sc, seed=0) != base for sc in scenarios):
+        raise ValueError("the scenarios of a batch may differ only in their seed")
     params = [dict(p or {}) for p in (law_params or [None] * len(scenarios))]
     if len(params) != len(scenarios):
         raise ValueError(f"law_params has {len(params)} entries for {len(scenarios)} scenarios")
-    period = params[0].get("period", 1e-3)
-    plant = BatchPlant(model, scenarios, trajectory, period=period, **plant_kwargs)
     sc = scenarios[0]
+    plant = Plant(model, sc, trajectory, period=params[0].get("period", 1e-3), **plant_kwargs)
     law = make_batch_law(variant, [{"l1_hat": sc.l_hat[0], "l2_hat": sc.l_hat[1], **p} for p in params],
                          trajectory=plant.trajectory, lengths=sc.estimated_lengths())
-    return _run(variant, sc, plant, law, duration, internals)
+    if law.period != plant.period:
+        raise ValueError(f"law period {law.period} s differs from the plant's {plant.period} s")
+    n, b = int(round(duration / plant.period)), len(scenarios)
+    sig = _signals(plant, sc, law, n, [s.noise() for s in scenarios])
+    if sc.estimated_lengths() is None:   # per-law constant estimates
+        lhats = np.asarray(law.lengths(0.0), float)
+        if np.any(lhats != lhats[0]):
+            raise ValueError("l1_hat and l2_hat must be the same for every law of a batch")
+    logs = {name: np.empty((b, n + 1, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured")}
+    O = np.zeros((b, n + 1 if internals else 1, ly.N_OUT))
+    codes, steps = np.zeros(b, np.int64), np.zeros(b, np.int64)
+    closed_loop_batch(model.params, law.P, law.D, plant.initial_theta, plant.initial_dtheta, plant.period,
+                      plant.substeps, sig["t"], sig["ref"], sig["lhat"], sig["plant_lengths"], sig["noise"],
+                      sig["dist"], logs["theta"], logs["dtheta"], logs["tau"], logs["x_true"], logs["x_measured"],
+                      O, codes, steps)
+    for i in range(b):
+        _check(variant, int(codes[i]), int(steps[i]), sig)
+    return Log(variant, sc, sig["t"], **{k: v.transpose(1, 0, 2) for k, v in logs.items()},
+               x_d=np.repeat(sig["ref"][:, None, :2], b, axis=1),
+               internals=ly.internals_of(variant, O.transpose(1, 0, 2)) if internals else {})
 
 
-def _run(variant, scenario, plant, law, duration, internals: bool) -> Log:
-    n = int(round(duration / plant.period))
-    shape = np.shape(plant.state.theta)
-    rows = {name: np.empty((n + 1,) + shape) for name in ("theta", "dtheta", "tau", "x_true", "x_measured", "x_d")}
-    t = np.empty(n + 1)
-    logged: Dict[str, list] = {}
-    for k in range(n + 1):
-        out = plant.output()
-        tau = law.update(out.t, measurement_of(out))
-        t[k] = out.t
-        rows["theta"][k], rows["dtheta"][k], rows["tau"][k] = out.theta, out.dtheta, tau
-        rows["x_true"][k], rows["x_measured"][k] = out.x_true, out.x_measured
-        rows["x_d"][k] = plant.trajectory.sample(out.t)[0]
-        if internals:
-            for key, val in law.internals.items():
-                logged.setdefault(key, []).append(val)
-        if not np.all(np.isfinite(tau)):
-            raise FloatingPointError(f"{variant}: non-finite torque {tau} at t = {out.t:.3f} s")
-        if k < n:
-            plant.advance(tau)
-    return Log(variant, scenario, t, **rows, internals={k: np.asarray(v) for k, v in logged.items()})
+def _check(variant, code, k, sig) -> None:
+    if code == ly.NON_FINITE:
+        raise FloatingPointError(f"{variant}: non-finite torque at t = {sig['t'][k]:.3f} s")
+    if code != ly.OK:
+        raise_for(code, float(sig["t"][k]), float(sig["t"][k - 1]) if k else float("nan"), sig["lhat"][k])

@@ -12,9 +12,9 @@ exact sgn (stiction_tolerance = 0, sgn(0) = 0) a sticking joint chatters
 around zero velocity inside the period and convergence drops to 1st order.
 tests/test_integrator.py measures both.
 
-A single arm (theta of shape (2,)) is integrated on plain floats (fast
-path); a batch (theta of shape (N, 2)) with numpy. Both evaluate the same
-formulas (`model.acceleration_components`) and give the same numbers.
+One compiled kernel (`zoh_rk4`, over the formulas of
+`model.acceleration_components`) integrates a single arm and, element by
+element, a batch (theta of shape (B, 2)), so both give the same numbers.
 """
 from __future__ import annotations
 
@@ -23,7 +23,8 @@ from typing import Callable, Union
 
 import numpy as np
 
-from .model import SCALAR, ArmModel, acceleration_components
+from .jit import njit, prange
+from .model import ArmModel, acceleration_components
 
 DEFAULT_SUBSTEPS = 10
 
@@ -42,47 +43,78 @@ class ArmState:
         return ArmState(self.t, np.array(self.theta, float), np.array(self.dtheta, float))
 
 
-def rk4_step(model: ArmModel, state: ArmState, torque, dt: float,
-             substeps: int = DEFAULT_SUBSTEPS, disturbance: Disturbance = None) -> ArmState:
-    """Advance `state` by dt with `torque` held (ZOH); returns a new state."""
-    if substeps < 1:
-        raise ValueError(f"substeps must be >= 1, got {substeps}")
-    theta = np.asarray(state.theta, float)
-    dtheta = np.asarray(state.dtheta, float)
-    torque = np.asarray(torque, float)
-    scalar = theta.shape == (2,)
-    xp = SCALAR if scalar else np
-    if scalar:
-        q1, q2, v1, v2 = (float(a) for a in (theta[0], theta[1], dtheta[0], dtheta[1]))
-        tau1, tau2 = float(torque[0]), float(torque[1])
-    else:
-        q1, q2, v1, v2 = theta[..., 0], theta[..., 1], dtheta[..., 0], dtheta[..., 1]
-        tau1, tau2 = torque[..., 0], torque[..., 1]
+def stage_times(t0: float, dt: float, substeps: int) -> np.ndarray:
+    """The 2 substeps + 1 times at which RK4 evaluates the right-hand side over [t0, t0 + dt]:
+    t0 + j h / 2, j = 0..2 substeps, with h = dt / substeps (t0 may be an array: shape t0.shape + (2 substeps + 1,)
+    for t0 of shape (..., 1))."""
+    return t0 + (0.5 * (dt / substeps)) * np.arange(2 * substeps + 1)
 
-    def acc(t, q1, q2, v1, v2):
-        u1, u2 = tau1, tau2
-        if disturbance is not None:
-            d = disturbance(t) if callable(disturbance) else disturbance
-            d = np.asarray(d, float)
-            d1, d2 = (float(d[0]), float(d[1])) if scalar else (d[..., 0], d[..., 1])
-            u1, u2 = u1 - d1, u2 - d2
-        return acceleration_components(model, q1, q2, v1, v2, u1, u2, xp)
 
+def disturbance_samples(disturbance: Disturbance, times) -> np.ndarray:
+    """tau_d at `times` (any shape) -> times.shape + (2,). A callable is called once on the whole
+    array when it handles arrays (scenarios.disturbance_torque does), else once per time."""
+    times = np.asarray(times, float)
+    if disturbance is None:
+        return np.zeros(times.shape + (2,))
+    if not callable(disturbance):
+        return np.broadcast_to(np.asarray(disturbance, float), times.shape + (2,)).copy()
+    try:
+        d = np.asarray(disturbance(times), float)
+        if d.shape == times.shape + (2,):
+            return d
+    except (TypeError, ValueError):
+        pass
+    return np.array([np.asarray(disturbance(float(t)), float) for t in times.ravel()]).reshape(times.shape + (2,))
+
+
+@njit
+def zoh_rk4(mp, q1, q2, v1, v2, tau1, tau2, dist, dt, substeps):
+    """Advance one arm by dt with (tau1, tau2) held: `substeps` classical RK4 steps.
+    mp: ArmModel.params; dist: (2 substeps + 1, 2) disturbance torques at stage_times."""
     h = dt / substeps
-    t0 = state.t
     for i in range(substeps):
-        t = t0 + i * h
-        a1, b1 = acc(t, q1, q2, v1, v2)
-        a2, b2 = acc(t + 0.5 * h, q1 + 0.5 * h * v1, q2 + 0.5 * h * v2, v1 + 0.5 * h * a1, v2 + 0.5 * h * b1)
-        a3, b3 = acc(t + 0.5 * h, q1 + 0.5 * h * (v1 + 0.5 * h * a1), q2 + 0.5 * h * (v2 + 0.5 * h * b1),
-                     v1 + 0.5 * h * a2, v2 + 0.5 * h * b2)
-        a4, b4 = acc(t + h, q1 + h * (v1 + 0.5 * h * a2), q2 + h * (v2 + 0.5 * h * b2), v1 + h * a3, v2 + h * b3)
+        j = 2 * i
+        a1, b1 = acceleration_components(mp, q1, q2, v1, v2, tau1 - dist[j, 0], tau2 - dist[j, 1])
+        u1, u2 = tau1 - dist[j + 1, 0], tau2 - dist[j + 1, 1]
+        a2, b2 = acceleration_components(mp, q1 + 0.5 * h * v1, q2 + 0.5 * h * v2,
+                                         v1 + 0.5 * h * a1, v2 + 0.5 * h * b1, u1, u2)
+        a3, b3 = acceleration_components(mp, q1 + 0.5 * h * (v1 + 0.5 * h * a1), q2 + 0.5 * h * (v2 + 0.5 * h * b1),
+                                         v1 + 0.5 * h * a2, v2 + 0.5 * h * b2, u1, u2)
+        a4, b4 = acceleration_components(mp, q1 + h * (v1 + 0.5 * h * a2), q2 + h * (v2 + 0.5 * h * b2),
+                                         v1 + h * a3, v2 + h * b3, tau1 - dist[j + 2, 0], tau2 - dist[j + 2, 1])
         # position increments: k1q = v, k2q = v + h/2 k1v, k3q = v + h/2 k2v, k4q = v + h k3v
         dq1 = v1 + 2.0 * (v1 + 0.5 * h * a1) + 2.0 * (v1 + 0.5 * h * a2) + (v1 + h * a3)
         dq2 = v2 + 2.0 * (v2 + 0.5 * h * b1) + 2.0 * (v2 + 0.5 * h * b2) + (v2 + h * b3)
         q1, q2 = q1 + (h / 6.0) * dq1, q2 + (h / 6.0) * dq2
         v1 = v1 + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         v2 = v2 + (h / 6.0) * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-    if scalar:
-        return ArmState(t0 + dt, np.array([q1, q2]), np.array([v1, v2]))
-    return ArmState(t0 + dt, np.stack([q1, q2], -1), np.stack([v1, v2], -1))
+    return q1, q2, v1, v2
+
+
+@njit(parallel=True)
+def zoh_rk4_batch(mp, theta, dtheta, torque, dist, dt, substeps):
+    """zoh_rk4 for B arms (theta, dtheta, torque: (B, 2)), in place, spread over the cores."""
+    for b in prange(theta.shape[0]):
+        theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1] = zoh_rk4(
+            mp, theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], torque[b, 0], torque[b, 1], dist, dt, substeps)
+
+
+def rk4_step(model: ArmModel, state: ArmState, torque, dt: float,
+             substeps: int = DEFAULT_SUBSTEPS, disturbance: Disturbance = None) -> ArmState:
+    """Advance `state` (theta of shape (2,), or (B, 2) for a batch) by dt with `torque` held (ZOH);
+    returns a new state. `disturbance`: None, a constant (2,) or a callable t -> (2,)."""
+    if int(substeps) != substeps or substeps < 1:
+        raise ValueError(f"substeps must be an integer >= 1, got {substeps}")
+    substeps = int(substeps)
+    theta = np.array(state.theta, float)
+    dtheta = np.array(state.dtheta, float)
+    torque = np.asarray(torque, float)
+    dist = disturbance_samples(disturbance, stage_times(state.t, dt, substeps))
+    mp = model.params
+    if theta.shape == (2,):
+        q1, q2, v1, v2 = zoh_rk4(mp, theta[0], theta[1], dtheta[0], dtheta[1], float(torque[0]), float(torque[1]),
+                                 dist, float(dt), substeps)
+        return ArmState(state.t + dt, np.array([q1, q2]), np.array([v1, v2]))
+    torque = np.ascontiguousarray(np.broadcast_to(torque, theta.shape), float)
+    zoh_rk4_batch(mp, theta, dtheta, torque, dist, float(dt), substeps)
+    return ArmState(state.t + dt, theta, dtheta)

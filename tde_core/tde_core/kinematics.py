@@ -10,46 +10,80 @@ from __future__ import annotations
 
 import numpy as np
 
+from .jit import njit, python_version
+
 ELBOWS = ("up", "down")
+
+
+@njit
+def forward_kinematics_components(l1, l2, th1, th2):
+    """x = h(theta), eq 3, component-wise."""
+    t12 = th1 + th2
+    return l1 * np.cos(th1) + l2 * np.cos(t12), l1 * np.sin(th1) + l2 * np.sin(t12)
+
+
+@njit
+def jacobian_components(l1, l2, th1, th2):
+    """(J11, J12, J21, J22) of eq 42."""
+    t12 = th1 + th2
+    s1, c1, s12, c12 = np.sin(th1), np.cos(th1), np.sin(t12), np.cos(t12)
+    return -l1 * s1 - l2 * s12, -l2 * s12, l1 * c1 + l2 * c12, l2 * c12
+
+
+@njit
+def jacobian_dot_components(l1, l2, th1, th2, d1, d2):
+    """(Jd11, Jd12, Jd21, Jd22): dJ/dt for constant link lengths (eq 5)."""
+    t12, w12 = th1 + th2, d1 + d2
+    s1, c1, s12, c12 = np.sin(th1), np.cos(th1), np.sin(t12), np.cos(t12)
+    return (-l1 * c1 * d1 - l2 * c12 * w12, -l2 * c12 * w12,
+            -l1 * s1 * d1 - l2 * s12 * w12, -l2 * s12 * w12)
+
+
+@njit
+def inverse_kinematics_components(l1, l2, x, y, elbow_up):
+    """(theta1, theta2, c2) with h(theta) = (x, y); c2 = cos(theta2) before clipping, so the
+    caller can tell an out-of-reach target (|c2| > 1) apart. See inverse_kinematics."""
+    c2_raw = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    c2 = np.minimum(np.maximum(c2_raw, -1.0), 1.0)
+    s2 = np.sqrt(1.0 - c2 * c2)
+    if elbow_up:
+        s2 = -s2
+    theta2 = np.arctan2(s2, c2)
+    theta1 = np.arctan2(y, x) - np.arctan2(l2 * s2, l1 + l2 * c2)
+    theta1 = (theta1 + np.pi) % (2.0 * np.pi) - np.pi
+    return theta1, theta2, c2_raw
+
+
+IK_TOLERANCE = 1e-12  # |c2| may exceed 1 by this much (rounding) and still count as reachable
+
+_fk_np, _jac_np = python_version(forward_kinematics_components), python_version(jacobian_components)
+_jacd_np, _ik_np = python_version(jacobian_dot_components), python_version(inverse_kinematics_components)
 
 
 def _split(lengths, theta):
     lengths = np.asarray(lengths, float)
     theta = np.asarray(theta, float)
-    return lengths[..., 0], lengths[..., 1], theta[..., 0], theta[..., 0] + theta[..., 1]
+    return lengths[..., 0], lengths[..., 1], theta[..., 0], theta[..., 1]
+
+
+def _matrix(a11, a12, a21, a22) -> np.ndarray:
+    return np.stack([np.stack(np.broadcast_arrays(a11, a12), -1), np.stack(np.broadcast_arrays(a21, a22), -1)], -2)
 
 
 def forward_kinematics(lengths, theta) -> np.ndarray:
     """End-effector position x = h(theta), eq 3."""
-    l1, l2, t1, t12 = _split(lengths, theta)
-    return np.stack([l1 * np.cos(t1) + l2 * np.cos(t12), l1 * np.sin(t1) + l2 * np.sin(t12)], axis=-1)
+    return np.stack(np.broadcast_arrays(*_fk_np(*_split(lengths, theta))), axis=-1)
 
 
 def jacobian(lengths, theta) -> np.ndarray:
     """J(theta), eq 42: dx = J dtheta. Shape (..., 2, 2)."""
-    l1, l2, t1, t12 = _split(lengths, theta)
-    s1, c1, s12, c12 = np.sin(t1), np.cos(t1), np.sin(t12), np.cos(t12)
-    J = np.empty(np.broadcast(l1, t1).shape + (2, 2))
-    J[..., 0, 0] = -l1 * s1 - l2 * s12
-    J[..., 0, 1] = -l2 * s12
-    J[..., 1, 0] = l1 * c1 + l2 * c12
-    J[..., 1, 1] = l2 * c12
-    return J
+    return _matrix(*_jac_np(*_split(lengths, theta)))
 
 
 def jacobian_dot(lengths, theta, dtheta) -> np.ndarray:
     """dJ/dt for constant link lengths (the controller's view, eq 5)."""
-    l1, l2, t1, t12 = _split(lengths, theta)
     dtheta = np.asarray(dtheta, float)
-    w1 = dtheta[..., 0]
-    w12 = dtheta[..., 0] + dtheta[..., 1]
-    s1, c1, s12, c12 = np.sin(t1), np.cos(t1), np.sin(t12), np.cos(t12)
-    Jd = np.empty(np.broadcast(l1, t1).shape + (2, 2))
-    Jd[..., 0, 0] = -l1 * c1 * w1 - l2 * c12 * w12
-    Jd[..., 0, 1] = -l2 * c12 * w12
-    Jd[..., 1, 0] = -l1 * s1 * w1 - l2 * s12 * w12
-    Jd[..., 1, 1] = -l2 * s12 * w12
-    return Jd
+    return _matrix(*_jacd_np(*_split(lengths, theta), dtheta[..., 0], dtheta[..., 1]))
 
 
 def inverse_kinematics(lengths, x, elbow: str = "up") -> np.ndarray:
@@ -64,21 +98,14 @@ def inverse_kinematics(lengths, x, elbow: str = "up") -> np.ndarray:
     lengths = np.asarray(lengths, float)
     x = np.asarray(x, float)
     l1, l2 = lengths[..., 0], lengths[..., 1]
-    r2 = x[..., 0] ** 2 + x[..., 1] ** 2
-    c2 = (r2 - l1**2 - l2**2) / (2.0 * l1 * l2)
-    tol = 1e-12
-    if np.any(np.abs(c2) > 1.0 + tol) or not np.all(np.isfinite(c2)):
-        r = np.sqrt(r2)
-        raise ValueError(
-            f"target out of reach: |x| = {np.array2string(np.asarray(r), precision=6)} m, "
+    with np.errstate(invalid="ignore"):
+        theta1, theta2, c2 = _ik_np(l1, l2, x[..., 0], x[..., 1], elbow == "up")
+    if np.any(np.abs(c2) > 1.0 + IK_TOLERANCE) or not np.all(np.isfinite(c2)):
+        raise ValueError(out_of_reach_message(l1, l2, np.sqrt(x[..., 0] ** 2 + x[..., 1] ** 2)))
+    return np.stack(np.broadcast_arrays(theta1, theta2), axis=-1)
+
+
+def out_of_reach_message(l1, l2, r) -> str:
+    return (f"target out of reach: |x| = {np.array2string(np.asarray(r), precision=6)} m, "
             f"reachable range is [|l1 - l2|, l1 + l2] = "
-            f"[{np.array2string(np.abs(l1 - l2), precision=6)}, {np.array2string(l1 + l2, precision=6)}] m"
-        )
-    c2 = np.clip(c2, -1.0, 1.0)
-    s2 = np.sqrt(1.0 - c2**2)
-    if elbow == "up":
-        s2 = -s2
-    theta2 = np.arctan2(s2, c2)
-    theta1 = np.arctan2(x[..., 1], x[..., 0]) - np.arctan2(l2 * s2, l1 + l2 * c2)
-    theta1 = (theta1 + np.pi) % (2.0 * np.pi) - np.pi
-    return np.stack([theta1, theta2], axis=-1)
+            f"[{np.array2string(np.abs(l1 - l2), precision=6)}, {np.array2string(np.asarray(l1 + l2), precision=6)}] m")

@@ -17,9 +17,11 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from typing import NamedTuple
 
 import numpy as np
 
+from .jit import njit, python_version
 from .linalg import matvec
 from .validation import require_finite, require_nonnegative, require_positive
 
@@ -93,87 +95,116 @@ class ArmModel:
     def e2(self) -> float:
         return self.g / self.l1
 
-
-class _ScalarMath:
-    """The `xp` namespace for plain floats (fast path of one simulation)."""
-
-    cos, sin, sqrt = math.cos, math.sin, math.sqrt
-
-    @staticmethod
-    def sign(v):
-        return (v > 0.0) - (v < 0.0)
+    @functools.cached_property
+    def params(self) -> "ArmParams":
+        """The numbers the dynamics kernels take."""
+        return ArmParams(self.alpha, self.beta, self.delta, self.eta, self.e1, self.e2,
+                         self.Fv1, self.Fc1, self.Fv2, self.Fc2, self.stiction_tolerance)
 
 
-SCALAR = _ScalarMath
-# The formulas below are written once over components with an array namespace
-# `xp`: `np` for arrays (any leading batch shape) or `SCALAR` for floats.
+class ArmParams(NamedTuple):
+    """The numbers the dynamics need (a plain tuple the compiled kernels take): the lumped
+    parameters below eq 44, friction (eq 44) and the stiction tolerance."""
+
+    alpha: float
+    beta: float
+    delta: float
+    eta: float
+    e1: float
+    e2: float
+    Fv1: float
+    Fc1: float
+    Fv2: float
+    Fc2: float
+    vs: float
 
 
-def _coupling(model: ArmModel, th2, xp):
+# The formulas below are written once, over components: compiled (jit.njit) for floats in the
+# kernels, and run uncompiled element-wise on numpy arrays by the array API further down.
+
+@njit
+def _coupling_from_trig(mp, c2, s2):
     """(delta cos th2 + eta sin th2, delta sin th2 - eta cos th2)."""
-    c2, s2 = xp.cos(th2), xp.sin(th2)
-    return model.delta * c2 + model.eta * s2, model.delta * s2 - model.eta * c2
+    return mp.delta * c2 + mp.eta * s2, mp.delta * s2 - mp.eta * c2
 
 
-def _mass_from_coupling(model: ArmModel, m):
-    return model.alpha + 2.0 * m, model.beta + m, model.beta
+@njit
+def _gravity_from_trig(mp, c1, s1, c2, s2):
+    """G(theta) of eq 43 from cos/sin of theta1 and theta2 (cos/sin of theta1 + theta2 by the
+    angle-sum identities: two sin/cos pairs per evaluation instead of three)."""
+    c12, s12 = c1 * c2 - s1 * s2, s1 * c2 + c1 * s2
+    g2 = mp.e2 * (mp.delta * c12 + mp.eta * s12)
+    return g2 + (mp.alpha - mp.beta + mp.e1) * mp.e2 * c1, g2
 
 
-def _coriolis_from_coupling(h, d1, d2):
+@njit
+def _coupling(mp, th2):
+    return _coupling_from_trig(mp, np.cos(th2), np.sin(th2))
+
+
+@njit
+def mass_components(mp, th2):
+    """(M11, M12, M22) of eq 43."""
+    m = _coupling(mp, th2)[0]
+    return mp.alpha + 2.0 * m, mp.beta + m, mp.beta
+
+
+@njit
+def coriolis_components(mp, th2, d1, d2):
+    """C(theta, dtheta) dtheta, component-wise."""
+    h = _coupling(mp, th2)[1]
     return -h * (2.0 * d1 * d2 + d2 * d2), h * d1 * d1
 
 
-def mass_components(model: ArmModel, th2, xp=np):
-    """(M11, M12, M22) of eq 43."""
-    return _mass_from_coupling(model, _coupling(model, th2, xp)[0])
-
-
-def coriolis_components(model: ArmModel, th2, d1, d2, xp=np):
-    """C(theta, dtheta) dtheta, component-wise."""
-    return _coriolis_from_coupling(_coupling(model, th2, xp)[1], d1, d2)
-
-
-def gravity_components(model: ArmModel, th1, th2, xp=np):
+@njit
+def gravity_components(mp, th1, th2):
     """G(theta) of eq 43, component-wise."""
-    t12 = th1 + th2
-    g2 = model.e2 * (model.delta * xp.cos(t12) + model.eta * xp.sin(t12))
-    return g2 + (model.alpha - model.beta + model.e1) * model.e2 * xp.cos(th1), g2
+    return _gravity_from_trig(mp, np.cos(th1), np.sin(th1), np.cos(th2), np.sin(th2))
 
 
-def friction_components(model: ArmModel, d1, d2, xp=np):
+@njit
+def friction_components(mp, d1, d2):
     """F(dtheta), eq 44: viscous + Coulomb, Fv dtheta + Fc sgn(dtheta).
 
     The Coulomb sign is regularised as dtheta / sqrt(dtheta^2 + v_s^2) with
-    v_s = model.stiction_tolerance (0.01 rad/s by default; Drake's "stiction
+    v_s = stiction_tolerance (0.01 rad/s by default; Drake's "stiction
     tolerance" idea): within 0.5 % of sgn beyond 10 v_s = 0.1 rad/s. The
     dynamics stay smooth, so RK4 keeps its 4th order and converges in the
     sub-step count (tests/test_integrator.py). It uses only +, *, / and sqrt,
-    which IEEE 754 rounds exactly, so the float and the numpy paths agree to
-    the bit (tanh does not: libm and numpy differ in the last place). With
-    v_s = 0 the exact sgn is used, sgn(0) = 0 (no stiction); then a
-    fixed-step integrator converges only at 1st order while a joint sticks.
+    which IEEE 754 rounds exactly, so compiled and numpy evaluations agree to
+    the bit. With v_s = 0 the exact sgn is used, sgn(0) = 0 (no stiction);
+    then a fixed-step integrator converges only at 1st order while a joint
+    sticks.
     """
-    vs = model.stiction_tolerance
+    vs = mp.vs
     if vs > 0.0:
-        s1, s2 = d1 / xp.sqrt(d1 * d1 + vs * vs), d2 / xp.sqrt(d2 * d2 + vs * vs)
+        s1, s2 = d1 / np.sqrt(d1 * d1 + vs * vs), d2 / np.sqrt(d2 * d2 + vs * vs)
     else:
-        s1, s2 = xp.sign(d1), xp.sign(d2)
-    return model.Fv1 * d1 + model.Fc1 * s1, model.Fv2 * d2 + model.Fc2 * s2
+        s1, s2 = np.sign(d1), np.sign(d2)
+    return mp.Fv1 * d1 + mp.Fc1 * s1, mp.Fv2 * d2 + mp.Fc2 * s2
 
 
-def acceleration_components(model: ArmModel, th1, th2, d1, d2, u1, u2, xp=np):
-    """Joint acceleration of eq 1 for the net input u = tau - tau_d."""
-    m, h = _coupling(model, th2, xp)          # shared by M and C
-    m11, m12, m22 = _mass_from_coupling(model, m)
-    c1, c2 = _coriolis_from_coupling(h, d1, d2)
-    g1, g2 = gravity_components(model, th1, th2, xp)
-    f1, f2 = friction_components(model, d1, d2, xp)
-    r1, r2 = u1 - c1 - g1 - f1, u2 - c2 - g2 - f2
-    det = m11 * m22 - m12 * m12
-    return (m22 * r1 - m12 * r2) / det, (m11 * r2 - m12 * r1) / det
+@njit
+def acceleration_components(mp, th1, th2, d1, d2, u1, u2):
+    """Joint acceleration of eq 1 for the net input u = tau - tau_d: M^-1 (u - C dtheta - G - F)."""
+    c1, s1, c2, s2 = np.cos(th1), np.sin(th1), np.cos(th2), np.sin(th2)
+    m, h = _coupling_from_trig(mp, c2, s2)          # shared by M and C
+    m11, m12, m22 = mp.alpha + 2.0 * m, mp.beta + m, mp.beta
+    g1, g2 = _gravity_from_trig(mp, c1, s1, c2, s2)
+    f1, f2 = friction_components(mp, d1, d2)
+    r1 = u1 + h * (2.0 * d1 * d2 + d2 * d2) - g1 - f1    # u - C dtheta - G - F
+    r2 = u2 - h * d1 * d1 - g2 - f2
+    inv_det = 1.0 / (m11 * m22 - m12 * m12)
+    return (m22 * r1 - m12 * r2) * inv_det, (m11 * r2 - m12 * r1) * inv_det
 
 
-# Array API (Pinocchio style): theta, dtheta of shape (..., 2).
+# Array API (Pinocchio style): theta, dtheta of shape (..., 2), evaluated with numpy by the
+# uncompiled component formulas above.
+_coupling_np = python_version(_coupling)
+_mass_np, _coriolis_np = python_version(mass_components), python_version(coriolis_components)
+_gravity_np, _friction_np = python_version(gravity_components), python_version(friction_components)
+_acceleration_np = python_version(acceleration_components)
+
 
 def _split(v):
     v = np.asarray(v, float)
@@ -183,30 +214,30 @@ def _split(v):
 def mass_matrix(model: ArmModel, theta) -> np.ndarray:
     """M(theta), eq 43. theta: (..., 2) -> (..., 2, 2)."""
     th2 = np.asarray(theta, float)[..., 1]
-    m11, m12, m22 = mass_components(model, th2)
+    m11, m12, m22 = _mass_np(model.params, th2)
     return np.stack([np.stack([m11, m12], -1), np.stack([m12, np.full_like(th2, m22)], -1)], -2)
 
 
 def coriolis(model: ArmModel, theta, dtheta) -> np.ndarray:
     """C(theta, dtheta) in Christoffel form; C @ dtheta equals eq 43's."""
-    _, h = _coupling(model, np.asarray(theta, float)[..., 1], np)
+    _, h = _coupling_np(model.params, np.asarray(theta, float)[..., 1])
     d1, d2 = _split(dtheta)
     return np.stack([np.stack([-h * d2, -h * (d1 + d2)], -1), np.stack([h * d1, 0.0 * d1], -1)], -2)
 
 
 def coriolis_vector(model: ArmModel, theta, dtheta) -> np.ndarray:
     """C(theta, dtheta) dtheta."""
-    return np.stack(coriolis_components(model, np.asarray(theta, float)[..., 1], *_split(dtheta)), -1)
+    return np.stack(_coriolis_np(model.params, np.asarray(theta, float)[..., 1], *_split(dtheta)), -1)
 
 
 def gravity(model: ArmModel, theta) -> np.ndarray:
     """G(theta), eq 43."""
-    return np.stack(gravity_components(model, *_split(theta)), -1)
+    return np.stack(_gravity_np(model.params, *_split(theta)), -1)
 
 
 def friction(model: ArmModel, dtheta) -> np.ndarray:
     """F(dtheta), eq 44 (see friction_components for the Coulomb sign)."""
-    return np.stack(friction_components(model, *_split(dtheta)), -1)
+    return np.stack(_friction_np(model.params, *_split(dtheta)), -1)
 
 
 def potential_energy(model: ArmModel, theta):
@@ -242,4 +273,4 @@ def forward_dynamics(model: ArmModel, theta, dtheta, torque, disturbance=0.0) ->
     with a minus sign, as in the paper).
     """
     u = np.asarray(torque, float) - disturbance
-    return np.stack(acceleration_components(model, *_split(theta), *_split(dtheta), *_split(u)), -1)
+    return np.stack(_acceleration_np(model.params, *_split(theta), *_split(dtheta), *_split(u)), -1)

@@ -1,10 +1,10 @@
 """The simulated plant: arm model + scenario + state, stepped once per
-control period. Shared by the in-process loop and the simulator node, so the
-two give the same numbers for the same seed."""
+control period (the simulator node runs it). The in-process loop
+(closed_loop.py) runs the same kernels and signals over a whole run at once,
+so the two give the same numbers for the same seed."""
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Optional
 
 import numpy as np
@@ -12,7 +12,7 @@ import numpy as np
 from .integrator import DEFAULT_SUBSTEPS, ArmState, rk4_step
 from .kinematics import forward_kinematics, inverse_kinematics
 from .model import ArmModel
-from .scenarios import Scenario, lowpass_step
+from .scenarios import Scenario
 from .trajectory import circle
 
 
@@ -76,47 +76,10 @@ class Plant:
         self.state.t = self.time(self.k + 1)
         self.k += 1
 
+    def warm_up(self) -> None:
+        """Load the compiled integrator now (numba loads a kernel on its first call, which can take
+        a few hundred ms), without changing the plant's state."""
+        rk4_step(self.model, self.state.copy(), np.zeros(2), self.period, self.substeps, self._disturbance)
+
     def disturbance_at(self, t: float) -> np.ndarray:
         return np.zeros(2) if self._disturbance is None else np.asarray(self._disturbance(t), float)
-
-
-class _StackedNoise:
-    """One seeded noise stream per batch element, sampled together: (B, 2)."""
-
-    def __init__(self, streams):
-        self.streams = streams
-        self._filtered = None
-        self._held_index = None
-
-    def sample(self, t: float, dt: float) -> np.ndarray:
-        first = self.streams[0]
-        index = int(math.floor(t / first.sample_time + 1e-9))
-        if index != self._held_index:      # new held samples only every sample_time
-            self._held = np.stack([n.held(t) for n in self.streams])
-            self._held_index = index
-        self._filtered = lowpass_step(self._filtered, self._held, first.cutoff_hz, dt)
-        return self._filtered.copy()
-
-
-class BatchPlant(Plant):
-    """B copies of the plant stepped together (state (B, 2)): one case and reading, one seed each.
-    The same formulas as Plant, on arrays; the in-process batch loop uses it."""
-
-    def __init__(self, model: ArmModel, scenarios, trajectory=None, period: float = 1e-3,
-                 substeps: int = DEFAULT_SUBSTEPS, initial_theta=None):
-        scenarios = list(scenarios)
-        if not scenarios:
-            raise ValueError("a batch needs at least one scenario")
-        base = dataclasses.replace(scenarios[0], seed=0)
-        if any(dataclasses.replace(sc, seed=0) != base for sc in scenarios):
-            raise ValueError("the scenarios of a batch may differ only in their seed")
-        self.scenarios = scenarios
-        super().__init__(model, scenarios[0], trajectory, period, substeps, initial_theta)
-
-    def reset(self) -> None:
-        super().reset()
-        b = len(self.scenarios)
-        self.state = ArmState(0.0, np.tile(self.initial_theta, (b, 1)) if self.initial_theta.ndim == 1
-                              else self.initial_theta.copy(), np.zeros((b, 2)))
-        noises = [sc.noise() for sc in self.scenarios]
-        self._noise = None if noises[0] is None else _StackedNoise(noises)

@@ -22,6 +22,7 @@ from typing import Optional
 
 import numpy as np
 
+from .jit import njit
 from .validation import require_choice, require_nonnegative, require_positive
 
 CASES = ("nominal", "1", "2", "3")
@@ -53,15 +54,16 @@ class Scenario:
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
 
-    def _varying_lengths(self, t: float) -> np.ndarray:
-        w = self.length_amplitude * math.sin(2.0 * math.pi * self.length_frequency * t)
-        return np.array([self.l_hat[0] + w, self.l_hat[1] + w])
+    def _varying_lengths(self, t) -> np.ndarray:
+        w = self.length_amplitude * np.sin(2.0 * np.pi * self.length_frequency * np.asarray(t, float))
+        return np.stack([self.l_hat[0] + w, self.l_hat[1] + w], axis=-1)
 
-    def plant_lengths(self, t: float, nominal: np.ndarray) -> np.ndarray:
-        """The real arm's link lengths at t (what the end-effector sensor sees)."""
+    def plant_lengths(self, t, nominal: np.ndarray) -> np.ndarray:
+        """The real arm's link lengths at t, a time or an array of times (what the end-effector
+        sensor sees): shape t.shape + (2,)."""
         if self.case == "1" and self.reading == "plant":
             return self._varying_lengths(t)
-        return nominal
+        return np.broadcast_to(np.asarray(nominal, float), np.shape(t) + (2,)).copy()
 
     def estimated_lengths(self):
         """None (controllers keep their constant l_hat) or a callable t -> lengths."""
@@ -79,15 +81,17 @@ class Scenario:
         return MeasurementNoise(self.noise_power, self.noise_sample_time, self.noise_filter_cutoff, self.seed)
 
 
-def disturbance_torque(t: float) -> np.ndarray:
+def disturbance_torque(t) -> np.ndarray:
     """Case 2 tau_d [N m]: a slow and a fast sinusoid on each joint, plus steps
     at t = 3 s (joint 1, +2 N m), t = 7 s (joint 2, -1.5 N m) and their release
-    at t = 13 s and t = 17 s, so the scoring window [10, 20] s sees a step too."""
-    d1 = 2.0 * math.sin(0.8 * math.pi * t) + 0.5 * math.sin(6.0 * math.pi * t)
-    d2 = 1.0 * math.cos(0.6 * math.pi * t) + 0.3 * math.sin(8.0 * math.pi * t)
-    d1 += 2.0 if 3.0 <= t < 13.0 else 0.0
-    d2 += -1.5 if 7.0 <= t < 17.0 else 0.0
-    return np.array([d1, d2])
+    at t = 13 s and t = 17 s, so the scoring window [10, 20] s sees a step too.
+    t: a time or an array of times -> shape t.shape + (2,)."""
+    t = np.asarray(t, float)
+    d1 = 2.0 * np.sin(0.8 * np.pi * t) + 0.5 * np.sin(6.0 * np.pi * t)
+    d2 = 1.0 * np.cos(0.6 * np.pi * t) + 0.3 * np.sin(8.0 * np.pi * t)
+    d1 = d1 + np.where((3.0 <= t) & (t < 13.0), 2.0, 0.0)
+    d2 = d2 + np.where((7.0 <= t) & (t < 17.0), -1.5, 0.0)
+    return np.stack([d1, d2], axis=-1)
 
 
 class MeasurementNoise:
@@ -118,11 +122,36 @@ class MeasurementNoise:
         self._filtered = lowpass_step(self._filtered, self.held(t), self.cutoff_hz, dt)
         return self._filtered.copy()
 
+    def sequence(self, times, dt: float) -> np.ndarray:
+        """What `sample` returns at each of the control steps `times` (t_0 = 0, t_k = k dt), in one
+        go: (len(times), 2). Same numbers, same stream: the held samples are drawn in order."""
+        times = np.asarray(times, float)
+        index = np.floor(times / self.sample_time + 1e-9).astype(np.int64)
+        fresh = self.rng.normal(0.0, self.std, (int(index[-1]) + 1 - (self._hold_index + 1), 2))
+        held = np.concatenate([self._held[None, :], fresh])[index - self._hold_index]
+        self._hold_index = int(index[-1])
+        self._held = held[-1].copy()
+        alpha = 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * dt)
+        out = lowpass_sequence(held, alpha, np.full(2, np.nan) if self._filtered is None else self._filtered)
+        self._filtered = out[-1].copy()
+        return out
+
 
 def lowpass_step(previous, u, cutoff_hz: float, dt: float):
     """One step of the first-order discrete low-pass y += alpha (u - y), started at alpha u."""
     alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
     return alpha * u if previous is None else previous + alpha * (u - previous)
+
+
+@njit
+def lowpass_sequence(u, alpha, previous):
+    """lowpass_step over the rows of u (n, 2); previous: the filter state before, NaN if none."""
+    y = np.empty_like(u)
+    for k in range(u.shape[0]):
+        for i in range(u.shape[1]):
+            prev = previous[i] if k == 0 else y[k - 1, i]
+            y[k, i] = alpha * u[k, i] if np.isnan(prev) else prev + alpha * (u[k, i] - prev)
+    return y
 
 
 def make_scenario(case="nominal", reading: str = DEFAULT_READING, seed: int = 0, **overrides) -> Scenario:

@@ -2,7 +2,8 @@
 
 A trajectory is any object with `sample(t) -> (x_d, dx_d, ddx_d)` (each a
 length-2 array) and a `period` (s, or None). Adding a trajectory is one small
-class; `circle()` is the paper's eq 45.
+class; `circle()` is the paper's eq 45. `reference_samples` samples one on a
+time grid (in one call when `sample` takes arrays, as Circle's does).
 """
 from __future__ import annotations
 
@@ -12,8 +13,10 @@ from typing import Protocol, Tuple
 
 import numpy as np
 
-from .kinematics import inverse_kinematics, jacobian, jacobian_dot
-from .linalg import matvec, solve2
+from .jit import njit, python_version
+from .kinematics import (ELBOWS, IK_TOLERANCE, inverse_kinematics_components, jacobian_components,
+                         jacobian_dot_components, out_of_reach_message)
+from .linalg import solve2_components
 from .validation import require_positive, require_vector
 
 Sample = Tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -43,14 +46,27 @@ class Circle:
     def period(self) -> float:
         return 2.0 * math.pi / self.omega
 
-    def sample(self, t: float) -> Sample:
-        a = self.omega * t + self.phase
-        c, s = math.cos(a), math.sin(a)
+    def sample(self, t) -> Sample:
+        """(x_d, dx_d, ddx_d) at t: a time (each of shape (2,)) or an array of times (t.shape + (2,))."""
+        a = self.omega * np.asarray(t, float) + self.phase
+        c, s = np.cos(a), np.sin(a)
         r, w = self.radius, self.omega
-        x = np.array([self.centre[0] + r * c, self.centre[1] + r * s])
-        dx = np.array([-r * w * s, r * w * c])
-        ddx = np.array([-r * w * w * c, -r * w * w * s])
+        x = np.moveaxis(np.array([self.centre[0] + r * c, self.centre[1] + r * s]), 0, -1)
+        dx = np.moveaxis(np.array([-r * w * s, r * w * c]), 0, -1)
+        ddx = np.moveaxis(np.array([-r * w * w * c, -r * w * w * s]), 0, -1)
         return x, dx, ddx
+
+
+def reference_samples(trajectory, times) -> np.ndarray:
+    """(len(times), 6) rows (x_d, dx_d, ddx_d) of `trajectory` at `times`."""
+    times = np.asarray(times, float).ravel()
+    try:
+        parts = [np.asarray(v, float) for v in trajectory.sample(times)]
+        if all(v.shape == times.shape + (2,) for v in parts):
+            return np.concatenate(parts, axis=-1)
+    except (TypeError, ValueError):
+        pass
+    return np.array([np.concatenate([np.asarray(v, float) for v in trajectory.sample(float(t))]) for t in times])
 
 
 def circle(centre=(1.0, 1.0), radius: float = 0.6, omega: float = math.pi / 5.0, phase: float = 0.0) -> Circle:
@@ -58,15 +74,31 @@ def circle(centre=(1.0, 1.0), radius: float = 0.6, omega: float = math.pi / 5.0,
     return Circle(tuple(float(c) for c in centre), float(radius), float(omega), float(phase))
 
 
-def joint_reference(lengths, sample: Sample, elbow: str = "up") -> Sample:
-    """Map a task-space sample to joint space with the given kinematics.
+@njit
+def joint_reference_components(l1, l2, x, y, dx, dy, ddx, ddy, elbow_up):
+    """(theta_d, dtheta_d, ddtheta_d) components and c2 (|c2| > 1: out of reach) for a task-space
+    sample under the lengths (l1, l2): theta_d = IK(x_d); dtheta_d = J^-1 dx_d;
+    ddtheta_d = J^-1 (ddx_d - Jdot dtheta_d) (eqs 4-6 applied to the reference)."""
+    th1, th2, c2 = inverse_kinematics_components(l1, l2, x, y, elbow_up)
+    j11, j12, j21, j22 = jacobian_components(l1, l2, th1, th2)
+    w1, w2 = solve2_components(j11, j12, j21, j22, dx, dy)
+    k11, k12, k21, k22 = jacobian_dot_components(l1, l2, th1, th2, w1, w2)
+    a1, a2 = solve2_components(j11, j12, j21, j22, ddx - (k11 * w1 + k12 * w2), ddy - (k21 * w1 + k22 * w2))
+    return th1, th2, w1, w2, a1, a2, c2
 
-    theta_d = IK(x_d); dtheta_d = J^-1 dx_d; ddtheta_d = J^-1 (ddx_d - Jdot dtheta_d)
-    (eqs 4-6 applied to the reference). Used by controller 1 (eq 46).
-    """
-    x, dx, ddx = sample
-    th = inverse_kinematics(lengths, x, elbow)
-    J = jacobian(lengths, th)
-    dth = solve2(J, dx)
-    ddth = solve2(J, ddx - matvec(jacobian_dot(lengths, th, dth), dth))
+
+def joint_reference(lengths, sample: Sample, elbow: str = "up") -> Sample:
+    """Map a task-space sample to joint space with the given kinematics (used by controller 1,
+    eq 46); ValueError when x_d is out of reach."""
+    if elbow not in ELBOWS:
+        raise ValueError(f"elbow must be one of {', '.join(ELBOWS)}; got {elbow!r}")
+    lengths = np.asarray(lengths, float)
+    x, dx, ddx = (np.asarray(v, float) for v in sample)
+    l1, l2 = lengths[..., 0], lengths[..., 1]
+    with np.errstate(invalid="ignore"):
+        *out, c2 = python_version(joint_reference_components)(
+            l1, l2, x[..., 0], x[..., 1], dx[..., 0], dx[..., 1], ddx[..., 0], ddx[..., 1], elbow == "up")
+    if np.any(np.abs(c2) > 1.0 + IK_TOLERANCE) or not np.all(np.isfinite(c2)):
+        raise ValueError(out_of_reach_message(l1, l2, np.sqrt(x[..., 0] ** 2 + x[..., 1] ** 2)))
+    th, dth, ddth = (np.stack(np.broadcast_arrays(out[i], out[i + 1]), -1) for i in (0, 2, 4))
     return th, dth, ddth

@@ -5,6 +5,8 @@ Messages come back as rosbags dataclasses (``msg.header.stamp.sec``, ``msg.name`
 """
 from __future__ import annotations
 
+import contextlib
+import gc
 from pathlib import Path
 
 
@@ -44,8 +46,10 @@ def read_bag(path, topics=None) -> dict[str, list[tuple[int, object]]]:
 
 
 class BagContents:
-    def __init__(self, messages, partial: bool, reason: str = "", raw=None, types=None):
+    def __init__(self, messages, partial: bool, reason: str = "", raw=None, types=None, counts=None):
         self.messages = messages      # topic -> [(log_time_ns, message)]
+        self.counts = counts if counts is not None else {t: len(v) for t, v in messages.items()}
+        # ^ topic -> messages in the bag, read or not
         self.partial = partial        # True: the file was cut short, read up to its last whole chunk
         self.reason = reason
         self.raw = raw                # topic -> [(log_time_ns, cdr bytes)] when asked for
@@ -53,14 +57,32 @@ class BagContents:
 
 
 def open_bag(path, topics=None, raw: bool = False) -> BagContents:
+    """The messages of ``topics`` (an iterable of names, a callable from the set of the bag's topics
+    to the wanted ones, or None for all), decoded with the Jazzy typestore."""
     src = _source(path)
     try:
-        return _read_indexed(src, topics, raw)
+        with _gc_paused():
+            return _read_indexed(src, topics, raw)
     except Exception as exc:  # rosbags: "File end magic is invalid" and kin for a cut-short file
         mcap = src if src.is_file() else next(iter(sorted(Path(src).glob("*.mcap"))), None)
         if mcap is None:
             raise ValueError(f"{path}: cannot read the bag ({exc})") from exc
-        return _read_stream(mcap, topics, raw, f"{exc}")
+        with _gc_paused():
+            return _read_stream(mcap, topics, raw, f"{exc}")
+
+
+@contextlib.contextmanager
+def _gc_paused():
+    """Decoding builds ~10^5 small objects and no cycles; with the cyclic GC on, its repeated scans
+    of the growing heap took two thirds of the read time (measured: 1.5 s -> 0.55 s for 60 000
+    messages)."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def _read_indexed(src, topics, raw) -> BagContents:
@@ -68,16 +90,28 @@ def _read_indexed(src, topics, raw) -> BagContents:
     raws: dict = {}
     types: dict = {}
     with _reader(src) as reader:
-        conns = [c for c in reader.connections if topics is None or c.topic in topics]
+        counts: dict = {}
+        for c in reader.connections:
+            counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+        wanted = _wanted(topics, set(counts))
+        conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         for c in conns:
             out.setdefault(c.topic, [])
             types[c.topic] = c.msgtype
+        deserialize = reader.typestore.deserialize_cdr  # what reader.deserialize calls, minus two layers
         for conn, t_ns, data in reader.messages(connections=conns):
-            out[conn.topic].append((t_ns, reader.deserialize(data, conn.msgtype)))
+            out[conn.topic].append((t_ns, deserialize(data, conn.msgtype)))
             if raw:
                 raws.setdefault(conn.topic, []).append((t_ns, bytes(data)))
     partial = Path(src).is_file()  # a lone .mcap: metadata.yaml is missing
-    return BagContents(out, partial, "metadata.yaml missing" if partial else "", raws if raw else None, types)
+    return BagContents(out, partial, "metadata.yaml missing" if partial else "", raws if raw else None, types,
+                       counts)
+
+
+def _wanted(topics, available):
+    if topics is None:
+        return None
+    return set(topics(set(available))) if callable(topics) else set(topics)
 
 
 def _read_stream(mcap_path: Path, topics, raw, why: str) -> BagContents:
@@ -102,7 +136,7 @@ def _read_stream(mcap_path: Path, topics, raw, why: str) -> BagContents:
                     channels[rec.id] = (rec.topic, schemas.get(rec.schema_id))
                 elif isinstance(rec, Message) and rec.channel_id in channels:
                     topic, msgtype = channels[rec.channel_id]
-                    if topics is not None and topic not in topics:
+                    if topics is not None and not callable(topics) and topic not in topics:
                         continue
                     types[topic] = msgtype
                     out.setdefault(topic, []).append((rec.log_time, store.deserialize_cdr(rec.data, msgtype)))
@@ -110,10 +144,16 @@ def _read_stream(mcap_path: Path, topics, raw, why: str) -> BagContents:
                         raws.setdefault(topic, []).append((rec.log_time, bytes(rec.data)))
         except (McapError, EOFError, ValueError, OSError):
             pass  # the cut: everything before the last complete chunk is in `out`
+    counts = {t: len(v) for t, v in out.items()}
+    if callable(topics):  # the wanted topics are known once every channel has been seen
+        wanted = _wanted(topics, out)
+        out = {t: v for t, v in out.items() if t in wanted}
+        raws = {t: v for t, v in raws.items() if t in wanted}
+        types = {t: v for t, v in types.items() if t in wanted}
     for v in out.values():
         v.sort(key=lambda e: e[0])
     return BagContents(out, True, f"cut short ({why}); read up to the last complete chunk",
-                       raws if raw else None, types)
+                       raws if raw else None, types, counts)
 
 
 def bag_info(path) -> dict:

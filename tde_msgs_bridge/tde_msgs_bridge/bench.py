@@ -42,35 +42,82 @@ def _profile(fn, top=8) -> str:
     return "\n".join(lines[start:start + top + 1])
 
 
+def _timed(fn, repeats: int) -> list:
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def _spread(walls) -> str:
+    return f"median of {len(walls)}; min {min(walls):.3g}, max {max(walls):.3g} s"
+
+
 def bench_inprocess(quick=False) -> dict:
+    """Compiled kernels: the first call in a process loads them from numba's on-disk cache (or
+    compiles them, once per checkout) and is timed apart; the figures are medians over repeats."""
+    from tde_core import jit
     from tde_core.closed_loop import simulate, simulate_batch
     from tde_core.laws import VARIANTS
     from tde_core.scenarios import Scenario
 
     rows, profiles = [], {}
+    t0 = time.perf_counter()
+    for v in VARIANTS:
+        simulate(v, Scenario("3"), 0.01)
+    load = time.perf_counter() - t0
+    rows.append(_row("first runs in a process (kernel load)", "-", round(load, 2), "s", True,
+                     "numba " + ("compiled" if jit.COMPILED else "MISSING: plain Python")
+                     + "; loads cached machine code, or compiles it on a fresh checkout"))
     duration = 20.0
     for v in VARIANTS:
-        t0 = time.perf_counter()
-        simulate(v, Scenario("1"), duration)
-        wall = time.perf_counter() - t0
+        walls = _timed(lambda: simulate(v, Scenario("1"), duration), 5)
+        wall = float(np.median(walls))
         rows.append(_row(f"one 20 s run, {v}", "<= 0.2 s (100x real time)", round(wall, 3), "s", wall <= 0.2,
-                         f"{duration / wall:.1f}x real time"))
-    if not all(r["met"] for r in rows):
-        profiles["one run (afntsm, 2 s simulated)"] = _profile(lambda: simulate("afntsm", Scenario("1"), 2.0))
+                         f"{duration / wall:.0f}x real time; {_spread(walls)}"))
     n, sim_s = (256, 0.2) if quick else (1024, 1.0)
     scen = [Scenario("3", seed=i) for i in range(n)]
     for v in VARIANTS:
-        t0 = time.perf_counter()
-        simulate_batch(v, scen, sim_s)
-        wall = time.perf_counter() - t0
+        simulate_batch(v, scen, 0.05)      # warm: same shapes, memory in the allocator
+        walls = _timed(lambda: simulate_batch(v, scen, sim_s), 3)
+        wall = float(np.median(walls))
         steps = n * (int(round(sim_s * 1000)) + 1)
         rate = steps / wall
         rows.append(_row(f"batched N={n}, {v}", ">= 1e6 steps/s", round(rate), "steps/s", rate >= 1e6,
-                         f"{steps} steps in {wall:.2f} s"))
-    if not all(r["met"] for r in rows if r["figure"].startswith("batched")):
-        profiles[f"batched afntsm N={n} (0.05 s simulated)"] = _profile(
-            lambda: simulate_batch("afntsm", scen, 0.05))
+                         f"{steps} steps (case 3, seeds 0..{n - 1}); {_spread(walls)}"))
+    if not all(r["met"] for r in rows):
+        profiles["in-process kernels"] = kernel_profile()
     return {"rows": rows, "profiles": profiles}
+
+
+def kernel_profile() -> str:
+    """Per-step cost of the compiled plant and law, each alone in a compiled loop, and the threads
+    a batch uses (cProfile cannot see inside compiled code)."""
+    from tde_core import ArmModel, jit
+    from tde_core.integrator import DEFAULT_SUBSTEPS
+    from tde_core.laws import VARIANTS, make_law
+    from tde_core.laws import layout as ly
+
+    from .bench_kernels import law_loop as _law_loop, plant_loop as _plant_loop
+
+    n = 100_000
+    mp, dist = ArmModel().params, np.zeros((2 * DEFAULT_SUBSTEPS + 1, 2))
+    _plant_loop(mp, dist, 10, DEFAULT_SUBSTEPS)
+    plant_ns = min(_timed(lambda: _plant_loop(mp, dist, n, DEFAULT_SUBSTEPS), 3)) / n * 1e9
+    lines = [f"plant, one control period ({DEFAULT_SUBSTEPS} RK4 sub-steps, {4 * DEFAULT_SUBSTEPS} evaluations of "
+             f"eq 1): {plant_ns:.0f} ns"]
+    for v in VARIANTS:
+        law = make_law(v)
+        O = np.zeros(ly.N_OUT)
+        _law_loop(law.P, law.D.copy(), 10, O)
+        ns = min(_timed(lambda: _law_loop(law.P, law.D.copy(), n, O), 3)) / n * 1e9
+        lines.append(f"law step, {v}: {ns:.0f} ns")
+    threads = jit.numba.get_num_threads() if jit.numba is not None else 1
+    lines.append(f"a batch runs its loops on {threads} threads ({os.cpu_count()} cores); on this VM one thread's "
+                 f"speed varies by up to 2x from run to run")
+    return "\n".join(lines)
 
 
 def _graph_run(realtime: bool, duration: float, env=None):

@@ -22,7 +22,7 @@ from tde_core.metrics import axis_metrics, default_window, torque_metrics, track
 
 from . import contract as c
 from .bag import open_bag
-from .bag_run import load_run
+from .bag_run import load_run, run_topics
 from .progress import ProgressLine
 
 
@@ -36,12 +36,14 @@ def _json_of(entries):
     return docs
 
 
-def score_bag(path, window=None, threshold: float = 1e-3) -> dict:
-    """Metrics of one bag (ValueError if it is no bag or lacks the needed topics)."""
-    contents = open_bag(path)
+def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True) -> dict:
+    """Metrics of one bag (ValueError if it is no bag or lacks the needed topics). Only the topics
+    scoring needs are decoded; `switching=False` also skips /tde/diagnostics (the switching-term
+    figure), the largest of them."""
+    contents = open_bag(path, lambda available: run_topics(available, switching, joints=False))
     run = load_run(path, contents)
     if run.t.size == 0:
-        raise ValueError(f"{path}: no complete sample (state, reference and position with the same stamp)")
+        raise ValueError(f"{path}: no complete sample (a reference and a position with the same stamp)")
     status = _json_of(contents.messages.get(c.SIM_STATUS))
     config = _json_of(contents.messages.get(c.CONTROLLER_CONFIG))
     final = next((s for s in reversed(status) if s.get("state") in ("finished", "error")), None)
@@ -165,7 +167,7 @@ def main(argv=None) -> int:
     scores = []
     for i, path in enumerate(args.bags, 1):
         try:
-            scores.append(score_bag(path, args.window, args.threshold))
+            scores.append(score_bag(path, args.window, args.threshold, switching=bool(args.report)))
         except ValueError as exc:
             print(f"tde-score: {exc}", file=sys.stderr)
             return 2

@@ -99,6 +99,7 @@ def main(args=None):
             init = None if g["use_default_initial_state"] else require_vector("initial_theta", g["initial_theta"], 2)
             self.plant = Plant(ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]),
                                initial_theta=init)
+            self.plant.warm_up()    # load the compiled integrator before the run starts
             self.g = g
             self.joints = list(g["joints"])
             self.effort_limit = require_vector("effort_limit", g["effort_limit"], 2, positive=True)
@@ -167,17 +168,18 @@ def main(args=None):
         def _publish_state(self):
             out = self.plant.output()
             k, pns = out.k, self.plant.period_ns
+            # The controller's inputs first: they start its step; the rest goes out while it computes.
+            self.awaiting = True
+            self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured))
+            self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints))
+            self.tick_stats.add(time.perf_counter())
+            self.published += 1
+            self.pub_true.publish(c.pose_msg(k, pns, out.x_true))
             if k % self.clock_every == 0:
                 clock = Clock()
                 clock.clock.sec, clock.clock.nanosec = c.stamp_of_step(k, pns)
                 self.pub_clock.publish(clock)
                 self.clock_published += 1
-            self.pub_true.publish(c.pose_msg(k, pns, out.x_true))
-            self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured))
-            self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints))
-            self.tick_stats.add(time.perf_counter())
-            self.awaiting = True
-            self.published += 1
 
         # -- commands ----------------------------------------------------------
         def on_command(self, msg):

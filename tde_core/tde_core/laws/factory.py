@@ -14,10 +14,10 @@ import numpy as np
 from ..kinematics import ELBOWS
 from ..trajectory import circle
 from ..validation import require_choice, require_positive, require_vector
-from .law import TDELaw
+from .layout import pack_params
+from .law import BatchLaw, TDELaw
 from .ntsm import validate_pq
-from .spaces import VELOCITY_SOURCES, JointSpace, TaskSpace
-from .switching import AdaptiveFuzzySwitching, SaturationSwitching
+from .spaces import VELOCITY_SOURCES
 
 VARIANTS = ("joint_ntsm", "task_ntsm", "afntsm")
 
@@ -103,47 +103,33 @@ def make_law(variant: str, trajectory=None, lengths=None, **params) -> TDELaw:
     """A ready law. `trajectory` defaults to the paper's circle (eq 45);
     `lengths` is a callable t -> (l1_hat, l2_hat) that overrides the constant
     estimate (case 1, "estimate" reading)."""
-    return _build(variant, validate_params(variant, params), trajectory, lengths, batch=False)
+    p = validate_params(variant, params)
+    return TDELaw(variant, pack_params(variant, p), _trajectory(trajectory), _lengths(lengths, p))
 
 
-def make_batch_law(variant: str, params_list, trajectory=None, lengths=None) -> TDELaw:
-    """B laws of one variant in one object, vectorised over a leading batch axis: measurements of
-    shape (B, 2) in, torques (B, 2) out. Each entry of `params_list` is validated like make_law's
-    parameters; p, q, period, elbow and velocity_source must agree across the batch."""
+def make_batch_law(variant: str, params_list, trajectory=None, lengths=None) -> BatchLaw:
+    """B laws of one variant in one object: measurements of shape (B, 2) in, torques (B, 2) out.
+    Each entry of `params_list` is validated like make_law's parameters; they may differ in
+    everything but the period."""
     if not params_list:
         raise ValueError("params_list must hold at least one parameter set")
     checked = [validate_params(variant, dict(p)) for p in params_list]
-    p = {}
-    for key in checked[0]:
-        values = [c[key] for c in checked]
-        if isinstance(values[0], np.ndarray):
-            p[key] = np.stack(values)
-        elif any(v != values[0] for v in values):
-            raise ValueError(f"{key} must be the same for every law of a batch, got {sorted(set(values))}")
-        else:
-            p[key] = values[0]
-    return _build(variant, p, trajectory, lengths, batch=True)
-
-
-def _build(variant, p, trajectory, lengths, batch: bool) -> TDELaw:
-    trajectory = circle() if trajectory is None else trajectory
+    periods = sorted({c["period"] for c in checked})
+    if len(periods) > 1:
+        raise ValueError(f"period must be the same for every law of a batch, got {periods}")
+    P = np.stack([pack_params(variant, c) for c in checked])
     if lengths is None:
-        fixed = np.stack([np.asarray(p["l1_hat"], float), np.asarray(p["l2_hat"], float)], axis=-1)
+        fixed = np.array([[c["l1_hat"], c["l2_hat"]] for c in checked])
         lengths = lambda t: fixed  # noqa: E731
-    if variant == "joint_ntsm":
-        space = JointSpace(trajectory, lengths, p["elbow"])
-    else:
-        space = TaskSpace(trajectory, lengths, p["velocity_source"])
-    if variant == "afntsm":
-        gamma0 = np.asarray(p["gamma0"], float)
-        centres, widths = p["fuzzy_centres"], p["fuzzy_widths"]
-        if batch:   # (B, M) -> gamma (B, n, M), sets (B, 1, M)
-            gamma0 = np.repeat(gamma0[:, None, :], 2, axis=1)
-            centres, widths = centres[:, None, :], widths[:, None, :]
-        else:
-            gamma0 = np.tile(gamma0, (2, 1))
-        switching = AdaptiveFuzzySwitching(centres, widths, gamma0, p["a"], p["eta_gamma"], p["eta_sigma"],
-                                           p["sigma0"], p["sigma_max"], p["gamma_max"])
-    else:
-        switching = SaturationSwitching(p["k_sw"], p["phi"])
-    return TDELaw(variant, space, switching, p["mbar"], p["K"], p["p"], p["q"], p["period"], p["tau_init"])
+    return BatchLaw(variant, P, _trajectory(trajectory), lengths)
+
+
+def _trajectory(trajectory):
+    return circle() if trajectory is None else trajectory
+
+
+def _lengths(lengths, p):
+    if lengths is None:
+        fixed = np.array([p["l1_hat"], p["l2_hat"]])
+        lengths = lambda t: fixed  # noqa: E731
+    return lengths

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..jit import njit
+
 SET_NAMES = ("NB", "NS", "ZE", "PS", "PB")
 
 
@@ -15,17 +17,49 @@ def gaussian_membership(x, centres, widths) -> np.ndarray:
     return np.exp(-(((x - centres) / widths) ** 2))
 
 
-def fuzzy_basis(s, centres, widths) -> np.ndarray:
-    """psi(s): normalised firing strengths (sum to 1), eq 26.
+@njit
+def fuzzy_basis_into(s, centres, widths, psi):
+    """psi(s) of eq 26 into `psi` (M,): the normalised firing strengths (sum to 1) for one s.
 
     Computed as a softmax of the log-memberships, which is the same number
-    but cannot become 0/0 when |s| is far outside every set.
-    """
-    z = -(((np.asarray(s, float)[..., None] - centres) / widths) ** 2)
-    w = np.exp(z - np.max(z, axis=-1, keepdims=True))
-    return w / np.sum(w, axis=-1, keepdims=True)
+    but cannot become 0/0 when |s| is far outside every set."""
+    m = centres.shape[0]
+    z_max = -np.inf
+    for j in range(m):
+        z = -(((s - centres[j]) / widths[j]) ** 2)
+        psi[j] = z
+        z_max = max(z_max, z)
+    total = 0.0
+    for j in range(m):
+        psi[j] = np.exp(psi[j] - z_max)
+        total += psi[j]
+    for j in range(m):
+        psi[j] = psi[j] / total
+
+
+@njit
+def fuzzy_switching_of(s, gamma, psi):
+    """k = gamma^T psi(s), eq 26 (a convex combination of gamma), for basis values psi."""
+    k = 0.0
+    for j in range(psi.shape[0]):
+        k += gamma[j] * psi[j]
+    return k
+
+
+def fuzzy_basis(s, centres, widths) -> np.ndarray:
+    """psi(s) for any array of s: (...,) -> (..., M)."""
+    s = np.asarray(s, float)
+    centres, widths = np.asarray(centres, float), np.asarray(widths, float)
+    out = np.empty(s.shape + centres.shape[-1:])
+    flat = out.reshape(-1, centres.shape[-1])
+    for i, si in enumerate(s.ravel()):
+        fuzzy_basis_into(float(si), centres, widths, flat[i])
+    return out
 
 
 def fuzzy_switching(s, gamma, centres, widths) -> np.ndarray:
-    """k = gamma^T psi(s), eq 26 (a convex combination of gamma)."""
-    return np.sum(np.asarray(gamma, float) * fuzzy_basis(s, centres, widths), axis=-1)
+    """k(s) of eq 26 for any array of s, with consequents gamma (M,)."""
+    psi = fuzzy_basis(s, centres, widths)
+    gamma = np.asarray(gamma, float)
+    k = np.array([fuzzy_switching_of(0.0, gamma, p) for p in psi.reshape(-1, psi.shape[-1])])
+    return k.reshape(psi.shape[:-1]) if psi.ndim > 1 else k[0]

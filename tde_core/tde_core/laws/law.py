@@ -6,6 +6,10 @@ update(t, measurement) -> torque, with its internals readable for plotting.
 H_hat by TDE (eq 14), e/de/a_ref and `map` from the space (joint: identity,
 eq 46; task: J_hat^-1(. - J_hat_dot dtheta), eqs 15/22), u_sw from the
 switching term (K_sw sat(s, Phi) or k + rho s), s from eq 11.
+
+One compiled step, `law_step(P, D, ...)`, runs every variant: P holds the
+parameters and the variant's flags, D the state (layout.py). `TDELaw` wraps it
+for one law, `BatchLaw` for B laws at once.
 """
 from __future__ import annotations
 
@@ -14,8 +18,13 @@ from typing import Optional
 
 import numpy as np
 
-from .ntsm import ntsm_term, rate_factor, sliding_surface
-from .tde import TimeDelayEstimator
+from ..jit import njit, prange
+from ..trajectory import reference_samples
+from . import layout as ly
+from .ntsm import ntsm_term_of, rate_factor_of, sliding_surface_of
+from .spaces import joint_space_errors, task_space_errors, task_space_to_joint
+from .switching import adaptive_fuzzy_switching, sat_switching
+from .tde import tde_estimate
 
 
 @dataclasses.dataclass
@@ -28,49 +37,149 @@ class Measurement:
     x: Optional[np.ndarray] = None
 
 
+@njit
+def law_step(P, D, t, theta, dtheta, x, ref, lhat, O):
+    """One update at time t: writes tau and the internals into O, moves the state D on, and
+    returns layout.OK; or returns an error code and changes nothing (a time not after the previous
+    one; x_d out of reach of the estimated kinematics, joint space).
+
+    theta, dtheta, x: (2,) measurement; ref: (6,) reference (x_d, dx_d, ddx_d); lhat: (2,)
+    estimated link lengths. Differences and the adaptive integration use the time since the
+    previous update (the period L when samples are uniform, more when one was skipped)."""
+    started = D[ly.STARTED] > 0.5
+    if started and not t > D[ly.T_PREV]:
+        return ly.TIME_NOT_INCREASING
+    dt = t - D[ly.T_PREV] if started else P[ly.PERIOD]
+    task = P[ly.TASK_SPACE] > 0.5
+    if not task and not joint_space_errors(P, theta, dtheta, ref, lhat, O):
+        return ly.OUT_OF_REACH
+    h_hat = O[ly.H_HAT:ly.H_HAT + 2]
+    tde_estimate(P, D, theta, t, h_hat, O[ly.TDE_ACCEL:ly.TDE_ACCEL + 2])   # eq 14
+    if task:
+        task_space_errors(P, D, theta, dtheta, x, ref, lhat, dt, O)
+    p, q = P[ly.P_EXP], P[ly.Q_EXP]
+    for i in range(ly.N_AXES):
+        e, de, K = O[ly.E + i], O[ly.DE + i], P[ly.GAIN_K + i]
+        s = sliding_surface_of(e, de, K, p, q)                           # eq 11
+        if P[ly.FUZZY] > 0.5:
+            g, m = ly.GAMMA + i * ly.N_SETS, ly.PSI + i * ly.N_SETS
+            u, k, rho, sigma = adaptive_fuzzy_switching(                  # eqs 22, 26, 34
+                s, rate_factor_of(de, K, p, q), dt, D[g:g + ly.N_SETS], D[ly.SIGMA + i],
+                P[ly.CENTRES:ly.CENTRES + ly.N_SETS], P[ly.WIDTHS:ly.WIDTHS + ly.N_SETS], O[m:m + ly.N_SETS],
+                P[ly.A + i], P[ly.ETA_GAMMA + i], P[ly.ETA_SIGMA + i], P[ly.SIGMA_MAX + i], P[ly.GAMMA_MAX + i])
+            D[ly.SIGMA + i] = sigma
+            O[ly.FUZZY_K + i], O[ly.RHO + i], O[ly.SIGMA_OUT + i] = k, rho, sigma
+            for j in range(ly.N_SETS):
+                O[ly.GAMMA_OUT + i * ly.N_SETS + j] = D[g + j]
+        else:
+            u = sat_switching(s, P[ly.K_SW + i], P[ly.PHI + i])            # eq 47
+        O[ly.S + i], O[ly.U_SW + i] = s, u
+        O[ly.ACCEL + i] = O[ly.A_REF + i] + ntsm_term_of(de, K, p, q) + u   # brackets of eqs 15/22/46
+    a1, a2 = O[ly.ACCEL], O[ly.ACCEL + 1]
+    if task:
+        a1, a2 = task_space_to_joint(lhat, theta, dtheta, a1, a2)
+    for i, a in ((0, a1), (1, a2)):
+        tau = h_hat[i] + P[ly.MBAR + i] * a
+        O[ly.TAU + i] = tau
+        D[ly.TAU_1 + i] = tau           # tau(t-L) of the next step, unless `applied` says otherwise
+    D[ly.T_PREV], D[ly.STARTED] = t, 1.0
+    return ly.OK
+
+
+@njit(parallel=True)
+def law_step_batch(P, D, t, theta, dtheta, x, ref, lhat, O, codes):
+    """law_step for B laws (rows of P, D, theta, dtheta, x, lhat, O; one ref), spread over the cores."""
+    for b in prange(P.shape[0]):
+        codes[b] = law_step(P[b], D[b], t, theta[b], dtheta[b], x[b], ref, lhat[b], O[b])
+
+
+def raise_for(code: int, t: float, previous: float, lhat) -> None:
+    if code == ly.TIME_NOT_INCREASING:
+        raise ValueError(f"measurement time {t!r} s is not after the previous one ({previous!r} s)")
+    if code == ly.OUT_OF_REACH:
+        raise ValueError(f"target out of reach of the estimated kinematics (l1, l2) = {tuple(lhat)} at t = {t} s")
+    if code != ly.OK:
+        raise ValueError(f"law step failed with code {code} at t = {t} s")
+
+
 class TDELaw:
-    def __init__(self, variant: str, space, switching, mbar, K, p: int, q: int, period: float, tau_init=None):
+    """One law: parameters P, state D, and what it needs from outside (the trajectory and the
+    estimated link lengths) sampled at each update."""
+
+    def __init__(self, variant: str, P: np.ndarray, trajectory, lengths):
         self.variant = variant
-        self.space = space
-        self.switching = switching
-        self.mbar = np.asarray(mbar, float)
-        self.K = np.asarray(K, float)
-        self.p, self.q = p, q
-        self.period = float(period)
-        self.tde = TimeDelayEstimator(self.mbar, self.period, tau_init)
+        self.P = np.asarray(P, float)
+        self.period = float(self.P[..., ly.PERIOD].flat[0])
+        self.trajectory = trajectory
+        self.lengths = lengths          # callable t -> (l1_hat, l2_hat)
+        self._O = np.zeros(ly.N_OUT)
+        self._zero_x = np.zeros(2)
         self.reset()
 
     def reset(self) -> None:
         """Forget all history: TDE delay line, velocity difference, adaptive states."""
-        self.tde.reset()
-        self.space.reset()
-        self.switching.reset()
-        self._internals: dict = {}
-        self._t_prev = None
+        self.D = ly.initial_state(self.P)
+        self._O[:] = 0.0
+        self._updated = False
+        self.reference = None   # the (x_d, dx_d, ddx_d) row of the last update
 
     def update(self, t: float, meas: Measurement) -> np.ndarray:
-        """tau for the measurement at time t. Differences and the adaptive integration use the time
-        since the previous update (the period L when samples are uniform, more when one was
-        skipped); a time that does not increase is a ValueError and changes nothing."""
-        if self._t_prev is not None and not t > self._t_prev:
-            raise ValueError(f"measurement time {t!r} s is not after the previous one ({self._t_prev!r} s)")
-        dt = self.period if self._t_prev is None else t - self._t_prev
-        h_hat = self.tde.tde_estimate(meas.theta, t)                       # eq 14
-        e, de, a_ref, extra = self.space.errors(t, meas, dt)
-        s = sliding_surface(e, de, self.K, self.p, self.q)                 # eq 11
-        u_sw = self.switching.output(s, de, rate_factor(de, self.K, self.p, self.q), dt)
-        accel = a_ref + ntsm_term(de, self.K, self.p, self.q) + u_sw      # brackets of eqs 15/22/46
-        tau = h_hat + self.mbar * self.space.to_joint(t, accel, meas)
-        self.tde.record_torque(tau)
-        self._internals = {"e": e, "de": de, "s": s, "u_sw": u_sw, "h_hat": h_hat, **extra,
-                           **self.switching.internals()}
-        self._t_prev = t
-        return tau
+        """tau for the measurement at time t (a ValueError that changes nothing when t is not
+        after the previous update's, or x_d is out of reach in joint space)."""
+        t = float(t)
+        ref = reference_samples(self.trajectory, [t])[0]
+        lhat = np.asarray(self.lengths(t), float)
+        x = self._zero_x if meas.x is None else np.asarray(meas.x, float)
+        code = law_step(self.P, self.D, t, np.asarray(meas.theta, float), np.asarray(meas.dtheta, float), x,
+                        ref, lhat, self._O)
+        if code != ly.OK:
+            raise_for(code, t, float(self.D[ly.T_PREV]), lhat)
+        self._updated, self.reference = True, ref
+        return self._O[..., ly.TAU:ly.TAU + 2].copy()
 
     def applied(self, tau) -> None:
         """Tell the law the torque actually applied (after limits) for the TDE delay line."""
-        self.tde.record_torque(tau)
+        self.D[ly.TAU_1:ly.TAU_1 + 2] = tau
+
+    def warm_up(self) -> None:
+        """Load the compiled step now (numba loads a kernel on its first call, which can take a few
+        hundred ms), without changing the law's state."""
+        O = np.zeros_like(self._O)
+        zeros = np.zeros(self._zero_x.shape)
+        if self.D.ndim == 1:
+            law_step(self.P, self.D.copy(), 0.0, zeros + 0.1, zeros, zeros + 1.0, np.zeros(6) + 1.0,
+                     np.array([1.2, 1.3]), O)
+        else:
+            law_step_batch(self.P, self.D.copy(), 0.0, zeros + 0.1, zeros, zeros + 1.0, np.zeros(6) + 1.0,
+                           np.tile([1.2, 1.3], (self.D.shape[0], 1)), O, np.zeros(self.D.shape[0], np.int64))
 
     @property
     def internals(self) -> dict:
-        return self._internals
+        """The named internals of the last update (built when asked for); {} before the first."""
+        return ly.internals_of(self.variant, self._O) if self._updated else {}
+
+
+class BatchLaw(TDELaw):
+    """B laws of one variant stepped together: P (B, N_PARAMS); measurements of shape (B, 2) in,
+    torques (B, 2) out."""
+
+    def __init__(self, variant: str, P: np.ndarray, trajectory, lengths):
+        super().__init__(variant, P, trajectory, lengths)
+        self._O = np.zeros((self.P.shape[0], ly.N_OUT))
+        self._zero_x = np.zeros((self.P.shape[0], 2))
+        self._codes = np.zeros(self.P.shape[0], np.int64)
+
+    def update(self, t: float, meas: Measurement) -> np.ndarray:
+        t = float(t)
+        ref = reference_samples(self.trajectory, [t])[0]
+        lhat = np.ascontiguousarray(np.broadcast_to(np.asarray(self.lengths(t), float), self._zero_x.shape))
+        D0 = self.D.copy()
+        x = self._zero_x if meas.x is None else np.ascontiguousarray(meas.x, float)
+        law_step_batch(self.P, self.D, t, np.ascontiguousarray(meas.theta, float),
+                       np.ascontiguousarray(meas.dtheta, float), x, ref, lhat, self._O, self._codes)
+        bad = np.flatnonzero(self._codes)
+        if bad.size:
+            self.D = D0     # all or nothing
+            raise_for(int(self._codes[bad[0]]), t, float(D0[bad[0], ly.T_PREV]), lhat[bad[0]])
+        self._updated, self.reference = True, ref
+        return self._O[:, ly.TAU:ly.TAU + 2].copy()

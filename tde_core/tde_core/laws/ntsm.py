@@ -1,7 +1,12 @@
-"""Nonsingular terminal sliding mode pieces: eqs 11, 12, 20 and 47."""
+"""Nonsingular terminal sliding mode pieces: eqs 11, 12, 20 and 47.
+
+Each formula is written once (compiled for the kernels, on floats); the public functions apply it
+element-wise to numpy arrays."""
 from __future__ import annotations
 
 import numpy as np
+
+from ..jit import njit, python_version
 
 
 def validate_pq(p, q) -> tuple[int, int]:
@@ -15,27 +20,55 @@ def validate_pq(p, q) -> tuple[int, int]:
     return p, q
 
 
-def fractional_power(x, r: float) -> np.ndarray:
+@njit
+def fractional_power_of(x, r):
     """Sign-preserving power sign(x) |x|^r: x^(p/q) for odd p, q."""
-    x = np.asarray(x, float)
     return np.sign(x) * np.abs(x) ** r
 
 
-def sliding_surface(e, de, K, p: int, q: int) -> np.ndarray:
+@njit
+def sliding_surface_of(e, de, K, p, q):
     """s = e + K de^(p/q), eq 11."""
-    return np.asarray(e, float) + np.asarray(K, float) * fractional_power(de, p / q)
+    return e + K * fractional_power_of(de, p / q)
+
+
+@njit
+def ntsm_term_of(de, K, p, q):
+    """(q/p) K^-1 de^(2 - p/q), the equivalent-control part of eq 12."""
+    return (q / p) / K * fractional_power_of(de, 2.0 - p / q)
+
+
+@njit
+def rate_factor_of(de, K, p, q):
+    """(p/q) K de^(p/q - 1) >= 0 (eqs 20, 34): p - q is even, so de^(p/q-1) = |de|^(p/q-1)."""
+    return (p / q) * K * np.abs(de) ** (p / q - 1.0)
+
+
+@njit
+def sat_of(s, phi):
+    """Saturation, eq 47: s/|s| outside the boundary layer |s| >= phi, s/phi inside."""
+    return np.minimum(np.maximum(s / phi, -1.0), 1.0)
+
+
+def _arrays(*args):
+    return [np.asarray(a, float) for a in args]
+
+
+def fractional_power(x, r: float) -> np.ndarray:
+    return python_version(fractional_power_of)(*_arrays(x), float(r))
+
+
+def sliding_surface(e, de, K, p: int, q: int) -> np.ndarray:
+    return python_version(sliding_surface_of)(*_arrays(e, de, K), p, q)
 
 
 def ntsm_term(de, K, p: int, q: int) -> np.ndarray:
-    """(q/p) K^-1 de^(2 - p/q), the equivalent-control part of eq 12."""
-    return (q / p) / np.asarray(K, float) * fractional_power(de, 2.0 - p / q)
+    return python_version(ntsm_term_of)(*_arrays(de, K), p, q)
 
 
 def rate_factor(de, K, p: int, q: int) -> np.ndarray:
-    """(p/q) K de^(p/q - 1) >= 0 (eqs 20, 34): p - q is even, so de^(p/q-1) = |de|^(p/q-1)."""
-    return (p / q) * np.asarray(K, float) * np.abs(np.asarray(de, float)) ** (p / q - 1.0)
+    return python_version(rate_factor_of)(*_arrays(de, K), p, q)
 
 
 def sat(s, phi) -> np.ndarray:
-    """Saturation, eq 47: s/|s| outside the boundary layer |s| >= phi, s/phi inside."""
-    return np.clip(np.asarray(s, float) / np.asarray(phi, float), -1.0, 1.0)
+    return python_version(sat_of)(*_arrays(s, phi))

@@ -4,74 +4,60 @@ space (controllers 2 and 3, eqs 15 and 22).
 A space turns a measurement into the tracking error e, its rate de and the
 reference acceleration, and maps a commanded acceleration of its own space to
 joint space. Kinematics use the *estimated* link lengths (paper 4.1).
+
+Task space, dx: `velocity_source="difference"`: backward difference of the
+measured x over the time since the previous sample (captures what the sensor
+sees, including motion that the estimated kinematics cannot explain);
+"jacobian": J_hat(theta) dtheta. At the first step the difference has no
+history and J_hat dtheta is used.
 """
 from __future__ import annotations
 
-import numpy as np
-
-from ..kinematics import jacobian, jacobian_dot
-from ..linalg import matvec, solve2
-from ..trajectory import joint_reference
+from ..jit import njit
+from ..kinematics import IK_TOLERANCE, jacobian_components, jacobian_dot_components
+from ..linalg import solve2_components
+from ..trajectory import joint_reference_components
+from . import layout as ly
 
 VELOCITY_SOURCES = ("difference", "jacobian")
 
 
-class JointSpace:
-    """e_theta = theta_d - theta with theta_d = IK(x_d) under the estimated lengths (eq 46)."""
-
-    name = "joint"
-
-    def __init__(self, trajectory, lengths, elbow: str = "up"):
-        self.trajectory = trajectory
-        self.lengths = lengths          # callable t -> (l1, l2)
-        self.elbow = elbow
-
-    def reset(self) -> None:
-        pass
-
-    def errors(self, t, meas, dt):
-        th_d, dth_d, ddth_d = joint_reference(self.lengths(t), self.trajectory.sample(t), self.elbow)
-        return th_d - meas.theta, dth_d - meas.dtheta, ddth_d, {"theta_d": th_d}
-
-    def to_joint(self, t, accel, meas) -> np.ndarray:
-        return accel
+@njit
+def joint_space_errors(P, theta, dtheta, ref, lhat, O):
+    """e_theta = theta_d - theta with theta_d = IK(x_d) under the estimated lengths (eq 46), into
+    O (E, DE, REF = theta_d, A_REF = ddtheta_d). False when x_d is out of reach (O unchanged)."""
+    th1, th2, w1, w2, a1, a2, c2 = joint_reference_components(
+        lhat[0], lhat[1], ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], P[ly.ELBOW_UP] > 0.5)
+    if not abs(c2) <= 1.0 + IK_TOLERANCE:
+        return False
+    O[ly.REF], O[ly.REF + 1] = th1, th2
+    O[ly.E], O[ly.E + 1] = th1 - theta[0], th2 - theta[1]
+    O[ly.DE], O[ly.DE + 1] = w1 - dtheta[0], w2 - dtheta[1]
+    O[ly.A_REF], O[ly.A_REF + 1] = a1, a2
+    return True
 
 
-class TaskSpace:
-    """e = x_d - x with x the measured end-effector position (eq 11).
+@njit
+def task_space_errors(P, D, theta, dtheta, x, ref, lhat, dt, O):
+    """e = x_d - x with x the measured end-effector position (eq 11), into O (E, DE, REF = x_d,
+    DX, A_REF = ddx_d); remembers x in D for the next difference."""
+    if P[ly.VELOCITY_DIFFERENCE] > 0.5 and D[ly.HAS_X_PREV] > 0.5:
+        dx1, dx2 = (x[0] - D[ly.X_PREV]) / dt, (x[1] - D[ly.X_PREV + 1]) / dt
+    else:
+        j11, j12, j21, j22 = jacobian_components(lhat[0], lhat[1], theta[0], theta[1])
+        dx1, dx2 = j11 * dtheta[0] + j12 * dtheta[1], j21 * dtheta[0] + j22 * dtheta[1]
+    D[ly.X_PREV], D[ly.X_PREV + 1], D[ly.HAS_X_PREV] = x[0], x[1], 1.0
+    O[ly.REF], O[ly.REF + 1] = ref[0], ref[1]
+    O[ly.DX], O[ly.DX + 1] = dx1, dx2
+    O[ly.E], O[ly.E + 1] = ref[0] - x[0], ref[1] - x[1]
+    O[ly.DE], O[ly.DE + 1] = ref[2] - dx1, ref[3] - dx2
+    O[ly.A_REF], O[ly.A_REF + 1] = ref[4], ref[5]
 
-    dx: `velocity_source="difference"`: backward difference of the measured x
-    over one period (captures what the sensor sees, including motion that the
-    estimated kinematics cannot explain); "jacobian": J_hat(theta) dtheta.
-    At the first step the difference has no history and J_hat dtheta is used.
-    """
 
-    name = "task"
-
-    def __init__(self, trajectory, lengths, velocity_source: str = "difference"):
-        if velocity_source not in VELOCITY_SOURCES:
-            raise ValueError(f"velocity_source must be one of {', '.join(VELOCITY_SOURCES)}; got {velocity_source!r}")
-        self.trajectory = trajectory
-        self.lengths = lengths
-        self.velocity_source = velocity_source
-        self.reset()
-
-    def reset(self) -> None:
-        self._x_prev = None
-
-    def errors(self, t, meas, dt):
-        """dt: the time since the previous measurement."""
-        x_d, dx_d, ddx_d = self.trajectory.sample(t)
-        x = np.asarray(meas.x, float)
-        if self.velocity_source == "difference" and self._x_prev is not None:
-            dx = (x - self._x_prev) / dt
-        else:
-            dx = matvec(jacobian(self.lengths(t), meas.theta), meas.dtheta)
-        self._x_prev = x.copy()
-        return x_d - x, dx_d - dx, ddx_d, {"x_d": x_d, "dx": dx}
-
-    def to_joint(self, t, accel, meas) -> np.ndarray:
-        """J_hat^-1 (accel - J_hat_dot dtheta), eqs 6, 15, 22."""
-        lengths = self.lengths(t)
-        jd = matvec(jacobian_dot(lengths, meas.theta, meas.dtheta), meas.dtheta)
-        return solve2(jacobian(lengths, meas.theta), accel - jd)
+@njit
+def task_space_to_joint(lhat, theta, dtheta, a1, a2):
+    """J_hat^-1 (a - J_hat_dot dtheta), eqs 6, 15, 22."""
+    j11, j12, j21, j22 = jacobian_components(lhat[0], lhat[1], theta[0], theta[1])
+    k11, k12, k21, k22 = jacobian_dot_components(lhat[0], lhat[1], theta[0], theta[1], dtheta[0], dtheta[1])
+    return solve2_components(j11, j12, j21, j22, a1 - (k11 * dtheta[0] + k12 * dtheta[1]),
+                             a2 - (k21 * dtheta[0] + k22 * dtheta[1]))

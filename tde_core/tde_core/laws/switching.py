@@ -1,46 +1,53 @@
-"""The switching (robust) term of the task/joint acceleration command.
+"""The switching (robust) term of the task/joint acceleration command, per axis.
 
-SaturationSwitching: K_sw sat(s, Phi), eq 47 in place of sgn (controllers 1, 2).
-AdaptiveFuzzySwitching: k + rho s with k = gamma^T psi(s) (eq 26),
-rho = a + sigma, and the adaptive laws of eq 34 (controller 3).
+sat: K_sw sat(s, Phi), eq 47 in place of sgn (controllers 1, 2).
+adaptive fuzzy: k + rho s with k = gamma^T psi(s) (eq 26), rho = a + sigma,
+and the adaptive laws of eq 34 (controller 3).
+
+Projection (not in the paper): after each update sigma is kept in
+[0, sigma_max] and gamma in [-gamma_max, gamma_max]. Eq 34 makes sigma grow
+monotonically (sigma_dot >= 0), so under persistent excitation such as
+measurement noise it grows without bound until the loop's gain destabilises
+it; in the noise-free cases sigma stays far below the default bound, so the
+paper's behaviour is unchanged there.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .fuzzy import fuzzy_basis
-from .ntsm import sat
+from ..jit import njit
+from .fuzzy import fuzzy_basis_into, fuzzy_switching_of
+from .ntsm import sat_of
 
 
-class SaturationSwitching:
-    def __init__(self, k_sw, phi):
-        self.k_sw = np.asarray(k_sw, float)
-        self.phi = np.asarray(phi, float)
+@njit
+def sat_switching(s, k_sw, phi):
+    """K_sw sat(s, Phi), eqs 12/46/47, one axis."""
+    return k_sw * sat_of(s, phi)
 
-    def reset(self) -> None:
-        pass
 
-    def output(self, s, de, rate, dt) -> np.ndarray:
-        return self.k_sw * sat(s, self.phi)
+@njit
+def adaptive_fuzzy_switching(s, rate, dt, gamma, sigma, centres, widths, psi, a, eta_gamma, eta_sigma,
+                             sigma_max, gamma_max):
+    """k + rho s of eq 22 for one axis, then eq 34 (explicit Euler over dt) with projection.
 
-    def internals(self) -> dict:
-        return {}
+    `rate` is (p/q) K |de|^(p/q-1) of eq 34. The output uses gamma and sigma *before* this step's
+    update; gamma (M,) is updated in place, psi (M,) is scratch. Returns (u, k, rho, new sigma)."""
+    fuzzy_basis_into(s, centres, widths, psi)
+    k = fuzzy_switching_of(s, gamma, psi)             # eq 26
+    rho = a + sigma                                   # rho = a + sigma
+    u = k + rho * s
+    # eq 34 (gamma_tilde and sigma_tilde differ from gamma, sigma by constants)
+    g = dt * (rate * eta_gamma * s)
+    for j in range(psi.shape[0]):
+        gamma[j] = min(max(gamma[j] + g * psi[j], -gamma_max), gamma_max)
+    sigma = min(max(sigma + dt * rate * eta_sigma * s * s, 0.0), sigma_max)
+    return u, k, rho, sigma
 
 
 class AdaptiveFuzzySwitching:
-    """k + rho s (eq 22) with gamma, sigma adapted by eq 34 (explicit Euler over one period).
-
-    gamma: (n, M) consequent centres, one row per task axis; sigma: (n,). A batch of
-    B laws adds a leading axis: gamma (B, n, M), sigma (B, n), centres/widths (B, 1, M).
-    The output at step k uses gamma, sigma *before* this step's update.
-
-    Projection (not in the paper): after each update sigma is kept in
-    [0, sigma_max] and gamma in [-gamma_max, gamma_max]. Eq 34 makes sigma grow
-    monotonically (sigma_dot >= 0), so under persistent excitation such as
-    measurement noise it grows without bound until the loop's gain destabilises
-    it; in the noise-free cases sigma stays far below the default bound, so
-    the paper's behaviour is unchanged there.
-    """
+    """The adaptive fuzzy term with its state (gamma (n, M), sigma (n,)), for studying it alone;
+    the laws run `adaptive_fuzzy_switching` inside their compiled step."""
 
     def __init__(self, centres, widths, gamma0, a, eta_gamma, eta_sigma, sigma0, sigma_max=np.inf,
                  gamma_max=np.inf):
@@ -62,18 +69,13 @@ class AdaptiveFuzzySwitching:
         self.rho = self.a + self.sigma
 
     def output(self, s, de, rate, dt) -> np.ndarray:
-        """k + rho s; `rate` is (p/q) K |de|^(p/q-1) of eq 34."""
-        psi = fuzzy_basis(s, self.centres, self.widths)          # (n, M)
-        self.k = np.sum(self.gamma * psi, axis=-1)               # eq 26
-        self.rho = self.a + self.sigma                           # rho = a + sigma
-        u = self.k + self.rho * s
-        # eq 34 (gamma_tilde and sigma_tilde differ from gamma, sigma by constants)
-        gamma = self.gamma + dt * (rate * self.eta_gamma * s)[..., None] * psi
-        sigma = self.sigma + dt * rate * self.eta_sigma * s * s
-        self.gamma = np.clip(gamma, -self.gamma_max[..., None], self.gamma_max[..., None])
-        self.sigma = np.clip(sigma, 0.0, self.sigma_max)
+        """k + rho s per axis (de is unused: the rate factor carries it)."""
+        s, rate = np.asarray(s, float), np.asarray(rate, float)
+        u = np.empty_like(self.a)
+        psi = np.empty(self.centres.shape[-1])
+        for i in range(self.a.shape[0]):
+            u[i], self.k[i], self.rho[i], self.sigma[i] = adaptive_fuzzy_switching(
+                float(s[i]), float(rate[i]), float(dt), self.gamma[i], float(self.sigma[i]), self.centres,
+                self.widths, psi, float(self.a[i]), float(self.eta_gamma[i]), float(self.eta_sigma[i]),
+                float(self.sigma_max[i]), float(self.gamma_max[i]))
         return u
-
-    def internals(self) -> dict:
-        return {"fuzzy_k": self.k.copy(), "rho": self.rho.copy(), "sigma": self.sigma.copy(),
-                "gamma": self.gamma.copy()}

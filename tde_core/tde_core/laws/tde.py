@@ -1,54 +1,66 @@
-"""Time delay estimation, eq 14: H_hat(t) = tau(t-L) - Mbar theta_ddot(t-L).
+"""Time-delay estimation, eq 14: H_hat(t) = tau(t-L) - Mbar theta_ddot(t-L).
 
-theta_ddot(t-L) comes from the measured joint positions by the second
-backward difference (theta(t) - 2 theta(t-L) + theta(t-2L)) / L^2, in its
-form for unequal spacing when a sample was skipped (a real-time controller
-that fell behind): 2 [(th0 - th1)/h1 - (th1 - th2)/h2] / (h1 + h2).
-
-History at start-up (the paper is silent): the arm is taken to be at rest
-before t = 0 with torque `tau_init` (default zero), i.e. theta(-L) =
-theta(-2L) = theta(0), tau(-L) = tau_init, so the first estimate is tau_init.
+theta_ddot(t-L) comes from the second difference of the measured theta over the last three
+samples; when the samples are not one period apart (a skipped message) the non-uniform second
+difference over the actual times is used. Before the first sample the arm is taken to be at
+rest, i.e. theta(-L) = theta(-2L) = theta(0), tau(-L) = tau_init, so the first estimate is tau_init.
 """
 from __future__ import annotations
 
 import numpy as np
 
+from ..jit import njit
+from . import layout as ly
+
+
+@njit
+def tde_estimate(P, D, theta, t, h_hat, acceleration):
+    """H_hat at time t from the measured theta (eq 14) into h_hat (2,), and theta_ddot(t-L) into
+    acceleration (2,); moves the delay line of the state D on (theta(t-L) becomes theta(t-2L),
+    theta becomes theta(t-L))."""
+    L = P[ly.PERIOD]
+    if D[ly.STARTED] == 0.0:
+        for i in range(ly.N_AXES):
+            D[ly.THETA_1 + i] = D[ly.THETA_2 + i] = theta[i]
+        D[ly.T_1], D[ly.T_2] = t - L, t - 2.0 * L
+    h1, h2 = t - D[ly.T_1], D[ly.T_1] - D[ly.T_2]
+    for i in range(ly.N_AXES):
+        th, th1, th2 = theta[i], D[ly.THETA_1 + i], D[ly.THETA_2 + i]
+        if h1 == L and h2 == L:
+            acc = (th - 2.0 * th1 + th2) / L ** 2
+        else:
+            acc = 2.0 * ((th - th1) / h1 - (th1 - th2) / h2) / (h1 + h2)
+        acceleration[i] = acc
+        h_hat[i] = D[ly.TAU_1 + i] - P[ly.MBAR + i] * acc
+        D[ly.THETA_2 + i], D[ly.THETA_1 + i] = th1, th
+    D[ly.T_2], D[ly.T_1] = D[ly.T_1], t
+
 
 class TimeDelayEstimator:
+    """Eq 14 alone, with its delay line (the laws run `tde_estimate` inside their step)."""
+
     def __init__(self, mbar, period: float, tau_init=None):
-        self.mbar = np.asarray(mbar, float)        # diagonal of Mbar
-        self.period = float(period)
-        self.tau_init = np.zeros_like(self.mbar) if tau_init is None else np.asarray(tau_init, float)
+        self.P = np.zeros(ly.N_PARAMS)
+        self.P[ly.PERIOD] = float(period)
+        self.P[ly.MBAR:ly.MBAR + 2] = mbar
+        if tau_init is not None:
+            self.P[ly.TAU_INIT:ly.TAU_INIT + 2] = tau_init
         self.reset()
 
     def reset(self) -> None:
-        self._theta1 = None   # theta(t-L)
-        self._theta2 = None   # theta(t-2L)
-        self._t1 = self._t2 = None
-        self._tau1 = self.tau_init.copy()   # tau(t-L)
-        self.acceleration = np.zeros_like(self.mbar)   # theta_ddot(t-L), for logging
-        self.estimate = self.tau_init.copy()
+        self.D = ly.initial_state(self.P)
+        self.acceleration = np.zeros(2)   # theta_ddot(t-L) of the last estimate
 
     def tde_estimate(self, theta, t: float | None = None) -> np.ndarray:
-        """H_hat at the current step from the current measured theta at time t (eq 14).
-        Without t the samples are taken to be one period apart."""
-        theta = np.asarray(theta, float)
-        if self._theta1 is None:
-            self._theta1 = self._theta2 = theta.copy()
-            t = 0.0 if t is None else t
-            self._t1, self._t2 = t - self.period, t - 2.0 * self.period
+        """H_hat from the current measured theta at time t; without t the samples are taken to be
+        one period apart."""
         if t is None:
-            t = self._t1 + self.period
-        h1, h2 = t - self._t1, self._t1 - self._t2
-        if h1 == h2 == self.period:
-            self.acceleration = (theta - 2.0 * self._theta1 + self._theta2) / self.period**2
-        else:
-            self.acceleration = 2.0 * ((theta - self._theta1) / h1 - (self._theta1 - self._theta2) / h2) / (h1 + h2)
-        self.estimate = self._tau1 - self.mbar * self.acceleration
-        self._theta2, self._theta1 = self._theta1, theta.copy()
-        self._t2, self._t1 = self._t1, t
-        return self.estimate
+            t = 0.0 if self.D[ly.STARTED] == 0.0 else self.D[ly.T_1] + self.P[ly.PERIOD]
+        h_hat = np.empty(2)
+        tde_estimate(self.P, self.D, np.asarray(theta, float), float(t), h_hat, self.acceleration)
+        self.D[ly.STARTED] = 1.0
+        return h_hat
 
     def record_torque(self, tau) -> None:
         """The torque actually applied at this step becomes tau(t-L) of the next."""
-        self._tau1 = np.asarray(tau, float).copy()
+        self.D[ly.TAU_1:ly.TAU_1 + 2] = tau

@@ -1,0 +1,43 @@
+"""The compiled kernels are the plain Python source compiled: run uncompiled (numba's
+NUMBA_DISABLE_JIT=1) they give the same numbers."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tde_core import jit
+from tde_core.closed_loop import simulate
+from tde_core.scenarios import Scenario
+
+RUN = """
+import json, sys
+from tde_core import jit
+from tde_core.closed_loop import simulate
+from tde_core.scenarios import Scenario
+out = {"compiled": jit.COMPILED}
+for variant, case in (("joint_ntsm", "2"), ("task_ntsm", "1"), ("afntsm", "3")):
+    log = simulate(variant, Scenario(case, seed=3), 0.2)
+    out[variant] = {"tau": log.tau.tolist(), "theta": log.theta.tolist(), "s": log.internals["s"].tolist()}
+json.dump(out, sys.stdout)
+"""
+
+
+def test_numba_is_compiling_here():
+    assert jit.COMPILED, "numba is missing or disabled: the kernels run as plain Python (slow)"
+
+
+@pytest.mark.skipif(not jit.COMPILED, reason="needs numba")
+def test_uncompiled_source_gives_the_compiled_numbers():
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    res = subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    plain = json.loads(res.stdout)
+    assert plain["compiled"] is False
+    for variant, case in (("joint_ntsm", "2"), ("task_ntsm", "1"), ("afntsm", "3")):
+        log = simulate(variant, Scenario(case, seed=3), 0.2)
+        for key, ours in (("tau", log.tau), ("theta", log.theta), ("s", log.internals["s"])):
+            np.testing.assert_allclose(np.array(plain[variant][key]), ours, rtol=1e-12, atol=1e-12,
+                                       err_msg=f"{variant} {key}")
