@@ -169,7 +169,7 @@ def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=N
     for i in range(b):
         _check(variant, int(codes[i]), int(steps[i]), sig)
     return Log(variant, sc, sig["t"], **{k: v.transpose(1, 0, 2) for k, v in logs.items()},
-               x_d=np.repeat(sig["ref"][:, None, :2], b, axis=1),
+               x_d=np.broadcast_to(sig["ref"][:, None, :2], (n + 1, b, 2)),   # one reference: a read-only view
                internals=ly.internals_of(variant, O.transpose(1, 0, 2)) if internals else {})
 
 

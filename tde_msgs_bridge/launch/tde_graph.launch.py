@@ -27,7 +27,7 @@ def generate_launch_description():
     simulator = Node(package="tde_sim_node", executable="simulator", name="simulator", output="screen",
                      parameters=[{"case": cfg["case"], "reading": cfg["reading"], "seed": cfg["seed"],
                                   "duration_s": cfg["duration_s"], "lockstep": cfg["lockstep"],
-                                  "expected_subscribers": 2}])
+                                  "expected_subscribers": 2, "clock_decimation": 10}])
     recorder = Node(package="tde_msgs_bridge", executable="recorder", name="recorder", output="screen",
                     parameters=[{"out": cfg["out"], "use_sim_time": True}])
     return LaunchDescription(

@@ -148,7 +148,8 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
     t_start, cpu_start = time.monotonic(), _children_cpu()
     try:
         g.start("recorder", "tde_msgs_bridge", "recorder", {"out": str(out), "use_sim_time": "true"}, log_dir)
-        # Real time: /clock and diagnostics at 100 Hz to leave CPU for the 1 kHz loop (README).
+        # /clock at 100 Hz of sim time (its subscribers only log with it; every data message carries
+        # its stamp); diagnostics at 100 Hz in real time, to leave CPU for the 1 kHz loop (README).
         decimation = 10 if realtime else 1
         g.start("controller", "tde_controller_node", "controller",
                 {"variant": variant, "case": case, "reading": reading, "use_sim_time": "true",
@@ -159,7 +160,7 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
         g.start("simulator", "tde_sim_node", "simulator",
                 {"case": case, "reading": reading, "seed": seed, "duration_s": float(duration),
                  "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
-                 "clock_decimation": decimation, **(sim_params or {})}, log_dir)
+                 "clock_decimation": 10, **(sim_params or {})}, log_dir)
         limit = time.monotonic() + (timeout if timeout else 120.0 + 20.0 * float(duration))
         while not interrupted and time.monotonic() < limit:
             if g.procs["simulator"].poll() is not None:

@@ -113,7 +113,13 @@ def make_batch_law(variant: str, params_list, trajectory=None, lengths=None) -> 
     everything but the period."""
     if not params_list:
         raise ValueError("params_list must hold at least one parameter set")
-    checked = [validate_params(variant, dict(p)) for p in params_list]
+    seen: dict = {}   # a sweep repeats parameter sets: validate each distinct one once
+    checked = []
+    for p in params_list:
+        key = repr(sorted(dict(p).items()))
+        if key not in seen:
+            seen[key] = validate_params(variant, dict(p))
+        checked.append(seen[key])
     periods = sorted({c["period"] for c in checked})
     if len(periods) > 1:
         raise ValueError(f"period must be the same for every law of a batch, got {periods}")
