@@ -4,14 +4,8 @@ from __future__ import annotations
 from typing import Dict, Iterable, Optional
 
 from .closed_loop import Log, simulate
-from .metrics import DEFAULT_WINDOW, tracking_metrics
+from .metrics import DEFAULT_WINDOW, PAPER_RATIOS, tracking_metrics
 from .scenarios import Scenario
-
-# The paper's ratios of afntsm to (joint_ntsm, task_ntsm), section 4.2.
-PAPER_RATIOS = {
-    "1": {"max": (0.032, 0.594), "rms": (0.011, 0.451)},
-    "2": {"max": (0.031, 0.605), "rms": (0.011, 0.431)},
-}
 
 
 def log_as_run(log: Log) -> dict:

@@ -4,6 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+# The paper's ratios of afntsm to (joint_ntsm, task_ntsm), section 4.2.
+PAPER_RATIOS = {
+    "1": {"max": (0.032, 0.594), "rms": (0.011, 0.451)},
+    "2": {"max": (0.031, 0.605), "rms": (0.011, 0.431)},
+}
+
 DEFAULT_WINDOW = (10.0, 20.0)
 
 

@@ -53,10 +53,14 @@ def run_topics(available, switching: bool = True, joints: bool = True) -> set:
     return wanted
 
 
-def _xy(entries, stamps):
-    """(len(stamps), 2) positions of the pose messages with those stamps."""
-    points = {s: (m.pose.position.x, m.pose.position.y) for s, m in entries.items()}
-    return np.array([points[s] for s in stamps], float).reshape(-1, 2)
+def _stamps(entries) -> np.ndarray:
+    return np.fromiter((c.stamp_to_ns(m.header.stamp) for _, m in entries), np.int64, len(entries))
+
+
+def _positions(entries) -> np.ndarray:
+    """(n, 2) x, y of pose messages, in message order."""
+    points = [m.pose.position for _, m in entries]
+    return np.fromiter((v for p in points for v in (p.x, p.y)), float, 2 * len(points)).reshape(-1, 2)
 
 
 def load_run(path, contents: BagContents | None = None) -> BagRun:
@@ -69,23 +73,29 @@ def load_run(path, contents: BagContents | None = None) -> BagRun:
     if missing:
         raise ValueError(f"{path}: bag lacks the topic(s) needed for scoring: {', '.join(missing)}; "
                          f"it has {', '.join(sorted(t for t in msgs if msgs[t])) or 'no messages'}")
-    ref, pose = _by_stamp(msgs[c.REFERENCE]), _by_stamp(msgs[x_topic])
-    stamps = set(ref) & set(pose)
-    js = _by_stamp(msgs[c.JOINT_STATES]) if c.JOINT_STATES in msgs else None
-    if js is not None:
-        stamps &= set(js)
-    stamps = sorted(stamps)
-    t = np.array(stamps, float) / 1e9
-    x_d, x = _xy(ref, stamps), _xy(pose, stamps)
-    theta = None if js is None else np.array([js[s].position[:2] for s in stamps], float).reshape(-1, 2)
-    # The controller publishes one command per reference, in the same order.
-    ref_order = [c.stamp_to_ns(m.header.stamp) for _, m in msgs[c.REFERENCE]]
-    nan = (np.nan, np.nan)
-    cmd_of = {s: (m.data if len(m.data) == 2 else nan) for s, (_, m) in zip(ref_order, msgs.get(c.COMMANDS, []))}
-    tau = np.array([cmd_of.get(s, nan) for s in stamps], float).reshape(-1, 2)
+    # Join on the stamp (each stamp once: the intersection is sorted and unique).
+    ref_stamps, pose_stamps = _stamps(msgs[c.REFERENCE]), _stamps(msgs[x_topic])
+    stamps, i_ref, i_pose = np.intersect1d(ref_stamps, pose_stamps, assume_unique=False, return_indices=True)
+    js = None
+    if c.JOINT_STATES in msgs:
+        js_stamps = _stamps(msgs[c.JOINT_STATES])
+        stamps, keep, i_js = np.intersect1d(stamps, js_stamps, return_indices=True)
+        i_ref, i_pose = i_ref[keep], i_pose[keep]
+        js = [msgs[c.JOINT_STATES][i][1] for i in i_js]
+    t = stamps.astype(float) / 1e9
+    x_d, x = _positions(msgs[c.REFERENCE])[i_ref], _positions(msgs[x_topic])[i_pose]
+    theta = None if js is None else np.array([m.position[:2] for m in js], float).reshape(-1, 2)
+    # The controller publishes one command per reference, in the same order: command i answers
+    # reference i.
+    tau_of_ref = np.full((len(ref_stamps), 2), np.nan)
+    for i, (_, m) in enumerate(msgs.get(c.COMMANDS, [])[:len(ref_stamps)]):
+        if len(m.data) == 2:
+            tau_of_ref[i] = m.data
+    tau = tau_of_ref[i_ref]
+    stamps = stamps.tolist()
     diag = _by_stamp(msgs.get(c.DIAGNOSTICS, []))
     switching = None
-    if diag and all(s in diag for s in stamps):
+    if diag and stamps and all(s in diag for s in stamps):
         names = list(diag[stamps[0]].name)
         if "u_sw_0" in names:
             i0, i1 = names.index("u_sw_0"), names.index("u_sw_1")

@@ -252,16 +252,27 @@ def bench_lockstep(duration=10.0) -> dict:
 
 
 def bench_score(bag=None) -> dict:
+    """`tde-score BAG` end to end in a fresh process (interpreter start, imports, reading, metrics:
+    what a user waits for), and `score_bag` alone in this process; medians of 3."""
+    from tde_msgs_bridge.bag_run import run_topics
     from tde_msgs_bridge.score import score_bag
 
     if bag is None:
         res = bench_lockstep(20.0)
         bag = res["bag"]
-    t0 = time.perf_counter()
-    s = score_bag(bag)
-    wall = time.perf_counter() - t0
-    rows = [_row("score a 20 s bag", "<= 1 s", round(wall, 2), "s", wall <= 1.0, f"{s['samples_total']} samples")]
-    profiles = {"score": _profile(lambda: score_bag(bag))} if wall > 1.0 else {}
+    cli = [str(Path(sys.executable).with_name("tde-score")), str(bag)]
+    cli_walls = _timed(lambda: subprocess.run(cli, check=True, capture_output=True), 3)
+    score_bag(bag, switching=False)
+    walls = _timed(lambda: score_bag(bag, switching=False), 3)
+    s = score_bag(bag, switching=False)
+    cli_wall, wall = float(np.median(cli_walls)), float(np.median(walls))
+    counts = s["_run"].counts
+    decoded = sum(counts.get(t, 0) for t in run_topics(set(counts), switching=False, joints=False))
+    rows = [_row("score a 20 s bag (tde-score, new process)", "<= 1 s", round(cli_wall, 2), "s", cli_wall <= 1.0,
+                 f"{s['samples_total']} samples; {_spread(cli_walls)}"),
+            _row("score a 20 s bag (score_bag call)", "<= 1 s", round(wall, 2), "s", wall <= 1.0,
+                 f"decoding {decoded} of {sum(counts.values())} messages; {_spread(walls)}")]
+    profiles = {"score": _profile(lambda: score_bag(bag, switching=False))} if max(wall, cli_wall) > 1.0 else {}
     return {"rows": rows, "profiles": profiles}
 
 

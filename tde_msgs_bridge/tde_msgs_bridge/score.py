@@ -17,8 +17,7 @@ import sys
 from pathlib import Path
 
 
-from tde_core.experiment import PAPER_RATIOS
-from tde_core.metrics import axis_metrics, default_window, torque_metrics, tracking_metrics
+from tde_core.metrics import PAPER_RATIOS, axis_metrics, default_window, torque_metrics, tracking_metrics
 
 from . import contract as c
 from .bag import open_bag
