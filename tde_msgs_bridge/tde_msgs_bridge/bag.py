@@ -30,11 +30,25 @@ def _source(path) -> Path:
     raise ValueError(f'{path} has no metadata.yaml and {len(mcaps)} .mcap files; open one of them')
 
 
+@contextlib.contextmanager
 def _reader(path):
-    from rosbags.highlevel import AnyReader
+    """(open rosbags reader, typestore to decode with): for a bag directory the rosbag2 Reader with the
+    Jazzy store (our bags hold standard messages only, so the definitions embedded in the bag need
+    no parsing: ~0.1 s less per bag); for a lone .mcap, AnyReader."""
     from rosbags.typesys import Stores, get_typestore
 
-    return AnyReader([_source(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY))
+    src = _source(path)
+    store = get_typestore(Stores.ROS2_JAZZY)
+    if src.is_dir():
+        from rosbags.rosbag2 import Reader
+
+        with Reader(src) as reader:
+            yield reader, store
+    else:
+        from rosbags.highlevel import AnyReader
+
+        with AnyReader([src], default_typestore=store) as reader:
+            yield reader, reader.typestore
 
 
 def read_bag(path, topics=None) -> dict[str, list[tuple[int, object]]]:
@@ -89,7 +103,7 @@ def _read_indexed(src, topics, raw) -> BagContents:
     out: dict = {}
     raws: dict = {}
     types: dict = {}
-    with _reader(src) as reader:
+    with _reader(src) as (reader, store):
         counts: dict = {}
         for c in reader.connections:
             counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
@@ -98,7 +112,7 @@ def _read_indexed(src, topics, raw) -> BagContents:
         for c in conns:
             out.setdefault(c.topic, [])
             types[c.topic] = c.msgtype
-        deserialize = reader.typestore.deserialize_cdr  # what reader.deserialize calls, minus two layers
+        deserialize = store.deserialize_cdr
         for conn, t_ns, data in reader.messages(connections=conns):
             out[conn.topic].append((t_ns, deserialize(data, conn.msgtype)))
             if raw:
@@ -158,7 +172,7 @@ def _read_stream(mcap_path: Path, topics, raw, why: str) -> BagContents:
 
 def bag_info(path) -> dict:
     """{'path', 'duration_ns', 'start_ns', 'message_count', 'topics': {topic: {'type', 'count'}}}."""
-    with _reader(path) as reader:
+    with _reader(path) as (reader, _):
         topics: dict[str, dict] = {}
         for c in reader.connections:
             entry = topics.setdefault(c.topic, {'type': c.msgtype, 'count': 0})

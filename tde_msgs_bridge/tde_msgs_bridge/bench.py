@@ -126,11 +126,51 @@ def _graph_run(realtime: bool, duration: float, env=None):
     from tde_msgs_bridge.graph import run_graph
 
     out = Path(tempfile.mkdtemp(prefix="tde-bench-")) / "bag"
-    res = run_graph("afntsm", "1", duration, out, realtime=realtime, env=env, timeout=600)
+    cpu: dict = {}     # name -> [(wall, cpu seconds)] while it runs
+
+    def monitor(procs):
+        now = time.monotonic()
+        for name, p in procs.items():
+            used = _cpu_s(p.pid)
+            if used is not None and p.poll() is None:
+                cpu.setdefault(name, []).append((now, used))
+
+    res = run_graph("afntsm", "1", duration, out, realtime=realtime, env=env, timeout=600, monitor=monitor)
     msgs = open_bag(out).messages
     final = json.loads(msgs[c.SIM_STATUS][-1][1].data)
     lost = {t: n - len(msgs.get(t, [])) for t, n in final["published"].items() if len(msgs.get(t, [])) < n}
+    res["cpu_share"] = {name: _steady_share(samples) for name, samples in cpu.items()}
     return res, final, lost, out
+
+
+def _cpu_s(pid: int):
+    """utime + stime of a process [s], from /proc."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def _steady_share(samples):
+    """CPU share of one core over the middle of the run (start-up and shutdown left out)."""
+    if len(samples) < 5:
+        return None
+    (w0, c0), (w1, c1) = samples[len(samples) // 4], samples[-2]
+    return (c1 - c0) / (w1 - w0) if w1 > w0 else None
+
+
+def cpu_per_step(res, rate_hz) -> str:
+    """The processes' CPU per step in the steady state, from their CPU share and the step rate."""
+    shares = {k: v for k, v in res.get("cpu_share", {}).items() if v is not None}
+    if not shares or not rate_hz:
+        return "CPU per step: not measured"
+    per = {k: v / rate_hz * 1e6 for k, v in shares.items()}
+    total = sum(per.values())
+    return ("CPU per step (steady state): " + ", ".join(f"{k} {v:.0f} us ({shares[k] * 100:.0f} % of a core)"
+                                                        for k, v in per.items())
+            + f"; {total:.0f} us in all, so {os.cpu_count()} cores allow at most {os.cpu_count() * 1e6 / total:.0f} "
+              f"steps/s even with no waiting")
 
 
 def round_trips_us(bag) -> np.ndarray:
@@ -166,7 +206,8 @@ def bench_graph(duration=30.0) -> dict:
         _row("graph CPU (3 processes)", "<= 100 % of one core", round(cpu), "% of a core", cpu <= 100,
              f"{res['cpu_s']:.1f} s CPU over {res['wall_s']:.1f} s wall incl. start-up"),
     ]
-    return {"rows": rows, "profiles": {"graph": graph_profile()} if not all(r["met"] for r in rows) else {}}
+    return {"rows": rows, "profiles": {"graph": cpu_per_step(res, tm.get("rate_hz")) + "\n" + graph_profile()}
+            if not all(r["met"] for r in rows) else {}}
 
 
 _SUBSCRIBER = """
@@ -219,6 +260,8 @@ def graph_profile() -> str:
         sub.terminate()
         sub.wait(10)
     plant, law = make_plant_and_law("afntsm", Scenario("1"))
+    plant.warm_up()
+    law.warm_up()
     tl = tp = 0.0
     for _ in range(1000):
         out = plant.output()
@@ -235,8 +278,10 @@ def graph_profile() -> str:
             pass
         late.append((time.perf_counter() - t) * 1e3)
     return (f"one rclpy publish of a JointState to a reliable subscriber in another process: "
-            f"{publish_us:.0f} us (median) (a step has 7: 4 from the simulator, 3 from the controller)\n"
-            f"one step of the law (afntsm): {tl * 1e3:.0f} us; of the plant: {tp * 1e3:.0f} us\n"
+            f"{publish_us:.0f} us (median); per step the simulator publishes 3 (+ /clock every 10th) and the "
+            f"controller 3 in lock-step, 2 in real time (+ diagnostics every 10th)\n"
+            f"one step of the law (afntsm, TDELaw.update): {tl * 1e3:.0f} us; of the plant (Plant.advance): "
+            f"{tp * 1e3:.0f} us\n"
             f"a bare 1 kHz busy-wait loop wakes late by p50 {np.percentile(late, 50):.3f} ms, "
             f"p99 {np.percentile(late, 99):.2f} ms, max {max(late):.1f} ms on this machine\n"
             f"three Python processes share {os.cpu_count()} cores")
@@ -248,7 +293,8 @@ def bench_lockstep(duration=10.0) -> dict:
     rate = tm.get("rate_hz", 0.0)
     return {"rows": [_row("lock-step steps per second", ">= 3000", round(rate), "steps/s", rate >= 3000,
                           f"{final['steps']} steps, {sum(lost.values())} messages lost")],
-            "profiles": {"lockstep": graph_profile()} if rate < 3000 else {}, "bag": str(bag)}
+            "profiles": {"lockstep": cpu_per_step(res, rate) + "\n" + graph_profile()} if rate < 3000 else {},
+            "bag": str(bag)}
 
 
 def bench_score(bag=None) -> dict:
