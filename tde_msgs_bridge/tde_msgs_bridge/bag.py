@@ -75,21 +75,22 @@ def open_bag(path, topics=None, raw: bool = False) -> BagContents:
     to the wanted ones, or None for all), decoded with the Jazzy typestore."""
     src = _source(path)
     try:
-        with _gc_paused():
+        with gc_paused():
             return _read_indexed(src, topics, raw)
     except Exception as exc:  # rosbags: "File end magic is invalid" and kin for a cut-short file
         mcap = src if src.is_file() else next(iter(sorted(Path(src).glob("*.mcap"))), None)
         if mcap is None:
             raise ValueError(f"{path}: cannot read the bag ({exc})") from exc
-        with _gc_paused():
+        with gc_paused():
             return _read_stream(mcap, topics, raw, f"{exc}")
 
 
 @contextlib.contextmanager
-def _gc_paused():
+def gc_paused():
     """Decoding builds ~10^5 small objects and no cycles; with the cyclic GC on, its repeated scans
     of the growing heap took two thirds of the read time (measured: 1.5 s -> 0.55 s for 60 000
-    messages)."""
+    messages). Hold it over the use of the messages too, and drop them before it ends: a full
+    collection with them alive costs another ~0.2 s. Refcounting still frees everything."""
     was_enabled = gc.isenabled()
     gc.disable()
     try:

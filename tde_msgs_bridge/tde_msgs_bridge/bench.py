@@ -318,8 +318,35 @@ def bench_score(bag=None) -> dict:
                  f"{s['samples_total']} samples; {_spread(cli_walls)}"),
             _row("score a 20 s bag (score_bag call)", "<= 1 s", round(wall, 2), "s", wall <= 1.0,
                  f"decoding {decoded} of {sum(counts.values())} messages; {_spread(walls)}")]
-    profiles = {"score": _profile(lambda: score_bag(bag, switching=False))} if max(wall, cli_wall) > 1.0 else {}
+    profiles = {"score": _cold_score_split(bag) + "\n" + _profile(lambda: score_bag(bag, switching=False))} \
+        if max(wall, cli_wall) > 1.0 else {}
     return {"rows": rows, "profiles": profiles}
+
+
+_COLD_SCORE = """
+import sys, time
+t0 = time.perf_counter()
+from tde_msgs_bridge.score import score_bag
+from rosbags.rosbag2 import Reader
+t1 = time.perf_counter()
+from rosbags.typesys import Stores, get_typestore
+get_typestore(Stores.ROS2_JAZZY).get_msgdef("geometry_msgs/msg/PoseStamped")
+t2 = time.perf_counter()
+score_bag(sys.argv[1], switching=False)
+t3 = time.perf_counter()
+print(f"{t1 - t0:.3f} {t2 - t1:.3f} {t3 - t2:.3f}")
+"""
+
+
+def _cold_score_split(bag) -> str:
+    """Where a new tde-score process spends its time: imports, the message store, the scoring."""
+    res = subprocess.run([sys.executable, "-c", _COLD_SCORE, str(bag)], capture_output=True, text=True, timeout=120)
+    try:
+        imports, store, work = (float(v) for v in res.stdout.split())
+    except ValueError:
+        return f"cold split not measured: {res.stderr.strip()[-200:]}"
+    return (f"a new process: imports (numpy, rosbags) {imports:.2f} s, the Jazzy message store and its first "
+            f"decoder {store:.2f} s, reading, decoding and scoring {work:.2f} s")
 
 
 def _rss_mb(pid: int):

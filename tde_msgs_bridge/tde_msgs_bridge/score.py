@@ -20,7 +20,7 @@ from pathlib import Path
 from tde_core.metrics import PAPER_RATIOS, axis_metrics, default_window, torque_metrics, tracking_metrics
 
 from . import contract as c
-from .bag import open_bag
+from .bag import gc_paused, open_bag
 from .bag_run import load_run, run_topics
 from .progress import ProgressLine
 
@@ -39,16 +39,19 @@ def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True
     """Metrics of one bag (ValueError if it is no bag or lacks the needed topics). Only the topics
     scoring needs are decoded; `switching=False` also skips /tde/diagnostics (the switching-term
     figure), the largest of them."""
-    contents = open_bag(path, lambda available: run_topics(available, switching, joints=False))
-    run = load_run(path, contents)
+    with gc_paused():
+        contents = open_bag(path, lambda available: run_topics(available, switching, joints=False))
+        run = load_run(path, contents)
+        status = _json_of(contents.messages.get(c.SIM_STATUS))
+        config = _json_of(contents.messages.get(c.CONTROLLER_CONFIG))
+        partial, partial_reason = contents.partial, contents.reason
+        del contents    # the decoded messages: freed here, before the collector runs again
     if run.t.size == 0:
         raise ValueError(f"{path}: no complete sample (a reference and a position with the same stamp)")
-    status = _json_of(contents.messages.get(c.SIM_STATUS))
-    config = _json_of(contents.messages.get(c.CONTROLLER_CONFIG))
     final = next((s for s in reversed(status) if s.get("state") in ("finished", "error")), None)
     reasons = []
-    if contents.partial:
-        reasons.append(contents.reason)
+    if partial:
+        reasons.append(partial_reason)
     if final is None:
         reasons.append("no final simulator status (run not finished when recording stopped)")
     else:
