@@ -68,7 +68,7 @@ demo: setup
 	$(RUN_ENV) $(VENV)/bin/tde-demo
 
 bench: setup
-	$(RUN_ENV) $(VENV)/bin/tde-bench --json bench/results.json --markdown bench/results.md
+	$(RUN_ENV) $(VENV)/bin/tde-bench --json bench/results.json --markdown bench/results.md --readme README.md
 
 # Shell exports for running nodes by hand: eval "$(make -s env)"
 env: setup

@@ -18,6 +18,7 @@ from typing import Dict, Optional
 import numpy as np
 
 from .integrator import disturbance_samples, stage_times, zoh_rk4
+from . import jit
 from .jit import njit, prange
 from .kinematics import forward_kinematics_components
 from .laws import Measurement, make_batch_law, make_law
@@ -63,38 +64,51 @@ def measurement_of(out) -> Measurement:
 
 @njit
 def closed_loop_kernel(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat, plant_lengths, noise, dist,
-                       theta, dtheta, tau, x_true, x_meas, O):
-    """Run one loop over the time grid t (N+1,) and fill the logs theta, dtheta, tau, x_true,
-    x_meas (N+1, 2) and O (N+1, N_OUT), or O (1, N_OUT) to keep only the last step's internals.
-    Returns (layout.OK, N), or (error code, step) when the law fails or tau is not finite."""
-    n = t.shape[0] - 1
-    q1, q2, v1, v2 = theta0[0], theta0[1], dtheta0[0], dtheta0[1]
+                       theta, dtheta, tau, x_true, x_meas, O, codes, steps):
+    """Run B loops (the rows of P and D) over the time grid t (N+1,) and fill the logs theta,
+    dtheta, tau, x_true, x_meas (N+1, B, 2) and O (N+1, B, N_OUT), or O (1, B, N_OUT) to keep only
+    the last step's internals; noise is (N+1, B, 2). codes[b], steps[b] become (layout.OK, N), or
+    (error code, step) where loop b stopped (the law failed or tau was not finite). The plant steps
+    all B arms together (integrator.zoh_rk4); B = 1 is one run."""
+    n, B = t.shape[0] - 1, P.shape[0]
+    q, v, u = np.empty((B, 2)), np.empty((B, 2)), np.zeros((B, 2))
+    scratch = np.empty((3, B, 2))
+    for b in range(B):
+        q[b, 0], q[b, 1], v[b, 0], v[b, 1] = theta0[0], theta0[1], dtheta0[0], dtheta0[1]
+        codes[b], steps[b] = ly.OK, n
     keep = O.shape[0] > n
     for k in range(n + 1):
-        o = O[k] if keep else O[0]
-        theta[k, 0], theta[k, 1], dtheta[k, 0], dtheta[k, 1] = q1, q2, v1, v2
-        x1, x2 = forward_kinematics_components(plant_lengths[k, 0], plant_lengths[k, 1], q1, q2)
-        x_true[k, 0], x_true[k, 1] = x1, x2
-        x_meas[k, 0], x_meas[k, 1] = x1 + noise[k, 0], x2 + noise[k, 1]
-        code = law_step(P, D, t[k], theta[k], dtheta[k], x_meas[k], ref[k], lhat[k], o)
-        if code != ly.OK:
-            return code, k
-        tau[k, 0], tau[k, 1] = o[ly.TAU], o[ly.TAU + 1]
-        if not (np.isfinite(tau[k, 0]) and np.isfinite(tau[k, 1])):
-            return ly.NON_FINITE, k
+        row = k if keep else 0
+        for b in range(B):
+            if codes[b] != ly.OK:
+                continue
+            theta[k, b, 0], theta[k, b, 1], dtheta[k, b, 0], dtheta[k, b, 1] = q[b, 0], q[b, 1], v[b, 0], v[b, 1]
+            x1, x2 = forward_kinematics_components(plant_lengths[k, 0], plant_lengths[k, 1], q[b, 0], q[b, 1])
+            x_true[k, b, 0], x_true[k, b, 1] = x1, x2
+            x_meas[k, b, 0], x_meas[k, b, 1] = x1 + noise[k, b, 0], x2 + noise[k, b, 1]
+            o = O[row, b]
+            code = law_step(P[b], D[b], t[k], theta[k, b], dtheta[k, b], x_meas[k, b], ref[k], lhat[k], o)
+            if code == ly.OK and not (np.isfinite(o[ly.TAU]) and np.isfinite(o[ly.TAU + 1])):
+                code = ly.NON_FINITE
+            if code != ly.OK:
+                codes[b], steps[b] = code, k
+                u[b, 0] = u[b, 1] = 0.0
+                continue
+            tau[k, b, 0], tau[k, b, 1] = o[ly.TAU], o[ly.TAU + 1]
+            u[b, 0], u[b, 1] = o[ly.TAU], o[ly.TAU + 1]
         if k < n:
-            q1, q2, v1, v2 = zoh_rk4(mp, q1, q2, v1, v2, tau[k, 0], tau[k, 1], dist[k], period, substeps)
-    return ly.OK, n
+            zoh_rk4(mp, q, v, u, dist[k], period, substeps, scratch)
 
 
 @njit(parallel=True)
 def closed_loop_batch(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat, plant_lengths, noise, dist,
-                      theta, dtheta, tau, x_true, x_meas, O, codes, steps):
-    """closed_loop_kernel for B loops (leading axis b of P, D, noise and the logs), across the cores."""
-    for b in prange(P.shape[0]):
-        codes[b], steps[b] = closed_loop_kernel(mp, P[b], D[b], theta0, dtheta0, period, substeps, t, ref, lhat,
-                                                plant_lengths, noise[b], dist, theta[b], dtheta[b], tau[b],
-                                                x_true[b], x_meas[b], O[b])
+                      theta, dtheta, tau, x_true, x_meas, O, codes, steps, bounds):
+    """closed_loop_kernel on the slices bounds[c]:bounds[c+1] of the batch, one slice per thread."""
+    for c in prange(bounds.shape[0] - 1):
+        a, b = bounds[c], bounds[c + 1]
+        closed_loop_kernel(mp, P[a:b], D[a:b], theta0, dtheta0, period, substeps, t, ref, lhat, plant_lengths,
+                           noise[:, a:b], dist, theta[:, a:b], dtheta[:, a:b], tau[:, a:b], x_true[:, a:b],
+                           x_meas[:, a:b], O[:, a:b], codes[a:b], steps[a:b])
 
 
 def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
@@ -109,7 +123,8 @@ def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
         "ref": reference_samples(plant.trajectory, t),
         "lhat": np.ascontiguousarray(lhat),
         "plant_lengths": np.ascontiguousarray(plant.lengths(t)),
-        "noise": np.stack([np.zeros((n + 1, 2)) if nz is None else nz.sequence(t, plant.period) for nz in noises]),
+        "noise": np.stack([np.zeros((n + 1, 2)) if nz is None else nz.sequence(t, plant.period) for nz in noises],
+                          axis=1),   # (n + 1, B, 2)
         "dist": disturbance_samples(plant.scenario.disturbance(), stages),
     }
 
@@ -120,15 +135,16 @@ def simulate(variant: str, scenario: Scenario = Scenario(), duration: float = 20
     plant, law = make_plant_and_law(variant, scenario, law_params, model, trajectory, **plant_kwargs)
     n = int(round(duration / plant.period))
     sig = _signals(plant, scenario, law, n, [scenario.noise()])
-    logs = {name: np.empty((n + 1, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured")}
-    O = np.zeros((n + 1, ly.N_OUT))
-    code, k = closed_loop_kernel(model.params, law.P, law.D, plant.initial_theta, plant.initial_dtheta,
-                                 plant.period, plant.substeps, sig["t"], sig["ref"], sig["lhat"],
-                                 sig["plant_lengths"], sig["noise"][0], sig["dist"], logs["theta"], logs["dtheta"],
-                                 logs["tau"], logs["x_true"], logs["x_measured"], O)
-    _check(variant, code, k, sig)
-    return Log(variant, scenario, sig["t"], **logs, x_d=sig["ref"][:, :2].copy(),
-               internals=ly.internals_of(variant, O))
+    logs = {name: np.empty((n + 1, 1, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured")}
+    O = np.zeros((n + 1, 1, ly.N_OUT))
+    codes, steps = np.zeros(1, np.int64), np.zeros(1, np.int64)
+    closed_loop_kernel(model.params, law.P[None, :], law.D[None, :], plant.initial_theta, plant.initial_dtheta,
+                       plant.period, plant.substeps, sig["t"], sig["ref"], sig["lhat"], sig["plant_lengths"],
+                       sig["noise"], sig["dist"], logs["theta"], logs["dtheta"], logs["tau"], logs["x_true"],
+                       logs["x_measured"], O, codes, steps)
+    _check(variant, int(codes[0]), int(steps[0]), sig)
+    return Log(variant, scenario, sig["t"], **{k: v[:, 0] for k, v in logs.items()}, x_d=sig["ref"][:, :2].copy(),
+               internals=ly.internals_of(variant, O[:, 0]))
 
 
 def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=None,
@@ -159,18 +175,20 @@ def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=N
         lhats = np.asarray(law.lengths(0.0), float)
         if np.any(lhats != lhats[0]):
             raise ValueError("l1_hat and l2_hat must be the same for every law of a batch")
-    logs = {name: np.empty((b, n + 1, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured")}
-    O = np.zeros((b, n + 1 if internals else 1, ly.N_OUT))
+    logs = {name: np.empty((n + 1, b, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured")}
+    O = np.zeros((n + 1 if internals else 1, b, ly.N_OUT))
     codes, steps = np.zeros(b, np.int64), np.zeros(b, np.int64)
+    threads = jit.numba.get_num_threads() if jit.COMPILED else 1
+    bounds = np.linspace(0, b, min(threads, b) + 1).round().astype(np.int64)
     closed_loop_batch(model.params, law.P, law.D, plant.initial_theta, plant.initial_dtheta, plant.period,
                       plant.substeps, sig["t"], sig["ref"], sig["lhat"], sig["plant_lengths"], sig["noise"],
                       sig["dist"], logs["theta"], logs["dtheta"], logs["tau"], logs["x_true"], logs["x_measured"],
-                      O, codes, steps)
+                      O, codes, steps, bounds)
     for i in range(b):
         _check(variant, int(codes[i]), int(steps[i]), sig)
-    return Log(variant, sc, sig["t"], **{k: v.transpose(1, 0, 2) for k, v in logs.items()},
+    return Log(variant, sc, sig["t"], **logs,
                x_d=np.broadcast_to(sig["ref"][:, None, :2], (n + 1, b, 2)),   # one reference: a read-only view
-               internals=ly.internals_of(variant, O.transpose(1, 0, 2)) if internals else {})
+               internals=ly.internals_of(variant, O) if internals else {})
 
 
 def _check(variant, code, k, sig) -> None:

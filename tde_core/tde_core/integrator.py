@@ -13,8 +13,8 @@ around zero velocity inside the period and convergence drops to 1st order.
 tests/test_integrator.py measures both.
 
 One compiled kernel (`zoh_rk4`, over the formulas of
-`model.acceleration_components`) integrates a single arm and, element by
-element, a batch (theta of shape (B, 2)), so both give the same numbers.
+`model.acceleration_components`) integrates a single arm (B = 1) and a batch
+(theta of shape (B, 2)), so both give the same numbers.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from typing import Callable, Union
 
 import numpy as np
 
-from .jit import njit, prange
+from .jit import njit
 from .model import ArmModel, acceleration_components
 
 DEFAULT_SUBSTEPS = 10
@@ -68,35 +68,45 @@ def disturbance_samples(disturbance: Disturbance, times) -> np.ndarray:
 
 
 @njit
-def zoh_rk4(mp, q1, q2, v1, v2, tau1, tau2, dist, dt, substeps):
-    """Advance one arm by dt with (tau1, tau2) held: `substeps` classical RK4 steps.
-    mp: ArmModel.params; dist: (2 substeps + 1, 2) disturbance torques at stage_times."""
+def zoh_rk4(mp, theta, dtheta, torque, dist, dt, substeps, scratch):
+    """Advance B arms by dt with their torques held: `substeps` classical RK4 steps, in place.
+
+    mp: ArmModel.params; theta, dtheta, torque: (B, 2) (B = 1 for one arm); dist: (2 substeps + 1, 2)
+    disturbance torques at stage_times; scratch: (3, B, 2). Each RK4 stage is evaluated for all B
+    arms before the next stage: the arms are independent, so the CPU overlaps their evaluations.
+    Measured here: per arm ~15 % faster at B = 256 than one arm's stages one after another, and
+    ~25 % slower at B = 1 (the stage values pass through memory)."""
     h = dt / substeps
+    k1, k2, k3 = scratch[0], scratch[1], scratch[2]
     for i in range(substeps):
         j = 2 * i
-        a1, b1 = acceleration_components(mp, q1, q2, v1, v2, tau1 - dist[j, 0], tau2 - dist[j, 1])
-        u1, u2 = tau1 - dist[j + 1, 0], tau2 - dist[j + 1, 1]
-        a2, b2 = acceleration_components(mp, q1 + 0.5 * h * v1, q2 + 0.5 * h * v2,
-                                         v1 + 0.5 * h * a1, v2 + 0.5 * h * b1, u1, u2)
-        a3, b3 = acceleration_components(mp, q1 + 0.5 * h * (v1 + 0.5 * h * a1), q2 + 0.5 * h * (v2 + 0.5 * h * b1),
-                                         v1 + 0.5 * h * a2, v2 + 0.5 * h * b2, u1, u2)
-        a4, b4 = acceleration_components(mp, q1 + h * (v1 + 0.5 * h * a2), q2 + h * (v2 + 0.5 * h * b2),
-                                         v1 + h * a3, v2 + h * b3, tau1 - dist[j + 2, 0], tau2 - dist[j + 2, 1])
-        # position increments: k1q = v, k2q = v + h/2 k1v, k3q = v + h/2 k2v, k4q = v + h k3v
-        dq1 = v1 + 2.0 * (v1 + 0.5 * h * a1) + 2.0 * (v1 + 0.5 * h * a2) + (v1 + h * a3)
-        dq2 = v2 + 2.0 * (v2 + 0.5 * h * b1) + 2.0 * (v2 + 0.5 * h * b2) + (v2 + h * b3)
-        q1, q2 = q1 + (h / 6.0) * dq1, q2 + (h / 6.0) * dq2
-        v1 = v1 + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        v2 = v2 + (h / 6.0) * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-    return q1, q2, v1, v2
-
-
-@njit(parallel=True)
-def zoh_rk4_batch(mp, theta, dtheta, torque, dist, dt, substeps):
-    """zoh_rk4 for B arms (theta, dtheta, torque: (B, 2)), in place, spread over the cores."""
-    for b in prange(theta.shape[0]):
-        theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1] = zoh_rk4(
-            mp, theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], torque[b, 0], torque[b, 1], dist, dt, substeps)
+        for b in range(theta.shape[0]):
+            k1[b, 0], k1[b, 1] = acceleration_components(
+                mp, theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1],
+                torque[b, 0] - dist[j, 0], torque[b, 1] - dist[j, 1])
+        for b in range(theta.shape[0]):
+            q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
+            k2[b, 0], k2[b, 1] = acceleration_components(
+                mp, q1 + 0.5 * h * v1, q2 + 0.5 * h * v2, v1 + 0.5 * h * a1, v2 + 0.5 * h * b1,
+                torque[b, 0] - dist[j + 1, 0], torque[b, 1] - dist[j + 1, 1])
+        for b in range(theta.shape[0]):
+            q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
+            a2, b2 = k2[b, 0], k2[b, 1]
+            k3[b, 0], k3[b, 1] = acceleration_components(
+                mp, q1 + 0.5 * h * (v1 + 0.5 * h * a1), q2 + 0.5 * h * (v2 + 0.5 * h * b1),
+                v1 + 0.5 * h * a2, v2 + 0.5 * h * b2, torque[b, 0] - dist[j + 1, 0], torque[b, 1] - dist[j + 1, 1])
+        for b in range(theta.shape[0]):
+            q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
+            a2, b2, a3, b3 = k2[b, 0], k2[b, 1], k3[b, 0], k3[b, 1]
+            a4, b4 = acceleration_components(
+                mp, q1 + h * (v1 + 0.5 * h * a2), q2 + h * (v2 + 0.5 * h * b2), v1 + h * a3, v2 + h * b3,
+                torque[b, 0] - dist[j + 2, 0], torque[b, 1] - dist[j + 2, 1])
+            # position increments: k1q = v, k2q = v + h/2 k1v, k3q = v + h/2 k2v, k4q = v + h k3v
+            dq1 = v1 + 2.0 * (v1 + 0.5 * h * a1) + 2.0 * (v1 + 0.5 * h * a2) + (v1 + h * a3)
+            dq2 = v2 + 2.0 * (v2 + 0.5 * h * b1) + 2.0 * (v2 + 0.5 * h * b2) + (v2 + h * b3)
+            theta[b, 0], theta[b, 1] = q1 + (h / 6.0) * dq1, q2 + (h / 6.0) * dq2
+            dtheta[b, 0] = v1 + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+            dtheta[b, 1] = v2 + (h / 6.0) * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
 
 
 def rk4_step(model: ArmModel, state: ArmState, torque, dt: float,
@@ -110,11 +120,10 @@ def rk4_step(model: ArmModel, state: ArmState, torque, dt: float,
     dtheta = np.array(state.dtheta, float)
     torque = np.asarray(torque, float)
     dist = disturbance_samples(disturbance, stage_times(state.t, dt, substeps))
-    mp = model.params
-    if theta.shape == (2,):
-        q1, q2, v1, v2 = zoh_rk4(mp, theta[0], theta[1], dtheta[0], dtheta[1], float(torque[0]), float(torque[1]),
-                                 dist, float(dt), substeps)
-        return ArmState(state.t + dt, np.array([q1, q2]), np.array([v1, v2]))
+    single = theta.shape == (2,)
+    theta, dtheta = theta.reshape(-1, 2), dtheta.reshape(-1, 2)
     torque = np.ascontiguousarray(np.broadcast_to(torque, theta.shape), float)
-    zoh_rk4_batch(mp, theta, dtheta, torque, dist, float(dt), substeps)
+    zoh_rk4(model.params, theta, dtheta, torque, dist, float(dt), substeps, np.empty((3,) + theta.shape))
+    if single:
+        return ArmState(state.t + dt, theta[0], dtheta[0])
     return ArmState(state.t + dt, theta, dtheta)

@@ -104,10 +104,12 @@ def kernel_profile() -> str:
 
     n = 100_000
     mp, dist = ArmModel().params, np.zeros((2 * DEFAULT_SUBSTEPS + 1, 2))
-    _plant_loop(mp, dist, 10, DEFAULT_SUBSTEPS)
-    plant_ns = min(_timed(lambda: _plant_loop(mp, dist, n, DEFAULT_SUBSTEPS), 3)) / n * 1e9
-    lines = [f"plant, one control period ({DEFAULT_SUBSTEPS} RK4 sub-steps, {4 * DEFAULT_SUBSTEPS} evaluations of "
-             f"eq 1): {plant_ns:.0f} ns"]
+    lines = []
+    for arms in (1, 256):
+        _plant_loop(mp, dist, 10, DEFAULT_SUBSTEPS, arms)
+        ns = min(_timed(lambda: _plant_loop(mp, dist, n // arms, DEFAULT_SUBSTEPS, arms), 3)) / (n // arms * arms) * 1e9
+        lines.append(f"plant, one control period of one arm ({DEFAULT_SUBSTEPS} RK4 sub-steps, {4 * DEFAULT_SUBSTEPS} "
+                     f"evaluations of eq 1), {arms} arm(s) stepped together: {ns:.0f} ns")
     for v in VARIANTS:
         law = make_law(v)
         O = np.zeros(ly.N_OUT)
@@ -392,15 +394,24 @@ def bench_soak(minutes=10.0) -> dict:
     return {"rows": rows, "profiles": {}}
 
 
+def _numba_version() -> str:
+    try:
+        import numba
+    except ImportError:
+        return "not installed"
+    return numba.__version__
+
+
 def machine() -> dict:
     return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
-            "python": platform.python_version(), "numpy": np.__version__,
+            "python": platform.python_version(), "numpy": np.__version__, "numba": _numba_version(),
             "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
 
 
 def markdown(results) -> str:
     m = results["machine"]
-    lines = [f"Measured {m['date']} on {m['cores']} cores ({m['cpu']}), Python {m['python']}, numpy {m['numpy']}.", "",
+    lines = [f"Measured {m['date']} on {m['cores']} cores ({m['cpu']}), Python {m['python']}, numpy {m['numpy']}, "
+             f"numba {m.get('numba', 'not recorded')}.", "",
              "| figure | target | measured | met | note |", "|---|---|---|---|---|"]
     for part in PARTS:
         for r in results.get(part, {}).get("rows", []):
@@ -417,6 +428,7 @@ def main(argv=None) -> int:
     ap.add_argument("parts", nargs="*", metavar="PART", help=f"any of {', '.join(PARTS)} (default: all)")
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--markdown", metavar="FILE")
+    ap.add_argument("--readme", metavar="FILE", help="also copy the table into FILE between its bench-table markers")
     ap.add_argument("--graph-duration", type=float, default=30.0)
     ap.add_argument("--soak-minutes", type=float, default=10.0)
     args = ap.parse_args(argv)
@@ -448,8 +460,23 @@ def main(argv=None) -> int:
     if args.markdown:
         Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
         Path(args.markdown).write_text(md)
+    if args.readme:
+        update_readme(Path(args.readme), md.split("\n\nProfile,")[0].rstrip() + "\n")
     print(md)
     return 0
+
+
+README_MARKERS = ("<!-- bench table: copied from bench/results.md -->", "<!-- end bench table -->")
+
+
+def update_readme(path: Path, table: str) -> None:
+    """Replace what lies between the README's bench-table markers with `table`."""
+    text = path.read_text()
+    start, end = (text.find(m) for m in README_MARKERS)
+    if start < 0 or end < start:
+        print(f"tde-bench: {path} has no bench-table markers {README_MARKERS}; not updated", file=sys.stderr)
+        return
+    path.write_text(text[:start + len(README_MARKERS[0])] + "\n" + table + text[end:])
 
 
 if __name__ == "__main__":

@@ -7,12 +7,16 @@ from tde_core.laws.law import law_step
 
 
 @njit
-def plant_loop(mp, dist, n, substeps):
-    """n control periods of the arm under a varying torque."""
-    q1, q2, v1, v2 = 0.3, -1.2, 0.0, 0.0
+def plant_loop(mp, dist, n, substeps, arms):
+    """n control periods of `arms` arms stepped together under a varying torque."""
+    theta, dtheta, torque = np.empty((arms, 2)), np.zeros((arms, 2)), np.ones((arms, 2))
+    scratch = np.empty((3, arms, 2))
+    for b in range(arms):
+        theta[b, 0], theta[b, 1] = 0.3 + 1e-3 * b, -1.2
     for k in range(n):
-        q1, q2, v1, v2 = zoh_rk4(mp, q1, q2, v1, v2, np.sin(1e-3 * k), 1.0, dist, 1e-3, substeps)
-    return q1
+        torque[:, 0] = np.sin(1e-3 * k)
+        zoh_rk4(mp, theta, dtheta, torque, dist, 1e-3, substeps, scratch)
+    return theta[0, 0]
 
 
 @njit
