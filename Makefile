@@ -85,7 +85,7 @@ lock:
 	rm -rf .lock-venv
 
 clean:
-	rm -rf $(WS)/build $(WS)/install $(WS)/log
+	rm -rf $(WS)/build $(WS)/install $(WS)/log tde_core/tde_core/__pycache__/numba-*
 
 distclean: clean
 	rm -rf $(VENV)

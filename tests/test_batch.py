@@ -51,3 +51,17 @@ def test_batch_rejects_mixed_scenarios_and_mixed_periods():
         make_batch_law("task_ntsm", [{"period": 1e-3}, {"period": 2e-3}])
     with pytest.raises(ValueError, match="law_params has 1 entries for 2 scenarios"):
         simulate_batch("task_ntsm", [Scenario("1"), Scenario("1", seed=1)], 0.01, [{}])
+
+
+def test_batch_law_applied_and_nearly_equal_gains_stay_distinct():
+    from tde_core.laws import layout as ly
+    batch = make_batch_law("task_ntsm", [{"K": [0.9, 0.9]}, {"K": [0.9000000001, 0.9]}])
+    assert batch.P[0, ly.GAIN_K] != batch.P[1, ly.GAIN_K]   # one validation per distinct set, compared exactly
+    batch.applied(np.array([[1.0, 2.0], [3.0, 4.0]]))
+    np.testing.assert_array_equal(batch.D[:, ly.TAU_1:ly.TAU_1 + 2], [[1.0, 2.0], [3.0, 4.0]])
+
+
+def test_batch_rejects_per_loop_initial_states():
+    with pytest.raises(ValueError, match="initial_theta and initial_dtheta must have shape"):
+        simulate_batch("task_ntsm", [Scenario("1"), Scenario("1", seed=1)], 0.01,
+                       initial_theta=np.zeros((2, 2)))

@@ -41,3 +41,26 @@ def test_uncompiled_source_gives_the_compiled_numbers():
         for key, ours in (("tau", log.tau), ("theta", log.theta), ("s", log.internals["s"])):
             np.testing.assert_allclose(np.array(plain[variant][key]), ours, rtol=1e-12, atol=1e-12,
                                        err_msg=f"{variant} {key}")
+
+
+def test_cache_folder_follows_every_source_file(tmp_path):
+    """numba re-checks only the file that defines a cached kernel; the cache folder is keyed by all
+    of tde_core's sources, so editing model.py cannot leave a stale law_step behind."""
+    import shutil
+    from pathlib import Path
+
+    shutil.copytree(Path(jit.__file__).parent, tmp_path / "tde_core", ignore=shutil.ignore_patterns("__pycache__"))
+    code = "import sys; sys.path.insert(0, sys.argv[1]); from tde_core import jit; print(jit.cache_dir())"
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+
+    def folder():
+        res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], env=env, capture_output=True, text=True,
+                             timeout=120)
+        assert res.returncode == 0, res.stderr
+        return res.stdout.strip()
+
+    before = folder()
+    assert str(tmp_path) in before and "numba-" in before
+    model = tmp_path / "tde_core" / "model.py"
+    model.write_text(model.read_text() + "\n# an edit\n")
+    assert folder() != before

@@ -152,8 +152,8 @@ def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=N
     """B closed loops at once (arrays with a batch axis after time: theta (N+1, B, 2), ...).
 
     `scenarios`: one per loop (same case and reading, any seeds); `law_params`: one dict per loop
-    or None (gains, p/q and the rest may differ; the period may not). Gives the same numbers as B
-    calls of `simulate` (tests/test_batch.py)."""
+    or None (gains, p/q and the rest may differ; the period and l1_hat, l2_hat may not). Gives the
+    same numbers as B calls of `simulate` (tests/test_batch.py)."""
     scenarios = list(scenarios)
     if not scenarios:
         raise ValueError("a batch needs at least one scenario")
@@ -165,6 +165,9 @@ def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=N
         raise ValueError(f"law_params has {len(params)} entries for {len(scenarios)} scenarios")
     sc = scenarios[0]
     plant = Plant(model, sc, trajectory, period=params[0].get("period", 1e-3), **plant_kwargs)
+    if plant.initial_theta.shape != (2,) or plant.initial_dtheta.shape != (2,):
+        raise ValueError(f"a batch starts every loop from one state: initial_theta and initial_dtheta must have "
+                         f"shape (2,), got {plant.initial_theta.shape} and {plant.initial_dtheta.shape}")
     law = make_batch_law(variant, [{"l1_hat": sc.l_hat[0], "l2_hat": sc.l_hat[1], **p} for p in params],
                          trajectory=plant.trajectory, lengths=sc.estimated_lengths())
     if law.period != plant.period:

@@ -143,17 +143,25 @@ def _coupling(mp, th2):
 
 
 @njit
+def _mass_from_coupling(mp, m):
+    return mp.alpha + 2.0 * m, mp.beta + m, mp.beta
+
+
+@njit
+def _coriolis_from_coupling(h, d1, d2):
+    return -h * (2.0 * d1 * d2 + d2 * d2), h * d1 * d1
+
+
+@njit
 def mass_components(mp, th2):
     """(M11, M12, M22) of eq 43."""
-    m = _coupling(mp, th2)[0]
-    return mp.alpha + 2.0 * m, mp.beta + m, mp.beta
+    return _mass_from_coupling(mp, _coupling(mp, th2)[0])
 
 
 @njit
 def coriolis_components(mp, th2, d1, d2):
     """C(theta, dtheta) dtheta, component-wise."""
-    h = _coupling(mp, th2)[1]
-    return -h * (2.0 * d1 * d2 + d2 * d2), h * d1 * d1
+    return _coriolis_from_coupling(_coupling(mp, th2)[1], d1, d2)
 
 
 @njit
@@ -189,11 +197,11 @@ def acceleration_components(mp, th1, th2, d1, d2, u1, u2):
     """Joint acceleration of eq 1 for the net input u = tau - tau_d: M^-1 (u - C dtheta - G - F)."""
     c1, s1, c2, s2 = np.cos(th1), np.sin(th1), np.cos(th2), np.sin(th2)
     m, h = _coupling_from_trig(mp, c2, s2)          # shared by M and C
-    m11, m12, m22 = mp.alpha + 2.0 * m, mp.beta + m, mp.beta
+    m11, m12, m22 = _mass_from_coupling(mp, m)
+    k1, k2 = _coriolis_from_coupling(h, d1, d2)
     g1, g2 = _gravity_from_trig(mp, c1, s1, c2, s2)
     f1, f2 = friction_components(mp, d1, d2)
-    r1 = u1 + h * (2.0 * d1 * d2 + d2 * d2) - g1 - f1    # u - C dtheta - G - F
-    r2 = u2 - h * d1 * d1 - g2 - f2
+    r1, r2 = u1 - k1 - g1 - f1, u2 - k2 - g2 - f2   # u - C dtheta - G - F
     inv_det = 1.0 / (m11 * m22 - m12 * m12)
     return (m22 * r1 - m12 * r2) * inv_det, (m11 * r2 - m12 * r1) * inv_det
 

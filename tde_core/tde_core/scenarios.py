@@ -131,21 +131,26 @@ class MeasurementNoise:
         held = np.concatenate([self._held[None, :], fresh])[index - self._hold_index]
         self._hold_index = int(index[-1])
         self._held = held[-1].copy()
-        alpha = 1.0 - math.exp(-2.0 * math.pi * self.cutoff_hz * dt)
-        out = lowpass_sequence(held, alpha, np.full(2, np.nan) if self._filtered is None else self._filtered)
+        out = lowpass_sequence(held, lowpass_alpha(self.cutoff_hz, dt),
+                               np.full(2, np.nan) if self._filtered is None else self._filtered)
         self._filtered = out[-1].copy()
         return out
 
 
+def lowpass_alpha(cutoff_hz: float, dt: float) -> float:
+    """The gain of the first-order discrete low-pass at cutoff_hz, run every dt."""
+    return 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
+
+
 def lowpass_step(previous, u, cutoff_hz: float, dt: float):
     """One step of the first-order discrete low-pass y += alpha (u - y), started at alpha u."""
-    alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
-    return alpha * u if previous is None else previous + alpha * (u - previous)
+    prev = np.full(np.shape(u), np.nan) if previous is None else np.asarray(previous, float)
+    return lowpass_sequence(np.asarray(u, float)[None, :], lowpass_alpha(cutoff_hz, dt), prev)[0]
 
 
 @njit
 def lowpass_sequence(u, alpha, previous):
-    """lowpass_step over the rows of u (n, 2); previous: the filter state before, NaN if none."""
+    """The low-pass over the rows of u (n, 2); previous: the filter state before, NaN if none."""
     y = np.empty_like(u)
     for k in range(u.shape[0]):
         for i in range(u.shape[1]):

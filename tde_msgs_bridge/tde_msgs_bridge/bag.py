@@ -63,7 +63,7 @@ class BagContents:
     def __init__(self, messages, partial: bool, reason: str = "", raw=None, types=None, counts=None):
         self.messages = messages      # topic -> [(log_time_ns, message)]
         self.counts = counts if counts is not None else {t: len(v) for t, v in messages.items()}
-        # ^ topic -> messages in the bag, read or not
+        # ^ topic -> messages in the bag, read or not (a cut-short bag: what was recovered)
         self.partial = partial        # True: the file was cut short, read up to its last whole chunk
         self.reason = reason
         self.raw = raw                # topic -> [(log_time_ns, cdr bytes)] when asked for

@@ -37,8 +37,8 @@ def _json_of(entries):
 
 def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True) -> dict:
     """Metrics of one bag (ValueError if it is no bag or lacks the needed topics). Only the topics
-    scoring needs are decoded; `switching=False` also skips /tde/diagnostics (the switching-term
-    figure), the largest of them."""
+    scoring needs are decoded (a cut-short bag, read front to back, is decoded whole);
+    `switching=False` also skips /tde/diagnostics (the switching-term figure), the largest of them."""
     with gc_paused():
         contents = open_bag(path, lambda available: run_topics(available, switching, joints=False))
         run = load_run(path, contents)

@@ -110,13 +110,13 @@ def make_law(variant: str, trajectory=None, lengths=None, **params) -> TDELaw:
 def make_batch_law(variant: str, params_list, trajectory=None, lengths=None) -> BatchLaw:
     """B laws of one variant in one object: measurements of shape (B, 2) in, torques (B, 2) out.
     Each entry of `params_list` is validated like make_law's parameters; they may differ in
-    everything but the period."""
+    everything but the period (simulate_batch also needs one l1_hat, l2_hat for the batch)."""
     if not params_list:
         raise ValueError("params_list must hold at least one parameter set")
     seen: dict = {}   # a sweep repeats parameter sets: validate each distinct one once
     checked = []
     for p in params_list:
-        key = repr(sorted(dict(p).items()))
+        key = repr(sorted((k, np.asarray(v).tolist()) for k, v in dict(p).items()))   # exact float reprs
         if key not in seen:
             seen[key] = validate_params(variant, dict(p))
         checked.append(seen[key])

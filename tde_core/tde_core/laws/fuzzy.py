@@ -6,15 +6,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..jit import njit
+from ..jit import njit, python_version
 
 SET_NAMES = ("NB", "NS", "ZE", "PS", "PB")
+
+
+@njit
+def log_membership(x, centre, width):
+    """ln mu_A(x) = -((x - alpha) / sigma)^2 of the Gaussian set of eq 25."""
+    return -(((x - centre) / width) ** 2)
 
 
 def gaussian_membership(x, centres, widths) -> np.ndarray:
     """mu_A(x) = exp(-((x - alpha) / sigma)^2), eq 25; x (...,) -> (..., M)."""
     x = np.asarray(x, float)[..., None]
-    return np.exp(-(((x - centres) / widths) ** 2))
+    return np.exp(python_version(log_membership)(x, np.asarray(centres, float), np.asarray(widths, float)))
 
 
 @njit
@@ -26,7 +32,7 @@ def fuzzy_basis_into(s, centres, widths, psi):
     m = centres.shape[0]
     z_max = -np.inf
     for j in range(m):
-        z = -(((s - centres[j]) / widths[j]) ** 2)
+        z = log_membership(s, centres[j], widths[j])
         psi[j] = z
         z_max = max(z_max, z)
     total = 0.0

@@ -139,7 +139,7 @@ class TDELaw:
 
     def applied(self, tau) -> None:
         """Tell the law the torque actually applied (after limits) for the TDE delay line."""
-        self.D[ly.TAU_1:ly.TAU_1 + 2] = tau
+        self.D[..., ly.TAU_1:ly.TAU_1 + 2] = tau
 
     def warm_up(self) -> None:
         """Load the compiled step now (numba loads a kernel on its first call, which can take a few
@@ -173,13 +173,13 @@ class BatchLaw(TDELaw):
         t = float(t)
         ref = reference_samples(self.trajectory, [t])[0]
         lhat = np.ascontiguousarray(np.broadcast_to(np.asarray(self.lengths(t), float), self._zero_x.shape))
-        D0 = self.D.copy()
+        D0, O0 = self.D.copy(), self._O.copy()
         x = self._zero_x if meas.x is None else np.ascontiguousarray(meas.x, float)
         law_step_batch(self.P, self.D, t, np.ascontiguousarray(meas.theta, float),
                        np.ascontiguousarray(meas.dtheta, float), x, ref, lhat, self._O, self._codes)
         bad = np.flatnonzero(self._codes)
         if bad.size:
-            self.D = D0     # all or nothing
+            self.D, self._O = D0, O0     # all or nothing
             raise_for(int(self._codes[bad[0]]), t, float(D0[bad[0], ly.T_PREV]), lhat[bad[0]])
         self._updated, self.reference = True, ref
         return self._O[:, ly.TAU:ly.TAU + 2].copy()
