@@ -114,9 +114,14 @@ def closed_loop_batch(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat,
 def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
     """The run's exogenous signals on the grid t_k = k L, k = 0..n, exactly as Plant and TDELaw
     sample them step by step."""
-    t = (np.arange(n + 1, dtype=np.int64) * plant.period_ns) / 1e9
-    lhat = np.broadcast_to(np.asarray(law.lengths(t), float), (n + 1, 2)) if scenario.estimated_lengths() \
-        else np.tile(np.asarray(law.lengths(0.0), float).reshape(-1, 2)[0], (n + 1, 1))
+    t = plant.time(np.arange(n + 1, dtype=np.int64))
+    if scenario.estimated_lengths() is not None:
+        lhat = np.broadcast_to(np.asarray(law.lengths(t), float), (n + 1, 2))
+    else:   # constant estimates: one row per law, and one estimate for the whole batch
+        rows = np.asarray(law.lengths(0.0), float).reshape(-1, 2)
+        if np.any(rows != rows[0]):
+            raise ValueError("l1_hat and l2_hat must be the same for every law of a batch")
+        lhat = np.tile(rows[0], (n + 1, 1))
     stages = stage_times(t[:n, None], plant.period, plant.substeps)   # (n, 2 substeps + 1)
     return {
         "t": t,
@@ -132,19 +137,12 @@ def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
 def simulate(variant: str, scenario: Scenario = Scenario(), duration: float = 20.0,
              law_params: Optional[dict] = None, model: ArmModel = ArmModel(), trajectory=None,
              **plant_kwargs) -> Log:
-    plant, law = make_plant_and_law(variant, scenario, law_params, model, trajectory, **plant_kwargs)
-    n = int(round(duration / plant.period))
-    sig = _signals(plant, scenario, law, n, [scenario.noise()])
-    logs = {name: np.empty((n + 1, 1, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured")}
-    O = np.zeros((n + 1, 1, ly.N_OUT))
-    codes, steps = np.zeros(1, np.int64), np.zeros(1, np.int64)
-    closed_loop_kernel(model.params, law.P[None, :], law.D[None, :], plant.initial_theta, plant.initial_dtheta,
-                       plant.period, plant.substeps, sig["t"], sig["ref"], sig["lhat"], sig["plant_lengths"],
-                       sig["noise"], sig["dist"], logs["theta"], logs["dtheta"], logs["tau"], logs["x_true"],
-                       logs["x_measured"], O, codes, steps)
-    _check(variant, int(codes[0]), int(steps[0]), sig)
-    return Log(variant, scenario, sig["t"], **{k: v[:, 0] for k, v in logs.items()}, x_d=sig["ref"][:, :2].copy(),
-               internals=ly.internals_of(variant, O[:, 0]))
+    """One closed loop: a batch of one (simulate_batch), with its internals, without the batch axis."""
+    log = simulate_batch(variant, [scenario], duration, [law_params], model, trajectory, internals=True,
+                         **plant_kwargs)
+    arrays = {k: getattr(log, k)[:, 0] for k in ("theta", "dtheta", "tau", "x_true", "x_measured")}
+    return Log(variant, scenario, log.t, **arrays, x_d=log.x_d[:, 0].copy(),
+               internals={k: v[:, 0] for k, v in log.internals.items()})
 
 
 def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=None,
@@ -174,10 +172,6 @@ def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=N
         raise ValueError(f"law period {law.period} s differs from the plant's {plant.period} s")
     n, b = int(round(duration / plant.period)), len(scenarios)
     sig = _signals(plant, sc, law, n, [s.noise() for s in scenarios])
-    if sc.estimated_lengths() is None:   # per-law constant estimates
-        lhats = np.asarray(law.lengths(0.0), float)
-        if np.any(lhats != lhats[0]):
-            raise ValueError("l1_hat and l2_hat must be the same for every law of a batch")
     logs = {name: np.empty((n + 1, b, 2)) for name in ("theta", "dtheta", "tau", "x_true", "x_measured")}
     O = np.zeros((n + 1 if internals else 1, b, ly.N_OUT))
     codes, steps = np.zeros(b, np.int64), np.zeros(b, np.int64)

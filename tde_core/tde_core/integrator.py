@@ -25,6 +25,7 @@ import numpy as np
 
 from .jit import njit
 from .model import ArmModel, acceleration_components
+from .signals import sample_on_grid
 
 DEFAULT_SUBSTEPS = 10
 
@@ -58,13 +59,7 @@ def disturbance_samples(disturbance: Disturbance, times) -> np.ndarray:
         return np.zeros(times.shape + (2,))
     if not callable(disturbance):
         return np.broadcast_to(np.asarray(disturbance, float), times.shape + (2,)).copy()
-    try:
-        d = np.asarray(disturbance(times), float)
-        if d.shape == times.shape + (2,):
-            return d
-    except (TypeError, ValueError):
-        pass
-    return np.array([np.asarray(disturbance(float(t)), float) for t in times.ravel()]).reshape(times.shape + (2,))
+    return sample_on_grid(disturbance, times, 2)
 
 
 @njit

@@ -56,8 +56,9 @@ class Plant:
         self._disturbance = self.scenario.disturbance()
         self._output: Optional[PlantOutput] = None
 
-    def time(self, k: int) -> float:
-        """t_k from integer nanoseconds, exactly what a ROS stamp of step k gives."""
+    def time(self, k):
+        """t_k from integer nanoseconds, exactly what a ROS stamp of step k gives (k: an int or an
+        integer array)."""
         return (k * self.period_ns) / 1e9
 
     def output(self) -> PlantOutput:

@@ -17,6 +17,7 @@ from .jit import njit, python_version
 from .kinematics import (ELBOWS, IK_TOLERANCE, inverse_kinematics_components, jacobian_components,
                          jacobian_dot_components, out_of_reach_message)
 from .linalg import solve2_components
+from .signals import sample_on_grid
 from .validation import require_positive, require_vector
 
 Sample = Tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -59,14 +60,8 @@ class Circle:
 
 def reference_samples(trajectory, times) -> np.ndarray:
     """(len(times), 6) rows (x_d, dx_d, ddx_d) of `trajectory` at `times`."""
-    times = np.asarray(times, float).ravel()
-    try:
-        parts = [np.asarray(v, float) for v in trajectory.sample(times)]
-        if all(v.shape == times.shape + (2,) for v in parts):
-            return np.concatenate(parts, axis=-1)
-    except (TypeError, ValueError):
-        pass
-    return np.array([np.concatenate([np.asarray(v, float) for v in trajectory.sample(float(t))]) for t in times])
+    return sample_on_grid(trajectory.sample, np.ravel(times), 6,
+                          lambda parts: np.concatenate([np.asarray(v, float) for v in parts], axis=-1))
 
 
 def circle(centre=(1.0, 1.0), radius: float = 0.6, omega: float = math.pi / 5.0, phase: float = 0.0) -> Circle:

@@ -143,15 +143,11 @@ class TDELaw:
 
     def warm_up(self) -> None:
         """Load the compiled step now (numba loads a kernel on its first call, which can take a few
-        hundred ms), without changing the law's state."""
-        O = np.zeros_like(self._O)
-        zeros = np.zeros(self._zero_x.shape)
-        if self.D.ndim == 1:
-            law_step(self.P, self.D.copy(), 0.0, zeros + 0.1, zeros, zeros + 1.0, np.zeros(6) + 1.0,
-                     np.array([1.2, 1.3]), O)
-        else:
-            law_step_batch(self.P, self.D.copy(), 0.0, zeros + 0.1, zeros, zeros + 1.0, np.zeros(6) + 1.0,
-                           np.tile([1.2, 1.3], (self.D.shape[0], 1)), O, np.zeros(self.D.shape[0], np.int64))
+        hundred ms): one update at t = 0, then the state as it was."""
+        saved = self.D.copy(), self._O.copy(), self._updated, self.reference
+        shape = self._zero_x.shape
+        self.update(0.0, Measurement(np.full(shape, 0.1), np.zeros(shape), np.ones(shape)))
+        self.D, self._O, self._updated, self.reference = saved
 
     @property
     def internals(self) -> dict:
