@@ -223,9 +223,8 @@ def main(args=None):
             dt_us = (time.perf_counter() - t0) * 1e6
             self.last_tau = tau
             self.counts["updates"] += 1
-            # The command first: it releases the simulator's next step, which runs while the reference
-            # and the diagnostics go out.
-            self.pub_cmd.publish(c.command_msg(tau))
+            # Reference and diagnostics before the command: the command releases the simulator, whose
+            # final status ends the recording, so everything about a state is out before its command.
             ref = c.pose_msg(0, 1, self.law.reference[:2])
             ref.header.stamp = stamp
             self.pub_ref.publish(ref)
@@ -234,6 +233,7 @@ def main(args=None):
                 fields["compute_time_us"] = dt_us
                 self.pub_diag.publish(c.diagnostics_msg(stamp, fields))
                 self.counts["diagnostics"] += 1
+            self.pub_cmd.publish(c.command_msg(tau))
 
     started = start_node("controller", Controller, args)
     if started is None:

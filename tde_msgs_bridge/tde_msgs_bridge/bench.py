@@ -177,9 +177,8 @@ def cpu_per_step(res, rate_hz) -> str:
 
 def round_trips_us(bag) -> np.ndarray:
     """State -> command latency per answered state, from the bag: the recorder's receive time of
-    /tde/reference (published with the state's stamp right after the command, so one publish
-    later) minus that of the /joint_states with the same stamp. Commands carry no stamp, so this
-    is the closest observable; it overstates the round trip by one publish (~100 us here)."""
+    /tde/reference (published with the state's stamp just before the command) minus that of the
+    /joint_states with the same stamp. Commands carry no stamp, so this is the closest observable."""
     from tde_msgs_bridge import contract as c
     from tde_msgs_bridge.bag import open_bag
 
