@@ -193,3 +193,25 @@ def test_joint_states_are_matched_by_name_not_index():
     m.name = ["a", "b", "joint2"]
     with pytest.raises(ValueError, match=r"lacks joint\(s\) \['joint1'\]"):
         joint_state_arrays(m)
+    with pytest.raises(ValueError, match=r"lacks joint\(s\) \['joint1'\]"):   # asked again: still an error
+        joint_state_arrays(m)
+    m.name, m.position = ["joint1", "joint2", "extra"], [1.0, float("nan"), 0.0]
+    with pytest.raises(ValueError, match="non-finite joint state"):
+        joint_state_arrays(m)
+
+
+def test_a_message_filled_again_equals_a_new_one():
+    """The nodes fill one message per topic at every step; what goes out must be what a freshly
+    built message would carry (names, stamps, values)."""
+    from rclpy.serialization import serialize_message
+
+    from tde_msgs_bridge import contract as c
+
+    js, pose, cmd = c.joint_state_msg(1, 10**6, [0, 0], [0, 0], [0, 0], names=("a", "b")), c.pose_msg(1, 1, [0, 0]), \
+        c.command_msg([0, 0])
+    for k, v in ((7, [0.1, -0.2]), (1_000_000_123, [3.0, float("nan")])):
+        assert serialize_message(c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0], out=js)) == serialize_message(
+            c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0]))
+        assert serialize_message(c.pose_msg(k, 10**6, v, out=pose)) == serialize_message(c.pose_msg(k, 10**6, v))
+        assert serialize_message(c.command_msg(v, out=cmd)) == serialize_message(c.command_msg(v))
+    assert list(js.name) == list(c.JOINT_NAMES)

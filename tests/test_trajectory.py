@@ -44,3 +44,30 @@ def test_joint_reference_is_consistent_with_kinematics():
 def test_invalid_circle_rejected(kwargs, field):
     with pytest.raises(ValueError, match=field):
         circle(**kwargs)
+
+
+def test_compiled_rows_match_the_numpy_sample():
+    """reference_samples goes through Circle.rows (compiled; what the controller and the
+    in-process loop use); Circle.sample is the numpy form of the same formula."""
+    from tde_core.trajectory import reference_samples
+
+    c = circle(centre=(0.9, 1.1), radius=0.5, omega=1.3, phase=0.2)
+    t = np.linspace(0.0, 20.0, 2001)
+    rows = reference_samples(c, t)
+    x, dx, ddx = c.sample(t)
+    np.testing.assert_allclose(rows, np.concatenate([x, dx, ddx], axis=1), rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(reference_samples(c, [t[123]])[0], rows[123])   # one time, same numbers
+
+
+def test_reference_samples_of_a_trajectory_without_rows():
+    """Any object with sample(t) is a trajectory: reference_samples falls back to it."""
+    from tde_core.trajectory import reference_samples
+
+    class Line:
+        period = None
+
+        def sample(self, t):
+            return np.array([t, 2.0 * t]), np.array([1.0, 2.0]), np.zeros(2)
+
+    rows = reference_samples(Line(), [0.0, 0.5])
+    np.testing.assert_array_equal(rows, [[0.0, 0.0, 1.0, 2.0, 0.0, 0.0], [0.5, 1.0, 1.0, 2.0, 0.0, 0.0]])

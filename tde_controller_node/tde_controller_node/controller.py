@@ -96,6 +96,7 @@ def main(args=None):
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
             self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
+            self.msg_ref, self.msg_cmd = PoseStamped(), Float64MultiArray()   # filled again at every step
             self.publish_config()
             # Inputs keep only the newest message: a late controller answers the current state, not a
             # backlog (a queue of stale states made the round trip grow to 15 ms and afntsm diverge).
@@ -180,7 +181,7 @@ def main(args=None):
         def publish_safe(self):
             tau = self.last_tau if self.hold_on_bad else np.zeros(2)
             self.counts["safe_commands"] += 1
-            self.pub_cmd.publish(c.command_msg(tau))
+            self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
 
         def watchdog(self):
             if self.last_state_wall is None or time.monotonic() - self.last_state_wall < self.state_timeout:
@@ -199,24 +200,24 @@ def main(args=None):
             if self.stale:
                 # Fresh data after a gap: restart TDE history and adaptive states; tau(t-L) starts at the
                 # torque being applied, so there is no spike from a stale delay line.
-                applied = effort if effort is not None and np.all(np.isfinite(effort)) else self.last_tau
+                applied = effort if effort is not None and c.all_finite(effort) else self.last_tau
                 self.law = self.build_law(self.gains, tau_init=applied)
                 self.stale = False
                 self.counts["restarts"] += 1
                 self.get_logger().info("fresh state again: law restarted")
-            if self.use_measured_torque and effort is not None and np.all(np.isfinite(effort)):
+            if self.use_measured_torque and effort is not None and c.all_finite(effort):
                 self.law.applied(effort)
             try:
                 tau = self.law.update(t, Measurement(theta, dtheta, xy))
             except ValueError as exc:   # e.g. a stamp that does not increase
                 self.bad(exc)
                 return
-            if not np.all(np.isfinite(tau)):
+            if not c.all_finite(tau):
                 self.bad(ValueError(f"the law produced a non-finite torque {tau.tolist()}; restarting it"))
                 self.law = self.build_law(self.gains, tau_init=self.last_tau)
                 return
-            limited = np.clip(tau, -self.effort_limit, self.effort_limit)
-            if np.any(limited != tau):
+            limited = np.minimum(np.maximum(tau, -self.effort_limit), self.effort_limit)
+            if (limited != tau).any():
                 self.counts["clamped"] += 1
                 tau = limited
                 self.law.applied(tau)
@@ -225,7 +226,7 @@ def main(args=None):
             self.counts["updates"] += 1
             # Reference and diagnostics before the command: the command releases the simulator, whose
             # final status ends the recording, so everything about a state is out before its command.
-            ref = c.pose_msg(0, 1, self.law.reference[:2])
+            ref = c.pose_msg(0, 1, self.law.reference[:2], self.msg_ref)
             ref.header.stamp = stamp
             self.pub_ref.publish(ref)
             if self.counts["updates"] % self.diag_every == 1 % self.diag_every:
@@ -233,7 +234,7 @@ def main(args=None):
                 fields["compute_time_us"] = dt_us
                 self.pub_diag.publish(c.diagnostics_msg(stamp, fields))
                 self.counts["diagnostics"] += 1
-            self.pub_cmd.publish(c.command_msg(tau))
+            self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
 
     started = start_node("controller", Controller, args)
     if started is None:

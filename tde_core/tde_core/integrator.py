@@ -114,10 +114,14 @@ def rk4_step(model: ArmModel, state: ArmState, torque, dt: float,
     theta = np.array(state.theta, float)
     dtheta = np.array(state.dtheta, float)
     torque = np.asarray(torque, float)
-    dist = disturbance_samples(disturbance, stage_times(state.t, dt, substeps))
+    if disturbance is None:   # (the common case, one arm per call in the simulator node: no stage times)
+        dist = np.zeros((2 * substeps + 1, 2))
+    else:
+        dist = disturbance_samples(disturbance, stage_times(state.t, dt, substeps))
     single = theta.shape == (2,)
     theta, dtheta = theta.reshape(-1, 2), dtheta.reshape(-1, 2)
-    torque = np.ascontiguousarray(np.broadcast_to(torque, theta.shape), float)
+    torque = np.ascontiguousarray(torque.reshape(theta.shape) if torque.size == theta.size
+                                  else np.broadcast_to(torque, theta.shape), float)
     zoh_rk4(model.params, theta, dtheta, torque, dist, float(dt), substeps, np.empty((3,) + theta.shape))
     if single:
         return ArmState(state.t + dt, theta[0], dtheta[0])

@@ -56,13 +56,16 @@ class Scenario:
 
     def _varying_lengths(self, t) -> np.ndarray:
         w = self.length_amplitude * np.sin(2.0 * np.pi * self.length_frequency * np.asarray(t, float))
-        return np.stack([self.l_hat[0] + w, self.l_hat[1] + w], axis=-1)
+        l1, l2 = self.l_hat[0] + w, self.l_hat[1] + w
+        return np.array((l1, l2)) if w.ndim == 0 else np.stack([l1, l2], axis=-1)
 
     def plant_lengths(self, t, nominal: np.ndarray) -> np.ndarray:
         """The real arm's link lengths at t, a time or an array of times (what the end-effector
         sensor sees): shape t.shape + (2,)."""
         if self.case == "1" and self.reading == "plant":
             return self._varying_lengths(t)
+        if np.ndim(t) == 0:
+            return np.array(nominal, float)
         return np.broadcast_to(np.asarray(nominal, float), np.shape(t) + (2,)).copy()
 
     def estimated_lengths(self):

@@ -3,7 +3,9 @@
 A trajectory is any object with `sample(t) -> (x_d, dx_d, ddx_d)` (each a
 length-2 array) and a `period` (s, or None). Adding a trajectory is one small
 class; `circle()` is the paper's eq 45. `reference_samples` samples one on a
-time grid (in one call when `sample` takes arrays, as Circle's does).
+time grid: through the trajectory's `rows(times)` when it has one (Circle's is
+compiled, so a controller's one-sample call is cheap and the in-process loop's
+whole-run call gives the same numbers), else through `sample`.
 """
 from __future__ import annotations
 
@@ -47,19 +49,43 @@ class Circle:
     def period(self) -> float:
         return 2.0 * math.pi / self.omega
 
+    def _args(self):
+        return self.centre[0], self.centre[1], self.radius, self.omega, self.phase
+
     def sample(self, t) -> Sample:
         """(x_d, dx_d, ddx_d) at t: a time (each of shape (2,)) or an array of times (t.shape + (2,))."""
-        a = self.omega * np.asarray(t, float) + self.phase
-        c, s = np.cos(a), np.sin(a)
-        r, w = self.radius, self.omega
-        x = np.moveaxis(np.array([self.centre[0] + r * c, self.centre[1] + r * s]), 0, -1)
-        dx = np.moveaxis(np.array([-r * w * s, r * w * c]), 0, -1)
-        ddx = np.moveaxis(np.array([-r * w * w * c, -r * w * w * s]), 0, -1)
-        return x, dx, ddx
+        x, y, dx, dy, ddx, ddy = python_version(circle_components)(*self._args(), np.asarray(t, float))
+        return tuple(np.stack(np.broadcast_arrays(a, b), axis=-1) for a, b in ((x, y), (dx, dy), (ddx, ddy)))
+
+    def rows(self, times) -> np.ndarray:
+        """(len(times), 6) rows (x_d, dx_d, ddx_d) at the 1-D array `times`, compiled."""
+        times = np.ascontiguousarray(times, float)
+        out = np.empty((times.size, 6))
+        circle_rows(*self._args(), times, out)
+        return out
+
+
+@njit
+def circle_components(cx, cy, r, w, phase, t):
+    """eq 45, x_d = centre + r [cos(w t + phase), sin(w t + phase)], and its first two time
+    derivatives: (x, y, dx, dy, ddx, ddy)."""
+    a = w * t + phase
+    c, s = np.cos(a), np.sin(a)
+    return cx + r * c, cy + r * s, -r * w * s, r * w * c, -r * w * w * c, -r * w * w * s
+
+
+@njit
+def circle_rows(cx, cy, r, w, phase, times, out):
+    for i in range(times.size):
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5] = circle_components(
+            cx, cy, r, w, phase, times[i])
 
 
 def reference_samples(trajectory, times) -> np.ndarray:
     """(len(times), 6) rows (x_d, dx_d, ddx_d) of `trajectory` at `times`."""
+    rows = getattr(trajectory, "rows", None)
+    if rows is not None:
+        return rows(np.ravel(np.asarray(times, float)))
     return sample_on_grid(trajectory.sample, np.ravel(times), 6,
                           lambda parts: np.concatenate([np.asarray(v, float) for v in parts], axis=-1))
 

@@ -16,7 +16,10 @@ message <-> numpy conversions. Standard messages only.
 """
 from __future__ import annotations
 
+import array
+import functools
 import json
+import math
 
 import numpy as np
 
@@ -109,33 +112,37 @@ def _set_stamp(header, k, period_ns):
 
 # ---- builders -------------------------------------------------------------
 
-def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES):
+def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES, out=None):
+    """The JointState of step k. `out`: a message to fill instead of a new one (a node reuses one
+    per publisher: publish() serializes at once, and building a message costs more than filling)."""
     from sensor_msgs.msg import JointState
 
-    m = JointState()
+    m = JointState() if out is None else out
     _set_stamp(m.header, k, period_ns)
-    m.name = list(names)
-    m.position = [float(v) for v in theta]
-    m.velocity = [float(v) for v in dtheta]
-    m.effort = [float(v) for v in effort]
+    if len(m.name) != len(names) or any(a != b for a, b in zip(m.name, names)):
+        m.name = list(names)
+    m.position = array.array("d", theta)
+    m.velocity = array.array("d", dtheta)
+    m.effort = array.array("d", effort)
     return m
 
 
-def pose_msg(k, period_ns, xy):
+def pose_msg(k, period_ns, xy, out=None):
+    """A PoseStamped of step k at position (x, y) (`out` as in joint_state_msg)."""
     from geometry_msgs.msg import PoseStamped
 
-    m = PoseStamped()
+    m = PoseStamped() if out is None else out
     _set_stamp(m.header, k, period_ns)
     m.pose.position.x, m.pose.position.y = float(xy[0]), float(xy[1])
     m.pose.orientation.w = 1.0
     return m
 
 
-def command_msg(tau):
+def command_msg(tau, out=None):
     from std_msgs.msg import Float64MultiArray
 
-    m = Float64MultiArray()
-    m.data = [float(v) for v in tau]
+    m = Float64MultiArray() if out is None else out
+    m.data = array.array("d", tau)
     return m
 
 
@@ -173,43 +180,56 @@ def status_msg(state: str, **info):
 
 # ---- readers (validate; raise ValueError with what was wrong) --------------
 
+def all_finite(values) -> bool:
+    """True when every value of a short vector is finite (a joint state, a command)."""
+    return all(map(math.isfinite, values))
+
+
+@functools.lru_cache(maxsize=64)
+def _name_index(got: tuple, names: tuple) -> tuple:
+    """Where each of `names` is in `got` (a message's joint names); ValueError when one is missing
+    or a name repeats. Cached: a stream of joint states carries the same names every time."""
+    if len(set(got)) != len(got):
+        raise ValueError(f"duplicate joint names {list(got)}")
+    missing = [n for n in names if n not in got]
+    if missing:
+        raise ValueError(f"joint state lacks joint(s) {missing}; got names {list(got)}, expected {list(names)}")
+    return tuple(got.index(n) for n in names)
+
+
 def joint_state_arrays(msg, names=JOINT_NAMES):
     """(theta, dtheta, effort or None) in `names` order, matched by name.
 
     Raises ValueError for missing or duplicate names, length mismatches or
     non-finite position/velocity."""
-    got = list(msg.name)
-    if len(set(got)) != len(got):
-        raise ValueError(f"duplicate joint names {got}")
-    missing = [n for n in names if n not in got]
-    if missing:
-        raise ValueError(f"joint state lacks joint(s) {missing}; got names {got}, expected {list(names)}")
-    if len(msg.position) != len(got) or len(msg.velocity) != len(got):
-        raise ValueError(f"joint state has {len(got)} names but {len(msg.position)} positions and "
-                         f"{len(msg.velocity)} velocities")
-    idx = [got.index(n) for n in names]
-    theta = np.array([msg.position[i] for i in idx], float)
-    dtheta = np.array([msg.velocity[i] for i in idx], float)
-    if not (np.all(np.isfinite(theta)) and np.all(np.isfinite(dtheta))):
+    got = tuple(msg.name)
+    idx = _name_index(got, tuple(names))
+    pos, vel, eff = msg.position, msg.velocity, msg.effort
+    if len(pos) != len(got) or len(vel) != len(got):
+        raise ValueError(f"joint state has {len(got)} names but {len(pos)} positions and "
+                         f"{len(vel)} velocities")
+    theta = np.array([pos[i] for i in idx], float)
+    dtheta = np.array([vel[i] for i in idx], float)
+    if not (all_finite(theta) and all_finite(dtheta)):
         raise ValueError(f"non-finite joint state: position {theta.tolist()}, velocity {dtheta.tolist()}")
     effort = None
-    if len(msg.effort) == len(got):
-        effort = np.array([msg.effort[i] for i in idx], float)
+    if len(eff) == len(got):
+        effort = np.array([eff[i] for i in idx], float)
     return theta, dtheta, effort
 
 
 def pose_xy(msg) -> np.ndarray:
-    xy = np.array([msg.pose.position.x, msg.pose.position.y], float)
-    if not np.all(np.isfinite(xy)):
+    p = msg.pose.position
+    xy = np.array((p.x, p.y), float)
+    if not all_finite(xy):
         raise ValueError(f"non-finite end-effector position {xy.tolist()}")
     return xy
 
 
 def command_array(msg, n: int = 2) -> np.ndarray:
-    data = np.asarray(msg.data, float)
+    data = np.array(msg.data, float)
     if data.shape != (n,):
         raise ValueError(f"command has {data.size} values, expected {n} (one torque per joint)")
-    if not np.all(np.isfinite(data)):
+    if not all_finite(data):
         raise ValueError(f"non-finite command {data.tolist()}")
     return data
-

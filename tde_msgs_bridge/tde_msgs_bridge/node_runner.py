@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 from typing import Callable, Optional
 
 
@@ -63,7 +64,15 @@ def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = N
     """spin_once until `stop` is set (by a signal, or by `check`, called after every spin)."""
     import rclpy
 
-    while rclpy.ok() and not stop:
+    # rclpy.ok() takes a lock; at 1 kHz and several messages a step, asking it after every event
+    # cost a recorder ~10 % of its CPU. Ask it every 20 ms (our signal handlers set `stop`).
+    context, next_ok = rclpy.get_default_context(), 0.0
+    while not stop:
+        now = time.monotonic()
+        if now >= next_ok:
+            if not context.ok():
+                break
+            next_ok = now + 0.02
         executor.spin_once(timeout_sec=timeout_sec)
         if check is not None:
             check()
@@ -72,8 +81,6 @@ def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = N
 def shutdown(executor, node, ack_timeout_s: float = 2.0) -> None:
     """Stop cleanly. Reliable messages still unacknowledged by a live reader would be lost with
     the writer, so first wait (bounded, across all publishers) until they are acknowledged."""
-    import time
-
     import rclpy
     from rclpy.duration import Duration
 

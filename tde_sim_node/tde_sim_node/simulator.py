@@ -111,6 +111,8 @@ def main(args=None):
             self.pub_clock = self.create_publisher(Clock, c.CLOCK, q)
             self.pub_status = self.create_publisher(String, c.SIM_STATUS, c.status_qos())
             self.create_subscription(Float64MultiArray, c.COMMANDS, self.on_command, q)
+            # one message per topic, filled again for every step (publish() serializes at once)
+            self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
             self.tau = np.zeros(2)           # command being applied
             self.last_valid = np.zeros(2)
             self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0, "unsolicited": 0, "clamped": 0, "publish_errors": 0}
@@ -170,11 +172,11 @@ def main(args=None):
             k, pns = out.k, self.plant.period_ns
             # The controller's inputs first: they start its step; the rest goes out while it computes.
             self.awaiting = True
-            self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured))
-            self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints))
+            self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured, self.msg_pose))
+            self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints, self.msg_js))
             self.tick_stats.add(time.perf_counter())
             self.published += 1
-            self.pub_true.publish(c.pose_msg(k, pns, out.x_true))
+            self.pub_true.publish(c.pose_msg(k, pns, out.x_true, self.msg_true))
             if k % self.clock_every == 0:
                 clock = Clock()
                 clock.clock.sec, clock.clock.nanosec = c.stamp_of_step(k, pns)
@@ -185,8 +187,8 @@ def main(args=None):
         def on_command(self, msg):
             try:
                 tau = c.command_array(msg, 2)
-                limited = np.clip(tau, -self.effort_limit, self.effort_limit)   # actuator saturation
-                if np.any(limited != tau):
+                limited = np.minimum(np.maximum(tau, -self.effort_limit), self.effort_limit)   # saturation
+                if (limited != tau).any():
                     self.counts["clamped"] += 1
                     tau = limited
                 self.last_valid = tau
@@ -213,7 +215,7 @@ def main(args=None):
             self.plant.advance(self.tau)
             if self.plant.k % self.progress_every == 0:
                 self.get_logger().info(f"progress {self.plant.k}/{self.n_steps} steps")
-            if not (np.all(np.isfinite(self.plant.state.theta)) and np.all(np.isfinite(self.plant.state.dtheta))):
+            if not (c.all_finite(self.plant.state.theta) and c.all_finite(self.plant.state.dtheta)):
                 self.get_logger().error(f"numerical blow-up at t = {self.plant.time(self.plant.k):.3f} s")
                 self.finish("error", reason="numerical blow-up", t=self.plant.time(self.plant.k))
 
