@@ -75,3 +75,25 @@ def test_experiment_cli_rejects_unknown_variant(capsys):
         experiment_main(["--variants", "afntsm,pid"])
     assert e.value.code == 2
     assert "valid: joint_ntsm, task_ntsm, afntsm" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("variant, case", [("afntsm", "1"), ("task_ntsm", "2"), ("afntsm", "3"), ("joint_ntsm", "1")])
+def test_stepping_by_hand_gives_the_in_process_loop_bit_for_bit(variant, case):
+    """What the ROS graph does in lock-step (Plant and TDELaw one step at a time, the measured
+    torque fed back) gives exactly the whole-run loop's numbers: both go through the same compiled
+    reference, kinematics, plant and law."""
+    from tde_core.closed_loop import make_plant_and_law, measurement_of
+
+    sc = Scenario(case, seed=3)
+    log = simulate(variant, sc, 0.3)
+    plant, law = make_plant_and_law(variant, sc)
+    for k in range(log.t.size):
+        out = plant.output()
+        np.testing.assert_array_equal(out.x_true, log.x_true[k])
+        np.testing.assert_array_equal(out.x_measured, log.x_measured[k])
+        np.testing.assert_array_equal(out.theta, log.theta[k])
+        tau = law.update(out.t, measurement_of(out))
+        np.testing.assert_array_equal(tau, log.tau[k])
+        np.testing.assert_array_equal(law.reference[:2], log.x_d[k])
+        if k < log.t.size - 1:
+            plant.advance(tau)

@@ -55,3 +55,19 @@ def test_time_dependent_disturbance_is_evaluated_at_stage_times():
 def test_bad_substeps_rejected():
     with pytest.raises(ValueError, match="substeps must be an integer >= 1"):
         rk4_step(ArmModel(), ArmState(0.0, np.zeros(2), np.zeros(2)), np.zeros(2), 1e-3, 0)
+
+
+def test_torque_shapes_of_one_arm_and_of_a_batch():
+    """A (2,) torque drives one arm, and every arm of a batch; (B, 2) one torque per arm. Other
+    shapes are an error, not a silent reshuffle."""
+    m = ArmModel()
+    one = ArmState(0.0, np.array([0.2, 0.9]), np.zeros(2))
+    batch = ArmState(0.0, np.array([[0.2, 0.9], [0.2, 0.9], [0.2, 0.9]]), np.zeros((3, 2)))
+    single = rk4_step(m, one, np.array([1.0, -2.0]), 1e-3)
+    np.testing.assert_array_equal(rk4_step(m, batch, np.array([1.0, -2.0]), 1e-3).theta, np.tile(single.theta, (3, 1)))
+    per_arm = rk4_step(m, batch, np.array([[1.0, -2.0], [0.0, 0.0], [1.0, -2.0]]), 1e-3).theta
+    np.testing.assert_array_equal(per_arm[[0, 2]], np.tile(single.theta, (2, 1)))
+    assert not np.array_equal(per_arm[1], single.theta)
+    for bad in (np.zeros(6), np.zeros((2, 3))):
+        with pytest.raises(ValueError):
+            rk4_step(m, batch, bad, 1e-3)

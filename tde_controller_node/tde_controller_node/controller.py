@@ -216,7 +216,7 @@ def main(args=None):
                 self.bad(ValueError(f"the law produced a non-finite torque {tau.tolist()}; restarting it"))
                 self.law = self.build_law(self.gains, tau_init=self.last_tau)
                 return
-            limited = np.minimum(np.maximum(tau, -self.effort_limit), self.effort_limit)
+            limited = c.saturate(tau, self.effort_limit)
             if (limited != tau).any():
                 self.counts["clamped"] += 1
                 tau = limited
@@ -227,7 +227,7 @@ def main(args=None):
             # Reference and diagnostics before the command: the command releases the simulator, whose
             # final status ends the recording, so everything about a state is out before its command.
             ref = c.pose_msg(0, 1, self.law.reference[:2], self.msg_ref)
-            ref.header.stamp = stamp
+            ref.header.stamp.sec, ref.header.stamp.nanosec = stamp.sec, stamp.nanosec   # values, not the object
             self.pub_ref.publish(ref)
             if self.counts["updates"] % self.diag_every == 1 % self.diag_every:
                 fields = {k: v for k, v in self.law.internals.items() if k not in ("gamma", "x_d", "theta_d")}

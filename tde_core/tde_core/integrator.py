@@ -44,11 +44,16 @@ class ArmState:
         return ArmState(self.t, np.array(self.theta, float), np.array(self.dtheta, float))
 
 
+def stage_count(substeps: int) -> int:
+    """RK4 evaluates the right-hand side at 2 substeps + 1 distinct times over one period."""
+    return 2 * substeps + 1
+
+
 def stage_times(t0: float, dt: float, substeps: int) -> np.ndarray:
     """The 2 substeps + 1 times at which RK4 evaluates the right-hand side over [t0, t0 + dt]:
     t0 + j h / 2, j = 0..2 substeps, with h = dt / substeps (t0 may be an array: shape t0.shape + (2 substeps + 1,)
     for t0 of shape (..., 1))."""
-    return t0 + (0.5 * (dt / substeps)) * np.arange(2 * substeps + 1)
+    return t0 + (0.5 * (dt / substeps)) * np.arange(stage_count(substeps))
 
 
 def disturbance_samples(disturbance: Disturbance, times) -> np.ndarray:
@@ -115,12 +120,12 @@ def rk4_step(model: ArmModel, state: ArmState, torque, dt: float,
     dtheta = np.array(state.dtheta, float)
     torque = np.asarray(torque, float)
     if disturbance is None:   # (the common case, one arm per call in the simulator node: no stage times)
-        dist = np.zeros((2 * substeps + 1, 2))
+        dist = np.zeros((stage_count(substeps), 2))
     else:
         dist = disturbance_samples(disturbance, stage_times(state.t, dt, substeps))
     single = theta.shape == (2,)
     theta, dtheta = theta.reshape(-1, 2), dtheta.reshape(-1, 2)
-    torque = np.ascontiguousarray(torque.reshape(theta.shape) if torque.size == theta.size
+    torque = np.ascontiguousarray(torque.reshape(theta.shape) if torque.shape == np.shape(state.theta)
                                   else np.broadcast_to(torque, theta.shape), float)
     zoh_rk4(model.params, theta, dtheta, torque, dist, float(dt), substeps, np.empty((3,) + theta.shape))
     if single:

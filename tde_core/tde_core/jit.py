@@ -5,7 +5,7 @@ well under a second after the first compile) when numba is installed; without nu
 numba's own switch NUMBA_DISABLE_JIT=1, the very same source runs as plain Python, only slower.
 There is one implementation either way: the in-process loop, the batch loop and the ROS nodes call
 the same functions. `python_version(f)` is the uncompiled function, which also runs element-wise
-on numpy arrays (the array API of `model` and `kinematics` uses it).
+on numpy arrays (the array API of `model` and `kinematics`, and `trajectory.Circle.sample`, use it).
 """
 from __future__ import annotations
 

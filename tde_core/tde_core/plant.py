@@ -10,7 +10,7 @@ from typing import Optional
 import numpy as np
 
 from .integrator import DEFAULT_SUBSTEPS, ArmState, rk4_step
-from .kinematics import forward_kinematics_components, inverse_kinematics
+from .kinematics import forward_kinematics, forward_kinematics_components, inverse_kinematics
 from .model import ArmModel
 from .scenarios import Scenario
 from .trajectory import circle
@@ -65,8 +65,11 @@ class Plant:
         """Sensor readings at the current step (computed once per step)."""
         if self._output is None or self._output.k != self.k:
             t = self.time(self.k)
-            (l1, l2), (th1, th2) = self.lengths(t), self.state.theta
-            x_true = np.array(forward_kinematics_components(l1, l2, th1, th2))   # eq 3, compiled
+            if self.state.theta.shape == (2,):   # one arm (the simulator node): eq 3, compiled
+                (l1, l2), (th1, th2) = self.lengths(t), self.state.theta
+                x_true = np.array(forward_kinematics_components(l1, l2, th1, th2))
+            else:
+                x_true = forward_kinematics(self.lengths(t), self.state.theta)
             x_meas = x_true if self._noise is None else x_true + self._noise.sample(t, self.period)
             self._output = PlantOutput(self.k, t, self.state.theta.copy(), self.state.dtheta.copy(), x_true, x_meas)
         return self._output

@@ -26,6 +26,10 @@ Sample = Tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class Trajectory(Protocol):
+    """`sample(t)` is required. Optional: `rows(times) -> (len(times), 6)`, the same numbers as
+    rows (x_d, dx_d, ddx_d), which `reference_samples` then uses (a subclass that changes `sample`
+    must change `rows` too)."""
+
     period: float | None
 
     def sample(self, t: float) -> Sample: ...
@@ -58,8 +62,8 @@ class Circle:
         return tuple(np.stack(np.broadcast_arrays(a, b), axis=-1) for a, b in ((x, y), (dx, dy), (ddx, ddy)))
 
     def rows(self, times) -> np.ndarray:
-        """(len(times), 6) rows (x_d, dx_d, ddx_d) at the 1-D array `times`, compiled."""
-        times = np.ascontiguousarray(times, float)
+        """(times.size, 6) rows (x_d, dx_d, ddx_d) at `times` (flattened), compiled."""
+        times = np.ascontiguousarray(np.ravel(times), float)
         out = np.empty((times.size, 6))
         circle_rows(*self._args(), times, out)
         return out

@@ -96,14 +96,14 @@ def kernel_profile() -> str:
     """Per-step cost of the compiled plant and law, each alone in a compiled loop, and the threads
     a batch uses (cProfile cannot see inside compiled code)."""
     from tde_core import ArmModel, jit
-    from tde_core.integrator import DEFAULT_SUBSTEPS
+    from tde_core.integrator import DEFAULT_SUBSTEPS, stage_count
     from tde_core.laws import VARIANTS, make_law
     from tde_core.laws import layout as ly
 
     from .bench_kernels import law_loop as _law_loop, plant_loop as _plant_loop
 
     n = 100_000
-    mp, dist = ArmModel().params, np.zeros((2 * DEFAULT_SUBSTEPS + 1, 2))
+    mp, dist = ArmModel().params, np.zeros((stage_count(DEFAULT_SUBSTEPS), 2))
     lines = []
     for arms in (1, 256):
         _plant_loop(mp, dist, 10, DEFAULT_SUBSTEPS, arms)

@@ -181,8 +181,13 @@ def status_msg(state: str, **info):
 # ---- readers (validate; raise ValueError with what was wrong) --------------
 
 def all_finite(values) -> bool:
-    """True when every value of a short vector is finite (a joint state, a command)."""
+    """True when every value of a short 1-D vector is finite (a joint state, a command)."""
     return all(map(math.isfinite, values))
+
+
+def saturate(values: np.ndarray, limit: np.ndarray) -> np.ndarray:
+    """values clipped to [-limit, limit] (np.clip's result, at a third of its cost on 2 values)."""
+    return np.minimum(np.maximum(values, -limit), limit)
 
 
 @functools.lru_cache(maxsize=64)

@@ -61,7 +61,8 @@ def make_executor(node):
 
 
 def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = None, timeout_sec: float = 0.05):
-    """spin_once until `stop` is set (by a signal, or by `check`, called after every spin)."""
+    """spin_once until `stop` is set (by a signal, or by `check`, called after every spin) or the
+    context is shut down (checked every 20 ms, so noticed within timeout_sec + 20 ms)."""
     import rclpy
 
     # rclpy.ok() takes a lock; at 1 kHz and several messages a step, asking it after every event

@@ -187,7 +187,7 @@ def main(args=None):
         def on_command(self, msg):
             try:
                 tau = c.command_array(msg, 2)
-                limited = np.minimum(np.maximum(tau, -self.effort_limit), self.effort_limit)   # saturation
+                limited = c.saturate(tau, self.effort_limit)   # actuator saturation
                 if (limited != tau).any():
                     self.counts["clamped"] += 1
                     tau = limited
