@@ -111,8 +111,9 @@ def test_runtime_gain_change_is_validated(ros_env, tmp_path):
 
 @pytest.mark.parametrize("variant, case", [("afntsm", "1"), ("task_ntsm", "3")])
 def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case):
-    """Three processes over DDS; the bag has exactly one state and one command per step, and the
-    tracking metrics equal the in-process run with the same seed."""
+    """Three processes over DDS; the bag has exactly one state and one command per step, and its
+    torques, angles, positions, references and metrics equal the in-process run's with the same
+    seed, bit for bit."""
     env = _env(ros_env, 186 if case == "1" else 187)
     res = run_graph(variant, case, 2.0, tmp_path / "bag", seed=3, env=env, timeout=120)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
@@ -125,9 +126,11 @@ def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case):
     window = (0.0, 2.0)
     mb, mi = tracking_metrics(run.t, run.error_norm, window), tracking_metrics(log.t, log.error_norm, window)
     for key in ("max", "rms", "mean"):
-        assert mb[key] == pytest.approx(mi[key], rel=1e-9, abs=0)
-    np.testing.assert_allclose(run.tau, log.tau, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(run.theta, log.theta, rtol=1e-9, atol=1e-12)
+        assert mb[key] == mi[key], key
+    np.testing.assert_array_equal(run.tau, log.tau)
+    np.testing.assert_array_equal(run.theta, log.theta)
+    np.testing.assert_array_equal(run.x, log.x_true)
+    np.testing.assert_array_equal(run.x_d, log.x_d)
 
 
 def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path):
