@@ -17,8 +17,8 @@ from tde_msgs_bridge.score import score_bag
 def _nodes(env, tmp_path, realtime, duration, variant="task_ntsm"):
     rec = start([exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"], env,
                 tmp_path / "recorder.log")
-    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", f"variant:={variant}"], env,
-                tmp_path / "controller.log")
+    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", f"variant:={variant}",
+                 "-p", "expected_subscribers:=2"], env, tmp_path / "controller.log")
     sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", f"duration_s:={duration}",
                  "-p", f"lockstep:={'false' if realtime else 'true'}", "-p", "expected_subscribers:=2"], env,
                 tmp_path / "simulator.log")

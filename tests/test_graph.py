@@ -52,6 +52,7 @@ def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
     ("state_timeout_s:=-1.0", "state_timeout_s must be >= 0"),
     ("input_queue_depth:=0", "input_queue_depth must be >= 1"),
     ("diagnostics_decimation:=0", "diagnostics_decimation must be >= 1"),
+    ("expected_subscribers:=-1", "expected_subscribers must be an integer >= 0"),
     ("K:=0.9", "K"),   # a double where a double array is declared: rclpy's type error, passed on
 ])
 def test_invalid_startup_parameter_exits_with_reason(ros_env, arg, message):
@@ -71,6 +72,58 @@ def test_parameter_file_loads_and_command_line_wins(ros_env, tmp_path, repo_root
         stop(p)
     text = log.read_text()
     assert "a=[150.0, 150.0]" in text and "eta_sigma=[200.0, 200.0]" in text
+
+
+GATE_PROBE = r"""
+import time, rclpy
+from std_msgs.msg import Float64MultiArray
+rclpy.init()
+node = rclpy.create_node("gate_probe")
+
+def wait(condition, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if condition():
+            return True
+    return False
+
+inputs = lambda: node.count_subscribers("/joint_states") >= 1
+print("controller up:", wait(lambda: node.count_publishers("/effort_controller/commands") >= 1, 30.0), flush=True)
+print("inputs before a command reader:", wait(inputs, 2.0), flush=True)
+node.create_subscription(Float64MultiArray, "/effort_controller/commands", lambda m: None, 10)
+print("inputs after a command reader:", wait(inputs, 10.0), flush=True)
+rclpy.shutdown()
+"""
+
+
+def test_controller_subscribes_once_its_outputs_are_matched(ros_env, tmp_path):
+    """With expected_subscribers n, the controller takes no state before its commands reach n
+    readers, so a simulator waiting for its own readers cannot start before a recorder hears the
+    controller (a fresh-clone run lost the first 1079 commands to that race)."""
+    env = _env(ros_env, 196)
+    log = tmp_path / "c.log"
+    p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", "expected_subscribers:=1"], env, log)
+    try:
+        r = subprocess.run([sys.executable, "-c", GATE_PROBE], env=env, capture_output=True, text=True, timeout=90)
+    finally:
+        stop(p)
+    assert r.returncode == 0, r.stderr
+    assert "controller up: True" in r.stdout, (r.stdout, log.read_text())
+    assert "inputs before a command reader: False" in r.stdout, r.stdout
+    assert "inputs after a command reader: True" in r.stdout, r.stdout
+    assert "subscribed to the inputs" in log.read_text()
+
+
+def test_controller_subscribes_anyway_after_the_startup_timeout(ros_env, tmp_path):
+    log = tmp_path / "c.log"
+    p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", "expected_subscribers:=3",
+               "-p", "startup_timeout_s:=1.0"], _env(ros_env, 197), log)
+    try:
+        assert wait_for_text(log, "subscribed to the inputs", timeout=30), log.read_text()
+    finally:
+        stop(p)
+    assert "outputs not matched to 3 reader(s) within 1.0 s" in log.read_text()
 
 
 SET_PARAMS = r"""

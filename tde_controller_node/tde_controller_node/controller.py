@@ -54,7 +54,7 @@ def main(args=None):
                 ("sync", "exact"), ("tde_torque_source", "measured"), ("diagnostics_decimation", 1),
                 ("trajectory_centre", [1.0, 1.0]), ("trajectory_radius", 0.6), ("trajectory_omega", math.pi / 5.0),
                 ("on_bad_input", "hold"), ("effort_limit", [500.0, 500.0]), ("state_timeout_s", 0.25),
-                ("input_queue_depth", 1),
+                ("input_queue_depth", 1), ("expected_subscribers", 0), ("startup_timeout_s", 30.0),
             ])
             o = {x.name: x.value for x in other}
             if o["sync"] not in ("exact", "latest"):
@@ -72,6 +72,10 @@ def main(args=None):
             self.input_depth = int(o["input_queue_depth"])
             if self.input_depth < 1:
                 raise ValueError(f"input_queue_depth must be >= 1, got {self.input_depth}")
+            self.expected = int(o["expected_subscribers"])
+            if self.expected < 0:
+                raise ValueError(f"expected_subscribers must be an integer >= 0, got {o['expected_subscribers']}")
+            self.startup_timeout = require_nonnegative("startup_timeout_s", o["startup_timeout_s"])
             self.diag_every = int(o["diagnostics_decimation"])
             if self.diag_every < 1:
                 raise ValueError(f"diagnostics_decimation must be >= 1, got {self.diag_every}")
@@ -98,17 +102,50 @@ def main(args=None):
             self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
             self.msg_ref, self.msg_cmd = PoseStamped(), Float64MultiArray()   # filled again at every step
             self.publish_config()
+            self.add_on_set_parameters_callback(self.on_set_parameters)
+            # The inputs are subscribed to only once the outputs reach their readers (expected_subscribers),
+            # so a simulator that waits for its own readers cannot start a run before a recorder hears us.
+            self.t_created = time.monotonic()
+            self.wait_timer = None
+            if self.outputs_matched():
+                self.subscribe_inputs()
+            else:
+                self.wait_timer = self.create_timer(0.05, self.try_subscribe_inputs,
+                                                    clock=Clock(clock_type=ClockType.STEADY_TIME))
+            if self.state_timeout > 0:   # a wall-clock watchdog: sim time stops when the states stop
+                self.create_timer(min(0.02, self.state_timeout / 2), self.watchdog,
+                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
+
+        def outputs_matched(self) -> bool:
+            """n expected: /effort_controller/commands has n matched readers (the simulator, and a
+            recorder when n >= 2), the reference and diagnostics n - 1 (the recorder): the same rule
+            as the simulator's. Matched readers (DDS), not graph entries, which come first."""
+            n = self.expected
+            return (self.pub_cmd.get_subscription_count() >= n and self.pub_ref.get_subscription_count() >= n - 1
+                    and self.pub_diag.get_subscription_count() >= n - 1)
+
+        def try_subscribe_inputs(self):
+            late = time.monotonic() - self.t_created > self.startup_timeout
+            if not (self.outputs_matched() or late):
+                return
+            if late:
+                self.get_logger().warn(
+                    f"outputs not matched to {self.expected} reader(s) within {self.startup_timeout} s (commands "
+                    f"{self.pub_cmd.get_subscription_count()}, reference {self.pub_ref.get_subscription_count()}); "
+                    f"subscribing to the inputs anyway")
+            self.destroy_timer(self.wait_timer)
+            self.wait_timer = None
+            self.subscribe_inputs()
+
+        def subscribe_inputs(self):
             # Inputs keep only the newest message: a late controller answers the current state, not a
             # backlog (a queue of stale states made the round trip grow to 15 ms and afntsm diverge).
             qin = c.latest_qos(self.input_depth)
             self.create_subscription(JointState, c.JOINT_STATES, self.on_joint_state, qin)
             if self.needs_pose:
                 self.create_subscription(PoseStamped, c.EE_POSE, self.on_pose, qin)
-            self.add_on_set_parameters_callback(self.on_set_parameters)
-            if self.state_timeout > 0:   # a wall-clock watchdog: sim time stops when the states stop
-                self.create_timer(min(0.02, self.state_timeout / 2), self.watchdog,
-                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
-            self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
+            self.get_logger().info("subscribed to the inputs")
 
         def publish_config(self):
             params = {k: (list(v) if isinstance(v, (list, tuple, array.array)) else v) for k, v in self.gains.items()}
@@ -126,7 +163,8 @@ def main(args=None):
             for prm in params:
                 if prm.name in ("variant", "joints", "case", "reading", "sync", "tde_torque_source",
                                 "diagnostics_decimation", "on_bad_input", "effort_limit", "state_timeout_s",
-                                "input_queue_depth") or prm.name.startswith("trajectory_"):
+                                "input_queue_depth", "expected_subscribers", "startup_timeout_s") \
+                        or prm.name.startswith("trajectory_"):
                     return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
                 if prm.name in new:
                     new[prm.name] = prm.value

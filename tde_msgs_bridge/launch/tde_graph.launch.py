@@ -37,7 +37,8 @@ def generate_launch_description():
                                    os.environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")),
             recorder,
             Node(package="tde_controller_node", executable="controller", name="controller", output="screen",
-                 parameters=[params_file, {"case": cfg["case"], "reading": cfg["reading"], "use_sim_time": True}]),
+                 parameters=[params_file, {"case": cfg["case"], "reading": cfg["reading"], "use_sim_time": True,
+                                           "expected_subscribers": 2}]),
             simulator,
             RegisterEventHandler(OnProcessExit(target_action=recorder, on_exit=[EmitEvent(event=Shutdown())])),
         ]

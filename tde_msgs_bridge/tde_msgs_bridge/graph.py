@@ -153,7 +153,7 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
         decimation = 10 if realtime else 1
         g.start("controller", "tde_controller_node", "controller",
                 {"variant": variant, "case": case, "reading": reading, "use_sim_time": "true",
-                 "diagnostics_decimation": decimation,
+                 "diagnostics_decimation": decimation, "expected_subscribers": 2,   # the simulator and the recorder
                  # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
                  # must not answer a state); real time: the watchdog guards the stream
                  "state_timeout_s": 0.25 if realtime else 0.0, **(controller_params or {})}, log_dir)

@@ -139,9 +139,12 @@ def main(args=None):
             n = int(self.g["expected_subscribers"])
             # n subscribers: the controller (and the recorder when n >= 2) on our topics and on the
             # controller's. Graph counts come slightly before DDS matching, hence the settle time.
+            # Our own writers' counts are matched readers; the controller checks its writers the same
+            # way before it subscribes to /joint_states (its expected_subscribers).
             ready = (self.pub_js.get_subscription_count() >= n and self.count_publishers(c.COMMANDS) >= 1
-                     and self.count_subscribers(c.COMMANDS) >= n and self.pub_true.get_subscription_count() >= n - 1
-                     and self.count_subscribers(c.REFERENCE) >= n - 1)
+                     and self.count_subscribers(c.COMMANDS) >= n and self.count_subscribers(c.REFERENCE) >= n - 1
+                     and all(pub.get_subscription_count() >= n - 1
+                             for pub in (self.pub_true, self.pub_pose, self.pub_clock)))
             if ready and self.ready_since is None:
                 self.ready_since = time.monotonic()
             if not ready:
