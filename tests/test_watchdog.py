@@ -69,7 +69,9 @@ def test_watchdog_sends_safe_command_and_restarts_cleanly(ros_env, tmp_path):
     got, marks = doc["got"], doc["marks"]
     t = np.array([g[0] for g in got])
     tau = np.array([g[1] for g in got])
-    before = tau[t < marks["pause"]]
+    # The answer to the last state may arrive just after the pause began (a slow step); the watchdog
+    # speaks only 0.2 s after that state, so everything before pause + 0.15 s is the law's.
+    before = tau[t < marks["pause"] + 0.15]
     during = tau[(t > marks["pause"] + 0.25) & (t < marks["resume"])]
     after = tau[t > marks["resume"] + 0.01]
     assert len(before) > 100 and len(during) > 5 and len(after) > 50
