@@ -89,7 +89,7 @@ def reference_samples(trajectory, times) -> np.ndarray:
     """(len(times), 6) rows (x_d, dx_d, ddx_d) of `trajectory` at `times`."""
     rows = getattr(trajectory, "rows", None)
     if rows is not None:
-        return rows(np.ravel(np.asarray(times, float)))
+        return rows(times)
     return sample_on_grid(trajectory.sample, np.ravel(times), 6,
                           lambda parts: np.concatenate([np.asarray(v, float) for v in parts], axis=-1))
 

@@ -44,8 +44,8 @@ def fuzzy_basis_into(s, centres, widths, psi):
 
 
 @njit
-def fuzzy_switching_of(s, gamma, psi):
-    """k = gamma^T psi(s), eq 26 (a convex combination of gamma), for basis values psi."""
+def fuzzy_switching_of(gamma, psi):
+    """k = gamma^T psi(s), eq 26 (a convex combination of gamma), for the basis values psi = psi(s)."""
     k = 0.0
     for j in range(psi.shape[0]):
         k += gamma[j] * psi[j]
@@ -67,5 +67,5 @@ def fuzzy_switching(s, gamma, centres, widths) -> np.ndarray:
     """k(s) of eq 26 for any array of s, with consequents gamma (M,)."""
     psi = fuzzy_basis(s, centres, widths)
     gamma = np.asarray(gamma, float)
-    k = np.array([fuzzy_switching_of(0.0, gamma, p) for p in psi.reshape(-1, psi.shape[-1])])
+    k = np.array([fuzzy_switching_of(gamma, p) for p in psi.reshape(-1, psi.shape[-1])])
     return k.reshape(psi.shape[:-1]) if psi.ndim > 1 else k[0]

@@ -34,7 +34,7 @@ def adaptive_fuzzy_switching(s, rate, dt, gamma, sigma, centres, widths, psi, a,
     `rate` is (p/q) K |de|^(p/q-1) of eq 34. The output uses gamma and sigma *before* this step's
     update; gamma (M,) is updated in place, psi (M,) is scratch. Returns (u, k, rho, new sigma)."""
     fuzzy_basis_into(s, centres, widths, psi)
-    k = fuzzy_switching_of(s, gamma, psi)             # eq 26
+    k = fuzzy_switching_of(gamma, psi)                # eq 26
     rho = a + sigma                                   # rho = a + sigma
     u = k + rho * s
     # eq 34 (gamma_tilde and sigma_tilde differ from gamma, sigma by constants)
