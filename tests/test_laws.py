@@ -200,6 +200,26 @@ def test_joint_states_are_matched_by_name_not_index():
         joint_state_arrays(m)
 
 
+def _wire_fields(msg_bytes, msg_type):
+    """What a reader gets from serialized bytes, as plain values: every field, recursively, with floats
+    by their bit pattern (so NaN equals NaN). Raw CDR bytes cannot be compared: Fast CDR leaves the
+    alignment padding uninitialised, so two equal messages may serialize to different bytes."""
+    import struct
+
+    from rclpy.serialization import deserialize_message
+
+    def plain(v):
+        if hasattr(v, "get_fields_and_field_types"):
+            return tuple((f, plain(getattr(v, f))) for f in v.get_fields_and_field_types())
+        if isinstance(v, (str, int, bytes)):
+            return v
+        if isinstance(v, float):
+            return struct.pack("<d", v)
+        return tuple(plain(x) for x in v)
+
+    return plain(deserialize_message(msg_bytes, msg_type))
+
+
 def test_a_message_filled_again_equals_a_new_one():
     """The nodes fill one message per topic at every step; what goes out must be what a freshly
     built message would carry (names, stamps, values)."""
@@ -207,11 +227,18 @@ def test_a_message_filled_again_equals_a_new_one():
 
     from tde_msgs_bridge import contract as c
 
+    def same_on_the_wire(a, b):
+        assert type(a) is type(b)
+        fa, fb = _wire_fields(serialize_message(a), type(a)), _wire_fields(serialize_message(b), type(b))
+        assert fa == fb
+
     js, pose, cmd = c.joint_state_msg(1, 10**6, [0, 0], [0, 0], [0, 0], names=("a", "b")), c.pose_msg(1, 1, [0, 0]), \
         c.command_msg([0, 0])
     for k, v in ((7, [0.1, -0.2]), (1_000_000_123, [3.0, float("nan")])):
-        assert serialize_message(c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0], out=js)) == serialize_message(
-            c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0]))
-        assert serialize_message(c.pose_msg(k, 10**6, v, out=pose)) == serialize_message(c.pose_msg(k, 10**6, v))
-        assert serialize_message(c.command_msg(v, out=cmd)) == serialize_message(c.command_msg(v))
+        same_on_the_wire(c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0], out=js),
+                         c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0]))
+        same_on_the_wire(c.pose_msg(k, 10**6, v, out=pose), c.pose_msg(k, 10**6, v))
+        same_on_the_wire(c.command_msg(v, out=cmd), c.command_msg(v))
+    fresh = _wire_fields(serialize_message(c.command_msg([1.0, 2.0])), type(cmd))
+    assert fresh != _wire_fields(serialize_message(c.command_msg([1.0, 2.5])), type(cmd))   # the comparison can fail
     assert list(js.name) == list(c.JOINT_NAMES)
