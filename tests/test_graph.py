@@ -2,6 +2,7 @@
 installed executables, lock-step determinism against the in-process loop,
 real-time mode, parameters."""
 import json
+import os
 import subprocess
 import sys
 
@@ -15,6 +16,7 @@ from tde_core.scenarios import Scenario
 from tde_msgs_bridge import contract as c
 from tde_msgs_bridge.bag import read_bag
 from tde_msgs_bridge.bag_run import load_run
+from tde_msgs_bridge.cpu_latency import DEVICE
 from tde_msgs_bridge.graph import run_graph
 
 CONTROLLER = exe("tde_controller_node", "controller")
@@ -53,6 +55,7 @@ def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
     ("input_queue_depth:=0", "input_queue_depth must be >= 1"),
     ("diagnostics_decimation:=0", "diagnostics_decimation must be >= 1"),
     ("expected_subscribers:=-1", "expected_subscribers must be an integer >= 0"),
+    ("cpu_latency_us:=-5", "cpu_latency_us must be -1"),
     ("K:=0.9", "K"),   # a double where a double array is declared: rclpy's type error, passed on
 ])
 def test_invalid_startup_parameter_exits_with_reason(ros_env, arg, message):
@@ -201,9 +204,18 @@ def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path
     # it falls behind on this 2-core VM it skips states; about 80 % are answered here)
     assert final["commands"] > 0.5 * 3001
     assert {"late", "timeouts", "overruns", "rejected"} <= set(final)
+    # run_graph asks for CPU wake-up latency 0; the simulator holds it where it may open the device
+    assert final["cpu_latency_us"] == (0 if os.access(DEVICE, os.W_OK) else None)
     run = load_run(tmp_path / "bag")
     # No tracking bound: this VM stalls processes for 5-100 ms now and then (README), which a
     # 1 kHz loop feels. The loop stays closed: finite, bounded motion and torques.
     assert np.all(np.isfinite(run.error_norm)) and np.all(np.abs(run.theta) < 10.0)
     commands = np.array([m.data for _, m in msgs[c.COMMANDS]])
     assert np.all(np.isfinite(commands)) and np.all(np.abs(commands) < 1e4)
+
+
+def test_graph_cli_rejects_a_latency_bound_below_minus_one(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.graph", "--cpu-latency-us", "-3", "--out",
+                        str(tmp_path / "bag")], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "--cpu-latency-us must be -1 or an integer >= 0, got -3" in r.stderr, r.stderr
+    assert not (tmp_path / "bag").exists()

@@ -49,6 +49,7 @@ def test_simulator_without_controller_gives_up_with_a_reason(repo_root, ros_env)
     ('use_default_initial_state:=false', 'initial_theta'),
     ('joints:=[a, a]', 'joints must name 2 distinct joints'),
     ('command_timeout_s:=0.0', 'command_timeout_s must be > 0'),
+    ('cpu_latency_us:=-2', "cpu_latency_us must be -1 (leave the CPUs' idle states to the system) or an integer >= 0"),
 ])
 def test_simulator_rejects_each_invalid_parameter(repo_root, ros_env, arg, message):
     exe = repo_root / 'ros2_ws' / 'install' / 'tde_sim_node' / 'lib' / 'tde_sim_node' / 'simulator'

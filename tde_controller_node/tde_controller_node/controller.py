@@ -25,7 +25,7 @@ def main(args=None):
     from rclpy.node import Node
     from rcl_interfaces.msg import ParameterDescriptor
 
-    from tde_msgs_bridge.node_runner import shutdown, spin_until, start_node
+    from tde_msgs_bridge.node_runner import hold_cpu_latency, shutdown, spin_until, start_node
 
     from tde_core.laws import VARIANTS, Measurement, default_params, make_law
     from tde_core.scenarios import DEFAULT_READING, make_scenario
@@ -73,6 +73,7 @@ def main(args=None):
             if self.input_depth < 1:
                 raise ValueError(f"input_queue_depth must be >= 1, got {self.input_depth}")
             self.expected = int(o["expected_subscribers"])
+            self.cpu_latency = hold_cpu_latency(self)   # on a real arm, the process that is sure to run
             if self.expected < 0:
                 raise ValueError(f"expected_subscribers must be an integer >= 0, got {o['expected_subscribers']}")
             self.startup_timeout = require_nonnegative("startup_timeout_s", o["startup_timeout_s"])
@@ -283,6 +284,8 @@ def main(args=None):
     finally:
         node.get_logger().info(f"stopping ({stop.reason}): {node.counts}")
         shutdown(executor, node)
+        if node.cpu_latency is not None:
+            node.cpu_latency.release()
     return 0
 
 

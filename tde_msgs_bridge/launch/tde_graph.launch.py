@@ -20,6 +20,7 @@ def generate_launch_description():
     args = {
         "variant": "afntsm", "case": "1", "reading": "plant", "seed": "0", "duration_s": "20.0",
         "lockstep": "true", "out": os.path.join("bags", "launch_run"),
+        "cpu_latency_us": "0",   # as tde-graph: keep idle CPUs polling while it runs (root); -1 leaves them
     }
     cfg = {k: LaunchConfiguration(k) for k in args}
     params_file = PathJoinSubstitution([FindPackageShare("tde_controller_node"), "config",
@@ -27,7 +28,8 @@ def generate_launch_description():
     simulator = Node(package="tde_sim_node", executable="simulator", name="simulator", output="screen",
                      parameters=[{"case": cfg["case"], "reading": cfg["reading"], "seed": cfg["seed"],
                                   "duration_s": cfg["duration_s"], "lockstep": cfg["lockstep"],
-                                  "expected_subscribers": 2, "clock_decimation": 10}])
+                                  "expected_subscribers": 2, "clock_decimation": 10,
+                                  "cpu_latency_us": cfg["cpu_latency_us"]}])
     recorder = Node(package="tde_msgs_bridge", executable="recorder", name="recorder", output="screen",
                     parameters=[{"out": cfg["out"], "use_sim_time": True}])
     return LaunchDescription(

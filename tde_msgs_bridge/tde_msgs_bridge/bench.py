@@ -122,7 +122,7 @@ def kernel_profile() -> str:
     return "\n".join(lines)
 
 
-def _graph_run(realtime: bool, duration: float, env=None):
+def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 0):
     from tde_msgs_bridge import contract as c
     from tde_msgs_bridge.bag import open_bag
     from tde_msgs_bridge.graph import run_graph
@@ -137,7 +137,8 @@ def _graph_run(realtime: bool, duration: float, env=None):
             if used is not None and p.poll() is None:
                 cpu.setdefault(name, []).append((now, used))
 
-    res = run_graph("afntsm", "1", duration, out, realtime=realtime, env=env, timeout=600, monitor=monitor)
+    res = run_graph("afntsm", "1", duration, out, realtime=realtime, env=env, timeout=600, monitor=monitor,
+                    cpu_latency_us=cpu_latency_us)
     msgs = open_bag(out).messages
     final = json.loads(msgs[c.SIM_STATUS][-1][1].data)
     lost = {t: n - len(msgs.get(t, [])) for t, n in final["published"].items() if len(msgs.get(t, [])) < n}
@@ -187,8 +188,14 @@ def round_trips_us(bag) -> np.ndarray:
     return np.array([(t - js[s]) / 1e3 for t, m in msgs[c.REFERENCE] if (s := c.stamp_to_ns(m.header.stamp)) in js])
 
 
-def bench_graph(duration=30.0) -> dict:
-    res, final, lost, bag = _graph_run(True, duration)
+def _latency_note(final) -> str:
+    held = final.get("cpu_latency_us")
+    return (f"the simulator held the CPUs' wake-up latency at <= {held} us (PM QoS)" if held is not None
+            else "CPU idle states left to the system (no PM QoS request held)")
+
+
+def _realtime_rows(duration: float, cpu_latency_us: int, label: str = ""):
+    res, final, lost, bag = _graph_run(True, duration, cpu_latency_us=cpu_latency_us)
     tm = final.get("timing", {})
     rtt = round_trips_us(bag)
     tm["rtt_us"] = {q: float(np.percentile(rtt, q)) for q in (50, 99)}
@@ -196,30 +203,46 @@ def bench_graph(duration=30.0) -> dict:
     late = final["late"] / max(steps - 1, 1) * 100
     cpu = res["cpu_s"] / max(res["wall_s"], 1e-9) * 100
     rows = [
-        _row("real-time rate", ">= 999 Hz", round(tm.get("rate_hz", 0.0), 1), "Hz", tm.get("rate_hz", 0) >= 999),
-        _row("period p99", "<= 1.1 ms", round(tm["period_us"]["99"] / 1e3, 3), "ms", tm["period_us"]["99"] <= 1100,
+        _row("real-time rate" + label, ">= 999 Hz", round(tm.get("rate_hz", 0.0), 1), "Hz", tm.get("rate_hz", 0) >= 999,
+             _latency_note(final)),
+        _row("period p99" + label, "<= 1.1 ms", round(tm["period_us"]["99"] / 1e3, 3), "ms", tm["period_us"]["99"] <= 1100,
              f"p50 {tm['period_us']['50'] / 1e3:.3f} ms, max {tm['period_us']['100'] / 1e3:.1f} ms"),
-        _row("state->command RTT p50", "<= 300 us", round(tm["rtt_us"][50]), "us", tm["rtt_us"][50] <= 300,
+        _row("state->command RTT p50" + label, "<= 300 us", round(tm["rtt_us"][50]), "us", tm["rtt_us"][50] <= 300,
              f"{rtt.size} of {final['steps']} states answered (the controller keeps only the newest)"),
-        _row("state->command RTT p99", "<= 800 us", round(tm["rtt_us"][99]), "us", tm["rtt_us"][99] <= 800),
-        _row("late commands", "<= 0.1 %", round(late, 2), "%", late <= 0.1,
+        _row("state->command RTT p99" + label, "<= 800 us", round(tm["rtt_us"][99]), "us", tm["rtt_us"][99] <= 800),
+        _row("late commands" + label, "<= 0.1 %", round(late, 2), "%", late <= 0.1,
              f"{final['late']} late, {final['timeouts']} timeouts, {final['overruns']} overruns of {steps} steps"),
-        _row("messages lost publisher->bag", "0", sum(lost.values()), "messages", not lost, json.dumps(lost) if lost else ""),
-        _row("graph CPU (3 processes)", "<= 100 % of one core", round(cpu), "% of a core", cpu <= 100,
+        _row("messages lost publisher->bag" + label, "0", sum(lost.values()), "messages", not lost,
+             json.dumps(lost) if lost else ""),
+        _row("graph CPU (3 processes)" + label, "<= 100 % of one core", round(cpu), "% of a core", cpu <= 100,
              f"{res['cpu_s']:.1f} s CPU over {res['wall_s']:.1f} s wall incl. start-up"),
     ]
-    return {"rows": rows, "profiles": {"graph": cpu_per_step(res, tm.get("rate_hz")) + "\n" + graph_profile()}
+    return rows, cpu_per_step(res, tm.get("rate_hz"))
+
+
+def bench_graph(duration=30.0) -> dict:
+    """`tde-graph --realtime` as shipped (the simulator asks for CPU wake-up latency 0), then the
+    same with the CPUs' idle states left to the system, for comparison."""
+    rows, per_step = _realtime_rows(duration, 0)
+    rows_idle, per_step_idle = _realtime_rows(duration, -1, ", idle states allowed")
+    rows += rows_idle
+    return {"rows": rows, "profiles": {"graph": f"{per_step}\nidle states allowed: {per_step_idle}\n" + graph_profile()}
             if not all(r["met"] for r in rows) else {}}
 
 
 _SUBSCRIBER = """
+import signal
 import rclpy
 from sensor_msgs.msg import JointState
 from tde_msgs_bridge import contract as c
+from tde_msgs_bridge.node_runner import make_executor
 rclpy.init()
+signal.signal(signal.SIGTERM, signal.SIG_DFL)
 node = rclpy.create_node("bench_sub")
 node.create_subscription(JointState, "/bench/js", lambda m: None, c.data_qos())
-rclpy.spin(node)
+executor = make_executor(node)   # as the nodes spin
+while True:
+    executor.spin_once(timeout_sec=0.05)
 """
 
 
@@ -236,6 +259,7 @@ def graph_profile() -> str:
     from tde_core.closed_loop import make_plant_and_law, measurement_of
     from tde_core.scenarios import Scenario
     from tde_msgs_bridge import contract as c
+    from tde_msgs_bridge.cpu_latency import request_cpu_latency
 
     # The subscriber runs in another process, as in the graph (in one process Fast DDS delivers
     # in-process and a publish is ~10x cheaper).
@@ -249,13 +273,25 @@ def graph_profile() -> str:
         while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
             time.sleep(0.05)
         msg = c.joint_state_msg(0, 1_000_000, [0.1, 0.2], [0.0, 0.0], [0.0, 0.0])
-        spent = []
-        for _ in range(2000):   # at about 1 kHz, timing the publish call alone
-            t0 = time.perf_counter()
-            pub.publish(msg)
-            spent.append(time.perf_counter() - t0)
-            time.sleep(0.0005)
-        publish_us = float(np.median(spent)) * 1e6
+
+        def publish_s(n):
+            spent = []
+            for _ in range(n):   # at about 1 kHz, timing the publish call alone
+                t0 = time.perf_counter()
+                pub.publish(msg)
+                spent.append(time.perf_counter() - t0)
+                time.sleep(0.0008)
+            return spent
+
+        idle, held, why = [], [], ""
+        for _ in range(4):   # in turns, so that a slow spell of the VM does not favour either
+            idle += publish_s(300)
+            request, why = request_cpu_latency(0)
+            if request is not None:
+                held += publish_s(300)
+                request.release()
+        publish_idle = float(np.median(idle)) * 1e6
+        publish_held = float(np.median(held)) * 1e6 if held else None
         node.destroy_node()
     finally:
         rclpy.try_shutdown()
@@ -279,9 +315,11 @@ def graph_profile() -> str:
         while time.perf_counter() < t:
             pass
         late.append((time.perf_counter() - t) * 1e3)
-    return (f"one rclpy publish of a JointState to a reliable subscriber in another process: "
-            f"{publish_us:.0f} us (median); per step the simulator publishes 3 (+ /clock every 10th) and the "
-            f"controller 3 in lock-step, 2 in real time (+ diagnostics every 10th)\n"
+    held = f"{publish_held:.0f} us with CPU wake-up latency held at 0" if publish_held is not None else why
+    return (f"one rclpy publish of a JointState to a reliable subscriber in another process (median): "
+            f"{held}; {publish_idle:.0f} us with idle states allowed (most of it is waking threads: the "
+            f"reader's and Fast DDS's own, see fastdds_profile.xml); per step the simulator publishes 3 "
+            f"(+ /clock every 10th) and the controller 3 in lock-step, 2 in real time (+ diagnostics every 10th)\n"
             f"one step of the law (afntsm, TDELaw.update): {tl * 1e3:.0f} us; of the plant (Plant.advance): "
             f"{tp * 1e3:.0f} us\n"
             f"a bare 1 kHz busy-wait loop wakes late by p50 {np.percentile(late, 50):.3f} ms, "
@@ -294,7 +332,7 @@ def bench_lockstep(duration=10.0) -> dict:
     tm = final.get("timing", {})
     rate = tm.get("rate_hz", 0.0)
     return {"rows": [_row("lock-step steps per second", ">= 3000", round(rate), "steps/s", rate >= 3000,
-                          f"{final['steps']} steps, {sum(lost.values())} messages lost")],
+                          f"{final['steps']} steps, {sum(lost.values())} messages lost; {_latency_note(final)}")],
             "profiles": {"lockstep": cpu_per_step(res, rate) + "\n" + graph_profile()} if rate < 3000 else {},
             "bag": str(bag)}
 

@@ -135,9 +135,11 @@ def _children_cpu() -> float:
 
 def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False,
               controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None,
-              progress=None, monitor=None) -> dict:
+              progress=None, monitor=None, cpu_latency_us: int = 0) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
-    `progress(fraction)` and `monitor({name: Popen})` are called while it runs."""
+    `progress(fraction)` and `monitor({name: Popen})` are called while it runs. The simulator holds
+    the CPUs' wake-up latency at `cpu_latency_us` while it runs (-1: leaves the system's idle states
+    alone; see tde_msgs_bridge.cpu_latency)."""
     env = workspace_env(env)
     out = Path(out).absolute()
     log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
@@ -160,7 +162,7 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
         g.start("simulator", "tde_sim_node", "simulator",
                 {"case": case, "reading": reading, "seed": seed, "duration_s": float(duration),
                  "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
-                 "clock_decimation": 10, **(sim_params or {})}, log_dir)
+                 "clock_decimation": 10, "cpu_latency_us": int(cpu_latency_us), **(sim_params or {})}, log_dir)
         limit = time.monotonic() + (timeout if timeout else 120.0 + 20.0 * float(duration))
         while not interrupted and time.monotonic() < limit:
             if g.procs["simulator"].poll() is not None:
@@ -195,7 +197,13 @@ def main(argv=None) -> int:
     ap.add_argument("--realtime", action="store_true", help="wall-clock 1 kHz instead of lock-step")
     ap.add_argument("--param", action="append", metavar="NAME:=VALUE", help="controller parameter (repeatable)")
     ap.add_argument("--sim-param", action="append", metavar="NAME:=VALUE", help="simulator parameter (repeatable)")
+    ap.add_argument("--cpu-latency-us", type=int, default=0, metavar="US",
+                    help="while the run lasts, ask Linux to keep CPU wake-up latency <= US microseconds "
+                         "(/dev/cpu_dma_latency, needs root; 0, the default, keeps idle CPUs polling); "
+                         "-1 leaves the system's idle states alone")
     args = ap.parse_args(argv)
+    if args.cpu_latency_us < -1:
+        ap.error(f"--cpu-latency-us must be -1 or an integer >= 0, got {args.cpu_latency_us}")
     try:
         cparams, sparams = _parse_params(args.param), _parse_params(args.sim_param)
     except argparse.ArgumentTypeError as exc:
@@ -209,7 +217,7 @@ def main(argv=None) -> int:
     bar = ProgressLine(" ")
     try:
         res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
-                        cparams, sparams, progress=bar.update)
+                        cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us)
         bar.close()
     except FileNotFoundError as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)

@@ -79,6 +79,24 @@ def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = N
             check()
 
 
+def hold_cpu_latency(node, name: str = "cpu_latency_us"):
+    """Declare the parameter `name`: -1 (the default) leaves the CPUs' idle states to the system;
+    an integer >= 0 asks for that wake-up latency bound, in microseconds, while the process runs
+    (a PM QoS request, see cpu_latency). Returns the request or None. A value below -1 raises
+    ValueError; a request that cannot be held is logged as a warning and the node runs on."""
+    from .cpu_latency import request_cpu_latency
+
+    value = node.declare_parameter(name, -1).value
+    if value == -1:
+        return None
+    if value < -1:
+        raise ValueError(f"{name} must be -1 (leave the CPUs' idle states to the system) or an integer "
+                         f">= 0 (microseconds; 0 keeps idle CPUs polling), got {value}")
+    request, message = request_cpu_latency(value)
+    (node.get_logger().info if request is not None else node.get_logger().warning)(message)
+    return request
+
+
 def shutdown(executor, node, ack_timeout_s: float = 2.0) -> None:
     """Stop cleanly. Reliable messages still unacknowledged by a live reader would be lost with
     the writer, so first wait (bounded, across all publishers) until they are acknowledged."""

@@ -55,7 +55,7 @@ def main(args=None):
     from rclpy.node import Node
     from rcl_interfaces.msg import ParameterDescriptor
 
-    from tde_msgs_bridge.node_runner import shutdown, spin_until, start_node
+    from tde_msgs_bridge.node_runner import hold_cpu_latency, shutdown, spin_until, start_node
 
     from tde_core.model import ArmModel
     from tde_core.plant import Plant
@@ -94,6 +94,7 @@ def main(args=None):
             ])
             g = {x.name: x.value for x in p}
             validate_sim_params(g)
+            self.cpu_latency = hold_cpu_latency(self)   # -1: leave idle states alone; 0: keep CPUs polling
             scenario = make_scenario(case, g["reading"], int(g["seed"]))
             g["case"] = case
             init = None if g["use_default_initial_state"] else require_vector("initial_theta", g["initial_theta"], 2)
@@ -272,7 +273,9 @@ def main(args=None):
             # reference per state) at least as many as we received.
             published[c.REFERENCE] = self.counts["commands"]
             timing = self.tick_stats.summary()
+            held = self.cpu_latency is not None and self.cpu_latency.held
             self.pub_status.publish(c.status_msg(state, published=published, steps=n, timing=timing,
+                                                 cpu_latency_us=self.cpu_latency.max_us if held else None,
                                                  **self.counts, **info))
             self.get_logger().info(f"{state}: {n} states published, {self.counts}")
             self.result = 0 if state == "finished" else 1
@@ -297,6 +300,8 @@ def main(args=None):
         executor.spin_once(timeout_sec=0.05)
     rc = node.result
     shutdown(executor, node)
+    if node.cpu_latency is not None:
+        node.cpu_latency.release()
     return rc
 
 

@@ -1,0 +1,23 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  Fast DDS profile the project's processes load by default (FASTRTPS_DEFAULT_PROFILES_FILE, set by
+  tde_msgs_bridge.ros_env.apply_ros_defaults unless already set). It changes one writer timing and
+  nothing about discovery or transports: ROS_AUTOMATIC_DISCOVERY_RANGE still decides those.
+
+  nackSupressionDuration: Fast DDS's default is 0, so after every sample sent to a reliable reader
+  the writer re-arms a zero-length timer and wakes its event thread, which then contends for the
+  writer's mutex. At 1 kHz that is two thread hand-offs per publish and per reader. With 10 ms the
+  timer stays armed and the event thread wakes at most 100 times a second per reader. The cost: a
+  NACK for a sample sent less than 10 ms ago is ignored, and answered at the next heartbeat, so a
+  lost sample is repaired up to 10 ms later; none is dropped (the QoS stays reliable).
+-->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="tde_default_data_writer" is_default_profile="true">
+    <times>
+      <nackSupressionDuration>
+        <sec>0</sec>
+        <nanosec>10000000</nanosec>
+      </nackSupressionDuration>
+    </times>
+  </data_writer>
+</profiles>
