@@ -137,7 +137,7 @@ rclpy.init()
 node = rclpy.create_node("param_client")
 client = AsyncParameterClient(node, "controller")
 assert client.wait_for_services(timeout_sec=20.0)
-for name, value in [("p", 4), ("K", [0.5, 0.5]), ("variant", "joint_ntsm")]:
+for name, value in [("p", 4), ("K", [0.5, 0.5]), ("variant", "joint_ntsm"), ("cpu_latency_us", 0)]:
     fut = client.set_parameters([Parameter(name, value=value)])
     rclpy.spin_until_future_complete(node, fut, timeout_sec=10.0)
     r = fut.result().results[0]
@@ -162,6 +162,7 @@ def test_runtime_gain_change_is_validated(ros_env, tmp_path):
     assert "p: False p must be a positive odd integer" in r.stdout
     assert "K: True" in r.stdout
     assert "variant: False variant is fixed at start-up" in r.stdout
+    assert "cpu_latency_us: False cpu_latency_us is fixed at start-up" in r.stdout
     assert "K now [0.5, 0.5]" in r.stdout
 
 

@@ -164,7 +164,7 @@ def main(args=None):
             for prm in params:
                 if prm.name in ("variant", "joints", "case", "reading", "sync", "tde_torque_source",
                                 "diagnostics_decimation", "on_bad_input", "effort_limit", "state_timeout_s",
-                                "input_queue_depth", "expected_subscribers", "startup_timeout_s") \
+                                "input_queue_depth", "expected_subscribers", "startup_timeout_s", "cpu_latency_us") \
                         or prm.name.startswith("trajectory_"):
                     return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
                 if prm.name in new:
