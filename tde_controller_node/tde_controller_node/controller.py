@@ -73,10 +73,10 @@ def main(args=None):
             if self.input_depth < 1:
                 raise ValueError(f"input_queue_depth must be >= 1, got {self.input_depth}")
             self.expected = int(o["expected_subscribers"])
-            self.cpu_latency = hold_cpu_latency(self)   # on a real arm, the process that is sure to run
             if self.expected < 0:
                 raise ValueError(f"expected_subscribers must be an integer >= 0, got {o['expected_subscribers']}")
             self.startup_timeout = require_nonnegative("startup_timeout_s", o["startup_timeout_s"])
+            self.cpu_latency = hold_cpu_latency(self)   # on a real arm, the process that is sure to run
             self.diag_every = int(o["diagnostics_decimation"])
             if self.diag_every < 1:
                 raise ValueError(f"diagnostics_decimation must be >= 1, got {self.diag_every}")

@@ -94,7 +94,6 @@ def main(args=None):
             ])
             g = {x.name: x.value for x in p}
             validate_sim_params(g)
-            self.cpu_latency = hold_cpu_latency(self)   # -1: leave idle states alone; 0: keep CPUs polling
             scenario = make_scenario(case, g["reading"], int(g["seed"]))
             g["case"] = case
             init = None if g["use_default_initial_state"] else require_vector("initial_theta", g["initial_theta"], 2)
@@ -104,6 +103,7 @@ def main(args=None):
             self.g = g
             self.joints = list(g["joints"])
             self.effort_limit = require_vector("effort_limit", g["effort_limit"], 2, positive=True)
+            self.cpu_latency = hold_cpu_latency(self)   # -1: leave idle states alone; 0: keep CPUs polling
             self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
             q = c.data_qos()
             self.pub_js = self.create_publisher(JointState, c.JOINT_STATES, q)
