@@ -49,3 +49,48 @@ def ros_env():
         return env
 
     return make
+
+
+SHM = Path('/dev/shm')
+
+
+def _orphaned_fastdds_segments(since: float):
+    """Fast DDS shared-memory segments made since `since` whose owner is gone. An owner holds an
+    exclusive flock on the segment's `_el` file while it lives; tests that SIGKILL a node leave the
+    segment behind, and Fast DDS does not remove it (`fastdds shm clean` does, but the PyPI wheels
+    lack that tool). Port files (`fastrtps_port*`) are shared and left alone."""
+    import fcntl
+
+    for el in SHM.glob('fastrtps_*_el'):
+        segment = el.with_name(el.name[:-3])
+        if segment.name.startswith('fastrtps_port'):
+            continue
+        try:
+            if el.stat().st_mtime < since:
+                continue
+            fd = os.open(el, os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            continue   # its owner is alive
+        else:
+            yield segment, el
+        finally:
+            os.close(fd)
+
+
+@pytest.fixture(scope='session', autouse=True)
+def remove_orphaned_fastdds_segments():
+    """After the session, remove what the session's killed nodes left in /dev/shm."""
+    import time
+
+    start = time.time() - 1.0
+    yield
+    for segment, el in list(_orphaned_fastdds_segments(start)):
+        for path in (segment, el):
+            try:
+                path.unlink()
+            except OSError:
+                pass
