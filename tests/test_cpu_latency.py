@@ -8,7 +8,7 @@ import xml.etree.ElementTree as ET
 
 import pytest
 
-from tde_msgs_bridge.cpu_latency import DEVICE, current_cpu_latency, request_cpu_latency
+from tde_msgs_bridge.cpu_latency import DEVICE, current_cpu_latency, latency_setting, request_cpu_latency
 from tde_msgs_bridge.ros_env import FASTDDS_PROFILE, apply_ros_defaults
 
 
@@ -31,6 +31,13 @@ def test_request_writes_the_bound_and_release_withdraws_it(tmp_path):
 def test_request_rejects_what_is_not_a_microsecond_count(bad):
     with pytest.raises(ValueError, match="integer number of microseconds >= 0"):
         request_cpu_latency(bad)
+
+
+def test_a_setting_is_minus_one_for_none_or_a_bound():
+    assert latency_setting(-1) is None and latency_setting(0) == 0 and latency_setting(50) == 50
+    with pytest.raises(ValueError, match=r"--opt must be -1 \(leave the CPUs' idle states to the system\) or an "
+                                         r"integer >= 0 \(microseconds; 0 keeps idle CPUs polling\), got -2"):
+        latency_setting(-2, "--opt")
 
 
 def test_a_device_that_cannot_be_opened_gives_no_request_and_says_why(tmp_path):

@@ -218,5 +218,6 @@ def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path
 def test_graph_cli_rejects_a_latency_bound_below_minus_one(tmp_path):
     r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.graph", "--cpu-latency-us", "-3", "--out",
                         str(tmp_path / "bag")], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and "--cpu-latency-us must be -1 or an integer >= 0, got -3" in r.stderr, r.stderr
+    assert r.returncode == 2 and "--cpu-latency-us must be -1 (leave the CPUs' idle states to the system) or an integer >= 0 " \
+        "(microseconds; 0 keeps idle CPUs polling), got -3" in r.stderr, r.stderr
     assert not (tmp_path / "bag").exists()

@@ -315,9 +315,9 @@ def graph_profile() -> str:
         while time.perf_counter() < t:
             pass
         late.append((time.perf_counter() - t) * 1e3)
-    held = f"{publish_held:.0f} us with CPU wake-up latency held at 0" if publish_held is not None else why
+    held_text = f"{publish_held:.0f} us with CPU wake-up latency held at 0" if publish_held is not None else why
     return (f"one rclpy publish of a JointState to a reliable subscriber in another process (median): "
-            f"{held}; {publish_idle:.0f} us with idle states allowed (most of it is waking threads: the "
+            f"{held_text}; {publish_idle:.0f} us with idle states allowed (most of it is waking threads: the "
             f"reader's and Fast DDS's own, see fastdds_profile.xml); per step the simulator publishes 3 "
             f"(+ /clock every 10th) and the controller 3 in lock-step, 2 in real time (+ diagnostics every 10th)\n"
             f"one step of the law (afntsm, TDELaw.update): {tl * 1e3:.0f} us; of the plant (Plant.advance): "

@@ -33,6 +33,17 @@ class CpuLatencyRequest:
         return self.fd is not None
 
 
+def latency_setting(value: int, name: str = "cpu_latency_us") -> Optional[int]:
+    """A node parameter's or a command-line option's value: -1 means leave the CPUs' idle states to
+    the system (None); an integer >= 0 is the bound to request. Anything else raises ValueError."""
+    if value == -1:
+        return None
+    if value < -1:
+        raise ValueError(f"{name} must be -1 (leave the CPUs' idle states to the system) or an integer "
+                         f">= 0 (microseconds; 0 keeps idle CPUs polling), got {value}")
+    return value
+
+
 def request_cpu_latency(max_us: int, device: str = DEVICE) -> Tuple[Optional[CpuLatencyRequest], str]:
     """Ask for CPU wake-up latency <= `max_us` microseconds (an integer >= 0).
 

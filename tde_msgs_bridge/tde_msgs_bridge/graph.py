@@ -17,6 +17,7 @@ import time
 from datetime import datetime, timezone
 from pathlib import Path
 
+from tde_msgs_bridge.cpu_latency import latency_setting
 from tde_msgs_bridge.progress import ProgressLine
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 
@@ -202,8 +203,10 @@ def main(argv=None) -> int:
                          "(/dev/cpu_dma_latency, needs root; 0, the default, keeps idle CPUs polling); "
                          "-1 leaves the system's idle states alone")
     args = ap.parse_args(argv)
-    if args.cpu_latency_us < -1:
-        ap.error(f"--cpu-latency-us must be -1 or an integer >= 0, got {args.cpu_latency_us}")
+    try:
+        latency_setting(args.cpu_latency_us, "--cpu-latency-us")
+    except ValueError as exc:
+        ap.error(str(exc))
     try:
         cparams, sparams = _parse_params(args.param), _parse_params(args.sim_param)
     except argparse.ArgumentTypeError as exc:

@@ -84,14 +84,11 @@ def hold_cpu_latency(node, name: str = "cpu_latency_us"):
     an integer >= 0 asks for that wake-up latency bound, in microseconds, while the process runs
     (a PM QoS request, see cpu_latency). Returns the request or None. A value below -1 raises
     ValueError; a request that cannot be held is logged as a warning and the node runs on."""
-    from .cpu_latency import request_cpu_latency
+    from .cpu_latency import latency_setting, request_cpu_latency
 
-    value = node.declare_parameter(name, -1).value
-    if value == -1:
+    value = latency_setting(node.declare_parameter(name, -1).value, name)
+    if value is None:
         return None
-    if value < -1:
-        raise ValueError(f"{name} must be -1 (leave the CPUs' idle states to the system) or an integer "
-                         f">= 0 (microseconds; 0 keeps idle CPUs polling), got {value}")
     request, message = request_cpu_latency(value)
     (node.get_logger().info if request is not None else node.get_logger().warning)(message)
     return request
