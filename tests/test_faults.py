@@ -55,8 +55,10 @@ def test_controller_killed_and_restarted(ros_env, tmp_path):
         t_kill = time.monotonic()
         ctl.wait(10)
         time.sleep(1.0)
-        ctl2 = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=task_ntsm"], env,
-                     tmp_path / "controller2.log")
+        # restarted as it was started (and as tde-graph and the launch file start it): it answers only
+        # once the recorder hears it, so the bag has the error of the fall from the first answer on
+        ctl2 = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=task_ntsm",
+                      "-p", "expected_subscribers:=2"], env, tmp_path / "controller2.log")
         assert sim.wait(60) == 0, (tmp_path / "simulator.log").read_text()[-2000:]   # it survived
         assert rec.wait(30) == 0
     finally:
