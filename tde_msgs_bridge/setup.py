@@ -35,6 +35,7 @@ setup(
     entry_points={
         'console_scripts': [
             'recorder = tde_msgs_bridge.recorder:main',
+            'container = tde_msgs_bridge.container:main',
             'tde-graph = tde_msgs_bridge.graph:main',
             'tde-score = tde_msgs_bridge.score:main',
             'score = tde_msgs_bridge.score:main',

@@ -54,7 +54,11 @@ def test_controller_killed_and_restarted(ros_env, tmp_path):
         ctl.send_signal(signal.SIGKILL)
         t_kill = time.monotonic()
         ctl.wait(10)
-        time.sleep(1.0)
+        # ~1 s of simulated time without a controller, counted in steps: after the kill the
+        # simulator's publishes sometimes stall for seconds (Fast DDS, a dead reader's shared-memory
+        # port; seen once in a full run: 160 steps in 3 s), and a wall-clock wait then saw no fall
+        assert wait_for_text(tmp_path / "simulator.log", "progress 4000/", timeout=60)
+        time.sleep(max(0.0, 1.0 - (time.monotonic() - t_kill)))
         # restarted as it was started (and as tde-graph and the launch file start it): it answers only
         # once the recorder hears it, so the bag has the error of the fall from the first answer on
         ctl2 = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=task_ntsm",

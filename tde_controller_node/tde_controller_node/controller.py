@@ -19,13 +19,15 @@ import numpy as np
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 
 
-def main(args=None):
-    apply_ros_defaults()
+def make_node():
+    """The controller node, with the parameters given to rclpy.init: for `main`, and for
+    tde_msgs_bridge.container, which runs it beside other nodes in one process."""
+    apply_ros_defaults()     # before rclpy is imported
     from rcl_interfaces.msg import SetParametersResult
     from rclpy.node import Node
     from rcl_interfaces.msg import ParameterDescriptor
 
-    from tde_msgs_bridge.node_runner import hold_cpu_latency, shutdown, spin_until, start_node
+    from tde_msgs_bridge.node_runner import hold_cpu_latency
 
     from tde_core.laws import VARIANTS, Measurement, default_params, make_law
     from tde_core.scenarios import DEFAULT_READING, make_scenario
@@ -275,18 +277,18 @@ def main(args=None):
                 self.counts["diagnostics"] += 1
             self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
 
-    started = start_node("controller", Controller, args)
-    if started is None:
-        return 2
-    node, executor, stop = started
-    try:
-        spin_until(executor, stop)
-    finally:
-        node.get_logger().info(f"stopping ({stop.reason}): {node.counts}")
-        shutdown(executor, node)
-        if node.cpu_latency is not None:
-            node.cpu_latency.release()
-    return 0
+        # -- the hooks of node_runner.run_nodes ------------------------------------
+        def before_shutdown(self, reason):
+            self.get_logger().info(f"stopping ({reason}): {self.counts}")
+
+    return Controller()
+
+
+def main(args=None):
+    apply_ros_defaults()
+    from tde_msgs_bridge.node_runner import run_nodes
+
+    return run_nodes([("controller", make_node)], args)
 
 
 if __name__ == "__main__":

@@ -122,7 +122,7 @@ def kernel_profile() -> str:
     return "\n".join(lines)
 
 
-def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 0):
+def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 0, composed: bool = False):
     from tde_msgs_bridge import contract as c
     from tde_msgs_bridge.bag import open_bag
     from tde_msgs_bridge.graph import run_graph
@@ -138,7 +138,7 @@ def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 
                 cpu.setdefault(name, []).append((now, used))
 
     res = run_graph("afntsm", "1", duration, out, realtime=realtime, env=env, timeout=600, monitor=monitor,
-                    cpu_latency_us=cpu_latency_us)
+                    cpu_latency_us=cpu_latency_us, composed=composed)
     msgs = open_bag(out).messages
     final = json.loads(msgs[c.SIM_STATUS][-1][1].data)
     lost = {t: n - len(msgs.get(t, [])) for t, n in final["published"].items() if len(msgs.get(t, [])) < n}
@@ -194,8 +194,8 @@ def _latency_note(final) -> str:
             else "CPU idle states left to the system (no PM QoS request held)")
 
 
-def _realtime_rows(duration: float, cpu_latency_us: int, label: str = ""):
-    res, final, lost, bag = _graph_run(True, duration, cpu_latency_us=cpu_latency_us)
+def _realtime_rows(duration: float, cpu_latency_us: int, label: str = "", composed: bool = False):
+    res, final, lost, bag = _graph_run(True, duration, cpu_latency_us=cpu_latency_us, composed=composed)
     tm = final.get("timing", {})
     rtt = round_trips_us(bag)
     tm["rtt_us"] = {q: float(np.percentile(rtt, q)) for q in (50, 99)}
@@ -214,19 +214,23 @@ def _realtime_rows(duration: float, cpu_latency_us: int, label: str = ""):
              f"{final['late']} late, {final['timeouts']} timeouts, {final['overruns']} overruns of {steps} steps"),
         _row("messages lost publisher->bag" + label, "0", sum(lost.values()), "messages", not lost,
              json.dumps(lost) if lost else ""),
-        _row("graph CPU (3 processes)" + label, "<= 100 % of one core", round(cpu), "% of a core", cpu <= 100,
+        _row(f"graph CPU ({len(res['returncodes'])} processes)" + label, "<= 100 % of one core", round(cpu),
+             "% of a core", cpu <= 100,
              f"{res['cpu_s']:.1f} s CPU over {res['wall_s']:.1f} s wall incl. start-up"),
     ]
     return rows, cpu_per_step(res, tm.get("rate_hz"))
 
 
 def bench_graph(duration=30.0) -> dict:
-    """`tde-graph --realtime` as shipped (the simulator asks for CPU wake-up latency 0), then the
-    same with the CPUs' idle states left to the system, for comparison."""
+    """`tde-graph --realtime` as shipped (three processes; the simulator asks for CPU wake-up
+    latency 0), the same with the CPUs' idle states left to the system, and `--composed` (the
+    simulator and the controller in one process)."""
     rows, per_step = _realtime_rows(duration, 0)
     rows_idle, per_step_idle = _realtime_rows(duration, -1, ", idle states allowed")
-    rows += rows_idle
-    return {"rows": rows, "profiles": {"graph": f"{per_step}\nidle states allowed: {per_step_idle}\n" + graph_profile()}
+    rows_composed, per_step_composed = _realtime_rows(duration, 0, ", composed", composed=True)
+    rows += rows_idle + rows_composed
+    return {"rows": rows, "profiles": {"graph": f"{per_step}\nidle states allowed: {per_step_idle}\n"
+                                                f"composed: {per_step_composed}\n" + graph_profile()}
             if not all(r["met"] for r in rows) else {}}
 
 
@@ -324,17 +328,23 @@ def graph_profile() -> str:
             f"{tp * 1e3:.0f} us\n"
             f"a bare 1 kHz busy-wait loop wakes late by p50 {np.percentile(late, 50):.3f} ms, "
             f"p99 {np.percentile(late, 99):.2f} ms, max {max(late):.1f} ms on this machine\n"
-            f"three Python processes share {os.cpu_count()} cores")
+            f"three Python processes (two, composed) share {os.cpu_count()} cores")
 
 
 def bench_lockstep(duration=10.0) -> dict:
-    res, final, lost, bag = _graph_run(False, duration)
-    tm = final.get("timing", {})
-    rate = tm.get("rate_hz", 0.0)
-    return {"rows": [_row("lock-step steps per second", ">= 3000", round(rate), "steps/s", rate >= 3000,
-                          f"{final['steps']} steps, {sum(lost.values())} messages lost; {_latency_note(final)}")],
-            "profiles": {"lockstep": cpu_per_step(res, rate) + "\n" + graph_profile()} if rate < 3000 else {},
-            "bag": str(bag)}
+    """Lock-step as shipped (three processes), then `--composed`. The bag of the first is scored."""
+    rows, per_step, bag = [], [], None
+    for composed in (False, True):
+        res, final, lost, out = _graph_run(False, duration, composed=composed)
+        rate = final.get("timing", {}).get("rate_hz", 0.0)
+        label = ", composed" if composed else ""
+        rows.append(_row("lock-step steps per second" + label, ">= 3000", round(rate), "steps/s", rate >= 3000,
+                         f"{final['steps']} steps, {sum(lost.values())} messages lost; {_latency_note(final)}"))
+        per_step.append(("composed: " if composed else "") + cpu_per_step(res, rate))
+        bag = bag or out
+    return {"rows": rows, "bag": str(bag),
+            "profiles": {"lockstep": "\n".join(per_step) + "\n" + graph_profile()}
+            if not all(r["met"] for r in rows) else {}}
 
 
 def bench_score(bag=None) -> dict:

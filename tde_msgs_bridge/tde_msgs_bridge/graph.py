@@ -1,7 +1,8 @@
 """tde-graph: start recorder, controller and simulator as three processes
 (the stand-in for `ros2 launch tde_msgs_bridge tde_graph.launch.py`, which
 this machine lacks), wait for the run to end, shut all down cleanly and print
-the bag path.
+the bag path. `--composed`: the simulator and the controller in one process
+(tde_msgs_bridge's `container`), the recorder in its own.
 
 Each child runs the installed executable `<prefix>/lib/<pkg>/<exe>` exactly
 as `ros2 run` would, with localhost-only discovery and one ROS_DOMAIN_ID.
@@ -9,6 +10,7 @@ as `ros2 run` would, with localhost-only discovery and one ROS_DOMAIN_ID.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import signal
 import subprocess
@@ -53,6 +55,25 @@ def _ros_args(params: dict) -> list:
     return out
 
 
+def _yaml_value(value) -> str:
+    """A parameter value as params-file YAML: text as given (it is YAML already, as after
+    `-p name:=`), Python values in YAML's flow form."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return json.dumps(list(value) if isinstance(value, tuple) else value)
+
+
+def write_params_file(path: Path, sections: dict) -> Path:
+    """A ROS 2 params file with one section per node name: {node: {name: value}}."""
+    lines = []
+    for node, params in sections.items():
+        lines += [f"{node}:", "  ros__parameters:"] + [f"    {k}: {_yaml_value(v)}" for k, v in params.items()]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 def _parse_params(items) -> dict:
     out = {}
     for item in items or []:
@@ -72,11 +93,13 @@ class Graph:
         self.quiet = quiet
         self.logs: dict = {}
 
-    def start(self, name, pkg, exe, params, log_dir: Path):
+    def start(self, name, pkg, exe, params, log_dir: Path, args=(), params_file=None):
         log_dir.mkdir(parents=True, exist_ok=True)
         log = open(log_dir / f"{name}.log", "w")
         self.logs[name] = log
-        cmd = [executable(pkg, exe, self.env)] + _ros_args(params)
+        cmd = [executable(pkg, exe, self.env), *args] + _ros_args(params)
+        if params_file is not None:
+            cmd += ["--params-file", str(params_file)]
         # Own session: a terminal Ctrl-C reaches only tde-graph, which forwards it in order.
         self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                                             start_new_session=True)
@@ -104,7 +127,7 @@ class Graph:
         return p.wait()
 
     def stop_all(self):
-        for name in ("simulator", "controller", "recorder"):
+        for name in ("container", "simulator", "controller", "recorder"):
             self.stop(name)
         for log in self.logs.values():
             log.close()
@@ -136,11 +159,12 @@ def _children_cpu() -> float:
 
 def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False,
               controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None,
-              progress=None, monitor=None, cpu_latency_us: int = 0) -> dict:
+              progress=None, monitor=None, cpu_latency_us: int = 0, composed: bool = False) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
     `progress(fraction)` and `monitor({name: Popen})` are called while it runs. The simulator holds
     the CPUs' wake-up latency at `cpu_latency_us` while it runs (-1: leaves the system's idle states
-    alone; see tde_msgs_bridge.cpu_latency)."""
+    alone; see tde_msgs_bridge.cpu_latency). `composed`: the simulator and the controller run in one
+    process, "container" (with a params file of a section per node), the recorder in its own."""
     env = workspace_env(env)
     out = Path(out).absolute()
     log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
@@ -154,29 +178,36 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
         # /clock at 100 Hz of sim time (its subscribers only log with it; every data message carries
         # its stamp); diagnostics at 100 Hz in real time, to leave CPU for the 1 kHz loop (README).
         decimation = 10 if realtime else 1
-        g.start("controller", "tde_controller_node", "controller",
-                {"variant": variant, "case": case, "reading": reading, "use_sim_time": "true",
-                 "diagnostics_decimation": decimation, "expected_subscribers": 2,   # the simulator and the recorder
-                 # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
-                 # must not answer a state); real time: the watchdog guards the stream
-                 "state_timeout_s": 0.25 if realtime else 0.0, **(controller_params or {})}, log_dir)
-        g.start("simulator", "tde_sim_node", "simulator",
-                {"case": case, "reading": reading, "seed": seed, "duration_s": float(duration),
-                 "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
-                 "clock_decimation": 10, "cpu_latency_us": int(cpu_latency_us), **(sim_params or {})}, log_dir)
+        controller = {"variant": variant, "case": case, "reading": reading, "use_sim_time": "true",
+                      "diagnostics_decimation": decimation, "expected_subscribers": 2,   # the simulator and the recorder
+                      # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
+                      # must not answer a state); real time: the watchdog guards the stream
+                      "state_timeout_s": 0.25 if realtime else 0.0, **(controller_params or {})}
+        simulator = {"case": case, "reading": reading, "seed": seed, "duration_s": float(duration),
+                     "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
+                     "clock_decimation": 10, "cpu_latency_us": int(cpu_latency_us), **(sim_params or {})}
+        if composed:
+            params = write_params_file(log_dir / "container_params.yaml",
+                                       {"controller": controller, "simulator": simulator})
+            g.start("container", "tde_msgs_bridge", "container", {}, log_dir, args=("controller", "simulator"),
+                    params_file=params)
+        else:
+            g.start("controller", "tde_controller_node", "controller", controller, log_dir)
+            g.start("simulator", "tde_sim_node", "simulator", simulator, log_dir)
+        host = "container" if composed else "simulator"    # the process whose end is the run's end
         limit = time.monotonic() + (timeout if timeout else 120.0 + 20.0 * float(duration))
         while not interrupted and time.monotonic() < limit:
-            if g.procs["simulator"].poll() is not None:
+            if g.procs[host].poll() is not None:
                 break
-            if g.procs["controller"].poll() is not None or g.procs["recorder"].poll() is not None:
+            if any(p.poll() is not None for name, p in g.procs.items() if name != host):
                 break
             if progress:
-                progress(sim_progress(log_dir / "simulator.log"))
+                progress(sim_progress(log_dir / f"{host}.log"))
             if monitor:
                 monitor(g.procs)
             time.sleep(0.25)
         if not interrupted:
-            g.wait("simulator", 10.0)      # it sends its final status, then exits
+            g.wait(host, 10.0)             # the simulator sends its final status, then exits
             g.wait("recorder", 30.0)       # it drains and closes by itself after that status
     finally:
         g.stop_all()
@@ -196,6 +227,9 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--out", help="bag directory to create (default bags/<variant>_case<case>_<UTC time>)")
     ap.add_argument("--realtime", action="store_true", help="wall-clock 1 kHz instead of lock-step")
+    ap.add_argument("--composed", action="store_true",
+                    help="the simulator and the controller in one process (tde_msgs_bridge container), the "
+                         "recorder in its own; default: three processes, as the launch file starts them")
     ap.add_argument("--param", action="append", metavar="NAME:=VALUE", help="controller parameter (repeatable)")
     ap.add_argument("--sim-param", action="append", metavar="NAME:=VALUE", help="simulator parameter (repeatable)")
     ap.add_argument("--cpu-latency-us", type=int, default=0, metavar="US",
@@ -216,11 +250,13 @@ def main(argv=None) -> int:
     if out.exists():
         ap.error(f"--out {out} exists already; give a new directory")
     print(f"tde-graph: {args.variant}, case {args.case}, {args.duration:g} s, "
-          f"{'real-time' if args.realtime else 'lock-step'} ...", file=sys.stderr, flush=True)
+          f"{'real-time' if args.realtime else 'lock-step'}{', composed' if args.composed else ''} ...",
+          file=sys.stderr, flush=True)
     bar = ProgressLine(" ")
     try:
         res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
-                        cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us)
+                        cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us,
+                        composed=args.composed)
         bar.close()
     except FileNotFoundError as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)

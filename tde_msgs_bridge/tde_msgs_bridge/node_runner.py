@@ -4,6 +4,16 @@
   node always leaves its loop and cleans up (closes its bag, logs its counts).
 - EventsExecutor driven by spin_once(timeout): here its spin() busy-loops at
   100 % CPU and does not return on shutdown (measured with the PyPI wheels).
+- `run_nodes`: one or more nodes in one process on one executor, the way each
+  node's own executable runs it and the way the `container` executable runs
+  several (composition, as rclcpp_components' component_container does).
+  A node may define these hooks; all are optional:
+    after_spin(executor, stop)  called after every spin; may set `stop` (the run ended)
+                                or run a loop of its own on the executor (real time)
+    before_shutdown(reason)     once `stop` is set, before the drain
+    drain_s                     seconds to keep spinning after that (final messages out)
+    exit_code                   the process's exit code as far as this node goes (0)
+    cpu_latency                 a request of `hold_cpu_latency`, released after the node is destroyed
 Call `apply_ros_defaults()` before importing this module's users' rclpy.
 """
 from __future__ import annotations
@@ -37,27 +47,64 @@ def init_ros(args=None) -> StopFlag:
     return stop
 
 
-def start_node(label: str, factory, args=None):
-    """init_ros, build the node, attach an executor: (node, executor, stop), or None after printing
-    why the node could not be built (invalid parameter values or types); the caller exits 2."""
-    import rclpy
-
-    stop = init_ros(args)
-    try:
-        node = factory()
-    except Exception as exc:  # rclpy's parameter-type errors are not ValueErrors
-        print(f"{label}: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return None
-    return node, make_executor(node), stop
-
-
-def make_executor(node):
+def make_executor(*nodes):
     from rclpy.experimental import EventsExecutor
 
     executor = EventsExecutor()
-    executor.add_node(node)
+    for node in nodes:
+        executor.add_node(node)
     return executor
+
+
+def run_nodes(builders, args=None) -> int:
+    """Build the nodes of `builders`, [(label, factory)], in order, spin them on one executor until
+    a signal or a node's `after_spin` sets the stop flag, then shut all down (see the hooks above).
+    Returns the exit code: 2 when a node could not be built (its label and why are printed, the
+    nodes already built are destroyed), else the highest of the nodes' `exit_code`s."""
+    import rclpy
+
+    stop = init_ros(args)
+    nodes = []
+    for label, factory in builders:
+        try:
+            nodes.append(factory())
+        except Exception as exc:  # rclpy's parameter-type errors are not ValueErrors
+            print(f"{label}: {exc}", file=sys.stderr)
+            for node in nodes:
+                node.destroy_node()
+                _release(node)
+            rclpy.try_shutdown()
+            return 2
+    executor = make_executor(*nodes)
+    hooks = [_hook(node, "after_spin") for node in nodes if hasattr(node, "after_spin")]
+
+    def check():
+        for hook in hooks:
+            if not stop:
+                hook(executor, stop)
+
+    try:
+        spin_until(executor, stop, check)
+        for node in nodes:
+            _hook(node, "before_shutdown")(stop.reason or "shutdown")
+        deadline = time.monotonic() + max([getattr(node, "drain_s", 0.0) for node in nodes])
+        while time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        shutdown(executor, nodes)
+        for node in nodes:
+            _release(node)
+    return max(int(getattr(node, "exit_code", 0)) for node in nodes)
+
+
+def _hook(node, name):
+    return getattr(node, name, None) or (lambda *_: None)
+
+
+def _release(node) -> None:
+    request = getattr(node, "cpu_latency", None)
+    if request is not None:
+        request.release()
 
 
 def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = None, timeout_sec: float = 0.05):
@@ -94,14 +141,16 @@ def hold_cpu_latency(node, name: str = "cpu_latency_us"):
     return request
 
 
-def shutdown(executor, node, ack_timeout_s: float = 2.0) -> None:
+def shutdown(executor, nodes, ack_timeout_s: float = 2.0) -> None:
     """Stop cleanly. Reliable messages still unacknowledged by a live reader would be lost with
-    the writer, so first wait (bounded, across all publishers) until they are acknowledged."""
+    the writer, so first wait (bounded, across all publishers of all `nodes`, a node or a list)
+    until they are acknowledged."""
     import rclpy
     from rclpy.duration import Duration
 
+    nodes = list(nodes) if isinstance(nodes, (list, tuple)) else [nodes]
     deadline = time.monotonic() + ack_timeout_s
-    for pub in list(node.publishers):
+    for pub in [pub for node in nodes for pub in node.publishers]:
         left = deadline - time.monotonic()
         if left <= 0:
             break
@@ -110,5 +159,6 @@ def shutdown(executor, node, ack_timeout_s: float = 2.0) -> None:
         except Exception:  # a publisher already gone: nothing to wait for
             pass
     executor.shutdown()
-    node.destroy_node()
+    for node in nodes:
+        node.destroy_node()
     rclpy.try_shutdown()

@@ -50,12 +50,14 @@ class TickStats:
                 "period_us": {50: self.percentile(50), 99: self.percentile(99), 100: self.max_us}}
 
 
-def main(args=None):
-    apply_ros_defaults()
+def make_node():
+    """The simulator node, with the parameters given to rclpy.init: for `main`, and for
+    tde_msgs_bridge.container, which runs it beside other nodes in one process."""
+    apply_ros_defaults()     # before rclpy is imported
     from rclpy.node import Node
     from rcl_interfaces.msg import ParameterDescriptor
 
-    from tde_msgs_bridge.node_runner import hold_cpu_latency, shutdown, spin_until, start_node
+    from tde_msgs_bridge.node_runner import hold_cpu_latency
 
     from tde_core.model import ArmModel
     from tde_core.plant import Plant
@@ -281,28 +283,31 @@ def main(args=None):
             self.result = 0 if state == "finished" else 1
             self.done.set()
 
-    started = start_node("simulator: invalid parameter", Simulator, args)
-    if started is None:
-        return 2
-    node, executor, stop = started
+        # -- the hooks of node_runner.run_nodes ------------------------------------
+        drain_s = 0.3     # after the stop, let the final status go out
 
-    def check():
-        if node.done.is_set():
-            stop.set("run ended")
-        elif node.started and not node.g["lockstep"]:
-            node.realtime_loop(executor, stop)
+        def after_spin(self, executor, stop):
+            if self.done.is_set():
+                stop.set("run ended")
+            elif self.started and not self.g["lockstep"]:
+                self.realtime_loop(executor, stop)
 
-    spin_until(executor, stop, check)
-    if not node.done.is_set():
-        node.finish("error", reason=f"stopped by {stop.reason}")
-    deadline = time.monotonic() + 0.3   # let the final status go out
-    while time.monotonic() < deadline:
-        executor.spin_once(timeout_sec=0.05)
-    rc = node.result
-    shutdown(executor, node)
-    if node.cpu_latency is not None:
-        node.cpu_latency.release()
-    return rc
+        def before_shutdown(self, reason):
+            if not self.done.is_set():
+                self.finish("error", reason=f"stopped by {reason}")
+
+        @property
+        def exit_code(self) -> int:
+            return self.result
+
+    return Simulator()
+
+
+def main(args=None):
+    apply_ros_defaults()
+    from tde_msgs_bridge.node_runner import run_nodes
+
+    return run_nodes([("simulator: invalid parameter", make_node)], args)
 
 
 if __name__ == "__main__":
