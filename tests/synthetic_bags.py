@@ -28,8 +28,9 @@ def _string(doc):
     return T["std_msgs/msg/String"](data=json.dumps(doc))
 
 
-def known_error_records(duration=20.0, with_true=True, variant="task_ntsm"):
-    """x_d on the circle, x = x_d - e(t) with e known; torque tau_k = (sin k, cos k)."""
+def known_error_records(duration=20.0, with_true=True, variant="task_ntsm", with_switching=False):
+    """x_d on the circle, x = x_d - e(t) with e known; torque tau_k = (sin k, cos k); with_switching:
+    /tde/diagnostics with the switching term u_sw = (k, -k) / 1000 among other fields."""
     n = int(round(duration * 1000)) + 1
     t = np.arange(n) / 1000.0
     e = np.stack([0.002 * np.sin(2 * np.pi * 0.3 * t) + 0.001, -0.003 * np.cos(2 * np.pi * 0.7 * t)], axis=1)
@@ -51,12 +52,20 @@ def known_error_records(duration=20.0, with_true=True, variant="task_ntsm"):
             recs.append((c.EE_POSE_TRUE, "geometry_msgs/msg/PoseStamped", log + 2, _pose(k, x[k])))
         recs.append((c.REFERENCE, "geometry_msgs/msg/PoseStamped", log + 3, _pose(k, x_d[k])))
         recs.append((c.COMMANDS, "std_msgs/msg/Float64MultiArray", log + 4, MA(layout=layout, data=tau[k])))
+        if with_switching:
+            recs.append((c.DIAGNOSTICS, "sensor_msgs/msg/JointState", log + 5,
+                         JS(header=_header(k), name=["s_0", "u_sw_0", "u_sw_1"],
+                            position=np.array([0.5, k / 1000.0, -k / 1000.0]), velocity=np.zeros(0),
+                            effort=np.zeros(0))))
     published = {c.JOINT_STATES: n, c.EE_POSE: n, c.COMMANDS: n, c.REFERENCE: n}
     if with_true:
         published[c.EE_POSE_TRUE] = n
     recs.append((c.SIM_STATUS, "std_msgs/msg/String", 10_000 + n * PERIOD_NS,
                  _string({"state": "finished", "published": published, "steps": n})))
-    return recs, {"t": t, "e": e, "x": x, "x_d": x_d, "tau": tau}
+    truth = {"t": t, "e": e, "x": x, "x_d": x_d, "tau": tau}
+    if with_switching:
+        truth["switching"] = np.stack([np.arange(n) / 1000.0, -np.arange(n) / 1000.0], axis=1)
+    return recs, truth
 
 
 def write_known_bag(path, **kw):

@@ -8,8 +8,10 @@ import pytest
 
 from ros_helpers import exe, start, stop
 from synthetic_bags import write_known_bag
+from tde_msgs_bridge import bag as bag_module
 from tde_msgs_bridge import contract as c
 from tde_msgs_bridge.bag import open_bag, write_bag
+from tde_msgs_bridge.bag_run import load_run, read_run_rows
 from tde_msgs_bridge.graph import run_graph
 from tde_msgs_bridge.replay import counterfactual
 from tde_msgs_bridge.score import main as score_main
@@ -33,6 +35,43 @@ def test_score_of_known_errors_is_exact(tmp_path):
     assert s["metrics"]["tau_peak_1"] == pytest.approx(np.abs(tau[:, 0]).max(), rel=1e-12)
     assert s["metrics"]["chattering_2"] == pytest.approx(np.sum(np.abs(np.diff(tau[:, 1]))), rel=1e-9)
     assert s["label"] == "task_ntsm"
+
+
+def _runs_equal(a, b):
+    for name in ("t", "x_d", "x", "theta", "tau", "switching"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+    assert a.counts == b.counts and a.x_source == b.x_source
+
+
+@pytest.mark.parametrize("workers", [2, 3])
+def test_a_bag_read_by_several_processes_equals_one_read_by_one(tmp_path, workers):
+    truth = write_known_bag(tmp_path / "known", duration=5.0, with_switching=True)
+    one = load_run(tmp_path / "known", read_run_rows(tmp_path / "known", workers=1))
+    many = load_run(tmp_path / "known", read_run_rows(tmp_path / "known", workers=workers))
+    _runs_equal(one, many)
+    np.testing.assert_array_equal(many.x_d, truth["x_d"])     # all 5001 samples, none lost at a cut
+    np.testing.assert_array_equal(many.switching, truth["switching"])
+    np.testing.assert_array_equal(many.theta, np.tile([0.1, 0.2], (5001, 1)))
+
+
+def test_a_failed_worker_has_its_slice_read_by_the_caller(tmp_path, monkeypatch):
+    """A worker that raises exits non-zero; its slice is decoded again in the calling process."""
+    import os
+
+    write_known_bag(tmp_path / "known", duration=3.0, with_switching=True)
+    one = load_run(tmp_path / "known", read_run_rows(tmp_path / "known", workers=1))
+    caller, decode = os.getpid(), bag_module._decode_slice
+    read_here = []
+
+    def decode_slice(*args):
+        if os.getpid() != caller:
+            raise RuntimeError("a worker failing")
+        read_here.append(args[3])
+        return decode(*args)
+
+    monkeypatch.setattr(bag_module, "_decode_slice", decode_slice)
+    _runs_equal(one, load_run(tmp_path / "known", read_run_rows(tmp_path / "known", workers=2)))
+    assert len(read_here) == 2    # the caller's own slice and the failed worker's
 
 
 def test_score_falls_back_to_measured_pose_and_says_so(tmp_path):

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import os
+import pickle
 from pathlib import Path
 
 
@@ -70,19 +72,25 @@ class BagContents:
         self.types = types or {}      # topic -> msgtype
 
 
-def open_bag(path, topics=None, raw: bool = False) -> BagContents:
+def open_bag(path, topics=None, raw: bool = False, convert=None, workers: int = 1) -> BagContents:
     """The messages of ``topics`` (an iterable of names, a callable from the set of the bag's topics
-    to the wanted ones, or None for all), decoded with the Jazzy typestore."""
+    to the wanted ones, or None for all), decoded with the Jazzy typestore.
+
+    ``convert``, {topic: function(message) -> value}, keeps that value instead of the message (a
+    few numbers, say; a topic not in it keeps its messages). With it, ``workers`` > 1 processes
+    (forked, so they start at once) decode equal slices of the bag's time span at the same time:
+    values cross back cheaply where messages would not (pickling 10 000 poses took 0.3 s). The
+    result is the same as with one; a cut-short bag is read by one."""
     src = _source(path)
     try:
         with gc_paused():
-            return _read_indexed(src, topics, raw)
+            return _read_indexed(src, topics, raw, convert or {}, workers)
     except Exception as exc:  # rosbags: "File end magic is invalid" and kin for a cut-short file
         mcap = src if src.is_file() else next(iter(sorted(Path(src).glob("*.mcap"))), None)
         if mcap is None:
             raise ValueError(f"{path}: cannot read the bag ({exc})") from exc
         with gc_paused():
-            return _read_stream(mcap, topics, raw, f"{exc}")
+            return _read_stream(mcap, topics, raw, f"{exc}", convert or {})
 
 
 @contextlib.contextmanager
@@ -100,27 +108,87 @@ def gc_paused():
             gc.enable()
 
 
-def _read_indexed(src, topics, raw) -> BagContents:
-    out: dict = {}
-    raws: dict = {}
-    types: dict = {}
+def _read_indexed(src, topics, raw, convert, workers) -> BagContents:
     with _reader(src) as (reader, store):
         counts: dict = {}
         for c in reader.connections:
             counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
         wanted = _wanted(topics, set(counts))
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
-        for c in conns:
-            out.setdefault(c.topic, [])
-            types[c.topic] = c.msgtype
-        deserialize = store.deserialize_cdr
-        for conn, t_ns, data in reader.messages(connections=conns):
-            out[conn.topic].append((t_ns, deserialize(data, conn.msgtype)))
-            if raw:
-                raws.setdefault(conn.topic, []).append((t_ns, bytes(data)))
+        types = {c.topic: c.msgtype for c in conns}
+        if workers > 1 and not raw and Path(src).is_dir() and reader.message_count:
+            span = (reader.start_time, reader.end_time + 1)
+        else:
+            out, raws = _decode(reader, store, conns, convert, raw)
+            span = None
+    if span is not None:
+        out, raws = _decode_in_parallel(src, set(types), convert, span, workers), {}
     partial = Path(src).is_file()  # a lone .mcap: metadata.yaml is missing
     return BagContents(out, partial, "metadata.yaml missing" if partial else "", raws if raw else None, types,
                        counts)
+
+
+def _decode(reader, store, conns, convert, raw, start=None, stop=None):
+    """({topic: [(log_time_ns, message or converted value)]}, {topic: [(log_time_ns, cdr bytes)]})."""
+    out: dict = {c.topic: [] for c in conns}
+    raws: dict = {}
+    deserialize = store.deserialize_cdr
+    for conn, t_ns, data in reader.messages(connections=conns, start=start, stop=stop):
+        msg = deserialize(data, conn.msgtype)
+        fn = convert.get(conn.topic)
+        out[conn.topic].append((t_ns, msg if fn is None else fn(msg)))
+        if raw:
+            raws.setdefault(conn.topic, []).append((t_ns, bytes(data)))
+    return out, raws
+
+
+def _decode_slice(src, topics, convert, start, stop) -> dict:
+    """One time slice [start, stop) of a bag directory, with a reader of its own."""
+    with _reader(src) as (reader, store):
+        return _decode(reader, store, [c for c in reader.connections if c.topic in topics], convert, False,
+                       start, stop)[0]
+
+
+def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
+    """Slice 0 here, the others in forked children that send back their pickled values; the slices
+    joined in time order. A child that fails (or cannot be forked) has its slice decoded here."""
+    start, stop = span
+    cuts = [start + (stop - start) * i // workers for i in range(workers + 1)]
+    pending = {}    # slice -> (pid, read end of its pipe), until read and reaped
+    try:
+        for i in range(1, workers):
+            try:
+                rfd, wfd = os.pipe()
+                pid = os.fork()
+            except OSError:
+                continue
+            if pid == 0:   # the child: decode, send, and leave without returning into the caller
+                code = 1
+                try:
+                    os.close(rfd)
+                    with os.fdopen(wfd, "wb") as pipe:
+                        pickle.dump(_decode_slice(src, topics, convert, cuts[i], cuts[i + 1]), pipe, protocol=5)
+                    code = 0
+                finally:
+                    os._exit(code)
+            os.close(wfd)
+            pending[i] = (pid, rfd)
+        parts = {0: _decode_slice(src, topics, convert, cuts[0], cuts[1])}
+        for i in range(1, workers):
+            data = b""
+            if i in pending:
+                pid, rfd = pending[i]
+                with os.fdopen(rfd, "rb") as pipe:
+                    data = pipe.read()
+                status = os.waitpid(pid, 0)[1]
+                del pending[i]
+                data = data if status == 0 else b""
+            parts[i] = pickle.loads(data) if data else _decode_slice(src, topics, convert, cuts[i], cuts[i + 1])
+    finally:   # after an error here: no child left blocked on its pipe, none left unreaped
+        for pid, rfd in pending.values():
+            os.close(rfd)
+            os.waitpid(pid, 0)
+    return {t: [e for i in range(workers) for e in parts[i].get(t, [])] for t in topics}
 
 
 def _wanted(topics, available):
@@ -129,7 +197,7 @@ def _wanted(topics, available):
     return set(topics(set(available))) if callable(topics) else set(topics)
 
 
-def _read_stream(mcap_path: Path, topics, raw, why: str) -> BagContents:
+def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents:
     """Read an MCAP file front to back without its index (mcap's StreamReader), decoding with the
     Jazzy typestore, until the data ends."""
     from mcap.exceptions import McapError
@@ -154,7 +222,9 @@ def _read_stream(mcap_path: Path, topics, raw, why: str) -> BagContents:
                     if topics is not None and not callable(topics) and topic not in topics:
                         continue
                     types[topic] = msgtype
-                    out.setdefault(topic, []).append((rec.log_time, store.deserialize_cdr(rec.data, msgtype)))
+                    msg = store.deserialize_cdr(rec.data, msgtype)
+                    fn = convert.get(topic)
+                    out.setdefault(topic, []).append((rec.log_time, msg if fn is None else fn(msg)))
                     if raw:
                         raws.setdefault(topic, []).append((rec.log_time, bytes(rec.data)))
         except (McapError, EOFError, ValueError, OSError):

@@ -36,10 +36,6 @@ class BagRun:
         return np.linalg.norm(self.x_d - self.x, axis=1)
 
 
-def _by_stamp(entries):
-    return {c.stamp_to_ns(m.header.stamp): m for _, m in entries}
-
-
 def run_topics(available, switching: bool = True, joints: bool = True) -> set:
     """The topics `load_run` needs from a bag with `available` topics: /sim/ee_pose_true if there,
     else /ee_pose; /joint_states only for the joint angles, /tde/diagnostics only for the
@@ -53,18 +49,48 @@ def run_topics(available, switching: bool = True, joints: bool = True) -> set:
     return wanted
 
 
-def _stamps(entries) -> np.ndarray:
-    return np.fromiter((c.stamp_to_ns(m.header.stamp) for _, m in entries), np.int64, len(entries))
+def _pose_row(m) -> tuple:
+    return c.stamp_to_ns(m.header.stamp), m.pose.position.x, m.pose.position.y
 
 
-def _positions(entries) -> np.ndarray:
-    """(n, 2) x, y of pose messages, in message order."""
-    points = [m.pose.position for _, m in entries]
-    return np.fromiter((v for p in points for v in (p.x, p.y)), float, 2 * len(points)).reshape(-1, 2)
+# Rows hold Python numbers, not numpy scalars: a worker of open_bag pickles them ~5x faster.
+def _joint_row(m) -> tuple:
+    return (c.stamp_to_ns(m.header.stamp), *np.asarray(m.position[:2], float).tolist())
+
+
+def _switching_row(m) -> tuple:
+    """(stamp, u_sw_0, u_sw_1) of a diagnostics message, or (stamp,) when it has no switching term."""
+    names = list(m.name)
+    if "u_sw_0" not in names or "u_sw_1" not in names:
+        return (c.stamp_to_ns(m.header.stamp),)
+    return (c.stamp_to_ns(m.header.stamp), float(m.position[names.index("u_sw_0")]),
+            float(m.position[names.index("u_sw_1")]))
+
+
+# What `load_run` keeps of each message (open_bag's `convert`): a few numbers, not the message.
+ROWS = {c.REFERENCE: _pose_row, c.EE_POSE_TRUE: _pose_row, c.EE_POSE: _pose_row, c.JOINT_STATES: _joint_row,
+        c.COMMANDS: lambda m: tuple(np.asarray(m.data, float).tolist()), c.DIAGNOSTICS: _switching_row,
+        c.SIM_STATUS: lambda m: m.data, c.CONTROLLER_CONFIG: lambda m: m.data}
+
+
+def read_run_rows(path, switching: bool = True, joints: bool = True, workers: int = 1):
+    """open_bag of what load_run needs, as ROWS; `workers` processes decode it (see open_bag)."""
+    return open_bag(path, lambda available: run_topics(available, switching, joints), convert=ROWS,
+                    workers=workers)
+
+
+def _stamps(rows) -> np.ndarray:
+    return np.fromiter((r[0] for _, r in rows), np.int64, len(rows))
+
+
+def _xy(rows) -> np.ndarray:
+    """(n, 2) x, y of pose rows, in message order."""
+    return np.array([r[1:3] for _, r in rows], float).reshape(-1, 2)
 
 
 def load_run(path, contents: BagContents | None = None) -> BagRun:
-    contents = contents or open_bag(path, run_topics)
+    """The run of a bag; `contents` (from read_run_rows) if already read."""
+    contents = contents or read_run_rows(path)
     msgs, counts = contents.messages, contents.counts
     missing = [t for t in (c.REFERENCE,) if not msgs.get(t)]
     x_topic = c.EE_POSE_TRUE if msgs.get(c.EE_POSE_TRUE) else c.EE_POSE
@@ -76,28 +102,23 @@ def load_run(path, contents: BagContents | None = None) -> BagRun:
     # Join on the stamp (each stamp once: the intersection is sorted and unique).
     ref_stamps, pose_stamps = _stamps(msgs[c.REFERENCE]), _stamps(msgs[x_topic])
     stamps, i_ref, i_pose = np.intersect1d(ref_stamps, pose_stamps, assume_unique=False, return_indices=True)
-    js = None
+    theta = None
     if c.JOINT_STATES in msgs:
-        js_stamps = _stamps(msgs[c.JOINT_STATES])
-        stamps, keep, i_js = np.intersect1d(stamps, js_stamps, return_indices=True)
+        js = msgs[c.JOINT_STATES]
+        stamps, keep, i_js = np.intersect1d(stamps, _stamps(js), return_indices=True)
         i_ref, i_pose = i_ref[keep], i_pose[keep]
-        js = [msgs[c.JOINT_STATES][i][1] for i in i_js]
+        theta = np.array([js[i][1][1:3] for i in i_js], float).reshape(-1, 2)
     t = stamps.astype(float) / 1e9
-    x_d, x = _positions(msgs[c.REFERENCE])[i_ref], _positions(msgs[x_topic])[i_pose]
-    theta = None if js is None else np.array([m.position[:2] for m in js], float).reshape(-1, 2)
+    x_d, x = _xy(msgs[c.REFERENCE])[i_ref], _xy(msgs[x_topic])[i_pose]
     # The controller publishes one command per reference, in the same order: command i answers
     # reference i.
     tau_of_ref = np.full((len(ref_stamps), 2), np.nan)
-    for i, (_, m) in enumerate(msgs.get(c.COMMANDS, [])[:len(ref_stamps)]):
-        if len(m.data) == 2:
-            tau_of_ref[i] = m.data
+    for i, (_, data) in enumerate(msgs.get(c.COMMANDS, [])[:len(ref_stamps)]):
+        if len(data) == 2:
+            tau_of_ref[i] = data
     tau = tau_of_ref[i_ref]
-    stamps = stamps.tolist()
-    diag = _by_stamp(msgs.get(c.DIAGNOSTICS, []))
+    diag = {r[0]: r[1:] for _, r in msgs.get(c.DIAGNOSTICS, [])}
     switching = None
-    if diag and stamps and all(s in diag for s in stamps):
-        names = list(diag[stamps[0]].name)
-        if "u_sw_0" in names:
-            i0, i1 = names.index("u_sw_0"), names.index("u_sw_1")
-            switching = np.array([[diag[s].position[i0], diag[s].position[i1]] for s in stamps])
+    if diag and stamps.size and all(len(diag.get(s, ())) == 2 for s in stamps.tolist()):
+        switching = np.array([diag[s] for s in stamps.tolist()], float)
     return BagRun(str(path), t, x_d, x, x_topic, theta, tau, switching, counts)

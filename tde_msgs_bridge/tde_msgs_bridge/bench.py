@@ -351,7 +351,7 @@ def bench_score(bag=None) -> dict:
     """`tde-score BAG` end to end in a fresh process (interpreter start, imports, reading, metrics:
     what a user waits for), and `score_bag` alone in this process; medians of 3."""
     from tde_msgs_bridge.bag_run import run_topics
-    from tde_msgs_bridge.score import score_bag
+    from tde_msgs_bridge.score import default_workers, score_bag
 
     if bag is None:
         res = bench_lockstep(20.0)
@@ -367,7 +367,8 @@ def bench_score(bag=None) -> dict:
     rows = [_row("score a 20 s bag (tde-score, new process)", "<= 1 s", round(cli_wall, 2), "s", cli_wall <= 1.0,
                  f"{s['samples_total']} samples; {_spread(cli_walls)}"),
             _row("score a 20 s bag (score_bag call)", "<= 1 s", round(wall, 2), "s", wall <= 1.0,
-                 f"decoding {decoded} of {sum(counts.values())} messages; {_spread(walls)}")]
+                 f"decoding {decoded} of {sum(counts.values())} messages in {default_workers()} processes; "
+                 f"{_spread(walls)}")]
     profiles = {"score": _cold_score_split(bag) + "\n" + _profile(lambda: score_bag(bag, switching=False))} \
         if max(wall, cli_wall) > 1.0 else {}
     return {"rows": rows, "profiles": profiles}

@@ -20,27 +20,34 @@ from pathlib import Path
 from tde_core.metrics import PAPER_RATIOS, axis_metrics, default_window, torque_metrics, tracking_metrics
 
 from . import contract as c
-from .bag import gc_paused, open_bag
-from .bag_run import load_run, run_topics
+from .bag import gc_paused
+from .bag_run import load_run, read_run_rows
 from .progress import ProgressLine
 
 
 def _json_of(entries):
     docs = []
-    for _, m in entries or []:
+    for _, text in entries or []:
         try:
-            docs.append(json.loads(m.data))
+            docs.append(json.loads(text))
         except ValueError:
             pass
     return docs
 
 
-def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True) -> dict:
+def default_workers() -> int:
+    """Processes that decode one bag: one per CPU, at most 4."""
+    return min(os.cpu_count() or 1, 4)
+
+
+def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True, workers: int | None = None) -> dict:
     """Metrics of one bag (ValueError if it is no bag or lacks the needed topics). Only the topics
-    scoring needs are decoded (a cut-short bag, read front to back, is decoded whole);
-    `switching=False` also skips /tde/diagnostics (the switching-term figure), the largest of them."""
+    scoring needs are decoded (a cut-short bag, read front to back, is decoded whole), by `workers`
+    processes (default_workers()); `switching=False` also skips /tde/diagnostics (the
+    switching-term figure), the largest of them."""
+    workers = default_workers() if workers is None else int(workers)
     with gc_paused():
-        contents = open_bag(path, lambda available: run_topics(available, switching, joints=False))
+        contents = read_run_rows(path, switching, joints=False, workers=workers)
         run = load_run(path, contents)
         status = _json_of(contents.messages.get(c.SIM_STATUS))
         config = _json_of(contents.messages.get(c.CONTROLLER_CONFIG))
