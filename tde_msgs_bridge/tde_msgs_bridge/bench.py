@@ -312,13 +312,15 @@ def graph_profile() -> str:
         b = time.perf_counter()
         plant.advance(tau)
         tl, tp = tl + b - a, tp + time.perf_counter() - b
-    late = []
+    late, preempted = [], _preemptions()
     t = time.perf_counter()
-    for _ in range(3000):
+    for _ in range(10000):    # 10 s: a floor for any 1 kHz loop here
         t += 0.001
         while time.perf_counter() < t:
             pass
         late.append((time.perf_counter() - t) * 1e3)
+    preempted = _preemptions() - preempted
+    over = sum(1 for v in late if v > 1.0)
     held_text = f"{publish_held:.0f} us with CPU wake-up latency held at 0" if publish_held is not None else why
     return (f"one rclpy publish of a JointState to a reliable subscriber in another process (median): "
             f"{held_text}; {publish_idle:.0f} us with idle states allowed (most of it is waking threads: the "
@@ -326,9 +328,22 @@ def graph_profile() -> str:
             f"(+ /clock every 10th) and the controller 3 in lock-step, 2 in real time (+ diagnostics every 10th)\n"
             f"one step of the law (afntsm, TDELaw.update): {tl * 1e3:.0f} us; of the plant (Plant.advance): "
             f"{tp * 1e3:.0f} us\n"
-            f"a bare 1 kHz busy-wait loop wakes late by p50 {np.percentile(late, 50):.3f} ms, "
-            f"p99 {np.percentile(late, 99):.2f} ms, max {max(late):.1f} ms on this machine\n"
+            f"a bare 1 kHz busy-wait loop, 10 s alone, wakes late by p50 {np.percentile(late, 50):.3f} ms, "
+            f"p99 {np.percentile(late, 99):.2f} ms, max {max(late):.1f} ms on this machine; {over} ticks "
+            f"({over / len(late) * 100:.2f} %) over 1 ms late, and Linux preempted it {preempted} times (late ticks "
+            f"beyond those were lost to interrupts or to the host not running the VM's vCPU)\n"
             f"three Python processes (two, composed) share {os.cpu_count()} cores")
+
+
+def _preemptions() -> int:
+    """This process's involuntary context switches so far (Linux), or 0 where not readable."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("nonvoluntary_ctxt_switches:"):
+                return int(line.split(":")[1])
+    except (OSError, ValueError):
+        pass
+    return 0
 
 
 def bench_lockstep(duration=10.0) -> dict:
