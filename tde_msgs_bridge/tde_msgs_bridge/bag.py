@@ -79,7 +79,7 @@ def open_bag(path, topics=None, raw: bool = False, convert=None, workers: int = 
     ``convert``, {topic: function(message) -> value}, keeps that value instead of the message (a
     few numbers, say; a topic not in it keeps its messages). With it, ``workers`` > 1 processes
     (forked, so they start at once) decode equal slices of the bag's time span at the same time:
-    values cross back cheaply where messages would not (pickling 10 000 poses took 0.3 s). The
+    values cross back cheaply where messages would not (pickling 30 000 decoded messages took 0.33 s). The
     result is the same as with one; a cut-short bag is read by one."""
     src = _source(path)
     try:
@@ -157,10 +157,12 @@ def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
     pending = {}    # slice -> (pid, read end of its pipe), until read and reaped
     try:
         for i in range(1, workers):
+            rfd, wfd = os.pipe()
             try:
-                rfd, wfd = os.pipe()
                 pid = os.fork()
-            except OSError:
+            except OSError:    # no process to spare: this slice is decoded here
+                os.close(rfd)
+                os.close(wfd)
                 continue
             if pid == 0:   # the child: decode, send, and leave without returning into the caller
                 code = 1
