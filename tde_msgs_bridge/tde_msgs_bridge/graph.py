@@ -51,13 +51,13 @@ def executable(pkg: str, exe: str, env: dict) -> str:
 def _ros_args(params: dict) -> list:
     out = ["--ros-args"]
     for name, value in params.items():
-        out += ["-p", f"{name}:={value}"]
+        out += ["-p", f"{name}:={_yaml_value(value)}"]
     return out
 
 
 def _yaml_value(value) -> str:
-    """A parameter value as params-file YAML: text as given (it is YAML already, as after
-    `-p name:=`), Python values in YAML's flow form."""
+    """A parameter value as YAML, for `-p name:=` and for a params file alike: text as given (it
+    is YAML already), Python values in YAML's flow form."""
     if isinstance(value, str):
         return value
     if isinstance(value, bool):
