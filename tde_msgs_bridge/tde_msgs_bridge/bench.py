@@ -139,9 +139,10 @@ def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 
 
     res = run_graph("afntsm", "1", duration, out, realtime=realtime, env=env, timeout=600, monitor=monitor,
                     cpu_latency_us=cpu_latency_us, composed=composed)
-    msgs = open_bag(out).messages
-    final = json.loads(msgs[c.SIM_STATUS][-1][1].data)
-    lost = {t: n - len(msgs.get(t, [])) for t, n in final["published"].items() if len(msgs.get(t, [])) < n}
+    contents = open_bag(out, [c.SIM_STATUS])   # the other topics' counts need no decoding
+    final = json.loads(contents.messages[c.SIM_STATUS][-1][1].data)
+    got = contents.counts
+    lost = {t: n - got.get(t, 0) for t, n in final["published"].items() if got.get(t, 0) < n}
     res["cpu_share"] = {name: _steady_share(samples) for name, samples in cpu.items()}
     return res, final, lost, out
 
