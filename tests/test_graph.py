@@ -11,6 +11,7 @@ import pytest
 
 from ros_helpers import exe, start, stop, wait_for_text
 from tde_core.closed_loop import simulate
+from tde_core.laws.layout import flat_internals
 from tde_core.metrics import tracking_metrics
 from tde_core.scenarios import Scenario
 from tde_msgs_bridge import contract as c
@@ -188,6 +189,14 @@ def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case):
     np.testing.assert_array_equal(run.theta, log.theta)
     np.testing.assert_array_equal(run.x, log.x_true)
     np.testing.assert_array_equal(run.x_d, log.x_d)
+    # /tde/diagnostics: every internal of every step, under its name, equal to the in-process log's
+    names, _ = flat_internals(variant, exclude=("gamma", "x_d", "theta_d"))
+    diag = [m for _, m in read_bag(tmp_path / "bag", [c.DIAGNOSTICS])[c.DIAGNOSTICS]]
+    assert all(list(m.name) == list(names) + ["compute_time_us"] for m in diag)
+    values = np.array([m.position for m in diag])
+    for j, name in enumerate(names):
+        key, _, axis = name.rpartition("_")
+        np.testing.assert_array_equal(values[:, j], log.internals[key][:, int(axis)], err_msg=name)
 
 
 def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path):

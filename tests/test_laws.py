@@ -162,6 +162,25 @@ def test_reset_restores_the_initial_state():
     np.testing.assert_array_equal(law.update(0.0, m), first)
 
 
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_flat_internals_name_and_place_every_internal(variant):
+    """The flat vector of /tde/diagnostics holds each internal under name_i, with the value the
+    internals dict gives; excluded ones are left out."""
+    from tde_core.laws.layout import flat_internals
+
+    law = make_law(variant)
+    m = Measurement(np.array([0.1, 1.0]), np.array([0.2, -0.1]), np.array([1.5, 1.1]))
+    for k in range(5):
+        law.update(k * 1e-3, m)
+    names, index = flat_internals(variant, exclude=("gamma",))
+    values = dict(zip(names, law.internal_values(index)))
+    expected = {f"{key}_{i}": float(v) for key, vec in law.internals.items() if key != "gamma"
+                for i, v in enumerate(vec)}
+    assert values == expected and len(names) == len(set(names))
+    assert "u_sw_1" in values and not any(n.startswith("gamma") for n in names)
+    assert ("fuzzy_k_0" in values) == (variant == "afntsm")
+
+
 def test_tde_second_difference_with_a_skipped_sample_is_exact_for_constant_acceleration():
     est = TimeDelayEstimator(np.array([0.15, 0.15]), 1e-3)
     a = np.array([2.0, -3.0])
@@ -239,6 +258,14 @@ def test_a_message_filled_again_equals_a_new_one():
                          c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0]))
         same_on_the_wire(c.pose_msg(k, 10**6, v, out=pose), c.pose_msg(k, 10**6, v))
         same_on_the_wire(c.command_msg(v, out=cmd), c.command_msg(v))
+    from builtin_interfaces.msg import Time
+
+    diag = c.diagnostics_msg(Time(sec=1, nanosec=2), ("a_0", "a_1"), [0.5, 1.5])
+    for stamp, names, values in ((Time(sec=3, nanosec=4), ("a_0", "a_1"), [2.0, 3.0]),
+                                 (Time(sec=5, nanosec=6), ("b_0", "b_1", "c"), [4.0, 5.0, 6.0])):
+        same_on_the_wire(c.diagnostics_msg(stamp, names, values, out=diag), c.diagnostics_msg(stamp, names, values))
+    with pytest.raises(ValueError, match="2 diagnostic values for 3 names"):
+        c.diagnostics_msg(Time(), ("a", "b", "c"), [1.0, 2.0])
     fresh = _wire_fields(serialize_message(c.command_msg([1.0, 2.0])), type(cmd))
     assert fresh != _wire_fields(serialize_message(c.command_msg([1.0, 2.5])), type(cmd))   # the comparison can fail
     assert list(js.name) == list(c.JOINT_NAMES)

@@ -30,6 +30,7 @@ def make_node():
     from tde_msgs_bridge.node_runner import hold_cpu_latency
 
     from tde_core.laws import VARIANTS, Measurement, default_params, make_law
+    from tde_core.laws.layout import flat_internals
     from tde_core.scenarios import DEFAULT_READING, make_scenario
     from tde_core.trajectory import circle
     from tde_core.validation import require_nonnegative, require_vector
@@ -103,7 +104,11 @@ def make_node():
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
             self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
-            self.msg_ref, self.msg_cmd = PoseStamped(), Float64MultiArray()   # filled again at every step
+            # one message per output, filled again at every step
+            self.msg_ref, self.msg_cmd, self.msg_diag = PoseStamped(), Float64MultiArray(), JointState()
+            # /tde/diagnostics: the law's internals but the reference (on /tde/reference) and gamma (n x M)
+            names, self.diag_index = flat_internals(self.variant, exclude=("gamma", "x_d", "theta_d"))
+            self.diag_names = names + ("compute_time_us",)
             self.publish_config()
             self.add_on_set_parameters_callback(self.on_set_parameters)
             # The inputs are subscribed to only once the outputs reach their readers (expected_subscribers),
@@ -258,7 +263,7 @@ def make_node():
                 self.law = self.build_law(self.gains, tau_init=self.last_tau)
                 return
             limited = c.saturate(tau, self.effort_limit)
-            if (limited != tau).any():
+            if limited is not tau:
                 self.counts["clamped"] += 1
                 tau = limited
                 self.law.applied(tau)
@@ -271,9 +276,9 @@ def make_node():
             ref.header.stamp.sec, ref.header.stamp.nanosec = stamp.sec, stamp.nanosec   # values, not the object
             self.pub_ref.publish(ref)
             if self.counts["updates"] % self.diag_every == 1 % self.diag_every:
-                fields = {k: v for k, v in self.law.internals.items() if k not in ("gamma", "x_d", "theta_d")}
-                fields["compute_time_us"] = dt_us
-                self.pub_diag.publish(c.diagnostics_msg(stamp, fields))
+                values = self.law.internal_values(self.diag_index)
+                values.append(dt_us)
+                self.pub_diag.publish(c.diagnostics_msg(stamp, self.diag_names, values, self.msg_diag))
                 self.counts["diagnostics"] += 1
             self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
 

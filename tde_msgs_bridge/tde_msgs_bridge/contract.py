@@ -110,17 +110,24 @@ def _set_stamp(header, k, period_ns):
     header.frame_id = FRAME_ID
 
 
+def _set_names(m, names):
+    """m.name = names, unless it holds them already (a reused message keeps its names)."""
+    names = list(names)
+    if m.name != names:
+        m.name = names
+
+
 # ---- builders -------------------------------------------------------------
 
 def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES, out=None):
     """The JointState of step k. `out`: a message to fill instead of a new one (a node reuses one
     per publisher: publish() serializes at once, and building a message costs more than filling)."""
-    from sensor_msgs.msg import JointState
-
-    m = JointState() if out is None else out
+    if out is None:
+        from sensor_msgs.msg import JointState
+        out = JointState()
+    m = out
     _set_stamp(m.header, k, period_ns)
-    if len(m.name) != len(names) or any(a != b for a, b in zip(m.name, names)):
-        m.name = list(names)
+    _set_names(m, names)
     m.position = array.array("d", theta)
     m.velocity = array.array("d", dtheta)
     m.effort = array.array("d", effort)
@@ -129,9 +136,10 @@ def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES, out=
 
 def pose_msg(k, period_ns, xy, out=None):
     """A PoseStamped of step k at position (x, y) (`out` as in joint_state_msg)."""
-    from geometry_msgs.msg import PoseStamped
-
-    m = PoseStamped() if out is None else out
+    if out is None:
+        from geometry_msgs.msg import PoseStamped
+        out = PoseStamped()
+    m = out
     _set_stamp(m.header, k, period_ns)
     m.pose.position.x, m.pose.position.y = float(xy[0]), float(xy[1])
     m.pose.orientation.w = 1.0
@@ -139,31 +147,26 @@ def pose_msg(k, period_ns, xy, out=None):
 
 
 def command_msg(tau, out=None):
-    from std_msgs.msg import Float64MultiArray
-
-    m = Float64MultiArray() if out is None else out
+    if out is None:
+        from std_msgs.msg import Float64MultiArray
+        out = Float64MultiArray()
+    m = out
     m.data = array.array("d", tau)
     return m
 
 
-def diagnostics_msg(stamp, fields: dict):
-    """Flatten {name: scalar or vector} into a JointState of named values."""
-    from sensor_msgs.msg import JointState
-
-    m = JointState()
-    m.header.stamp = stamp
-    names, values = [], []
-    for key, val in fields.items():
-        arr = np.atleast_1d(np.asarray(val, float)).ravel()
-        if arr.size == 1:
-            names.append(key)
-            values.append(float(arr[0]))
-        else:
-            for i, v in enumerate(arr):
-                names.append(f"{key}_{i}")
-                values.append(float(v))
-    m.name, m.position = names, values
-    return m
+def diagnostics_msg(stamp, names, values, out=None):
+    """Named values (tde_core.laws.layout.flat_internals' names) as a JointState: name[i] is a
+    field, position[i] its value. `out` as in joint_state_msg: its names are set once."""
+    if out is None:
+        from sensor_msgs.msg import JointState
+        out = JointState()
+    if len(values) != len(names):
+        raise ValueError(f"{len(values)} diagnostic values for {len(names)} names")
+    _set_names(out, names)
+    out.header.stamp.sec, out.header.stamp.nanosec = stamp.sec, stamp.nanosec
+    out.position = array.array("d", values)
+    return out
 
 
 def json_msg(doc: dict):
@@ -182,11 +185,16 @@ def status_msg(state: str, **info):
 
 def all_finite(values) -> bool:
     """True when every value of a short 1-D vector is finite (a joint state, a command)."""
+    if isinstance(values, np.ndarray):
+        values = values.tolist()     # Python floats: math.isfinite on them costs a third
     return all(map(math.isfinite, values))
 
 
 def saturate(values: np.ndarray, limit: np.ndarray) -> np.ndarray:
-    """values clipped to [-limit, limit] (np.clip's result, at a third of its cost on 2 values)."""
+    """values clipped to [-limit, limit]: `values` itself (the same object) when every value is
+    within its limit, so `saturate(v, limit) is not v` says that one was clipped."""
+    if all(-lim <= v <= lim for v, lim in zip(values.tolist(), limit.tolist())):
+        return values
     return np.minimum(np.maximum(values, -limit), limit)
 
 

@@ -2,13 +2,13 @@
 
 - rclpy.init with our own SIGINT/SIGTERM handlers that only set a flag, so a
   node always leaves its loop and cleans up (closes its bag, logs its counts).
-- EventsExecutor driven by spin_once(timeout): here its spin() busy-loops at
+- EventsExecutor driven in chunks (spin_until): here its spin() busy-loops at
   100 % CPU and does not return on shutdown (measured with the PyPI wheels).
 - `run_nodes`: one or more nodes in one process on one executor, the way each
   node's own executable runs it and the way the `container` executable runs
   several (composition, as rclcpp_components' component_container does).
   A node may define these hooks; all are optional:
-    after_spin(executor, stop)  called after every spin; may set `stop` (the run ended)
+    after_spin(executor, stop)  called every 20 ms of spinning; may set `stop` (the run ended)
                                 or run a loop of its own on the executor (real time)
     before_shutdown(reason)     once `stop` is set, before the drain
     drain_s                     seconds to keep spinning after that (final messages out)
@@ -107,23 +107,37 @@ def _release(node) -> None:
         request.release()
 
 
-def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = None, timeout_sec: float = 0.05):
-    """spin_once until `stop` is set (by a signal, or by `check`, called after every spin) or the
-    context is shut down (checked every 20 ms, so noticed within timeout_sec + 20 ms)."""
-    import rclpy
+def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = None, node=None,
+               chunk_s: float = 0.02):
+    """Spin until `stop` is set (by a signal, or by `check`) or the context is shut down.
 
-    # rclpy.ok() takes a lock; at 1 kHz and several messages a step, asking it after every event
-    # cost a recorder ~10 % of its CPU. Ask it every 20 ms (our signal handlers set `stop`).
-    context, next_ok = rclpy.get_default_context(), 0.0
-    while not stop:
-        now = time.monotonic()
-        if now >= next_ok:
-            if not context.ok():
-                break
-            next_ok = now + 0.02
-        executor.spin_once(timeout_sec=timeout_sec)
-        if check is not None:
-            check()
+    The executor runs events in its own (native) loop for chunks of `chunk_s`: a steady timer on
+    `node` (default: the executor's first node) ends each chunk. Between chunks, `check` is called
+    and the context asked whether it is still up, so either is noticed within `chunk_s`. Calling
+    spin_once per event instead cost ~7 us more CPU per event (a self-feeding topic, measured here:
+    24 vs 17 us), 10-15 % of a lock-step step; and the executor's own timeout does not end a chunk
+    while events keep coming, hence the timer."""
+    import rclpy
+    from rclpy.clock import Clock, ClockType
+    from rclpy.task import Future
+
+    node = node if node is not None else executor.get_nodes()[0]
+    chunk = [Future()]
+
+    def end_chunk():
+        if not chunk[0].done():
+            chunk[0].set_result(None)
+
+    timer = node.create_timer(chunk_s, end_chunk, clock=Clock(clock_type=ClockType.STEADY_TIME))
+    context = rclpy.get_default_context()
+    try:
+        while not stop and context.ok():
+            chunk[0] = Future()
+            executor.spin_until_future_complete(chunk[0], timeout_sec=2 * chunk_s)
+            if check is not None:
+                check()
+    finally:
+        node.destroy_timer(timer)
 
 
 def hold_cpu_latency(node, name: str = "cpu_latency_us"):

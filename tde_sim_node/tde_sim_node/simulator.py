@@ -194,7 +194,7 @@ def make_node():
             try:
                 tau = c.command_array(msg, 2)
                 limited = c.saturate(tau, self.effort_limit)   # actuator saturation
-                if (limited != tau).any():
+                if limited is not tau:
                     self.counts["clamped"] += 1
                     tau = limited
                 self.last_valid = tau

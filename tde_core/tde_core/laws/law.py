@@ -154,6 +154,10 @@ class TDELaw:
         """The named internals of the last update (built when asked for); {} before the first."""
         return ly.internals_of(self.variant, self._O) if self._updated else {}
 
+    def internal_values(self, index) -> list:
+        """The last update's outputs at `index` (layout.flat_internals), as Python floats."""
+        return self._O[..., index].tolist()
+
 
 class BatchLaw(TDELaw):
     """B laws of one variant stepped together: P (B, N_PARAMS); measurements of shape (B, 2) in,

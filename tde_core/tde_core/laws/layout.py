@@ -84,3 +84,18 @@ def internals_of(variant: str, O: np.ndarray) -> dict:
         out.update(fuzzy_k=vec(FUZZY_K), rho=vec(RHO), sigma=vec(SIGMA_OUT),
                    gamma=O[..., GAMMA_OUT:GAMMA_OUT + N_AXES * N_SETS].reshape(O.shape[:-1] + (N_AXES, N_SETS)))
     return out
+
+
+def flat_internals(variant: str, exclude=()) -> tuple:
+    """The internals of one step as one flat vector (for a message of named values): the names,
+    in internals_of's order with axis i of a vector as name_i, and where each value is in O, so
+    that O[index] gives the values without building the dict of internals_of at every step."""
+    where = internals_of(variant, np.arange(N_OUT, dtype=float))
+    names, index = [], []
+    for key, val in where.items():
+        if key in exclude:
+            continue
+        flat = np.ravel(val).astype(np.intp)
+        names += [key] if flat.size == 1 else [f"{key}_{i}" for i in range(flat.size)]
+        index += flat.tolist()
+    return tuple(names), np.array(index, np.intp)
