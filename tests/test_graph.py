@@ -224,6 +224,34 @@ def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path
     assert np.all(np.isfinite(commands)) and np.all(np.abs(commands) < 1e4)
 
 
+def test_realtime_simulator_keeps_up_with_the_wall_clock_after_a_stall(ros_env, tmp_path):
+    """Stopped for 40 ms (SIGSTOP), the simulator steps the missed periods at once (caught_up);
+    stopped for 400 ms, beyond max_lag_s (0.1), it resyncs and counts an overrun."""
+    import signal
+    import time
+
+    env = _env(ros_env, 155)
+    log_dir, done = tmp_path / "logs", []
+
+    def stall(procs):
+        text = (log_dir / "simulator.log").read_text() if (log_dir / "simulator.log").exists() else ""
+        for mark, seconds in (("progress 2000/", 0.04), ("progress 4000/", 0.4)):
+            if mark in text and mark not in done and procs["simulator"].poll() is None:
+                done.append(mark)
+                procs["simulator"].send_signal(signal.SIGSTOP)
+                time.sleep(seconds)
+                procs["simulator"].send_signal(signal.SIGCONT)
+
+    res = run_graph("task_ntsm", "nominal", 6.0, tmp_path / "bag", realtime=True, env=env, timeout=120,
+                    log_dir=log_dir, monitor=stall)
+    assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
+    assert done == ["progress 2000/", "progress 4000/"]
+    final = json.loads(read_bag(tmp_path / "bag", [c.SIM_STATUS])[c.SIM_STATUS][-1][1].data)
+    assert final["state"] == "finished" and final["steps"] == 6001
+    assert final["caught_up"] >= 30, final
+    assert final["overruns"] >= 1, final
+
+
 def test_graph_cli_rejects_a_latency_bound_below_minus_one(tmp_path):
     r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.graph", "--cpu-latency-us", "-3", "--out",
                         str(tmp_path / "bag")], capture_output=True, text=True, timeout=60)

@@ -212,7 +212,8 @@ def _realtime_rows(duration: float, cpu_latency_us: int, label: str = "", compos
              f"{rtt.size} of {final['steps']} states answered (the controller keeps only the newest)"),
         _row("state->command RTT p99" + label, "<= 800 us", round(tm["rtt_us"][99]), "us", tm["rtt_us"][99] <= 800),
         _row("late commands" + label, "<= 0.1 %", round(late, 2), "%", late <= 0.1,
-             f"{final['late']} late, {final['timeouts']} timeouts, {final['overruns']} overruns of {steps} steps"),
+             f"{final['late']} late, {final['timeouts']} timeouts, {final.get('caught_up', 0)} steps caught up "
+             f"after a stall, {final['overruns']} overruns (resyncs) of {steps} steps"),
         _row("messages lost publisher->bag" + label, "0", sum(lost.values()), "messages", not lost,
              json.dumps(lost) if lost else ""),
         _row(f"graph CPU ({len(res['returncodes'])} processes)" + label, "<= 100 % of one core", round(cpu),

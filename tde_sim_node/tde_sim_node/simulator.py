@@ -4,7 +4,10 @@ Lock-step (default): state k is published; step k -> k+1 happens only when
 the command computed from state k has arrived. Deterministic, as fast as the
 loop allows. Real-time (`lockstep:=false`): a wall-clock 1 kHz loop that
 holds the last command, counts late/missing commands, and applies zero torque
-when no command came for `command_timeout_s`.
+when no command came for `command_timeout_s`. When the process was not run for
+over a period, it steps at once until simulated time is back on the wall clock
+(a real arm does not pause either); behind by over `max_lag_s`, it resyncs
+instead and counts an overrun (MuJoCo's `simulate` viewer does the same).
 """
 from __future__ import annotations
 
@@ -67,7 +70,7 @@ def make_node():
 
     def validate_sim_params(g):
         """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
-        for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s"):
+        for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s", "max_lag_s"):
             require_positive(name, g[name])
         for name, low in (("substeps", 1), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
             if int(g[name]) < low:
@@ -92,7 +95,7 @@ def make_node():
                 ("period_s", 0.001), ("substeps", 10), ("lockstep", True), ("initial_theta", [0.0, 0.0]),
                 ("use_default_initial_state", True), ("expected_subscribers", 1), ("command_timeout_s", 0.1),
                 ("startup_timeout_s", 30.0), ("startup_settle_s", 1.0), ("clock_decimation", 1),
-                ("effort_limit", [1000.0, 1000.0]), ("joints", list(c.JOINT_NAMES)),
+                ("effort_limit", [1000.0, 1000.0]), ("joints", list(c.JOINT_NAMES)), ("max_lag_s", 0.1),
             ])
             g = {x.name: x.value for x in p}
             validate_sim_params(g)
@@ -118,7 +121,7 @@ def make_node():
             self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
             self.tau = np.zeros(2)           # command being applied
             self.last_valid = np.zeros(2)
-            self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0, "unsolicited": 0, "clamped": 0, "publish_errors": 0}
+            self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0, "caught_up": 0, "unsolicited": 0, "clamped": 0, "publish_errors": 0}
             self.published = 0
             self.awaiting = False
             self.tick_stats = TickStats()   # periods between /joint_states publishes, constant memory
@@ -240,13 +243,19 @@ def make_node():
                 return
             next_t = time.monotonic()
             seen = 0
+            max_lag = float(self.g["max_lag_s"])
             while not self.done.is_set() and not stop and self.plant.k < self.n_steps:
                 next_t += period
                 while (remaining := next_t - time.monotonic()) > 0:
                     executor.spin_once(timeout_sec=remaining)
-                if -remaining > period:            # overran a whole period: resync, do not burst
+                if -remaining > max_lag:           # too far behind: resync, the arm loses that time
                     self.counts["overruns"] += 1
                     next_t = time.monotonic()
+                elif -remaining > period:
+                    # Behind by over a period (this process was not run): step now, so simulated
+                    # time keeps up with the wall clock as a real arm's would; take what arrived.
+                    self.counts["caught_up"] += 1
+                    executor.spin_once(timeout_sec=0.0)
                 got, seen = self.counts["commands"] > seen, self.counts["commands"]
                 tau = self.last_valid
                 if not got:
