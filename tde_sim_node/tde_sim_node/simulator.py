@@ -229,6 +229,8 @@ def make_node():
                 self.finish("error", reason="numerical blow-up", t=self.plant.time(self.plant.k))
 
         # -- real time -----------------------------------------------------------
+        CATCH_UP_EVENTS = 4     # events run before each step of a catch-up (spin_once(0) each)
+
         def realtime_loop(self, executor, stop):
             """Wall-clock ticks in this (the executor's) thread: commands are taken between ticks."""
             period = self.plant.period
@@ -253,9 +255,12 @@ def make_node():
                     next_t = time.monotonic()
                 elif -remaining > period:
                     # Behind by over a period (this process was not run): step now, so simulated
-                    # time keeps up with the wall clock as a real arm's would; take what arrived.
+                    # time keeps up with the wall clock as a real arm's would. First run what is
+                    # ready: a controller in this process (composed) needs 2 events per step and
+                    # its command 1; starved, it would let the command time out.
                     self.counts["caught_up"] += 1
-                    executor.spin_once(timeout_sec=0.0)
+                    for _ in range(self.CATCH_UP_EVENTS):
+                        executor.spin_once(timeout_sec=0.0)
                 got, seen = self.counts["commands"] > seen, self.counts["commands"]
                 tau = self.last_valid
                 if not got:
