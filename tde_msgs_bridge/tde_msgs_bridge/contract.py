@@ -122,10 +122,10 @@ def _set_names(m, names):
 def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES, out=None):
     """The JointState of step k. `out`: a message to fill instead of a new one (a node reuses one
     per publisher: publish() serializes at once, and building a message costs more than filling)."""
-    if out is None:
-        from sensor_msgs.msg import JointState
-        out = JointState()
     m = out
+    if m is None:
+        from sensor_msgs.msg import JointState
+        m = JointState()
     _set_stamp(m.header, k, period_ns)
     _set_names(m, names)
     m.position = array.array("d", theta)
@@ -136,10 +136,10 @@ def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES, out=
 
 def pose_msg(k, period_ns, xy, out=None):
     """A PoseStamped of step k at position (x, y) (`out` as in joint_state_msg)."""
-    if out is None:
-        from geometry_msgs.msg import PoseStamped
-        out = PoseStamped()
     m = out
+    if m is None:
+        from geometry_msgs.msg import PoseStamped
+        m = PoseStamped()
     _set_stamp(m.header, k, period_ns)
     m.pose.position.x, m.pose.position.y = float(xy[0]), float(xy[1])
     m.pose.orientation.w = 1.0
@@ -147,10 +147,10 @@ def pose_msg(k, period_ns, xy, out=None):
 
 
 def command_msg(tau, out=None):
-    if out is None:
-        from std_msgs.msg import Float64MultiArray
-        out = Float64MultiArray()
     m = out
+    if m is None:
+        from std_msgs.msg import Float64MultiArray
+        m = Float64MultiArray()
     m.data = array.array("d", tau)
     return m
 
