@@ -3,8 +3,10 @@ installed executables, lock-step determinism against the in-process loop,
 real-time mode, parameters."""
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
@@ -227,9 +229,6 @@ def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path
 def test_realtime_simulator_keeps_up_with_the_wall_clock_after_a_stall(ros_env, tmp_path):
     """Stopped for 40 ms (SIGSTOP), the simulator steps the missed periods at once (caught_up);
     stopped for 400 ms, beyond max_lag_s (0.1), it resyncs and counts an overrun."""
-    import signal
-    import time
-
     env = _env(ros_env, 155)
     log_dir, done = tmp_path / "logs", []
 
