@@ -119,8 +119,70 @@ def test_case_1_lengths_follow_the_paper_whatever_the_controllers_estimate():
         plant = Scenario("1", l_hat=l_hat).plant_lengths(np.array([0.0, 0.25]), nominal)
         np.testing.assert_allclose(plant, [[1.2, 1.3], [1.3, 1.4]], rtol=0, atol=1e-15)
         estimate = Scenario("1", reading="estimate", l_hat=l_hat).estimated_lengths()(0.25)
-        np.testing.assert_allclose(estimate, [1.3, 1.4], rtol=0, atol=1e-15)
+        w = 2 * np.pi   # rows with the rates: 0.1 w cos(w t), -0.1 w^2 sin(w t)
+        np.testing.assert_allclose(estimate, [1.3, 1.4, 0.0, 0.0, -0.1 * w * w, -0.1 * w * w], rtol=0, atol=1e-15)
     with pytest.raises(ValueError, match=r"length_centre\[1\] must be > 0"):
         Scenario("1", length_centre=(1.2, -1.0))
     with pytest.raises(ValueError, match="length_centre must be two link lengths"):
         Scenario("1", length_centre=(1.2,))
+
+
+@pytest.mark.parametrize("case, reading", [("2", "plant"), ("3", "plant"), ("3", "estimate")])
+def test_cumulative_cases_build_on_the_case_before(case, reading):
+    """cumulative=True (paper 4.2.3, "based on the above simulation"): case 2 runs on case 1's
+    kinematic uncertainty, case 3 on case 2's; without it each case stands alone."""
+    t = np.array([0.0, 0.25, 3.5])
+    nominal = np.array([1.0, 1.2])
+    alone, built = Scenario(case, reading), Scenario(case, reading, cumulative=True)
+    case1, case2 = Scenario("1", reading), Scenario("2", reading)
+    np.testing.assert_array_equal(built.plant_lengths(t, nominal), case1.plant_lengths(t, nominal))
+    assert (built.estimated_lengths() is None) == (reading == "plant")
+    if reading == "estimate":
+        np.testing.assert_array_equal(built.estimated_lengths()(t), case1.estimated_lengths()(t))
+    assert built.disturbance() is case2.disturbance() is disturbance_torque
+    assert (built.noise() is None) == (case == "2")
+    np.testing.assert_array_equal(alone.plant_lengths(t, nominal), np.tile(nominal, (3, 1)))
+    assert alone.estimated_lengths() is None and (alone.disturbance() is None) == (case == "3")
+    with pytest.raises(ValueError, match="cumulative must be true or false, got 'yes'"):
+        Scenario(case, cumulative="yes")
+
+
+def test_experiment_cli_cumulative(tmp_path, capsys):
+    """tde-experiment --case 3 --cumulative: case 3's noise on case 2 on case 1 (plant reading);
+    the errors are case 1's centimetres, not case 3's millimetres alone."""
+    out = tmp_path / "r.json"
+    args = ["--case", "3", "--duration", "11", "--window", "10", "11", "--variants", "task_ntsm"]
+    assert experiment_main(args + ["--cumulative", "--json", str(out)]) == 0
+    assert "case 3 (reading plant, cumulative)" in capsys.readouterr().out
+    built = json.loads(out.read_text())
+    assert built["cumulative"] is True
+    assert experiment_main(args + ["--json", str(out)]) == 0
+    alone = json.loads(out.read_text())
+    assert built["results"]["task_ntsm"]["max"] > 2 * alone["results"]["task_ntsm"]["max"]
+
+
+def test_afntsm_advantage_over_task_ntsm_comes_from_the_a_s_term():
+    """With the default fuzzy sets, k's slope at s = 0 is 248.9 against K_sw / Phi = 250 for
+    task_ntsm's sat: k alone is no steeper. afntsm's lead is the a s term of rho s: with a ~ 0 and
+    no adaptation it is level with task_ntsm; with a = 200 and no adaptation it keeps its lead."""
+    from tde_core.laws import fuzzy_switching
+
+    d = {"a": [1e-9, 1e-9], "eta_gamma": [0.0, 0.0], "eta_sigma": [0.0, 0.0]}
+    centres, widths, gamma = [-0.04, -0.02, 0.0, 0.02, 0.04], [0.02] * 5, [-10.0, -5.0, 0.0, 5.0, 10.0]
+    h = 1e-7
+    slope = (fuzzy_switching(np.array(h), gamma, centres, widths)
+             - fuzzy_switching(np.array(-h), gamma, centres, widths)) / (2 * h)
+    assert float(slope) == pytest.approx(248.9, abs=0.05) and float(slope) < 10.0 / 0.04
+    sc = Scenario("2")
+
+    def error(variant, params=None):
+        log = simulate(variant, sc, 20.0, params)
+        return tracking_metrics(log.t, log.error_norm)
+
+    task, full = error("task_ntsm"), error("afntsm")
+    no_a = error("afntsm", d)
+    a_only = error("afntsm", {**d, "a": [200.0, 200.0]})
+    for key in ("max", "rms"):
+        assert full[key] / task[key] < 0.65, key
+        assert 0.98 < no_a[key] / task[key] < 1.06, key
+        assert a_only[key] / full[key] == pytest.approx(1.0, abs=0.01), key

@@ -186,20 +186,25 @@ def test_runtime_gain_change_is_validated(ros_env, tmp_path):
     assert "K now [0.5, 0.5]" in r.stdout
 
 
-@pytest.mark.parametrize("variant, case", [("afntsm", "1"), ("task_ntsm", "3")])
-def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case):
+@pytest.mark.parametrize("variant, case, reading, cumulative, domain", [
+    ("afntsm", "1", "plant", False, 186), ("task_ntsm", "3", "plant", False, 187),
+    # both nodes take the cumulative reading: the simulator's disturbance and noise, the controller's
+    # varying estimate (with its rates) of case 1 under them
+    ("joint_ntsm", "3", "estimate", True, 199)])
+def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case, reading, cumulative, domain):
     """Three processes over DDS; the bag has exactly one state and one command per step, and its
     torques, angles, positions, references and metrics equal the in-process run's with the same
     seed, bit for bit."""
-    env = _env(ros_env, 186 if case == "1" else 187)
-    res = run_graph(variant, case, 2.0, tmp_path / "bag", seed=3, env=env, timeout=120)
+    env = _env(ros_env, domain)
+    res = run_graph(variant, case, 2.0, tmp_path / "bag", reading=reading, seed=3, cumulative=cumulative, env=env,
+                    timeout=120)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     counts = {t: len(v) for t, v in read_bag(tmp_path / "bag").items()}
     steps = 2001  # states k = 0..2000 at 1 ms, one command each
     assert counts[c.JOINT_STATES] == steps and counts[c.COMMANDS] == steps, counts
     assert counts[c.EE_POSE] == counts[c.EE_POSE_TRUE] == counts[c.REFERENCE] == counts[c.DIAGNOSTICS] == steps
     run = load_run(tmp_path / "bag")
-    log = simulate(variant, Scenario(case, seed=3), 2.0)
+    log = simulate(variant, Scenario(case, reading, seed=3, cumulative=cumulative), 2.0)
     window = (0.0, 2.0)
     mb, mi = tracking_metrics(run.t, run.error_norm, window), tracking_metrics(log.t, log.error_norm, window)
     for key in ("max", "rms", "mean"):

@@ -137,6 +137,11 @@ def test_unknown_variant_lists_the_valid_ones():
     ("task_ntsm", {"a": 1.0}, r"unknown parameter\(s\) for variant task_ntsm: a"),
     ("joint_ntsm", {"elbow": "left"}, r"elbow must be one of up, down"),
     ("task_ntsm", {"velocity_source": "magic"}, r"velocity_source must be one of difference, jacobian"),
+    # the projection would clamp these after the first step, silently
+    ("afntsm", {"sigma0": [150.0, 0.0]}, r"sigma0 must be <= sigma_max .*sigma0 = \[150.0, 0.0\], sigma_max = \[100.0, 100.0\]"),
+    ("afntsm", {"sigma0": [5.0, 5.0], "sigma_max": [5.0, 4.0]}, r"sigma0 must be <= sigma_max"),
+    ("afntsm", {"gamma0": [-60.0, -5.0, 0.0, 5.0, 10.0]}, r"\|gamma0\| must be <= gamma_max .*gamma_max = \[50.0, 50.0\]"),
+    ("afntsm", {"gamma_max": [50.0, 8.0]}, r"\|gamma0\| must be <= gamma_max"),
 ])
 def test_invalid_law_parameters_rejected(variant, params, message):
     with pytest.raises(ValueError, match=message):
@@ -270,3 +275,29 @@ def test_a_message_filled_again_equals_a_new_one():
     fresh = _wire_fields(serialize_message(c.command_msg([1.0, 2.0])), type(cmd))
     assert fresh != _wire_fields(serialize_message(c.command_msg([1.0, 2.5])), type(cmd))   # the comparison can fail
     assert list(js.name) == list(c.JOINT_NAMES)
+
+
+@pytest.mark.parametrize("offset", [(2 * np.pi, 0.0), (0.0, -2 * np.pi), (4 * np.pi, 2 * np.pi)])
+def test_joint_space_error_is_wrapped_for_an_arm_turned_full_revolutions(offset):
+    """e_theta = theta_d - theta is an angle: an arm that has turned a full revolution is on its
+    reference, so joint_ntsm commands what it commands for the same pose without the turn."""
+    plain, turned = make_law("joint_ntsm"), make_law("joint_ntsm")
+    theta, dtheta = np.array([0.1, -1.3]), np.array([0.2, -0.1])
+    for k in range(20):
+        t = k * 1e-3
+        th = theta + dtheta * t
+        tau = plain.update(t, Measurement(th, dtheta))
+        tau_turned = turned.update(t, Measurement(th + np.array(offset), dtheta))
+        np.testing.assert_allclose(tau_turned, tau, rtol=1e-6, atol=1e-6)
+        e = turned.internals["e"]
+        assert np.all((-np.pi < e) & (e <= np.pi))
+        np.testing.assert_allclose(e, plain.internals["e"], rtol=0, atol=1e-12)
+
+
+def test_wrap_angle_is_into_minus_pi_pi_and_leaves_angles_inside_untouched():
+    from tde_core.laws.spaces import wrap_angle
+
+    assert wrap_angle(np.pi) == np.pi and wrap_angle(-np.pi) == np.pi
+    assert wrap_angle(3 * np.pi / 2) == pytest.approx(-np.pi / 2)
+    for e in (0.1, -3.0, 3.14159, 1e-300):
+        assert wrap_angle(e) == e     # bit for bit: the paper's runs keep their numbers

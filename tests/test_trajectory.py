@@ -71,3 +71,40 @@ def test_reference_samples_of_a_trajectory_without_rows():
 
     rows = reference_samples(Line(), [0.0, 0.5])
     np.testing.assert_array_equal(rows, [[0.0, 0.0, 1.0, 2.0, 0.0, 0.0], [0.5, 1.0, 1.0, 2.0, 0.0, 0.0]])
+
+
+def test_joint_reference_derivatives_include_a_varying_estimate_along_the_run():
+    """Case 1, reading estimate: controller 1's theta_d = IK(x_d(t), l_hat(t)) with l_hat varying,
+    so dtheta_d and ddtheta_d carry the l_hat rate terms; they equal central finite differences of
+    theta_d along the run to 1e-6, and the law's theta_d and dtheta_d are those numbers."""
+    from tde_core.closed_loop import simulate
+    from tde_core.scenarios import Scenario
+
+    sc = Scenario("1", reading="estimate")
+    lengths, c, h = sc.estimated_lengths(), circle(), 1e-5
+
+    def theta_d(t):
+        return joint_reference(lengths(t), c.sample(t))
+
+    t = np.arange(0.0, 20.0, 0.007)
+    th, dth, ddth = theta_d(t)
+    thp, dthp, _ = theta_d(t + h)
+    thm, dthm, _ = theta_d(t - h)
+    np.testing.assert_allclose(dth, (thp - thm) / (2 * h), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(ddth, (dthp - dthm) / (2 * h), rtol=0, atol=1e-6)
+    assert np.abs(lengths(t)[:, 2:4]).max() > 0.6      # the estimate moves at up to 0.63 m/s
+
+    log = simulate("joint_ntsm", sc, 2.0)
+    th, dth, _ = theta_d(log.t)
+    np.testing.assert_allclose(log.internals["theta_d"], th, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(log.internals["de"] + log.dtheta, dth, rtol=0, atol=1e-9)
+
+
+def test_length_rows_take_constant_lengths_or_rows_with_rates():
+    from tde_core.trajectory import length_rows
+
+    np.testing.assert_array_equal(length_rows([1.2, 1.3]), [1.2, 1.3, 0, 0, 0, 0])
+    rows = np.arange(12.0).reshape(2, 6)
+    assert length_rows(rows) is not None and np.array_equal(length_rows(rows), rows)
+    with pytest.raises(ValueError, match=r"link lengths must be \(l1, l2\) or rows"):
+        length_rows([1.0, 2.0, 3.0])

@@ -54,7 +54,7 @@ def make_node():
             # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
             case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
             other = self.declare_parameters("", [
-                ("joints", list(c.JOINT_NAMES)), ("reading", DEFAULT_READING),
+                ("joints", list(c.JOINT_NAMES)), ("reading", DEFAULT_READING), ("cumulative", False),
                 ("sync", "exact"), ("tde_torque_source", "measured"), ("diagnostics_decimation", 1),
                 ("trajectory_centre", [1.0, 1.0]), ("trajectory_radius", 0.6), ("trajectory_omega", math.pi / 5.0),
                 ("on_bad_input", "hold"), ("effort_limit", [500.0, 500.0]), ("state_timeout_s", 0.25),
@@ -84,8 +84,8 @@ def make_node():
             if self.diag_every < 1:
                 raise ValueError(f"diagnostics_decimation must be >= 1, got {self.diag_every}")
             self.joints = list(c.validate_joints(o["joints"]))
-            self.scenario = make_scenario(case, o["reading"])
-            self.case, self.reading = case, o["reading"]
+            self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
+            self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
             self.trajectory_params = {k: list(o[k]) if k == "trajectory_centre" else o[k]
                                       for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")}
             self.core = TDEController(self.variant, self.gains,
@@ -162,6 +162,7 @@ def make_node():
             params = {k: (list(v) if isinstance(v, (list, tuple, array.array)) else v) for k, v in self.gains.items()}
             self.pub_config.publish(c.json_msg({
                 "variant": self.variant, "params": params, "case": self.case, "reading": self.reading,
+                "cumulative": self.cumulative,
                 "joints": list(self.joints), "sync": self.sync, "pose_max_age_s": self.inputs.pose_max_age_ns / 1e9,
                 **self.policy, **self.trajectory_params,
                 "time_origin_ns": self.core.time_origin_ns}))
@@ -169,7 +170,7 @@ def make_node():
         def on_set_parameters(self, params):
             new = dict(self.gains)
             for prm in params:
-                if prm.name in ("variant", "joints", "case", "reading", "sync", "tde_torque_source",
+                if prm.name in ("variant", "joints", "case", "reading", "cumulative", "sync", "tde_torque_source",
                                 "diagnostics_decimation", "on_bad_input", "effort_limit", "state_timeout_s",
                                 "input_queue_depth", "expected_subscribers", "startup_timeout_s", "cpu_latency_us",
                                 "pose_max_age_s") \

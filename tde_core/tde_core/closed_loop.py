@@ -27,7 +27,7 @@ from .laws.law import law_step, raise_for
 from .model import ArmModel
 from .plant import Plant
 from .scenarios import Scenario
-from .trajectory import reference_samples
+from .trajectory import length_rows, reference_samples
 
 
 @dataclasses.dataclass
@@ -116,9 +116,9 @@ def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
     sample them step by step."""
     t = plant.time(np.arange(n + 1, dtype=np.int64))
     if scenario.estimated_lengths() is not None:
-        lhat = np.broadcast_to(np.asarray(law.lengths(t), float), (n + 1, 2))
+        lhat = np.broadcast_to(length_rows(law.lengths(t)), (n + 1, 6))
     else:   # constant estimates: one row per law, and one estimate for the whole batch
-        rows = np.asarray(law.lengths(0.0), float).reshape(-1, 2)
+        rows = length_rows(law.lengths(0.0)).reshape(-1, 6)
         if np.any(rows != rows[0]):
             raise ValueError("l1_hat and l2_hat must be the same for every law of a batch")
         lhat = np.tile(rows[0], (n + 1, 1))

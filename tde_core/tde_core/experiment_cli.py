@@ -20,8 +20,9 @@ def _variants(text: str):
     return out
 
 
-def format_table(metrics, case, reading) -> str:
-    lines = [f"case {case} (reading {reading}), window {metrics[next(iter(metrics))]['window']} s",
+def format_table(metrics, case, reading, cumulative=False) -> str:
+    lines = [f"case {case} (reading {reading}{', cumulative' if cumulative else ''}), "
+             f"window {metrics[next(iter(metrics))]['window']} s",
              f"{'variant':<12} {'MAX [m]':>12} {'RMS [m]':>12} {'conv. [s]':>10}"]
     for v, m in metrics.items():
         conv = "-" if m["convergence_time"] is None else f"{m['convergence_time']:.2f}"
@@ -40,7 +41,10 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="tde-experiment", description=__doc__)
     ap.add_argument("--case", choices=CASES, default="1")
     ap.add_argument("--reading", choices=READINGS, default=DEFAULT_READING,
-                    help="case 1: whose link lengths vary (default: %(default)s)")
+                    help="case 1 (and 2, 3 with --cumulative): whose link lengths vary (default: %(default)s)")
+    ap.add_argument("--cumulative", action="store_true",
+                    help="cases 2 and 3 build on the case before: case 2 adds its disturbance to case 1's "
+                         "kinematic uncertainty, case 3 its noise to that (paper 4.2.3)")
     ap.add_argument("--variants", type=_variants, default=list(VARIANTS))
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=0)
@@ -51,7 +55,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     window = tuple(args.window) if args.window else default_window(args.duration)[0]
     try:
-        scenario = make_scenario(args.case, args.reading, args.seed)
+        scenario = make_scenario(args.case, args.reading, args.seed, cumulative=args.cumulative)
     except ValueError as exc:
         ap.error(str(exc))
     t0 = time.perf_counter()
@@ -64,10 +68,10 @@ def main(argv=None) -> int:
     except (ValueError, FloatingPointError) as exc:
         print(f"tde-experiment: {exc}", file=sys.stderr)
         return 1
-    print(format_table(metrics, args.case, args.reading))
+    print(format_table(metrics, args.case, args.reading, args.cumulative))
     print(f"({time.perf_counter() - t0:.1f} s wall)", file=sys.stderr)
     if args.json:
-        doc = {"case": args.case, "reading": args.reading, "seed": args.seed, "duration": args.duration,
+        doc = {"case": args.case, "reading": args.reading, "cumulative": args.cumulative, "seed": args.seed, "duration": args.duration,
                "window": list(window), "results": metrics,
                "ratios": {key: {"afntsm/joint_ntsm": rj, "afntsm/task_ntsm": rt, "paper": paper}
                           for key, rj, rt, paper in ratio_rows(metrics, args.case)}}
@@ -77,7 +81,7 @@ def main(argv=None) -> int:
         from .figures import write_figures
 
         paths = write_figures({v: log_as_run(l) for v, l in logs.items()}, metrics, args.plots,
-                              f"case {args.case} ({args.reading})")
+                              f"case {args.case} ({args.reading}{', cumulative' if args.cumulative else ''})")
         print(f"figures: {', '.join(sorted(paths.values()))}", file=sys.stderr)
     return 0
 

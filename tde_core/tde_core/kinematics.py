@@ -40,6 +40,20 @@ def jacobian_dot_components(l1, l2, th1, th2, d1, d2):
 
 
 @njit
+def length_jacobian_components(th1, th2):
+    """(B11, B12, B21, B22): B = dh/dl, how x = h(theta, l) of eq 3 moves with the link lengths."""
+    t12 = th1 + th2
+    return np.cos(th1), np.cos(t12), np.sin(th1), np.sin(t12)
+
+
+@njit
+def length_jacobian_dot_components(th1, th2, d1, d2):
+    """(Bd11, Bd12, Bd21, Bd22): dB/dt along dtheta = (d1, d2)."""
+    t12, w12 = th1 + th2, d1 + d2
+    return -np.sin(th1) * d1, -np.sin(t12) * w12, np.cos(th1) * d1, np.cos(t12) * w12
+
+
+@njit
 def inverse_kinematics_components(l1, l2, x, y, elbow_up):
     """(theta1, theta2, c2) with h(theta) = (x, y); c2 = cos(theta2) before clipping, so the
     caller can tell an out-of-reach target (|c2| > 1) apart. See inverse_kinematics."""

@@ -9,10 +9,16 @@ case 1   kinematic uncertainty l1 = 1.2 + 0.1 sin(2 pi t), l2 = 1.3 + 0.1 sin(2 
 case 2   external disturbance torque tau_d (eq 1): sinusoids and steps of a few
          N m (the paper's Fig. 10 is not in our copy), see `disturbance_torque`.
 case 3   measurement noise on the end-effector position x: Simulink's
-         band-limited white noise (power 4e-8, sample time 10 ms, i.e. a
-         100 Hz tracker: N(0, P/Ts) samples, sigma = 2 mm, held for Ts), then a
-         first-order discrete low-pass filter (50 Hz) run at the control rate.
-         Joint encoders stay noise-free.
+         band-limited white noise (power 4e-8; sample time 0.1 s, the block's
+         default, as 4.2.3 leaves "other parameters at default values":
+         N(0, P/Ts) samples, sigma = 0.63 mm, held for Ts), then a first-order
+         discrete low-pass filter (50 Hz) run at the control rate. Joint
+         encoders stay noise-free.
+
+Cases 2 and 3 stand alone by default. `cumulative=True` reads them as each
+built on the case before (4.2.3 adds the noise "based on the above
+simulation"): case 2 adds its disturbance to case 1's kinematic uncertainty
+(in the scenario's reading), case 3 its noise to that.
 """
 from __future__ import annotations
 
@@ -44,6 +50,9 @@ class Scenario:
     # default values"); sigma = sqrt(noise_power / noise_sample_time) = 0.63 mm
     noise_sample_time: float = 0.1
     noise_filter_cutoff: float = 50.0      # case 3, low-pass cutoff [Hz]
+    # cases 2, 3: each adds to the case before it (paper 4.2.3: "based on the above simulation"):
+    # case 2 on case 1's kinematic uncertainty (in `reading`), case 3 on case 2's
+    cumulative: bool = False
 
     def __post_init__(self):
         object.__setattr__(self, "case", str(self.case))
@@ -58,32 +67,55 @@ class Scenario:
         require_nonnegative("noise_power", self.noise_power)
         require_positive("noise_sample_time", self.noise_sample_time)
         require_positive("noise_filter_cutoff", self.noise_filter_cutoff)
+        if not isinstance(self.cumulative, (bool, np.bool_)):
+            raise ValueError(f"cumulative must be true or false, got {self.cumulative!r}")
+        object.__setattr__(self, "cumulative", bool(self.cumulative))
         if isinstance(self.seed, bool) or int(self.seed) != self.seed or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+
+    @property
+    def kinematic_uncertainty(self) -> bool:
+        """Case 1's varying link lengths act: case 1, or cases 2 and 3 when cumulative."""
+        return self.case == "1" or (self.cumulative and self.case in ("2", "3"))
+
+    @property
+    def dynamic_uncertainty(self) -> bool:
+        """Case 2's disturbance torque acts: case 2, or case 3 when cumulative."""
+        return self.case == "2" or (self.cumulative and self.case == "3")
 
     def _varying_lengths(self, t) -> np.ndarray:
         w = self.length_amplitude * np.sin(2.0 * np.pi * self.length_frequency * np.asarray(t, float))
         l1, l2 = self.length_centre[0] + w, self.length_centre[1] + w
         return np.array((l1, l2)) if w.ndim == 0 else np.stack([l1, l2], axis=-1)
 
+    def _varying_length_rows(self, t) -> np.ndarray:
+        """(l1, l2, dl1, dl2, ddl1, ddl2) of the varying lengths at t: shape t.shape + (6,)."""
+        t = np.asarray(t, float)
+        w = 2.0 * np.pi * self.length_frequency
+        rate = self.length_amplitude * w * np.cos(w * t)
+        accel = -self.length_amplitude * w * w * np.sin(w * t)
+        return np.concatenate([self._varying_lengths(t), np.stack([rate, rate, accel, accel], axis=-1)], axis=-1)
+
     def plant_lengths(self, t, nominal: np.ndarray) -> np.ndarray:
         """The real arm's link lengths at t, a time or an array of times (what the end-effector
         sensor sees): shape t.shape + (2,)."""
-        if self.case == "1" and self.reading == "plant":
+        if self.kinematic_uncertainty and self.reading == "plant":
             return self._varying_lengths(t)
         if np.ndim(t) == 0:
             return np.array(nominal, float)
         return np.broadcast_to(np.asarray(nominal, float), np.shape(t) + (2,)).copy()
 
     def estimated_lengths(self):
-        """None (controllers keep their constant l_hat) or a callable t -> lengths."""
-        if self.case == "1" and self.reading == "estimate":
-            return self._varying_lengths
+        """None (controllers keep their constant l_hat) or a callable t -> the estimate's rows
+        (l1, l2, dl1/dt, dl2/dt, d2l1/dt2, d2l2/dt2), shape t.shape + (6,): the controller's
+        own signal, so it knows its rates."""
+        if self.kinematic_uncertainty and self.reading == "estimate":
+            return self._varying_length_rows
         return None
 
     def disturbance(self):
-        """None or a callable t -> tau_d (case 2)."""
-        return disturbance_torque if self.case == "2" else None
+        """None or a callable t -> tau_d (case 2; case 3 when cumulative)."""
+        return disturbance_torque if self.dynamic_uncertainty else None
 
     def noise(self) -> Optional["MeasurementNoise"]:
         if self.case != "3":
@@ -169,5 +201,6 @@ def lowpass_sequence(u, alpha, previous):
     return y
 
 
-def make_scenario(case="nominal", reading: str = DEFAULT_READING, seed: int = 0, **overrides) -> Scenario:
-    return Scenario(case=str(case), reading=reading, seed=seed, **overrides)
+def make_scenario(case="nominal", reading: str = DEFAULT_READING, seed: int = 0, cumulative: bool = False,
+                  **overrides) -> Scenario:
+    return Scenario(case=str(case), reading=reading, seed=seed, cumulative=cumulative, **overrides)

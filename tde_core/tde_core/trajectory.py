@@ -17,7 +17,8 @@ import numpy as np
 
 from .jit import njit, python_version
 from .kinematics import (ELBOWS, IK_TOLERANCE, inverse_kinematics_components, jacobian_components,
-                         jacobian_dot_components, out_of_reach_message)
+                         jacobian_dot_components, length_jacobian_components, length_jacobian_dot_components,
+                         out_of_reach_message)
 from .linalg import solve2_components
 from .signals import sample_on_grid
 from .validation import require_positive, require_vector
@@ -100,30 +101,51 @@ def circle(centre=(1.0, 1.0), radius: float = 0.6, omega: float = math.pi / 5.0,
 
 
 @njit
-def joint_reference_components(l1, l2, x, y, dx, dy, ddx, ddy, elbow_up):
+def joint_reference_components(l1, l2, dl1, dl2, ddl1, ddl2, x, y, dx, dy, ddx, ddy, elbow_up):
     """(theta_d, dtheta_d, ddtheta_d) components and c2 (|c2| > 1: out of reach) for a task-space
-    sample under the lengths (l1, l2): theta_d = IK(x_d); dtheta_d = J^-1 dx_d;
-    ddtheta_d = J^-1 (ddx_d - Jdot dtheta_d) (eqs 4-6 applied to the reference)."""
+    sample under the lengths (l1, l2), which may vary in time at rates (dl1, dl2), (ddl1, ddl2):
+    theta_d = IK(x_d, l), and from x_d = h(theta_d, l) (eq 3) differentiated (eqs 4-6 with the
+    length terms, B = dh/dl):
+    dtheta_d = J^-1 (dx_d - B dl); ddtheta_d = J^-1 (ddx_d - Jdot dtheta_d - 2 Bdot dl - B ddl)
+    (dJ/dl dl dtheta equals Bdot dl, hence the 2). Constant lengths drop the length terms."""
     th1, th2, c2 = inverse_kinematics_components(l1, l2, x, y, elbow_up)
     j11, j12, j21, j22 = jacobian_components(l1, l2, th1, th2)
-    w1, w2 = solve2_components(j11, j12, j21, j22, dx, dy)
+    b11, b12, b21, b22 = length_jacobian_components(th1, th2)
+    w1, w2 = solve2_components(j11, j12, j21, j22, dx - (b11 * dl1 + b12 * dl2), dy - (b21 * dl1 + b22 * dl2))
     k11, k12, k21, k22 = jacobian_dot_components(l1, l2, th1, th2, w1, w2)
-    a1, a2 = solve2_components(j11, j12, j21, j22, ddx - (k11 * w1 + k12 * w2), ddy - (k21 * w1 + k22 * w2))
+    n11, n12, n21, n22 = length_jacobian_dot_components(th1, th2, w1, w2)
+    r1 = ddx - (k11 * w1 + k12 * w2) - 2.0 * (n11 * dl1 + n12 * dl2) - (b11 * ddl1 + b12 * ddl2)
+    r2 = ddy - (k21 * w1 + k22 * w2) - 2.0 * (n21 * dl1 + n22 * dl2) - (b21 * ddl1 + b22 * ddl2)
+    a1, a2 = solve2_components(j11, j12, j21, j22, r1, r2)
     return th1, th2, w1, w2, a1, a2, c2
 
 
 def joint_reference(lengths, sample: Sample, elbow: str = "up") -> Sample:
     """Map a task-space sample to joint space with the given kinematics (used by controller 1,
-    eq 46); ValueError when x_d is out of reach."""
+    eq 46); ValueError when x_d is out of reach. `lengths`: (..., 2) constant link lengths, or
+    (..., 6) rows (l1, l2, dl1/dt, dl2/dt, d2l1/dt2, d2l2/dt2) of lengths that vary in time."""
     if elbow not in ELBOWS:
         raise ValueError(f"elbow must be one of {', '.join(ELBOWS)}; got {elbow!r}")
-    lengths = np.asarray(lengths, float)
+    rows = length_rows(lengths)
     x, dx, ddx = (np.asarray(v, float) for v in sample)
-    l1, l2 = lengths[..., 0], lengths[..., 1]
+    l1, l2 = rows[..., 0], rows[..., 1]
     with np.errstate(invalid="ignore"):
         *out, c2 = python_version(joint_reference_components)(
-            l1, l2, x[..., 0], x[..., 1], dx[..., 0], dx[..., 1], ddx[..., 0], ddx[..., 1], elbow == "up")
+            l1, l2, rows[..., 2], rows[..., 3], rows[..., 4], rows[..., 5],
+            x[..., 0], x[..., 1], dx[..., 0], dx[..., 1], ddx[..., 0], ddx[..., 1], elbow == "up")
     if np.any(np.abs(c2) > 1.0 + IK_TOLERANCE) or not np.all(np.isfinite(c2)):
         raise ValueError(out_of_reach_message(l1, l2, np.sqrt(x[..., 0] ** 2 + x[..., 1] ** 2)))
     th, dth, ddth = (np.stack(np.broadcast_arrays(out[i], out[i + 1]), -1) for i in (0, 2, 4))
     return th, dth, ddth
+
+
+def length_rows(lengths) -> np.ndarray:
+    """(..., 6) rows (l1, l2, dl1, dl2, ddl1, ddl2) of link lengths given as (..., 2) constant
+    lengths (rates zero) or already as (..., 6) rows: what a law takes as its estimate l_hat."""
+    lengths = np.asarray(lengths, float)
+    if lengths.shape[-1:] == (6,):
+        return lengths
+    if lengths.shape[-1:] != (2,):
+        raise ValueError(f"link lengths must be (l1, l2) or rows (l1, l2, dl1, dl2, ddl1, ddl2), "
+                         f"got shape {lengths.shape}")
+    return np.concatenate([lengths, np.zeros(lengths.shape[:-1] + (4,))], axis=-1)

@@ -18,7 +18,7 @@ from launch_ros.substitutions import FindPackageShare
 
 def generate_launch_description():
     args = {
-        "variant": "afntsm", "case": "1", "reading": "plant", "seed": "0", "duration_s": "20.0",
+        "variant": "afntsm", "case": "1", "reading": "plant", "cumulative": "false", "seed": "0", "duration_s": "20.0",
         "lockstep": "true", "out": os.path.join("bags", "launch_run"),
         "cpu_latency_us": "0",   # as tde-graph: keep idle CPUs polling while it runs (root); -1 leaves them
     }
@@ -31,7 +31,8 @@ def generate_launch_description():
     params_file = PathJoinSubstitution([FindPackageShare("tde_controller_node"), "config",
                                         [cfg["variant"], ".yaml"]])
     simulator = Node(package="tde_sim_node", executable="simulator", name="simulator", output="screen",
-                     parameters=[{"case": cfg["case"], "reading": cfg["reading"], "seed": cfg["seed"],
+                     parameters=[{"case": cfg["case"], "reading": cfg["reading"], "cumulative": cfg["cumulative"],
+                                  "seed": cfg["seed"],
                                   "duration_s": cfg["duration_s"], "lockstep": cfg["lockstep"],
                                   "expected_subscribers": 2, "clock_decimation": 10,
                                   "cpu_latency_us": cfg["cpu_latency_us"]}])
@@ -46,7 +47,8 @@ def generate_launch_description():
             Node(package="tde_controller_node", executable="controller", name="controller", output="screen",
                  # lock-step: the simulator is the clock, a pause is no fault, and a watchdog command must
                  # not answer a state; real time: the watchdog guards the stream, diagnostics at 100 Hz
-                 parameters=[params_file, {"case": cfg["case"], "reading": cfg["reading"], "use_sim_time": True,
+                 parameters=[params_file, {"case": cfg["case"], "reading": cfg["reading"],
+                                           "cumulative": cfg["cumulative"], "use_sim_time": True,
                                            "expected_subscribers": 2,
                                            "state_timeout_s": lockstep_or(0.0, 0.25),
                                            "diagnostics_decimation": lockstep_or(1, 10)}]),

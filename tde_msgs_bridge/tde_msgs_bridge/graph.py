@@ -157,7 +157,7 @@ def _children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False,
+def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False, cumulative=False,
               controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None,
               progress=None, monitor=None, cpu_latency_us: int = 0, composed: bool = False) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
@@ -178,12 +178,13 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
         # /clock at 100 Hz of sim time (its subscribers only log with it; every data message carries
         # its stamp); diagnostics at 100 Hz in real time, to leave CPU for the 1 kHz loop (README).
         decimation = 10 if realtime else 1
-        controller = {"variant": variant, "case": case, "reading": reading, "use_sim_time": "true",
+        scenario = {"case": case, "reading": reading, "cumulative": "true" if cumulative else "false"}
+        controller = {"variant": variant, **scenario, "use_sim_time": "true",
                       "diagnostics_decimation": decimation, "expected_subscribers": 2,   # the simulator and the recorder
                       # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
                       # must not answer a state); real time: the watchdog guards the stream
                       "state_timeout_s": 0.25 if realtime else 0.0, **(controller_params or {})}
-        simulator = {"case": case, "reading": reading, "seed": seed, "duration_s": float(duration),
+        simulator = {**scenario, "seed": seed, "duration_s": float(duration),
                      "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
                      "clock_decimation": 10, "cpu_latency_us": int(cpu_latency_us), **(sim_params or {})}
         if composed:
@@ -223,6 +224,8 @@ def main(argv=None) -> int:
     ap.add_argument("--variant", default="afntsm")
     ap.add_argument("--case", default="1")
     ap.add_argument("--reading", default="plant")
+    ap.add_argument("--cumulative", action="store_true",
+                    help="cases 2 and 3 build on the case before (tde-experiment --cumulative)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--out", help="bag directory to create (default bags/<variant>_case<case>_<UTC time>)")
@@ -255,7 +258,7 @@ def main(argv=None) -> int:
     bar = ProgressLine(" ")
     try:
         res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
-                        cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us,
+                        args.cumulative, cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us,
                         composed=args.composed)
         bar.close()
     except FileNotFoundError as exc:

@@ -100,7 +100,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     # The recorded gains when replaying the recorded variant, then the given overrides.
     params = {**(recorded.get("params") or {}), **params} if variant == recorded.get("variant") else dict(params)
     setting = {k: params.pop(k, recorded.get(k, default)) for k, default in (
-        ("case", "nominal"), ("reading", "plant"), ("joints", c.JOINT_NAMES), ("sync", "exact"), ("pose_max_age_s", 0.1),
+        ("case", "nominal"), ("reading", "plant"), ("cumulative", False), ("joints", c.JOINT_NAMES), ("sync", "exact"), ("pose_max_age_s", 0.1),
         ("trajectory_centre", (1.0, 1.0)), ("trajectory_radius", 0.6), ("trajectory_omega", math.pi / 5.0))}
     # bags before 2026-12-12 recorded none of these: the controller's defaults of then
     policy = {k: params.pop(k, recorded.get(k, default)) for k, default in (
@@ -113,7 +113,8 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     same_time = policy["trajectory_time"] == recorded.get("trajectory_time")
     core = TDEController(variant, params, trajectory=circle(setting["trajectory_centre"], setting["trajectory_radius"],
                                                             setting["trajectory_omega"]),
-                         lengths=make_scenario(str(setting["case"]), setting["reading"]).estimated_lengths(),
+                         lengths=make_scenario(str(setting["case"]), setting["reading"],
+                                               cumulative=setting["cumulative"]).estimated_lengths(),
                          time_origin=recorded.get("time_origin_ns") if same_time else None, **policy)
     ours, stamps = [], []      # every command the node would have sent, and the stamp it answers
 

@@ -93,7 +93,7 @@ def make_node():
             # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
             case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
             p = self.declare_parameters("", [
-                ("reading", DEFAULT_READING), ("seed", 0), ("duration_s", 20.0),
+                ("reading", DEFAULT_READING), ("cumulative", False), ("seed", 0), ("duration_s", 20.0),
                 ("period_s", 0.001), ("substeps", 10), ("lockstep", True), ("initial_theta", [0.0, 0.0]),
                 ("use_default_initial_state", True), ("expected_subscribers", 1), ("command_timeout_s", 0.1),
                 ("startup_timeout_s", 30.0), ("startup_settle_s", 1.0), ("clock_decimation", 1),
@@ -101,7 +101,7 @@ def make_node():
             ])
             g = {x.name: x.value for x in p}
             validate_sim_params(g)
-            scenario = make_scenario(case, g["reading"], int(g["seed"]))
+            scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
             g["case"] = case
             init = None if g["use_default_initial_state"] else require_vector("initial_theta", g["initial_theta"], 2)
             self.plant = Plant(ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]),

@@ -96,13 +96,23 @@ def validate_params(variant: str, params: dict) -> dict:
                              f"got {out['fuzzy_centres'].tolist()}")
         out["fuzzy_widths"] = require_vector("fuzzy_widths", v["fuzzy_widths"], 5, positive=True)
         out["gamma0"] = require_vector("gamma0", v["gamma0"], 5)
+        # the projection keeps sigma in [0, sigma_max] and |gamma| <= gamma_max: a start outside
+        # would be clamped silently after the first step
+        if np.any(out["sigma0"] > out["sigma_max"]):
+            raise ValueError(f"sigma0 must be <= sigma_max element-wise, got sigma0 = {out['sigma0'].tolist()}, "
+                             f"sigma_max = {out['sigma_max'].tolist()}")
+        if np.any(np.abs(out["gamma0"]).max() > out["gamma_max"]):
+            raise ValueError(f"|gamma0| must be <= gamma_max on every axis, got gamma0 = {out['gamma0'].tolist()}, "
+                             f"gamma_max = {out['gamma_max'].tolist()}")
     return out
 
 
 def make_law(variant: str, trajectory=None, lengths=None, **params) -> TDELaw:
     """A ready law. `trajectory` defaults to the paper's circle (eq 45);
-    `lengths` is a callable t -> (l1_hat, l2_hat) that overrides the constant
-    estimate (case 1, "estimate" reading)."""
+    `lengths` is a callable t -> (l1_hat, l2_hat), or t -> the (6,) row (l1_hat, l2_hat, and
+    their first and second time derivatives), that overrides the constant estimate (case 1,
+    "estimate" reading). joint_ntsm's reference derivatives include the rates (the estimate is
+    the controller's own signal, so it knows them); a callable of lengths alone means rates 0."""
     p = validate_params(variant, params)
     return TDELaw(variant, pack_params(variant, p), _trajectory(trajectory), _lengths(lengths, p))
 
@@ -125,7 +135,7 @@ def make_batch_law(variant: str, params_list, trajectory=None, lengths=None) -> 
         raise ValueError(f"period must be the same for every law of a batch, got {periods}")
     P = np.stack([pack_params(variant, c) for c in checked])
     if lengths is None:
-        fixed = np.array([[c["l1_hat"], c["l2_hat"]] for c in checked])
+        fixed = np.array([[c["l1_hat"], c["l2_hat"], 0.0, 0.0, 0.0, 0.0] for c in checked])
         lengths = lambda t: fixed  # noqa: E731
     return BatchLaw(variant, P, _trajectory(trajectory), lengths)
 
@@ -136,6 +146,6 @@ def _trajectory(trajectory):
 
 def _lengths(lengths, p):
     if lengths is None:
-        fixed = np.array([p["l1_hat"], p["l2_hat"]])
+        fixed = np.array([p["l1_hat"], p["l2_hat"], 0.0, 0.0, 0.0, 0.0])
         lengths = lambda t: fixed  # noqa: E731
     return lengths

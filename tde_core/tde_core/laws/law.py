@@ -19,7 +19,7 @@ from typing import Optional
 import numpy as np
 
 from ..jit import njit, prange
-from ..trajectory import reference_samples
+from ..trajectory import length_rows, reference_samples
 from . import layout as ly
 from .ntsm import ntsm_term_of, rate_factor_of, sliding_surface_of
 from .spaces import joint_space_errors, task_space_errors, task_space_to_joint
@@ -43,8 +43,8 @@ def law_step(P, D, t, theta, dtheta, x, ref, lhat, O):
     returns layout.OK; or returns an error code and changes nothing (a time not after the previous
     one; x_d out of reach of the estimated kinematics, joint space).
 
-    theta, dtheta, x: (2,) measurement; ref: (6,) reference (x_d, dx_d, ddx_d); lhat: (2,)
-    estimated link lengths. Differences and the adaptive integration use the time since the
+    theta, dtheta, x: (2,) measurement; ref: (6,) reference (x_d, dx_d, ddx_d); lhat: (6,)
+    estimated link lengths and their first two time derivatives (trajectory.length_rows). Differences and the adaptive integration use the time since the
     previous update (the period L when samples are uniform, more when one was skipped)."""
     started = D[ly.STARTED] > 0.5
     if started and not t > D[ly.T_PREV]:
@@ -103,7 +103,7 @@ def raise_for(code: int, t: float, previous: float, lhat) -> None:
         raise ValueError(not_after_previous(t, previous))
     if code == ly.OUT_OF_REACH:
         raise ValueError(f"target out of reach of the estimated kinematics (l1, l2) = "
-                         f"{tuple(np.asarray(lhat, float).tolist())} at t = {t} s")
+                         f"{tuple(np.asarray(lhat, float)[:2].tolist())} at t = {t} s")
     if code != ly.OK:
         raise ValueError(f"law step failed with code {code} at t = {t} s")
 
@@ -117,7 +117,7 @@ class TDELaw:
         self.P = np.asarray(P, float)
         self.period = float(self.P[..., ly.PERIOD].flat[0])
         self.trajectory = trajectory
-        self.lengths = lengths          # callable t -> (l1_hat, l2_hat)
+        self.lengths = lengths          # callable t -> (l1_hat, l2_hat) or its (6,) row with rates
         self._O = np.zeros(ly.N_OUT)
         self._zero_x = np.zeros(2)
         self.reset()
@@ -134,7 +134,7 @@ class TDELaw:
         after the previous update's, or x_d is out of reach in joint space)."""
         t = float(t)
         ref = reference_samples(self.trajectory, [t])[0]
-        lhat = np.asarray(self.lengths(t), float)
+        lhat = length_rows(self.lengths(t))
         x = self._zero_x if meas.x is None else np.asarray(meas.x, float)
         code = law_step(self.P, self.D, t, np.asarray(meas.theta, float), np.asarray(meas.dtheta, float), x,
                         ref, lhat, self._O)
@@ -178,7 +178,7 @@ class BatchLaw(TDELaw):
     def update(self, t: float, meas: Measurement) -> np.ndarray:
         t = float(t)
         ref = reference_samples(self.trajectory, [t])[0]
-        lhat = np.ascontiguousarray(np.broadcast_to(np.asarray(self.lengths(t), float), self._zero_x.shape))
+        lhat = np.ascontiguousarray(np.broadcast_to(length_rows(self.lengths(t)), (self.P.shape[0], 6)))
         D0, O0 = self.D.copy(), self._O.copy()
         x = self._zero_x if meas.x is None else np.ascontiguousarray(meas.x, float)
         law_step_batch(self.P, self.D, t, np.ascontiguousarray(meas.theta, float),

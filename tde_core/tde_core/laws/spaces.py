@@ -13,6 +13,8 @@ history and J_hat dtheta is used.
 """
 from __future__ import annotations
 
+import math
+
 from ..jit import njit
 from ..kinematics import IK_TOLERANCE, jacobian_components, jacobian_dot_components
 from ..linalg import solve2_components
@@ -23,15 +25,26 @@ VELOCITY_SOURCES = ("difference", "jacobian")
 
 
 @njit
+def wrap_angle(e):
+    """e wrapped into (-pi, pi]; returned unchanged (bit for bit) when it is there already."""
+    if -math.pi < e <= math.pi:
+        return e
+    return math.pi - (math.pi - e) % (2.0 * math.pi)
+
+
+@njit
 def joint_space_errors(P, theta, dtheta, ref, lhat, O):
-    """e_theta = theta_d - theta with theta_d = IK(x_d) under the estimated lengths (eq 46), into
-    O (E, DE, REF = theta_d, A_REF = ddtheta_d). False when x_d is out of reach (O unchanged)."""
+    """e_theta = theta_d - theta with theta_d = IK(x_d) under the estimated lengths (eq 46),
+    wrapped into (-pi, pi] (an arm that has turned a full revolution is on its reference), into
+    O (E, DE, REF = theta_d, A_REF = ddtheta_d). lhat: the (6,) estimate row (l, dl/dt, d2l/dt2).
+    False when x_d is out of reach (O unchanged)."""
     th1, th2, w1, w2, a1, a2, c2 = joint_reference_components(
-        lhat[0], lhat[1], ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], P[ly.ELBOW_UP] > 0.5)
+        lhat[0], lhat[1], lhat[2], lhat[3], lhat[4], lhat[5], ref[0], ref[1], ref[2], ref[3], ref[4], ref[5],
+        P[ly.ELBOW_UP] > 0.5)
     if not abs(c2) <= 1.0 + IK_TOLERANCE:
         return False
     O[ly.REF], O[ly.REF + 1] = th1, th2
-    O[ly.E], O[ly.E + 1] = th1 - theta[0], th2 - theta[1]
+    O[ly.E], O[ly.E + 1] = wrap_angle(th1 - theta[0]), wrap_angle(th2 - theta[1])
     O[ly.DE], O[ly.DE + 1] = w1 - dtheta[0], w2 - dtheta[1]
     O[ly.A_REF], O[ly.A_REF + 1] = a1, a2
     return True
