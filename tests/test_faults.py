@@ -66,8 +66,11 @@ def test_controller_killed_and_restarted(ros_env, tmp_path):
         time.sleep(max(0.0, 1.0 - (time.monotonic() - t_kill)))
         # restarted as it was started (and as tde-graph and the launch file start it): it answers only
         # once the recorder hears it, so the bag has the error of the fall from the first answer on
+        # max_tracking_error_m:=10: it starts on an arm that fell ~2 m, which by default (0.5 m) is a
+        # protective stop; here it is to bring the arm back
         ctl2 = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=task_ntsm",
-                      "-p", "expected_subscribers:=2"], env, tmp_path / "controller2.log")
+                      "-p", "expected_subscribers:=2", "-p", "max_tracking_error_m:=10.0"], env,
+                     tmp_path / "controller2.log")
         assert sim.wait(60) == 0, sim_log()   # it survived
         assert rec.wait(30) == 0
     finally:

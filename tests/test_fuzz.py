@@ -107,7 +107,11 @@ def test_fuzzing_the_controller(ros_env, tmp_path):
     sent = res["bad"]["joint_states"] + res["bad"]["ee_pose"]
     assert counts["bad_input"] == sent, (counts, res)      # every bad message counted
     assert counts["updates"] == 0
-    assert res["commands_seen"] == counts["safe_commands"] == sent   # each answered with the safe command
+    # the first hold_max_periods (20) answered with the safe command (hold), then a protective
+    # stop: the torque ramps to zero and nothing more is sent, however much garbage comes
+    assert counts["safe_commands"] == 20 and counts["faults"] == 1, counts
+    assert 20 < res["commands_seen"] < 20 + 1000, res
+    assert "protective stop: 21 inputs in a row rejected (hold_max_periods = 20)" in log.read_text()
     assert res["nonfinite_seen"] == 0
 
 

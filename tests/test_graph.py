@@ -65,11 +65,26 @@ def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
     ("expected_subscribers:=-1", "expected_subscribers must be an integer >= 0"),
     ("cpu_latency_us:=-5", "cpu_latency_us must be -1"),
     ("K:=0.9", "K"),   # a double where a double array is declared: rclpy's type error, passed on
+    # misspelt or foreign names were ignored silently
+    ("efort_limit:=[1.0, 1.0]", "unknown parameter 'efort_limit'; did you mean effort_limit?"),
+    ("a:=[1.0, 1.0]", "unknown parameter 'a'"),          # afntsm's gain given to task_ntsm
+    ("max_time_step_s:=0.0", "max_time_step_s must be in [1e-06, 10.0], got 0.0"),
+    ("hold_max_periods:=-1", "hold_max_periods must be in [0, 100000]"),
+    ("max_joints:=1", "max_joints must be in [2, 10000]"),
 ])
 def test_invalid_startup_parameter_exits_with_reason(ros_env, arg, message):
     r = subprocess.run([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", arg], env=_env(ros_env, 183),
                        capture_output=True, text=True, timeout=30)
-    assert r.returncode != 0 and message in r.stderr, r.stderr
+    assert r.returncode == 2 and message in r.stderr, r.stderr
+
+
+def test_malformed_parameters_file_exits_2_with_the_reason(ros_env, tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controller:\n  ros__parameters:\n    variant: [afntsm\n")
+    r = subprocess.run([CONTROLLER, "--ros-args", "--params-file", str(bad)], env=_env(ros_env, 183),
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    assert "invalid ROS arguments or parameters file" in r.stderr and "Traceback" not in r.stderr, r.stderr
 
 
 def test_parameter_file_loads_and_command_line_wins(ros_env, tmp_path, repo_root):
@@ -157,7 +172,8 @@ rclpy.init()
 node = rclpy.create_node("param_client")
 client = AsyncParameterClient(node, "controller")
 assert client.wait_for_services(timeout_sec=20.0)
-for name, value in [("p", 4), ("K", [0.5, 0.5]), ("variant", "joint_ntsm"), ("cpu_latency_us", 0)]:
+for name, value in [("p", 4), ("use_sim_time", False), ("mbar", [0.15, 0.15]), ("K", [0.5, 0.5]), ("K", [0.5, 0.5]),
+                    ("variant", "joint_ntsm"), ("cpu_latency_us", 0)]:
     fut = client.set_parameters([Parameter(name, value=value)])
     rclpy.spin_until_future_complete(node, fut, timeout_sec=10.0)
     r = fut.result().results[0]
@@ -184,6 +200,9 @@ def test_runtime_gain_change_is_validated(ros_env, tmp_path):
     assert "variant: False variant is fixed at start-up" in r.stdout
     assert "cpu_latency_us: False cpu_latency_us is fixed at start-up" in r.stdout
     assert "K now [0.5, 0.5]" in r.stdout
+    # only a law parameter that changes value rebuilds the law (and restarts its adaptive states):
+    # use_sim_time, mbar at its value and K set twice to the same value rebuild it once
+    assert "use_sim_time: True" in r.stdout and log.read_text().count("gains changed: law rebuilt") == 1
 
 
 @pytest.mark.parametrize("variant, case, reading, cumulative, domain", [

@@ -1,5 +1,7 @@
-"""The controller's watchdog (issue 7): no fresh state -> the safe command; fresh data -> a clean
-restart without a torque spike."""
+"""The controller's watchdog: no fresh state -> a protective stop (the torque being applied ramps to
+zero over safe_ramp_s, then no command at all, so the driver's own command timeout fires), never an
+open-loop hold; states that come back are not answered until ~/reset; after the reset the law
+restarts with no torque spike."""
 import json
 import subprocess
 import sys
@@ -17,14 +19,18 @@ from tde_msgs_bridge import contract as c
 from sensor_msgs.msg import JointState
 from geometry_msgs.msg import PoseStamped
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 rclpy.init()
 node = rclpy.create_node("driver")
 q = c.data_qos()
 pjs = node.create_publisher(JointState, c.JOINT_STATES, q)
 pps = node.create_publisher(PoseStamped, c.EE_POSE, q)
-got = []
+reset = node.create_client(Trigger, "/controller/reset")
+got, health = [], []
 node.create_subscription(Float64MultiArray, c.COMMANDS, lambda m: got.append((time.monotonic(), list(m.data))), q)
-while pjs.get_subscription_count() < 1:
+node.create_subscription(__import__("diagnostic_msgs.msg").msg.DiagnosticArray, c.HEALTH,
+                         lambda m: health.append(m.status[0].message), c.status_qos())
+while pjs.get_subscription_count() < 1 or not reset.service_is_ready():
     rclpy.spin_once(node, timeout_sec=0.05)
 time.sleep(1.0)
 theta = inverse_kinematics([1.0, 1.2], [1.6, 1.0])
@@ -41,25 +47,32 @@ def send(seconds):
         t_next = time.monotonic() + 0.005
         while time.monotonic() < t_next:
             rclpy.spin_once(node, timeout_sec=0.001)
+def idle(seconds):
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.01)
 send(1.0)
 marks["pause"] = time.monotonic()
-end = time.monotonic() + 1.0
-while time.monotonic() < end:
-    rclpy.spin_once(node, timeout_sec=0.01)
+idle(1.5)
 marks["resume"] = time.monotonic()
+send(0.5)                    # states again, but stopped: nothing is answered
+marks["reset"] = time.monotonic()
+future = reset.call_async(Trigger.Request())
+rclpy.spin_until_future_complete(node, future, timeout_sec=5.0)
+marks["reset_answer"] = [future.result().success, future.result().message]
 send(0.5)
-end = time.monotonic() + 0.3
-while time.monotonic() < end:
-    rclpy.spin_once(node, timeout_sec=0.01)
-print(json.dumps({"got": got, "marks": marks}), flush=True)
+idle(0.3)
+print(json.dumps({"got": got, "marks": marks, "health": health}), flush=True)
 rclpy.shutdown()
 """
 
 
-def test_watchdog_sends_safe_command_and_restarts_cleanly(ros_env, tmp_path):
+def test_watchdog_ramps_to_zero_stops_and_needs_a_reset(ros_env, tmp_path):
     env = ros_env(195)
     log = tmp_path / "controller.log"
-    ctl = start_controller(env, log, "task_ntsm", "state_timeout_s:=0.2", "on_bad_input:=hold")
+    ctl = start_controller(env, log, "task_ntsm", "state_timeout_s:=0.2", "on_bad_input:=hold", "safe_ramp_s:=0.3",
+                           # the driver holds the arm still while x_d goes round: 0.5 m off after ~2.8 s
+                           "max_tracking_error_m:=5.0")
     try:
         r = subprocess.run([sys.executable, "-c", DRIVER], env=env, capture_output=True, text=True, timeout=60)
         assert r.returncode == 0, r.stderr
@@ -72,12 +85,27 @@ def test_watchdog_sends_safe_command_and_restarts_cleanly(ros_env, tmp_path):
     # The answer to the last state may arrive just after the pause began (a slow step); the watchdog
     # speaks only 0.2 s after that state, so everything before pause + 0.15 s is the law's.
     before = tau[t < marks["pause"] + 0.15]
-    during = tau[(t > marks["pause"] + 0.25) & (t < marks["resume"])]
-    after = tau[t > marks["resume"] + 0.01]
-    assert len(before) > 100 and len(during) > 5 and len(after) > 50
-    np.testing.assert_array_equal(during, np.tile(before[-1], (len(during), 1)))   # hold: the last command
-    # no spike: the first commands after the restart stay near the held torque
-    assert np.max(np.abs(after[:5] - before[-1])) < 0.5 * np.max(np.abs(before[-1])) + 1.0
+    ramp = tau[(t > marks["pause"] + 0.15) & (t < marks["resume"])]
+    stopped = tau[(t > marks["pause"] + 0.15 + 0.3 + 0.2) & (t < marks["reset"])]
+    after = tau[t > marks["reset"] + 0.01]
+    assert len(before) > 100 and len(after) > 50
+    assert len(stopped) == 0, stopped          # after the ramp: no command, whatever states came in
+    # the ramp: from the last command down to zero, at about the control rate (1 kHz) for 0.3 s
+    assert len(ramp) > 100, len(ramp)
+    norms = np.abs(ramp).max(axis=1)
+    assert norms[0] <= np.abs(before[-1]).max() + 1e-9 and np.all(np.diff(norms) <= 1e-12)
+    np.testing.assert_array_equal(ramp[-1], [0.0, 0.0])
+    assert np.abs(before[-1]).max() > 1.0       # there was a torque to take down
+    assert marks["reset_answer"] == [True, "re-armed"]
+    # no spike: the first commands after the reset stay near the measured (last applied, zero) torque
+    assert np.max(np.abs(after[:5])) < 0.5 * np.max(np.abs(before[-1])) + 1.0
     counts = controller_counts(log)
-    assert counts["watchdog"] >= 5 and counts["restarts"] == 1
-    assert "no fresh state for 0.2 s" in log.read_text()
+    # the pause (and, when the controller is stopped over 0.2 s after the driver, its end): each a
+    # fault of the watchdog
+    assert counts["watchdog"] == counts["faults"] >= 1 and counts["restarts"] == 1, counts
+    assert counts["ignored_stopped"] > 50, counts
+    text = log.read_text()
+    assert "protective stop: no fresh state for 0.2 s (state_timeout_s)" in text and "[ERROR]" in text
+    health = doc["health"]
+    first = next(i for i, h in enumerate(health) if h.startswith("protective stop: no fresh state"))
+    assert health[first + 1] == "running", health     # the reset

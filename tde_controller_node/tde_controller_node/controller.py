@@ -30,16 +30,18 @@ def make_node():
     from tde_msgs_bridge.inputs import InputPairing
     from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
 
-    from tde_core.controller import ON_BAD_INPUT, TORQUE_SOURCES, TDEController
+    from tde_core.controller import ON_BAD_INPUT, SAFETY_DEFAULTS, TORQUE_SOURCES, TDEController, validate_safety
     from tde_core.laws import VARIANTS, default_params
     from tde_core.laws.layout import flat_internals
     from tde_core.scenarios import DEFAULT_READING, make_scenario
     from tde_core.trajectory import circle
-    from tde_core.validation import require_choice, require_nonnegative, require_positive
+    from tde_core.validation import require_choice, require_in_range, require_nonnegative, require_positive
     from tde_msgs_bridge import contract as c
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
+    from std_srvs.srv import Trigger
+    from diagnostic_msgs.msg import DiagnosticArray
 
     class Controller(Node):
         def __init__(self):
@@ -59,7 +61,9 @@ def make_node():
                 ("trajectory_centre", [1.0, 1.0]), ("trajectory_radius", 0.6), ("trajectory_omega", math.pi / 5.0),
                 ("on_bad_input", "hold"), ("effort_limit", [500.0, 500.0]), ("state_timeout_s", 0.25),
                 ("input_queue_depth", 1), ("expected_subscribers", 0), ("startup_timeout_s", 30.0),
-                ("trajectory_time", "auto"), ("pose_max_age_s", 0.1),
+                ("trajectory_time", "auto"), ("pose_max_age_s", 0.1), ("max_joints", c.MAX_JOINTS),
+                *((k, float(v)) for k, v in SAFETY_DEFAULTS.items() if k != "hold_max_periods"),
+                ("hold_max_periods", SAFETY_DEFAULTS["hold_max_periods"]),
             ])
             o = {x.name: x.value for x in other}
             self.sync = require_choice("sync", o["sync"], ("exact", "latest"))
@@ -67,7 +71,8 @@ def make_node():
             self.policy = {"effort_limit": list(o["effort_limit"]), "trajectory_time": o["trajectory_time"],
                            "tde_torque_source": require_choice("tde_torque_source", o["tde_torque_source"],
                                                                TORQUE_SOURCES),
-                           "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT)}
+                           "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT),
+                           **validate_safety({k: o[k] for k in SAFETY_DEFAULTS})}
             self.state_timeout = require_nonnegative("state_timeout_s", o["state_timeout_s"])
             if 0.0 < self.state_timeout < 2.0 * float(self.gains["period"]):
                 raise ValueError(f"state_timeout_s must be 0 (no watchdog) or at least 2 periods "
@@ -99,22 +104,30 @@ def make_node():
                     f"{self.scenario.length_centre} + {self.scenario.length_amplitude} sin(2 pi t); "
                     f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used")
             self.needs_pose = self.variant != "joint_ntsm"
+            max_joints = int(require_in_range("max_joints", o["max_joints"], 2, 10_000))
             self.inputs = InputPairing(self.joints, self.needs_pose, self.sync, self.compute, self.bad,
-                                       require_positive("pose_max_age_s", o["pose_max_age_s"]), self.unmatched)
+                                       require_positive("pose_max_age_s", o["pose_max_age_s"]), self.unmatched,
+                                       max_joints)
             self.counts = {"updates": 0, "bad_input": 0, "diagnostics": 0, "clamped": 0, "safe_commands": 0,
-                           "watchdog": 0, "restarts": 0, "unmatched": 0}
+                           "watchdog": 0, "restarts": 0, "unmatched": 0, "faults": 0, "ignored_stopped": 0, "gain_changes": 0}
             self.last_state_wall = None
+            self.stop_timer = None      # ramps the torque to zero during a protective stop
+            self.run_id = None          # the simulator's run, from its /sim/status
             q = c.data_qos()
             self.pub_cmd = self.create_publisher(Float64MultiArray, c.COMMANDS, q)
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
             self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
+            self.pub_health = self.create_publisher(DiagnosticArray, c.HEALTH, c.status_qos())
+            self.create_subscription(String, c.SIM_STATUS, self.on_sim_status, c.status_qos())
+            self.create_service(Trigger, "~/reset", self.on_reset)
             # one message per output, filled again at every step
             self.msg_ref, self.msg_cmd, self.msg_diag = PoseStamped(), Float64MultiArray(), JointState()
             # /tde/diagnostics: the law's internals but the reference (on /tde/reference) and gamma (n x M)
             names, self.diag_index = flat_internals(self.variant, exclude=("gamma", "x_d", "theta_d"))
             self.diag_names = names + ("compute_time_us",)
             self.publish_config()
+            self.publish_health()
             self.add_on_set_parameters_callback(self.on_set_parameters)
             # The inputs are subscribed to only once the outputs reach their readers (expected_subscribers),
             # so a simulator that waits for its own readers cannot start a run before a recorder hears us.
@@ -173,25 +186,36 @@ def make_node():
                 if prm.name in ("variant", "joints", "case", "reading", "cumulative", "sync", "tde_torque_source",
                                 "diagnostics_decimation", "on_bad_input", "effort_limit", "state_timeout_s",
                                 "input_queue_depth", "expected_subscribers", "startup_timeout_s", "cpu_latency_us",
-                                "pose_max_age_s") \
+                                "pose_max_age_s", "max_joints", *SAFETY_DEFAULTS) \
                         or prm.name.startswith("trajectory_"):
                     return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
                 if prm.name in new:
                     new[prm.name] = prm.value
+            if all(_plain(new[k]) == _plain(v) for k, v in self.gains.items()):
+                return SetParametersResult(successful=True)    # no law parameter changes: the law runs on
             try:   # make_law validates every value
                 self.core.set_gains(new)
             except Exception as exc:  # never let a bad value take the node down
                 return SetParametersResult(successful=False, reason=str(exc))
             self.gains = new
+            self.counts["gain_changes"] += 1
+            self.get_logger().info(f"gains changed: law rebuilt ({self.counts['gain_changes']} so far)")
             self.publish_config()
             return SetParametersResult(successful=True)
 
         def bad(self, exc):
-            """Reject a message: count, log (throttled), answer with the safe command."""
+            """Reject a message: count, log (throttled), answer with the safe command; past
+            hold_max_periods in a row, a protective stop. Nothing is answered during a stop."""
             self.counts["bad_input"] += 1
             self.get_logger().warn(f"rejected input ({self.counts['bad_input']} so far): {exc}",
                                    throttle_duration_sec=1.0)
-            self.publish_safe()
+            if self.core.fault is not None:
+                return
+            fault = self.core.reject(str(exc))
+            if fault is not None:
+                self.start_protective_stop(fault)
+            else:
+                self.publish_safe()
 
         def unmatched(self, ns):
             """A state dropped unanswered: no /ee_pose of its stamp came (sync exact)."""
@@ -207,17 +231,76 @@ def make_node():
         def watchdog(self):
             if self.last_state_wall is None or time.monotonic() - self.last_state_wall < self.state_timeout:
                 return
-            if not self.core.stale:
-                self.get_logger().warn(f"no fresh state for {self.state_timeout} s: sending the safe command "
-                                       f"({self.policy['on_bad_input']})")
-            self.core.mark_stale()
-            self.counts["watchdog"] += 1
-            self.publish_safe()
+            if self.core.fault is None:
+                self.counts["watchdog"] += 1
+                self.start_protective_stop(f"no fresh state for {self.state_timeout} s (state_timeout_s)")
+
+        # -- protective stop and reset ----------------------------------------------
+        def start_protective_stop(self, reason):
+            """The torque being applied ramps to zero over safe_ramp_s at the control rate, then
+            nothing is published (the driver's command timeout fires) until ~/reset."""
+            reason = self.core.protective_stop(reason)
+            if self.stop_timer is not None:
+                return
+            self.counts["faults"] += 1
+            self.get_logger().error(f"protective stop: {reason}; torque ramps to zero over "
+                                    f"{self.core.safety['safe_ramp_s']} s, then no command until "
+                                    f"{self.get_fully_qualified_name()}/reset")
+            self.publish_health()
+            self.ramp_step()
+            self.stop_timer = steady_timer(self, float(self.gains["period"]), self.ramp_step)
+
+        def ramp_step(self):
+            tau = self.core.stop_command(time.monotonic())
+            if tau is None:
+                if self.stop_timer is not None:
+                    self.stop_timer.cancel()
+                return
+            self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
+
+        def on_reset(self, request, response):
+            if self.core.reset():
+                if self.stop_timer is not None:
+                    self.stop_timer.cancel()
+                    self.destroy_timer(self.stop_timer)
+                    self.stop_timer = None
+                self.last_state_wall = None
+                self.get_logger().warn("reset: re-armed; the next state restarts the law")
+                self.publish_health()
+                response.success, response.message = True, "re-armed"
+            else:
+                response.success, response.message = False, "not stopped: nothing to reset"
+            return response
+
+        def publish_health(self):
+            self.pub_health.publish(c.health_msg(self.get_fully_qualified_name(), self.core.fault,
+                                                 self.get_clock().now().to_msg()))
+
+        def on_sim_status(self, msg):
+            """A simulator announces each run with a run id: a new id lets the next state be stamped
+            before the last one (a new run) instead of faulting."""
+            try:
+                doc = c.json_doc(msg.data)
+            except ValueError:
+                return
+            run_id = doc.get("run_id")
+            if doc.get("state") != "running" or not isinstance(run_id, str):
+                return
+            if self.run_id is not None and run_id != self.run_id:
+                self.core.announce_new_run()
+                self.get_logger().info(f"new simulator run {run_id}: its first state may go back in time")
+            self.run_id = run_id
 
         def compute(self, stamp, theta, dtheta, effort, xy):
             t0 = time.perf_counter()
             self.last_state_wall = time.monotonic()
             step = self.core.update(c.stamp_to_ns(stamp), theta, dtheta, effort, xy)
+            if step.fault:
+                self.start_protective_stop(step.fault)
+                return
+            if self.core.fault is not None:     # stopped: the state is not answered
+                self.counts["ignored_stopped"] += 1
+                return
             if step.restarted:
                 self.counts["restarts"] += 1
                 self.get_logger().info(f"{step.restarted}: law restarted")
@@ -252,6 +335,11 @@ def make_node():
             self.get_logger().info(f"stopping ({reason}): {self.counts}")
 
     return Controller()
+
+
+def _plain(value):
+    """A parameter value comparable with ==: arrays as lists of their values."""
+    return list(value) if isinstance(value, (list, tuple, array.array)) else value
 
 
 def main(args=None):

@@ -5,28 +5,63 @@ the law could not use it; then command `safe_command()`, as when the states stop
 a bag's states, so both apply the same policy:
 
 - the law's time t from the state stamps (`trajectory_time`, `time_origin_ns`);
-- a new run when a stamp goes back (a restarted simulator or driver, a replay from the start), and
-  a fresh start after a gap (`mark_stale`, the node's watchdog): TDE history and adaptive states
-  restart, tau(t-L) at the torque being applied, so there is no spike from a stale delay line;
+- a new run when a stamp goes back after a new run was announced (a restarted simulator, a replay
+  from the start), and a fresh start after a reset: TDE history and adaptive states restart,
+  tau(t-L) at the torque being applied, so there is no spike from a stale delay line;
 - tau(t-L) of eq 14 from the effort reported with the state (`tde_torque_source="measured"`:
   the torque really applied) or the law's own last output (`"commanded"`);
-- the effort limit, a non-finite output replaced by the safe command and the law restarted.
+- the effort limit, a non-finite output replaced by the safe command and the law restarted;
+- faults and the protective stop (industrial drives' and ros2_control's rule: lost feedback or an
+  implausible run stops the arm, and only an explicit reset re-arms it): a step in time back
+  (unless a new run was announced, `announce_new_run`) or forward beyond `max_time_step_s`, a
+  following error beyond `max_tracking_error_m`, the effort limit held longer than
+  `max_saturation_s`, rejected inputs for more than `hold_max_periods` states in a row, or the
+  states stopping (`protective_stop`, the node's watchdog). Then `update` answers no state, and
+  `stop_command(now)` ramps the torque being applied to zero over `safe_ramp_s` and then gives
+  None: the node stops publishing, so the driver's own command timeout fires. `reset()` re-arms.
 """
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Optional
 
 import numpy as np
 
+from .kinematics import forward_kinematics
 from .laws import Measurement, make_law
+from .laws import layout as ly
 from .laws.law import not_after_previous
 from .limits import all_finite, saturate
 from .timebase import TRAJECTORY_TIMES, time_origin_ns
-from .validation import require_choice, require_vector
+from .validation import require_choice, require_in_range, require_vector
 
 TORQUE_SOURCES = ("measured", "commanded")
 ON_BAD_INPUT = ("hold", "zero")
+
+# The fault limits (README "Reliability and safety"): every run of the paper stays inside them
+# (joint_ntsm's error reaches 0.38 m by design, torques peak at ~120 N m against 500).
+SAFETY_DEFAULTS = {"safe_ramp_s": 0.2, "hold_max_periods": 20, "max_time_step_s": 0.25,
+                   "max_tracking_error_m": 0.5, "max_saturation_s": 0.1}
+SAFETY_RANGES = {"safe_ramp_s": (0.0, 10.0), "hold_max_periods": (0, 100_000), "max_time_step_s": (1e-6, 10.0),
+                 "max_tracking_error_m": (1e-6, 100.0), "max_saturation_s": (0.0, 60.0)}
+
+
+def validate_safety(settings: dict) -> dict:
+    """The fault limits over SAFETY_DEFAULTS, each checked against its range (ValueError names it)."""
+    unknown = sorted(set(settings) - set(SAFETY_DEFAULTS))
+    if unknown:
+        raise ValueError(f"unknown safety setting(s) {unknown}; valid: {sorted(SAFETY_DEFAULTS)}")
+    out = {}
+    for name, default in SAFETY_DEFAULTS.items():
+        low, high = SAFETY_RANGES[name]
+        value = require_in_range(name, settings.get(name, default), low, high)
+        if name == "hold_max_periods":
+            if value != int(value):
+                raise ValueError(f"hold_max_periods must be a whole number of states, got {value!r}")
+            value = int(value)
+        out[name] = value
+    return out
 
 
 @dataclasses.dataclass
@@ -41,15 +76,17 @@ class Step:
     went_back: bool = False           # the stamp was before the last one: a new run
     origin_changed: bool = False      # time_origin_ns was (re)set by this state
     clamped: bool = False             # the law's torque was beyond effort_limit
+    fault: Optional[str] = None       # this state started a protective stop, and why
 
 
 class TDEController:
     def __init__(self, variant: str, gains: dict, trajectory=None, lengths=None, effort_limit=(500.0, 500.0),
                  trajectory_time: str = "auto", tde_torque_source: str = "measured", on_bad_input: str = "hold",
-                 time_origin: Optional[int] = None):
+                 time_origin: Optional[int] = None, **safety):
         """`gains`: make_law's parameters of `variant` (validated there); `lengths`: the estimated
         link lengths as a callable of t (case 1's estimate reading) or None; `time_origin`: a known
-        time origin [stamp ns] (offline replay of a recorded run), else the first state sets it."""
+        time origin [stamp ns] (offline replay of a recorded run), else the first state sets it;
+        `safety`: the fault limits (SAFETY_DEFAULTS)."""
         self.variant = variant
         self.trajectory, self.lengths = trajectory, lengths
         self.effort_limit = require_vector("effort_limit", effort_limit, 2, positive=True)
@@ -63,6 +100,13 @@ class TDEController:
         self.time_origin_ns = time_origin
         self.last_stamp_ns: Optional[int] = None
         self.stale = False
+        self.safety = validate_safety(safety)
+        self.fault: Optional[str] = None      # a protective stop, and why: no state is answered
+        self.new_run_announced = False
+        self.saturated_since_ns: Optional[int] = None
+        self.rejected_in_a_row = 0
+        self._ramp = None                     # (start [s], torque at the stop) once stop_command ran
+        self._ramp_done = False
 
     def _build(self, gains, tau_init=None):
         g = dict(gains)
@@ -76,22 +120,84 @@ class TDEController:
         law = self._build(gains, tau_init=self.last_tau)
         self.gains, self.law = dict(gains), law
 
-    def mark_stale(self) -> None:
-        """The states stopped (the node's watchdog): the next one restarts the law."""
-        self.stale = True
-
     def safe_command(self) -> np.ndarray:
-        """What to command when an input is rejected or the states stop (`on_bad_input`)."""
+        """What to command when an input is rejected (`on_bad_input`)."""
         return self.last_tau if self.hold_on_bad else np.zeros(2)
+
+    def reject(self, reason: str) -> Optional[str]:
+        """An input the law cannot use (the node answers it with safe_command()). Past
+        hold_max_periods rejections in a row the controller stops: returns that fault, else None."""
+        self.rejected_in_a_row += 1
+        if self.fault is None and self.rejected_in_a_row > self.safety["hold_max_periods"]:
+            return self.protective_stop(f"{self.rejected_in_a_row} inputs in a row rejected (hold_max_periods = "
+                                        f"{self.safety['hold_max_periods']}); the last: {reason}")
+        return None
+
+    # -- faults -------------------------------------------------------------------
+    def protective_stop(self, reason: str) -> str:
+        """Stop: no state is answered until reset(); stop_command ramps the torque to zero."""
+        if self.fault is None:
+            self.fault = reason
+            self._ramp, self._ramp_done = None, False
+        return self.fault
+
+    def stop_command(self, now_s: float) -> Optional[np.ndarray]:
+        """During a protective stop, the torque to command at wall time `now_s` [s]: the torque
+        being applied when it stopped, ramped linearly to zero over safe_ramp_s from the first call,
+        then zero once; after that None (command nothing: the driver's command timeout takes
+        over). None also when there is no protective stop."""
+        if self.fault is None or self._ramp_done:
+            return None
+        if self._ramp is None:
+            self._ramp = (now_s, self.last_tau.copy())
+        start, tau0 = self._ramp
+        ramp = self.safety["safe_ramp_s"]
+        left = 1.0 - (now_s - start) / ramp if ramp > 0 else 0.0
+        if left <= 0.0:
+            self._ramp_done = True
+            self.last_tau = np.zeros(2)
+            return self.last_tau
+        return tau0 * left
+
+    def announce_new_run(self) -> None:
+        """A new run starts (the simulator's status says so): the next state may be stamped before
+        the last one, and then restarts the law instead of faulting."""
+        self.new_run_announced = True
+
+    def reset(self) -> bool:
+        """Re-arm after a protective stop: the next state restarts the law (tau(t-L) at the applied
+        torque) whatever its stamp; the time origin is kept. False (nothing done) when not stopped."""
+        if self.fault is None:
+            return False
+        self.fault, self.stale, self.last_stamp_ns = None, True, None
+        self.saturated_since_ns, self.rejected_in_a_row, self._ramp = None, 0, None
+        return True
+
+    def _stop(self, step: Step, reason: str) -> Step:
+        step.rejected = step.fault = self.protective_stop(reason)
+        return step
 
     def update(self, stamp_ns: int, theta, dtheta, effort=None, x=None) -> Step:
         """The torque for the state stamped `stamp_ns`, or why it was rejected (a stamp equal to the
         last one, x_d out of reach, a non-finite torque: nothing of the law changed but what the
-        Step says)."""
+        Step says), or the fault that stopped the controller (Step.fault)."""
+        if self.fault is not None:
+            t = (stamp_ns - (self.time_origin_ns or 0)) / 1e9
+            return Step(None, t, rejected=f"protective stop ({self.fault}); call reset to re-arm")
         if stamp_ns == self.last_stamp_ns:
             t = (stamp_ns - self.time_origin_ns) / 1e9
             return Step(None, t, rejected=not_after_previous(t, t))
         went_back = self.last_stamp_ns is not None and stamp_ns < self.last_stamp_ns
+        if self.last_stamp_ns is not None:
+            jump = (stamp_ns - self.last_stamp_ns) / 1e9
+            t = (stamp_ns - self.time_origin_ns) / 1e9
+            if went_back and not self.new_run_announced:
+                return self._stop(Step(None, t), f"time went back by {-jump:.6g} s (from {self.last_stamp_ns / 1e9:.3f} s "
+                                                 f"to {stamp_ns / 1e9:.3f} s) and no new run was announced")
+            if jump > self.safety["max_time_step_s"]:
+                return self._stop(Step(None, t), f"time stepped forward by {jump:.6g} s (max_time_step_s = "
+                                                 f"{self.safety['max_time_step_s']} s)")
+        self.new_run_announced = False
         origin_changed = self.time_origin_ns is None or went_back
         if origin_changed:
             self.time_origin_ns = time_origin_ns(self.trajectory_time, stamp_ns)
@@ -102,7 +208,7 @@ class TDEController:
             restarted = (f"time went back from {self.last_stamp_ns / 1e9:.3f} s to {stamp_ns / 1e9:.3f} s"
                          if went_back else "fresh state again")
             self.law = self._build(self.gains, tau_init=effort if measured else self.last_tau)
-            self.stale = False
+            self.stale, self.saturated_since_ns = False, None
         self.last_stamp_ns = stamp_ns
         step = Step(None, t, None, restarted, went_back, origin_changed)
         if self.use_measured_torque and measured:
@@ -116,12 +222,32 @@ class TDEController:
             self.law = self._build(self.gains, tau_init=self.last_tau)
             step.rejected = f"the law produced a non-finite torque {tau.tolist()}; restarting it"
             return step
+        error = self.following_error(theta, x)
+        if error > self.safety["max_tracking_error_m"]:
+            return self._stop(step, f"following error {error:.4g} m beyond max_tracking_error_m = "
+                                    f"{self.safety['max_tracking_error_m']} m")
         limited = saturate(tau, self.effort_limit)
         if limited is not tau:
             step.clamped, tau = True, limited
             self.law.applied(tau)
+            if self.saturated_since_ns is None:
+                self.saturated_since_ns = stamp_ns
+            elif (stamp_ns - self.saturated_since_ns) / 1e9 > self.safety["max_saturation_s"]:
+                return self._stop(step, f"torque at the effort limit {self.effort_limit.tolist()} N m for over "
+                                        f"max_saturation_s = {self.safety['max_saturation_s']} s")
+        else:
+            self.saturated_since_ns = None
+        self.rejected_in_a_row = 0
         self.last_tau = step.tau = tau
         return step
+
+    def following_error(self, theta, x=None) -> float:
+        """||x_d - x|| of the last update: x measured, or for a law without a pose (joint_ntsm) the
+        end-effector where the estimated kinematics put it."""
+        ref = self.law.reference
+        if x is None:
+            x = forward_kinematics(self.law.lengths(self.law.D[ly.T_PREV])[:2], theta)
+        return math.hypot(ref[0] - x[0], ref[1] - x[1])
 
     @property
     def reference(self):

@@ -13,11 +13,12 @@ message <-> numpy conversions. Standard messages only.
 /sim/status                  std_msgs/String               JSON: {"state": "running"|"finished"|"error", ...}
 /tde/controller_config       std_msgs/String               JSON: {"variant": ..., "params": {...}} (transient local),
                                                             so a bag says which law and gains produced it
+/diagnostics                 diagnostic_msgs/DiagnosticArray the controller's health: OK, or ERROR with the reason of
+                                                            a protective stop (transient local; on each change)
 """
 from __future__ import annotations
 
 import array
-import functools
 import json
 
 import numpy as np
@@ -35,7 +36,8 @@ REFERENCE = "/tde/reference"
 DIAGNOSTICS = "/tde/diagnostics"
 SIM_STATUS = "/sim/status"
 CONTROLLER_CONFIG = "/tde/controller_config"
-LATCHED_TOPICS = (SIM_STATUS, CONTROLLER_CONFIG)
+HEALTH = "/diagnostics"
+LATCHED_TOPICS = (SIM_STATUS, CONTROLLER_CONFIG, HEALTH)
 
 FRAME_ID = "base_link"
 
@@ -49,6 +51,7 @@ TOPIC_TYPES = {
     DIAGNOSTICS: "sensor_msgs/msg/JointState",
     SIM_STATUS: "std_msgs/msg/String",
     CONTROLLER_CONFIG: "std_msgs/msg/String",
+    HEALTH: "diagnostic_msgs/msg/DiagnosticArray",
 }
 
 
@@ -182,6 +185,27 @@ def status_msg(state: str, **info):
     return json_msg({"state": state, **info})
 
 
+def json_doc(text: str) -> dict:
+    """The JSON object of a String message (/sim/status); ValueError for anything else."""
+    doc = json.loads(text)
+    if not isinstance(doc, dict):
+        raise ValueError(f"expected a JSON object, got {type(doc).__name__}")
+    return doc
+
+
+def health_msg(name: str, fault, stamp):
+    """A DiagnosticArray of one status named `name`: OK, or ERROR with the fault as its message."""
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+    st = DiagnosticStatus(name=name, hardware_id="tde_controller")
+    st.level = DiagnosticStatus.OK if fault is None else DiagnosticStatus.ERROR
+    st.message = "running" if fault is None else f"protective stop: {fault}"
+    st.values = [KeyValue(key="protective_stop", value="false" if fault is None else "true")]
+    m = DiagnosticArray(status=[st])
+    m.header.stamp = stamp
+    return m
+
+
 # ---- readers (validate; raise ValueError with what was wrong) --------------
 
 def validate_joints(names) -> tuple:
@@ -193,23 +217,42 @@ def validate_joints(names) -> tuple:
     return names
 
 
-@functools.lru_cache(maxsize=64)
+MAX_JOINTS = 64     # the controller's `max_joints` default: names beyond it are no arm's
+
+
 def name_index(got: tuple, names: tuple) -> tuple:
     """Where each of `names` is in `got` (a message's joint names); ValueError when one is missing
-    or a name repeats. Cached: a stream of joint states carries the same names every time."""
+    or a name repeats. The last answer is kept (a stream of joint states carries the same names
+    every time); one entry only, so no cache grows with what a publisher sends."""
+    last = _last_index[0]
+    if last is not None and last[0] == got and last[1] == names:
+        return last[2]
     if len(set(got)) != len(got):
-        raise ValueError(f"duplicate joint names {list(got)}")
+        raise ValueError(f"duplicate joint names {_shown(got)}")
     missing = [n for n in names if n not in got]
     if missing:
-        raise ValueError(f"joint state lacks joint(s) {missing}; got names {list(got)}, expected {list(names)}")
-    return tuple(got.index(n) for n in names)
+        raise ValueError(f"joint state lacks joint(s) {missing}; got names {_shown(got)}, expected {list(names)}")
+    idx = tuple(got.index(n) for n in names)
+    _last_index[0] = (got, names, idx)
+    return idx
 
 
-def joint_state_arrays(msg, names=JOINT_NAMES):
+_last_index = [None]
+
+
+def _shown(names, most: int = 8) -> str:
+    """A list of names for a message, cut after `most` (a flood must not become a flood of log)."""
+    names = list(names)
+    return str(names) if len(names) <= most else f"{names[:most]} ... ({len(names)} names)"
+
+
+def joint_state_arrays(msg, names=JOINT_NAMES, max_joints: int = MAX_JOINTS):
     """(theta, dtheta, effort or None) in `names` order, matched by name.
 
-    Raises ValueError for missing or duplicate names, length mismatches or
-    non-finite position/velocity."""
+    Raises ValueError for more than `max_joints` names (before any other work), missing or
+    duplicate names, length mismatches or non-finite position/velocity."""
+    if len(msg.name) > max_joints:
+        raise ValueError(f"joint state has {len(msg.name)} names, more than max_joints = {max_joints}")
     got = tuple(msg.name)
     idx = name_index(got, tuple(names))
     pos, vel, eff = msg.position, msg.velocity, msg.effort

@@ -10,17 +10,19 @@ UNMATCHED_KEPT = 100    # unmatched states or poses kept for pairing, newest
 
 class InputPairing:
     def __init__(self, joints, needs_pose: bool, sync: str, compute, reject, pose_max_age_s: float = 0.1,
-                 unmatched=None):
+                 unmatched=None, max_joints: int = c.MAX_JOINTS):
         """`compute(stamp, theta, dtheta, effort, xy)` gets each state with its pose (xy None when
         the law needs none); `reject(exc)` each message that cannot be used. `sync`: `exact` pairs a
         state and a pose by stamp; `latest` takes the newest pose (a tracker at another rate), and
         rejects a state when that pose is stamped over `pose_max_age_s` before or after it (a
         tracker that stopped must not leave the law on a frozen x, nor a pose of the run before
         pass for the new run's). `unmatched(ns)`, if given, hears of each state dropped unanswered
-        because no pose of its stamp came (exact)."""
+        because no pose of its stamp came (exact). A state with more than `max_joints` names is
+        rejected before any other work."""
         self.joints, self.needs_pose, self.sync = tuple(joints), needs_pose, sync
         self.compute, self.reject, self.unmatched = compute, reject, unmatched
         self.pose_max_age_ns = round(float(pose_max_age_s) * 1e9)
+        self.max_joints = int(max_joints)
         self.poses = {}          # stamp ns -> xy
         self.states = {}         # stamp ns -> (stamp, theta, dtheta, effort)
         self.latest_pose, self.latest_pose_ns = None, None
@@ -39,7 +41,7 @@ class InputPairing:
 
     def on_joint_state(self, msg) -> None:
         try:
-            theta, dtheta, effort = c.joint_state_arrays(msg, self.joints)
+            theta, dtheta, effort = c.joint_state_arrays(msg, self.joints, self.max_joints)
         except ValueError as exc:
             self.reject(exc)
             return

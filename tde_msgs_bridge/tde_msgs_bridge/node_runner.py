@@ -67,22 +67,56 @@ def make_executor(*nodes):
 def run_nodes(builders, args=None) -> int:
     """Build the nodes of `builders`, [(label, factory)], in order, spin them on one executor until
     a signal or a node's `after_spin` sets the stop flag, then shut all down (see the hooks above).
-    Returns the exit code: 2 when a node could not be built (its label and why are printed, the
-    nodes already built are destroyed), else the highest of the nodes' `exit_code`s."""
+    Returns the exit code: 2 when the arguments or a parameters file are malformed, a node could
+    not be built (its label and why are printed, the nodes already built are destroyed) or a
+    parameter given is one no node declares; else the highest of the nodes' `exit_code`s."""
     import rclpy
 
-    stop = init_ros(args)
-    nodes = []
+    try:
+        stop = init_ros(args)
+    except Exception as exc:    # rclpy's RCLError: a malformed --ros-args or parameters file
+        print(f"invalid ROS arguments or parameters file: {str(exc).strip()}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    nodes, problem = [], None
     for label, factory in builders:
         try:
             nodes.append(factory())
         except Exception as exc:  # rclpy's parameter-type errors are not ValueErrors
-            print(f"{label}: {exc}", file=sys.stderr)
-            for node in nodes:
-                node.destroy_node()
-                _release(node)
-            rclpy.try_shutdown()
-            return 2
+            problem = f"{label}: {exc}"
+            break
+    problem = problem or unknown_overrides(nodes)
+    if problem is None:
+        return _spin(nodes, stop)
+    print(problem, file=sys.stderr)
+    for node in nodes:
+        node.destroy_node()
+        _release(node)
+    rclpy.try_shutdown()
+    return 2
+
+
+def unknown_overrides(nodes) -> Optional[str]:
+    """What is wrong when a parameter given to the process (-p, a parameters file) is one no node
+    of it declares (a misspelt `efort_limit` would otherwise be ignored): its name and the closest
+    valid ones; None when every override is used."""
+    import difflib
+
+    declared = set()
+    for node in nodes:
+        declared |= set(node._parameters)
+    lines = []
+    for node in nodes:
+        for name in sorted(set(node._parameter_overrides) - declared):
+            if name.startswith("qos_overrides."):
+                continue
+            close = difflib.get_close_matches(name, declared, n=3, cutoff=0.6)
+            hint = f"; did you mean {' or '.join(close)}?" if close else ""
+            lines.append(f"{node.get_name()}: unknown parameter {name!r}{hint} (valid: {', '.join(sorted(declared))})")
+    return "\n".join(dict.fromkeys(lines)) or None
+
+
+def _spin(nodes, stop: StopFlag) -> int:
     executor = make_executor(*nodes)
     hooks = [_hook(node, "after_spin") for node in nodes if hasattr(node, "after_spin")]
 

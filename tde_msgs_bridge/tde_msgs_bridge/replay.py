@@ -85,7 +85,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     recorded settings and gains (of the recorded variant), then `params` over them. A rejected input
     is answered with the safe command, as the node does; the node's watchdog, which runs on the
     wall clock, is not replayed."""
-    from tde_core.controller import TDEController
+    from tde_core.controller import SAFETY_DEFAULTS, TDEController
     from tde_core.laws import default_params
     from tde_core.scenarios import make_scenario
     from tde_core.trajectory import circle
@@ -102,10 +102,10 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     setting = {k: params.pop(k, recorded.get(k, default)) for k, default in (
         ("case", "nominal"), ("reading", "plant"), ("cumulative", False), ("joints", c.JOINT_NAMES), ("sync", "exact"), ("pose_max_age_s", 0.1),
         ("trajectory_centre", (1.0, 1.0)), ("trajectory_radius", 0.6), ("trajectory_omega", math.pi / 5.0))}
-    # bags before 2026-12-12 recorded none of these: the controller's defaults of then
+    # older bags recorded none of these: the controller's defaults when they were made
     policy = {k: params.pop(k, recorded.get(k, default)) for k, default in (
         ("effort_limit", (500.0, 500.0)), ("trajectory_time", "stamp"), ("tde_torque_source", "measured"),
-        ("on_bad_input", "hold"))}
+        ("on_bad_input", "hold"), *SAFETY_DEFAULTS.items())}
     unknown = sorted(set(params) - set(default_params(variant)))
     if unknown:
         raise ValueError(f"unknown parameter(s) {unknown} for {variant}; valid: its gains "
@@ -124,21 +124,38 @@ def counterfactual(path, variant: str, params: dict) -> dict:
         if step.went_back:
             inputs.forget_unmatched()
         if step.rejected:
-            reject(None)
+            reject(step.rejected)
             return
         ours.append(step.tau)
         stamps.append(ns)
 
-    def reject(_exc):
-        ours.append(core.safe_command())
-        stamps.append(None)      # a safe command answers no state
+    def reject(exc):
+        if core.fault is None and core.reject(str(exc)) is None:
+            ours.append(core.safe_command())
+            stamps.append(None)      # a safe command answers no state
+        # during a protective stop the node answers no state (its ramp runs on the wall clock)
+
+    runs = []
+
+    def on_status(m):
+        """The simulator's run ids, as the node hears them: a new one announces a new run."""
+        try:
+            run_id = c.json_doc(m.data).get("run_id")
+        except ValueError:
+            return
+        if isinstance(run_id, str) and (not runs or runs[-1] != run_id):
+            if runs:
+                core.announce_new_run()
+            runs.append(run_id)
 
     inputs = InputPairing(setting["joints"], variant != "joint_ntsm", setting["sync"], compute, reject,
                           setting["pose_max_age_s"])
-    stream = sorted([(t, 1, m) for t, m in msgs[c.JOINT_STATES]] + [(t, 0, m) for t, m in msgs.get(c.EE_POSE, [])],
-                    key=lambda e: e[:2])        # log order; a pose logged with its state first
-    for _, is_state, m in stream:
-        (inputs.on_joint_state if is_state else inputs.on_pose)(m)
+    handlers = (on_status, inputs.on_pose, inputs.on_joint_state)
+    stream = sorted([(t, 2, m) for t, m in msgs[c.JOINT_STATES]] + [(t, 1, m) for t, m in msgs.get(c.EE_POSE, [])]
+                    + [(t, 0, m) for t, m in msgs.get(c.SIM_STATUS, [])],
+                    key=lambda e: e[:2])        # log order; a status, then a pose, logged with a state first
+    for _, kind, m in stream:
+        handlers[kind](m)
     # Compared state by state: the recorded command answering the recorded reference of a stamp (paired
     # as scoring pairs them, by log time: bag_run.torque_of_reference), against ours for that stamp.
     refs = msgs.get(c.REFERENCE, [])

@@ -14,6 +14,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+import uuid
 
 import numpy as np
 
@@ -136,6 +137,10 @@ def make_node():
             self.last_command_wall = None
             self.t_start = time.monotonic()
             self.ready_since = None
+            # names this run in every status: a controller takes a state stamped back in time as a
+            # new run only once a new run id was announced; the recorder and the scorer take the
+            # final status only from the run that started
+            self.run_id = uuid.uuid4().hex
             # steady: with use_sim_time the ROS clock would wait for the /clock this node publishes
             self.wait_timer = steady_timer(self, 0.05, self.try_start)
             self.add_on_set_parameters_callback(
@@ -167,7 +172,7 @@ def make_node():
             self.started = True
             self.get_logger().info(f"starting {self.n_steps} steps, case {self.g['case']}, "
                                    f"{'lock-step' if self.g['lockstep'] else 'real-time'}")
-            self.pub_status.publish(c.status_msg("running", steps=self.n_steps + 1))
+            self.pub_status.publish(c.status_msg("running", steps=self.n_steps + 1, run_id=self.run_id))
             if self.g["lockstep"]:
                 self.publish_state()
             # real-time: main() runs realtime_loop once started
@@ -294,7 +299,7 @@ def make_node():
             published[c.REFERENCE] = self.counts["commands"]
             timing = self.tick_stats.summary()
             held = self.cpu_latency is not None and self.cpu_latency.held
-            self.pub_status.publish(c.status_msg(state, published=published, steps=n, timing=timing,
+            self.pub_status.publish(c.status_msg(state, run_id=self.run_id, published=published, steps=n, timing=timing,
                                                  cpu_latency_us=self.cpu_latency.max_us if held else None,
                                                  **self.counts, **info))
             self.get_logger().info(f"{state}: {n} states published, {self.counts}")
