@@ -47,7 +47,8 @@ def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp
     ctl = start_controller(env, log, "joint_ntsm", "state_timeout_s:=0.0", "input_queue_depth:=100",
                            "hold_max_periods:=1000")
     try:
-        warm = subprocess.run([sys.executable, "-c", FLOOD, "300000", "3"], env=env, capture_output=True,
+        # 10 messages first: rclpy's deserialisation and the allocator reach their high-water mark
+        warm = subprocess.run([sys.executable, "-c", FLOOD, "300000", "10"], env=env, capture_output=True,
                               text=True, timeout=120)
         assert warm.returncode == 0, warm.stderr
         before = _rss_mb(ctl.pid)
@@ -60,7 +61,7 @@ def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp
         assert stop(ctl) == 0
     assert after - before < 20.0, (before, after)
     counts = controller_counts(log)
-    assert counts["bad_input"] == 43 and counts["updates"] == 0, counts
+    assert counts["bad_input"] == 50 and counts["updates"] == 0, counts
     assert "joint state has 300000 names, more than max_joints = 64" in log.read_text()
 
 
