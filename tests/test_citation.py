@@ -19,6 +19,6 @@ def test_citation_cff_lists_the_paper_as_reference():
 def test_readme_cites_the_doi_and_no_tracked_file_refers_to_a_path_outside_the_repository():
     assert f"doi:{DOI}" in (ROOT / "README.md").read_text()
     files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
-    outside = [f for f in files if (ROOT / f).is_file() and "../shared" in (ROOT / f).read_text(errors="replace")
-               and f != "tests/test_citation.py"]
+    outside_path = "../" + "shared"      # spelt in two parts, so that this file is no match itself
+    outside = [f for f in files if (ROOT / f).is_file() and outside_path in (ROOT / f).read_text(errors="replace")]
     assert outside == []
