@@ -25,7 +25,7 @@ setup(
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
     data_files=data_files(),
-    package_data={package_name: ['fastdds_profile.xml']},   # found beside ros_env.py
+    package_data={package_name: ['fastdds_profile.xml', 'fastdds_loopback.xml']},   # found beside ros_env.py
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='TDE maintainers',

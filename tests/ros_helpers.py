@@ -54,3 +54,31 @@ def controller_counts(log_path) -> dict:
 
     text = Path(log_path).read_text()
     return json.loads(re.search(r"stopping \(SIGINT\): (\{.*\})", text).group(1).replace("'", '"'))
+
+
+def udp_sockets(pid) -> list:
+    """(local address, port) of every UDP socket process `pid` holds, IPv4 and IPv6: the socket
+    inodes of /proc/<pid>/fd looked up in /proc/<pid>/net/udp{,6} (what `ss -uap` shows)."""
+    import ipaddress
+    import os
+
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            link = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:     # closed meanwhile
+            continue
+        if link.startswith("socket:["):
+            inodes.add(link[len("socket:["):-1])
+    found = []
+    for table, width in (("udp", 4), ("udp6", 16)):
+        for line in Path(f"/proc/{pid}/net/{table}").read_text().splitlines()[1:]:
+            fields = line.split()
+            if fields[9] not in inodes:
+                continue
+            hex_addr, hex_port = fields[1].split(":")
+            raw = bytes.fromhex(hex_addr)
+            # the kernel prints each 32-bit word in host (little-endian) order
+            raw = b"".join(raw[i:i + 4][::-1] for i in range(0, width, 4))
+            found.append((ipaddress.ip_address(raw), int(hex_port, 16)))
+    return found

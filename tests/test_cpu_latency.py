@@ -58,9 +58,8 @@ def test_the_real_device_holds_zero_while_the_request_is_open():
 
 
 def test_ros_defaults_load_the_project_fastdds_profile_unless_one_is_set():
-    env = apply_ros_defaults({})
+    env = apply_ros_defaults({"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})   # LOCALHOST: tests/test_network.py
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(FASTDDS_PROFILE)
-    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     mine = apply_ros_defaults({"FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/my_profiles.xml"})
     assert mine["FASTRTPS_DEFAULT_PROFILES_FILE"] == "/etc/my_profiles.xml"
 

@@ -1,8 +1,9 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
   Fast DDS profile the project's processes load by default (FASTRTPS_DEFAULT_PROFILES_FILE, set by
-  tde_msgs_bridge.ros_env.apply_ros_defaults unless already set). It changes one writer timing and
-  nothing about discovery or transports: ROS_AUTOMATIC_DISCOVERY_RANGE still decides those.
+  tde_msgs_bridge.ros_env.apply_ros_defaults unless already set) for a discovery range other than
+  LOCALHOST, which loads fastdds_loopback.xml instead (this writer timing, and every socket on
+  127.0.0.1). It changes one writer timing and nothing about discovery or transports.
 
   nackSupressionDuration: Fast DDS's default is 0, so after every sample sent to a reliable reader
   the writer re-arms a zero-length timer and wakes its event thread, which then contends for the

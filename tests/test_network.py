@@ -1,0 +1,99 @@
+"""Network: with LOCALHOST discovery every DDS socket of the project's processes is bound to the
+loopback interface (ros_env's translation to the loopback Fast DDS profile)."""
+import ipaddress
+import subprocess
+import sys
+import time
+import xml.etree.ElementTree as ET
+
+import pytest
+
+from ros_helpers import exe, start, stop, udp_sockets, wait_for_text
+from tde_msgs_bridge.ros_env import FASTDDS_LOOPBACK_PROFILE, FASTDDS_PROFILE, apply_ros_defaults, loopback_only
+
+LOOPBACK = ipaddress.ip_network("127.0.0.0/8")
+NS = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+
+
+def outside_loopback(sockets):
+    return [(str(a), p) for a, p in sockets if not (a in LOOPBACK or a == ipaddress.ip_address("::1"))]
+
+
+def test_localhost_becomes_the_loopback_profile():
+    env = apply_ros_defaults({})
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(FASTDDS_LOOPBACK_PROFILE)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT" and loopback_only(env)
+    assert apply_ros_defaults(dict(env)) == env                      # a child process: unchanged
+    inherited = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTRTPS_DEFAULT_PROFILES_FILE": str(FASTDDS_PROFILE)}
+    assert loopback_only(apply_ros_defaults(inherited))             # one of the project's profiles: translated
+
+
+@pytest.mark.parametrize("given", [
+    {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"},                                 # another range
+    {"FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/my_profiles.xml"},                  # the user's own profile
+    {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},                                # not Fast DDS
+])
+def test_other_settings_keep_their_discovery_range(given):
+    env = apply_ros_defaults(dict(given))
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == given.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    assert not loopback_only(env)
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == given.get("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
+
+
+def test_both_profiles_set_the_same_writer_timing():
+    writers = [ET.tostring(ET.parse(p).getroot().find("f:data_writer", NS)) for p in (FASTDDS_PROFILE, FASTDDS_LOOPBACK_PROFILE)]
+    assert writers[0] == writers[1]
+
+
+def _probe(env, seconds=1.5):
+    """A node that publishes to itself, then prints its UDP sockets: whether DDS traffic flows."""
+    code = (
+        "import os, sys, time\n"
+        "sys.path.insert(0, %r)\n"
+        "from tde_msgs_bridge.ros_env import apply_ros_defaults\n"
+        "apply_ros_defaults()\n"
+        "import rclpy\nfrom std_msgs.msg import String\nfrom ros_helpers import udp_sockets\n"
+        "rclpy.init(); n = rclpy.create_node('probe'); got = []\n"
+        "p = n.create_publisher(String, '/probe', 10); n.create_subscription(String, '/probe', got.append, 10)\n"
+        "t = time.monotonic()\n"
+        "while time.monotonic() - t < %r:\n"
+        "    p.publish(String(data='x')); rclpy.spin_once(n, timeout_sec=0.01)\n"
+        "print(len(got), [(str(a), port) for a, port in udp_sockets(os.getpid())])\n") % (
+        str(__import__("pathlib").Path(__file__).parent), seconds)
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    count, sockets = out.stdout.strip().splitlines()[-1].split(" ", 1)
+    return int(count), eval(sockets)
+
+
+def test_plain_rmw_localhost_binds_every_interface_the_profile_only_loopback(ros_env, tmp_path):
+    """The check can fail: rmw_fastrtps's own LOCALHOST (a profile of the user's switches the
+    translation off) binds on 0.0.0.0; the project's default binds only on 127.0.0.1."""
+    plain = ros_env(200)
+    mine = tmp_path / "my_profile.xml"
+    mine.write_bytes(FASTDDS_PROFILE.read_bytes())
+    plain["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(mine)
+    count, sockets = _probe(plain)
+    assert count > 0
+    assert [a for a, _ in sockets if a == "0.0.0.0"], sockets
+    count, sockets = _probe(ros_env(200))
+    assert count > 0, "no message through the loopback profile"
+    assert sockets and not outside_loopback([(ipaddress.ip_address(a), p) for a, p in sockets]), sockets
+
+
+def test_a_running_graph_binds_no_socket_outside_loopback(ros_env, tmp_path):
+    env = ros_env(201)
+    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=30.0",
+                 "-p", "startup_settle_s:=0.2"], env, tmp_path / "sim.log")
+    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"], env,
+                tmp_path / "ctl.log")
+    try:
+        assert wait_for_text(tmp_path / "sim.log", "progress 1000/"), (tmp_path / "sim.log").read_text()
+        time.sleep(0.5)
+        for name, proc in (("simulator", sim), ("controller", ctl)):
+            sockets = udp_sockets(proc.pid)
+            assert sockets, f"{name} holds no UDP socket: not the process that runs the node?"
+            assert not outside_loopback(sockets), f"{name}: {sockets}"
+    finally:
+        for proc in (ctl, sim):
+            stop(proc)
