@@ -21,6 +21,7 @@ from tde_msgs_bridge.bag import read_bag
 from tde_msgs_bridge.bag_run import load_run
 from tde_msgs_bridge.cpu_latency import DEVICE
 from tde_msgs_bridge.graph import run_graph
+from tde_msgs_bridge.score import score_bag
 
 CONTROLLER = exe("tde_controller_node", "controller")
 
@@ -222,6 +223,8 @@ def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case, 
     steps = 2001  # states k = 0..2000 at 1 ms, one command each
     assert counts[c.JOINT_STATES] == steps and counts[c.COMMANDS] == steps, counts
     assert counts[c.EE_POSE] == counts[c.EE_POSE_TRUE] == counts[c.REFERENCE] == counts[c.DIAGNOSTICS] == steps
+    score = score_bag(tmp_path / "bag")     # the simulator's own final status, its counts matched
+    assert not score["partial"] and score["notes"] == [], (score["partial_reasons"], score["notes"])
     run = load_run(tmp_path / "bag")
     log = simulate(variant, Scenario(case, reading, seed=3, cumulative=cumulative), 2.0)
     window = (0.0, 2.0)
@@ -253,6 +256,7 @@ def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path
         # the simulator's own topics exactly; the controller's at least as many as the simulator received
         exact = topic in (c.JOINT_STATES, c.EE_POSE, c.EE_POSE_TRUE, c.CLOCK)
         assert (len(msgs[topic]) == n) if exact else (len(msgs[topic]) >= n), (topic, len(msgs[topic]), n)
+    assert not score_bag(tmp_path / "bag")["partial"]
     # the loop was closed: commands kept coming (the controller answers the newest state, so when
     # it falls behind on this 2-core VM it skips states; about 80 % are answered here)
     assert final["commands"] > 0.5 * 3001

@@ -13,7 +13,8 @@ from tde_msgs_bridge.bag import bag_info, read_bag
 RECORDER = ('ros2_ws', 'install', 'tde_msgs_bridge', 'lib', 'tde_msgs_bridge', 'recorder')
 N = 2000
 
-# argv: count, then "status" to send /sim/status finished at the end. Waits until the recorder
+# argv: count, then "status" to send /sim/status finished at the end ("spoof": with a run id, first
+# "running", and half-way a final status without counts from another node). Waits until the recorder
 # subscribed, prints "publishing", publishes at ~1 kHz, then stays until the recorder has left.
 PUBLISHER = r'''
 import sys, time
@@ -21,9 +22,12 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 apply_ros_defaults()
 import rclpy
 from tde_msgs_bridge import contract as c
-n, send_status = int(sys.argv[1]), 'status' in sys.argv[2:]
+n, send_status, spoof = int(sys.argv[1]), 'status' in sys.argv[2:], 'spoof' in sys.argv[2:]
+run = {'run_id': 'run-1'} if spoof else {}
 rclpy.init()
 node = rclpy.create_node('test_publisher')
+rogue = rclpy.create_node('spoofer')
+fake = rogue.create_publisher(c.msg_class(c.TOPIC_TYPES[c.SIM_STATUS]), c.SIM_STATUS, c.status_qos())
 js = node.create_publisher(c.msg_class(c.TOPIC_TYPES[c.JOINT_STATES]), c.JOINT_STATES, c.data_qos())
 cmd = node.create_publisher(c.msg_class(c.TOPIC_TYPES[c.COMMANDS]), c.COMMANDS, c.data_qos())
 st = node.create_publisher(c.msg_class(c.TOPIC_TYPES[c.SIM_STATUS]), c.SIM_STATUS, c.status_qos())
@@ -32,14 +36,19 @@ while min(p.get_subscription_count() for p in (js, cmd, st)) < 1:
     assert time.monotonic() < deadline, 'recorder never subscribed'
     time.sleep(0.01)
 print('publishing', flush=True)
+if spoof:
+    st.publish(c.status_msg('running', steps=n, **run))
 t0 = time.monotonic()
 for k in range(n):
     time.sleep(max(0.0, t0 + k * 1e-3 - time.monotonic()))
+    if spoof and k == n // 2:
+        fake.publish(c.status_msg('finished', published={}))
+        fake.publish(c.status_msg('finished', run_id='run-2', published={c.JOINT_STATES: k}))
     js.publish(c.joint_state_msg(k, 1_000_000, [k, -k], [0.5 * k, 0.0], [0.0, 1.0]))
     cmd.publish(c.command_msg([k, k + 0.25]))
 print(f'rate {n / (time.monotonic() - t0):.0f} Hz', flush=True)
 if send_status:
-    st.publish(c.status_msg('finished', published={c.JOINT_STATES: n, c.COMMANDS: n}))
+    st.publish(c.status_msg('finished', published={c.JOINT_STATES: n, c.COMMANDS: n}, **run))
 deadline = time.monotonic() + 30
 while st.get_subscription_count() > 0 and time.monotonic() < deadline:
     time.sleep(0.05)
@@ -179,3 +188,22 @@ def test_read_bag_on_non_bag_folder(tmp_path):
     assert str(tmp_path) in str(err.value)
     with pytest.raises(ValueError, match='does not exist'):
         bag_info(tmp_path / 'missing')
+
+
+def test_a_final_status_not_from_the_runs_simulator_is_ignored(repo_root, ros_env, tmp_path):
+    """A spoofed final status (no counts; another run id) half-way neither ends the recording nor
+    makes the bag score as complete; the simulator's own final status still ends it."""
+    env = ros_env(204)
+    out = tmp_path / 'spoofed'
+    rec = _start(repo_root, env, tmp_path, f'out:={out}')
+    pub = _publisher(env, N, 'status', 'spoof')
+    try:
+        rec_out, rec_err = rec.communicate(timeout=30)
+        pub.communicate(timeout=10)
+    finally:
+        rec.kill(), pub.kill()
+    assert rec.returncode == 0, rec_err
+    assert rec_err.count('ignored a final /sim/status') == 2, rec_err
+    msgs = read_bag(out)
+    _check_content(msgs, N)                 # nothing lost after the spoof
+    assert len(msgs[contract.SIM_STATUS]) == 4

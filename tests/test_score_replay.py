@@ -336,3 +336,38 @@ def test_a_real_arms_bag_scores_as_the_simulated_one(tmp_path):
                     pose_lag_ns=300_000, safe_command_steps=tuple(range(0, 20001, 7)), sim_status=None)
     arm = score_bag(tmp_path / "arm")
     assert arm["metrics"] == score_bag(tmp_path / "sim")["metrics"] and not arm["partial"]
+
+
+def _statuses(*docs):
+    """/sim/status records, logged after the run of known_error_records(duration=5.0)."""
+    from synthetic_bags import _string
+
+    return [(c.SIM_STATUS, "std_msgs/msg/String", 6_000_000_000 + i, _string(d)) for i, d in enumerate(docs)]
+
+
+def _score_with(tmp_path, name, *docs):
+    from synthetic_bags import known_error_records
+
+    recs, _ = known_error_records(duration=5.0, sim_status=None)
+    write_bag(tmp_path / name, recs + _statuses(*docs))
+    return score_bag(tmp_path / name, window=(0.0, 5.0))
+
+
+def test_only_the_runs_simulator_ends_the_run(tmp_path):
+    """A spoofed final status (no counts, or another run id) does not make a bag complete; the
+    run's own, with counts that match the bag, does; counts that differ make it PARTIAL."""
+    n = 5001
+    counts = {c.JOINT_STATES: n, c.EE_POSE: n, c.EE_POSE_TRUE: n, c.COMMANDS: n, c.REFERENCE: n}
+    running = {"state": "running", "run_id": "r1", "steps": n}
+    spoofed = _score_with(tmp_path, "spoofed", running, {"state": "finished", "published": {}})
+    assert spoofed["partial"] and spoofed["partial_reasons"][0].startswith("no final simulator status")
+    assert any("run id None is not the run's" in note for note in spoofed["notes"]), spoofed["notes"]
+    no_counts = _score_with(tmp_path, "no_counts", running, {"state": "finished", "run_id": "r1", "published": {}})
+    assert no_counts["partial"] and any("no message counts" in note for note in no_counts["notes"])
+    other_run = _score_with(tmp_path, "other", running, {"state": "finished", "run_id": "r2", "published": counts})
+    assert other_run["partial"] and any("'r2' is not the run's ('r1'" in note for note in other_run["notes"])
+    genuine = _score_with(tmp_path, "genuine", running, {"state": "finished", "run_id": "r1", "published": counts})
+    assert not genuine["partial"] and genuine["notes"] == [], genuine
+    short = _score_with(tmp_path, "short", running,
+                        {"state": "finished", "run_id": "r1", "published": {**counts, c.JOINT_STATES: n - 10}})
+    assert short["partial"] and "/joint_states 5001/4991" in short["partial_reasons"][0]

@@ -193,6 +193,23 @@ def json_doc(text: str) -> dict:
     return doc
 
 
+FINAL_STATES = ("finished", "error")    # a /sim/status that ends the run
+
+
+def final_status_problem(doc: dict, run_id) -> str | None:
+    """Why the final /sim/status `doc` is not the run's end, or None when it is: it must carry the
+    run id of the run's first status (`run_id`; None for a simulator that sends none) and the
+    simulator's message counts (`published`, with /joint_states). The recorder and the scorer
+    take the end of a run only from the simulator that started it."""
+    if doc.get("run_id") != run_id:
+        return f"its run id {doc.get('run_id')!r} is not the run's ({run_id!r}, from its first status)"
+    published = doc.get("published")
+    if not (isinstance(published, dict) and JOINT_STATES in published
+            and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in published.values())):
+        return f"it carries no message counts ('published' with {JOINT_STATES}), got {published!r}"
+    return None
+
+
 def health_msg(name: str, fault, stamp):
     """A DiagnosticArray of one status named `name`: OK, or ERROR with the fault as its message."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue

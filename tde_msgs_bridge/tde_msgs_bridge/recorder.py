@@ -2,9 +2,11 @@
 
 Stops on SIGINT/SIGTERM, or (stop_on_sim_finished) once /sim/status says "finished"/"error" and
 every topic it records has received the "published" count that status reports, or drain_timeout_s
-passed. Always closes the writer, so the bag has its MCAP summary and metadata.yaml.
+passed. Only the simulator that started the run ends it: a final status must carry the run id of
+the first status heard and the message counts (contract.final_status_problem); any other is
+logged and ignored, and recording goes on. Always closes the writer, so the bag has its MCAP
+summary and metadata.yaml.
 """
-import json
 import os
 import shutil
 import sys
@@ -88,17 +90,25 @@ def main(args=None):
     writer.open()
     counts = {t: 0 for t in topics}
     drain = {'expected': None, 'deadline': None}
+    run = {}     # 'id': the run id of the first status heard
 
     def on_status(data):
         if not stop_on_finished or drain['expected'] is not None:
             return
         try:
-            status = json.loads(deserialize_message(data, String).data)
+            status = contract.json_doc(deserialize_message(data, String).data)
         except ValueError as exc:
             log.warning(f'unreadable /sim/status ({exc})')
             return
-        if isinstance(status, dict) and status.get('state') in ('finished', 'error'):
-            published = status.get('published') or {}
+        if 'id' not in run:
+            run['id'] = status.get('run_id')
+            log.info(f'simulator run {run["id"]}')
+        if status.get('state') in contract.FINAL_STATES:
+            problem = contract.final_status_problem(status, run['id'])
+            if problem:
+                log.warning(f'ignored a final /sim/status ({status.get("state")}): {problem}')
+                return
+            published = status['published']
             drain['expected'] = {t: int(n) for t, n in published.items() if t in counts}
             drain['deadline'] = time.monotonic() + drain_timeout_s
             log.info(f'sim {status["state"]}; draining until counts reach {drain["expected"]}')

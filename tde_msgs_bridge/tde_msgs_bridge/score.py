@@ -41,24 +41,38 @@ def _no_sample_error(path, msgs, x_topic, max_age_s) -> ValueError:
                       f"{_span(stamps_ns(msgs[c.REFERENCE]))}, positions {_span(stamps_ns(msgs[x_topic]))})")
 
 
+SIMULATOR_TOPICS = (c.JOINT_STATES, c.EE_POSE, c.EE_POSE_TRUE, c.CLOCK)   # the simulator's own: counted exactly
+
+
 def simulator_status_check(status, counts) -> tuple[list, list]:
     """(why the run is PARTIAL, notes) from the /sim/status documents `status` and the bag's message
     `counts`. No /sim/status message at all is no simulator (a real arm; our recorder registers every
-    contract topic, so its bag of a real arm has the topic with no message): a note, not PARTIAL."""
+    contract topic, so its bag of a real arm has the topic with no message): a note, not PARTIAL.
+
+    The run's end is its simulator's word only: a final status counts when it carries the run id
+    of the bag's first status and the message counts (contract.final_status_problem); any other is
+    ignored, with a note. The simulator's own topics must then hold exactly the counts it reports
+    (fewer: messages lost; more: another publisher)."""
     if not counts.get(c.SIM_STATUS):
         return [], ["no simulator status: the bag has no /sim/status message (no simulator), so the "
                     "message counts are not checked"]
-    final = next((s for s in reversed(status) if s.get("state") in ("finished", "error")), None)
+    run_id = status[0].get("run_id") if status else None
+    finals = [s for s in status if s.get("state") in c.FINAL_STATES]
+    problems = [c.final_status_problem(s, run_id) for s in finals]
+    final = next((s for s, p in zip(finals, problems) if p is None), None)
+    notes = [f"ignored a final /sim/status ({s.get('state')}): {p}" for s, p in zip(finals, problems) if p]
     if final is None:
-        return ["no final simulator status (run not finished when recording stopped)"], []
+        return ["no final simulator status (run not finished when recording stopped)"
+                + (f"; {len(notes)} other final status(es) ignored" if notes else "")], notes
     reasons = []
     if final.get("state") != "finished":
         reasons.append(f"simulator ended with {final.get('state')}: {final.get('reason', '')}".strip())
-    short = {t: (counts.get(t, 0), n) for t, n in (final.get("published") or {}).items()
-             if t in (c.JOINT_STATES, c.EE_POSE_TRUE) and counts.get(t, 0) < n}
-    if short:
-        reasons.append("messages missing: " + ", ".join(f"{t} {got}/{n}" for t, (got, n) in short.items()))
-    return reasons, []
+    wrong = {t: (counts[t], n) for t, n in final["published"].items()
+             if t in SIMULATOR_TOPICS and t in counts and counts[t] != n}
+    if wrong:
+        reasons.append("message counts differ from the simulator's (in the bag/published): "
+                       + ", ".join(f"{t} {got}/{n}" for t, (got, n) in wrong.items()))
+    return reasons, notes
 
 
 def _time_origin_notes(t0_ns) -> list:
