@@ -64,18 +64,23 @@ def test_ros_defaults_load_the_project_fastdds_profile_unless_one_is_set():
     assert mine["FASTRTPS_DEFAULT_PROFILES_FILE"] == "/etc/my_profiles.xml"
 
 
-def test_the_profile_sets_only_the_default_writer_nack_suppression():
+def test_the_profile_sets_only_the_default_writer_nack_suppression_and_the_lease():
     ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
     root = ET.parse(FASTDDS_PROFILE).getroot()
-    assert [child.tag.split("}")[1] for child in root] == ["data_writer"]   # no participant: discovery untouched
+    assert [child.tag.split("}")[1] for child in root] == ["participant", "data_writer"]
+    builtin = root.find("f:participant/f:rtps/f:builtin", ns)   # the lease only: no locator, no transport
+    assert [e.tag.split("}")[1] for e in root.find("f:participant/f:rtps", ns)] == ["builtin"]
+    assert [e.tag.split("}")[1] for e in builtin] == ["discovery_config"]
+    assert int(builtin.find("f:discovery_config/f:leaseDuration/f:sec", ns).text) == 5
     writer = root.find("f:data_writer", ns)
     assert writer.get("is_default_profile") == "true"
     nack = writer.find("f:times/f:nackSupressionDuration", ns)
     assert int(nack.find("f:sec", ns).text) == 0 and int(nack.find("f:nanosec", ns).text) == 10_000_000
 
 
-def test_the_built_workspace_ships_the_profile(ros_env):
-    code = "from tde_msgs_bridge.ros_env import FASTDDS_PROFILE as p; print(p.is_file(), p)"
+@pytest.mark.parametrize("name", ["FASTDDS_PROFILE", "FASTDDS_LOOPBACK_PROFILE"])
+def test_the_built_workspace_ships_the_profile(ros_env, name):
+    code = f"from tde_msgs_bridge.ros_env import {name} as p; print(p.is_file(), p)"
     r = subprocess.run([sys.executable, "-c", code], env=ros_env(198), capture_output=True, text=True, timeout=60,
                        cwd="/")
     assert r.returncode == 0 and r.stdout.startswith("True "), r.stdout + r.stderr

@@ -48,7 +48,7 @@ def test_sigkill_recorder_then_score_partial_and_repair(ros_env, tmp_path):
 
 def test_controller_killed_and_restarted(ros_env, tmp_path):
     env = ros_env(194)
-    rec, ctl, sim = _nodes(env, tmp_path, realtime=True, duration=10.0)
+    rec, ctl, sim = _nodes(env, tmp_path, realtime=True, duration=14.0)
     ctl2 = None
 
     def sim_log():      # the end of the simulator's log, for a failed assertion
@@ -63,7 +63,9 @@ def test_controller_killed_and_restarted(ros_env, tmp_path):
         # simulator's publishes sometimes stall for seconds (Fast DDS, a dead reader's shared-memory
         # port; seen once in a full run: 160 steps in 3 s), and a wall-clock wait then saw no fall
         assert wait_for_text(tmp_path / "simulator.log", "progress 4000/", timeout=60), sim_log()
-        time.sleep(max(0.0, 1.0 - (time.monotonic() - t_kill)))
+        # restarted once the killed controller's publisher has left the simulator's graph (its
+        # participant's lease, 5 s): before that the simulator sees two command publishers, a fault
+        time.sleep(max(0.0, 5.5 - (time.monotonic() - t_kill)))
         # restarted as it was started (and as tde-graph and the launch file start it): it answers only
         # once the recorder hears it, so the bag has the error of the fall from the first answer on
         # max_tracking_error_m:=10: it starts on an arm that fell ~2 m, which by default (0.5 m) is a
@@ -73,11 +75,12 @@ def test_controller_killed_and_restarted(ros_env, tmp_path):
                      tmp_path / "controller2.log")
         assert sim.wait(60) == 0, sim_log()   # it survived
         assert rec.wait(30) == 0
+        assert "claimed /effort_controller/commands" in (tmp_path / "controller2.log").read_text()
     finally:
         for p in (sim, rec, ctl, ctl2):
             if p is not None:
                 stop(p)
-    assert time.monotonic() - t_kill > 1.0
+    assert time.monotonic() - t_kill > 5.5
     msgs = open_bag(tmp_path / "bag").messages
     cmd_t = np.array([t for t, _ in msgs[c.COMMANDS]]) / 1e9
     final = [m for _, m in msgs[c.SIM_STATUS]][-1]

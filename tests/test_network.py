@@ -40,9 +40,12 @@ def test_other_settings_keep_their_discovery_range(given):
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == given.get("FASTRTPS_DEFAULT_PROFILES_FILE", str(FASTDDS_PROFILE))
 
 
-def test_both_profiles_set_the_same_writer_timing():
-    writers = [ET.tostring(ET.parse(p).getroot().find("f:data_writer", NS)) for p in (FASTDDS_PROFILE, FASTDDS_LOOPBACK_PROFILE)]
-    assert writers[0] == writers[1]
+@pytest.mark.parametrize("element", ["f:data_writer", "f:participant/f:rtps/f:builtin/f:discovery_config"])
+def test_both_profiles_set_the_same_writer_timing_and_lease(element):
+    found = [ET.parse(p).getroot().find(element, NS) for p in (FASTDDS_PROFILE, FASTDDS_LOOPBACK_PROFILE)]
+    assert found[0] is not None and found[1] is not None
+    a, b = ([(e.tag, (e.text or "").strip(), sorted(e.attrib.items())) for e in f.iter()] for f in found)
+    assert a == b
 
 
 def _probe(env, seconds=1.5):

@@ -29,6 +29,8 @@ def make_node():
 
     from tde_msgs_bridge.inputs import InputPairing
     from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
+    from tde_msgs_bridge.ownership import (CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem,
+                                           publisher_nodes)
 
     from tde_core.controller import ON_BAD_INPUT, SAFETY_DEFAULTS, TORQUE_SOURCES, TDEController, validate_safety
     from tde_core.laws import VARIANTS, default_params
@@ -114,7 +116,7 @@ def make_node():
             self.stop_timer = None      # ramps the torque to zero during a protective stop
             self.run_id = None          # the simulator's run, from its /sim/status
             q = c.data_qos()
-            self.pub_cmd = self.create_publisher(Float64MultiArray, c.COMMANDS, q)
+            self.pub_cmd = None         # created once the command topic is claimed (ownership.py)
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
             self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
@@ -129,17 +131,56 @@ def make_node():
             self.publish_config()
             self.publish_health()
             self.add_on_set_parameters_callback(self.on_set_parameters)
-            # The inputs are subscribed to only once the outputs reach their readers (expected_subscribers),
-            # so a simulator that waits for its own readers cannot start a run before a recorder hears us.
+            # First the command topic is claimed: the command publisher is created only once no other
+            # node publishes it (a second controller started by mistake waits here, and never commands).
+            # Then the inputs are subscribed to only once the outputs reach their readers
+            # (expected_subscribers), so a simulator that waits for its own readers cannot start a run
+            # before a recorder hears us.
             self.t_created = time.monotonic()
-            self.wait_timer = None
+            self.exit_code, self.claim_failed, self.ownership_fault = 0, None, None
+            self.wait_timer = self.claim = None
+            self.claim_timer = steady_timer(self, 0.05, self.try_claim)
+            if self.state_timeout > 0:   # a wall-clock watchdog: sim time stops when the states stop
+                steady_timer(self, min(0.02, self.state_timeout / 2), self.watchdog)
+            # one owner per command and state topic: a second publisher is a fault (ownership.py)
+            self.owned_topics = (c.COMMANDS, c.JOINT_STATES) + ((c.EE_POSE,) if self.needs_pose else ())
+            steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
+            self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
+
+        def try_claim(self):
+            """Create the command publisher once no other node has published the command topic
+            for CLAIM_SETTLE_S (discovery of the graph's existing nodes takes a moment). A killed
+            controller's publisher stays in the graph until its participant's lease ends."""
+            holders = publisher_nodes(self, c.COMMANDS)
+            now = time.monotonic()
+            if holders:
+                self.claim = None
+                if now - self.t_created > self.startup_timeout:
+                    self.claim_failed = (f"{c.COMMANDS} still published by {', '.join(holders)} after "
+                                         f"startup_timeout_s = {self.startup_timeout} s; this controller never commanded")
+                    self.get_logger().error(self.claim_failed)
+                    self.destroy_timer(self.claim_timer)
+                    self.exit_code = 1
+                else:
+                    self.get_logger().warn(f"waiting to claim {c.COMMANDS}: published by {', '.join(holders)}; "
+                                           f"one owner per command topic (a killed node's publisher leaves the "
+                                           f"graph when its lease ends)", throttle_duration_sec=2.0)
+                return
+            if self.claim is None:
+                self.claim = now
+            if now - self.claim < CLAIM_SETTLE_S:
+                return
+            self.destroy_timer(self.claim_timer)
+            self.pub_cmd = self.create_publisher(Float64MultiArray, c.COMMANDS, c.data_qos())
+            self.get_logger().info(f"claimed {c.COMMANDS}")
             if self.outputs_matched():
                 self.subscribe_inputs()
             else:
                 self.wait_timer = steady_timer(self, 0.05, self.try_subscribe_inputs)
-            if self.state_timeout > 0:   # a wall-clock watchdog: sim time stops when the states stop
-                steady_timer(self, min(0.02, self.state_timeout / 2), self.watchdog)
-            self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
+
+        def after_spin(self, executor, stop):
+            if self.claim_failed:
+                stop.set("command topic not claimed")
 
         def outputs_matched(self) -> bool:
             """n expected: /effort_controller/commands has n matched readers (the simulator, and a
@@ -235,6 +276,22 @@ def make_node():
                 self.counts["watchdog"] += 1
                 self.start_protective_stop(f"no fresh state for {self.state_timeout} s (state_timeout_s)")
 
+        def check_ownership(self):
+            """A second command or state publisher: a protective stop at once, naming the nodes.
+            When a name was not known yet (discovery), it is logged once it is."""
+            if self.pub_cmd is None:
+                return
+            if self.core.fault is None:
+                problem = ownership_problem(self, self.owned_topics)
+                if problem:
+                    self.ownership_fault = problem
+                    self.start_protective_stop(problem)
+            elif self.ownership_fault and UNNAMED in self.ownership_fault:
+                problem = ownership_problem(self, self.owned_topics)
+                if problem and UNNAMED not in problem:
+                    self.ownership_fault = problem
+                    self.get_logger().error(f"the publishers, named: {problem}")
+
         # -- protective stop and reset ----------------------------------------------
         def start_protective_stop(self, reason):
             """The torque being applied ramps to zero over safe_ramp_s at the control rate, then
@@ -259,6 +316,11 @@ def make_node():
             self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
 
         def on_reset(self, request, response):
+            problem = ownership_problem(self, self.owned_topics) if self.core.fault is not None else None
+            if problem:
+                response.success, response.message = False, f"not re-armed: {problem}"
+                self.get_logger().error(response.message)
+                return response
             if self.core.reset():
                 if self.stop_timer is not None:
                     self.stop_timer.cancel()

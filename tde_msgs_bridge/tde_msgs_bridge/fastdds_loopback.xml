@@ -11,8 +11,8 @@
   the range to SYSTEM_DEFAULT, the one for which rmw leaves the profile's transports alone.
   It interoperates with nodes started with plain LOCALHOST (a driver, a ros2 CLI) on this host.
 
-  The data_writer element is the one of fastdds_profile.xml (one writer timing; see there);
-  tests/test_network.py checks that the two are the same.
+  The data_writer element and the lease are those of fastdds_profile.xml (see there);
+  tests/test_network.py checks that they are the same.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -32,6 +32,10 @@
   <participant profile_name="tde_loopback_participant" is_default_profile="true">
     <rtps>
       <builtin>
+        <discovery_config>
+          <leaseDuration><sec>5</sec><nanosec>0</nanosec></leaseDuration>
+          <leaseAnnouncement><sec>1</sec><nanosec>0</nanosec></leaseAnnouncement>
+        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </metatrafficUnicastLocatorList>

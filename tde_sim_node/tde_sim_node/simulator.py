@@ -62,6 +62,7 @@ def make_node():
     from rcl_interfaces.msg import ParameterDescriptor
 
     from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
+    from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem
 
     from tde_core.model import ArmModel
     from tde_core.plant import Plant
@@ -143,10 +144,21 @@ def make_node():
             self.run_id = uuid.uuid4().hex
             # steady: with use_sim_time the ROS clock would wait for the /clock this node publishes
             self.wait_timer = steady_timer(self, 0.05, self.try_start)
+            # One owner per command and state topic (ownership.py): a second publisher of either
+            # ends the run with an error naming the nodes, as a drive faults on a second master.
+            steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
             self.add_on_set_parameters_callback(
                 lambda params: SetParametersResult(
                     successful=False, reason=f"{params[0].name} is fixed once the simulator has started; "
                                              f"restart it with the new value"))
+
+        def check_ownership(self):
+            if self.done.is_set():
+                return
+            problem = ownership_problem(self, (c.COMMANDS, c.JOINT_STATES))
+            if problem:
+                self.get_logger().error(f"fault: {problem}; the run ends")
+                self.finish("error", reason=problem)
 
         # -- start-up: wait until the graph is connected ---------------------
         def try_start(self):

@@ -1,0 +1,133 @@
+"""One owner per command and state topic (issue 16, item 4): a rogue command or state publisher
+is a fault in the controller and the simulator, naming the nodes; a second controller started
+by mistake never commands."""
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from ros_helpers import exe, start, stop, wait_for_text
+
+# argv: topic. A node named "rogue" publishing [400, -400] N m on the command topic, or a joint
+# state, at ~1 kHz until killed.
+ROGUE = r'''
+import sys, time
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+apply_ros_defaults()
+import rclpy
+from tde_msgs_bridge import contract as c
+topic = sys.argv[1]
+rclpy.init()
+node = rclpy.create_node('rogue')
+pub = node.create_publisher(c.msg_class(c.TOPIC_TYPES[topic]), topic, c.data_qos())
+print('publishing', flush=True)
+k = 0
+while True:
+    k += 1
+    if topic == c.COMMANDS:
+        pub.publish(c.command_msg([400.0, -400.0]))
+    else:
+        pub.publish(c.joint_state_msg(10 ** 6 + k, 1_000_000, [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]))
+    time.sleep(0.001)
+'''
+
+
+def _graph(env, tmp_path, duration=30.0, *controller_params):
+    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", f"duration_s:={duration}",
+                 "-p", "lockstep:=false", "-p", "startup_settle_s:=0.2"], env, tmp_path / "sim.log")
+    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=task_ntsm",
+                 *[a for p in controller_params for a in ("-p", p)]], env, tmp_path / "ctl.log")
+    assert wait_for_text(tmp_path / "sim.log", "progress 1000/", timeout=60), (tmp_path / "sim.log").read_text()
+    return sim, ctl
+
+
+def _rogue(env, topic, log):
+    proc = subprocess.Popen([sys.executable, "-c", ROGUE, topic], env=env, stdout=open(log, "w"),
+                            stderr=subprocess.STDOUT, start_new_session=True)
+    assert wait_for_text(log, "publishing"), Path(log).read_text()
+    return proc
+
+
+def _named_fault(tmp_path, fault, names):
+    """The simulator's log has the fault (its nodes' names, or an endpoint not yet named: the
+    fault is taken at once); the controller's has its protective stop and, by then or soon after,
+    the names."""
+    sim_log = (tmp_path / "sim.log").read_text()
+    assert f"fault: {fault}" in sim_log, sim_log[-2000:]
+    assert wait_for_text(tmp_path / "ctl.log", f"protective stop: {fault}", timeout=10), \
+        (tmp_path / "ctl.log").read_text()[-2000:]
+    assert wait_for_text(tmp_path / "ctl.log", f"{fault}{names}", timeout=10), (tmp_path / "ctl.log").read_text()[-2000:]
+
+
+def test_a_rogue_command_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
+    env = ros_env(206)
+    sim, ctl = _graph(env, tmp_path)
+    rogue = _rogue(env, "/effort_controller/commands", tmp_path / "rogue.log")
+    try:
+        t0 = time.monotonic()
+        assert sim.wait(30) == 1                   # the simulated arm stops: the run ends with an error
+        _named_fault(tmp_path, "2 publishers on /effort_controller/commands (nodes /controller, ", "/rogue")
+        print(f"run ended {time.monotonic() - t0:.2f} s after the rogue's first command")
+    finally:
+        for p in (rogue, ctl, sim):
+            stop(p)
+
+
+def test_a_rogue_state_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
+    env = ros_env(207)
+    sim, ctl = _graph(env, tmp_path)
+    rogue = _rogue(env, "/joint_states", tmp_path / "rogue.log")
+    try:
+        assert sim.wait(30) == 1
+        _named_fault(tmp_path, "2 publishers on /joint_states (nodes ", "/rogue, /simulator)")
+    finally:
+        for p in (rogue, ctl, sim):
+            stop(p)
+
+
+def test_a_controller_does_not_claim_a_command_topic_another_node_publishes(ros_env, tmp_path):
+    """It waits, never creates its command publisher, and gives up after startup_timeout_s, exit 1."""
+    env = ros_env(208)
+    rogue = _rogue(env, "/effort_controller/commands", tmp_path / "rogue.log")
+    ctl = None
+    try:
+        time.sleep(1.0)
+        ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm",
+                     "-p", "startup_timeout_s:=3.0"], env, tmp_path / "ctl.log")
+        assert ctl.wait(30) == 1
+        log = (tmp_path / "ctl.log").read_text()
+        assert "waiting to claim /effort_controller/commands: published by /rogue" in log, log
+        assert "/effort_controller/commands still published by /rogue after startup_timeout_s = 3.0 s" in log
+        assert "claimed /effort_controller/commands" not in log and "subscribed to the inputs" not in log
+    finally:
+        for p in (ctl, rogue):
+            if p is not None:
+                stop(p)
+
+
+def test_a_second_controller_started_by_mistake_is_noticed(ros_env, tmp_path):
+    """Beside a running one: it waits to claim the command topic and gives up (exit 1) while the run
+    goes on undisturbed, or, when it discovered the first too late to wait, both see two command
+    publishers and the run ends in a protective stop. Never a second source of commands unnoticed."""
+    env = ros_env(209)
+    sim, ctl = _graph(env, tmp_path, 8.0)
+    second = None
+    try:
+        second = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm",
+                        "-p", "startup_timeout_s:=3.0"], env, tmp_path / "ctl2.log")
+        second.wait(30)
+        log2 = (tmp_path / "ctl2.log").read_text()
+        sim_code = sim.wait(30)
+        if "claimed /effort_controller/commands" in log2:
+            print("the second controller claimed the topic before it had discovered the first")
+            assert sim_code == 1 and "fault: 2 publishers on /effort_controller/commands" in (tmp_path / "sim.log").read_text()
+            assert "protective stop: 2 publishers on /effort_controller/commands" in (tmp_path / "ctl.log").read_text()
+        else:
+            assert second.returncode == 1
+            assert "waiting to claim /effort_controller/commands: published by /controller" in log2, log2
+            assert sim_code == 0, (tmp_path / "sim.log").read_text()[-2000:]
+            assert "publishers on" not in (tmp_path / "ctl.log").read_text()
+    finally:
+        for p in (second, ctl, sim):
+            if p is not None:
+                stop(p)
