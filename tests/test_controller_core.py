@@ -95,7 +95,7 @@ def test_the_stop_ramps_the_torque_to_zero_then_commands_nothing_and_reset_rearm
 
 
 def test_a_following_error_beyond_the_limit_stops(run):
-    core = _core(max_tracking_error_m=0.05)
+    core = _core(max_tracking_error_m=0.05, pose_step_margin_m=1.0)   # a 6 cm step is plausible here
     _feed(core, run, steps=10)
     far = run.x_measured[10] + np.array([0.06, 0.0])       # the pose 6 cm off
     step = core.update(10 * 1_000_000, run.theta[10], run.dtheta[10], run.tau[9], far)
@@ -123,18 +123,21 @@ def test_rejected_inputs_are_held_at_most_hold_max_periods(run):
     assert ok.fault is None
 
 
-@pytest.mark.parametrize("variant, case, reading", [("joint_ntsm", "1", "estimate"), ("afntsm", "3", "plant"),
-                                                    ("task_ntsm", "1", "plant")])
-def test_the_default_limits_leave_every_run_of_the_paper_untouched(variant, case, reading):
-    """joint_ntsm's error reaches 0.38 m by design, case 3's noise is no glitch: 20 s runs give the
-    in-process loop's torques, bit for bit, with no fault."""
-    sc = Scenario(case, reading)
+@pytest.mark.parametrize("variant, case, reading, cumulative", [
+    ("joint_ntsm", "1", "estimate", False), ("afntsm", "3", "plant", False), ("task_ntsm", "1", "plant", False),
+    ("afntsm", "1", "plant", False), ("joint_ntsm", "2", "plant", False), ("task_ntsm", "3", "plant", True)])
+def test_the_default_limits_leave_every_run_of_the_paper_untouched(variant, case, reading, cumulative):
+    """joint_ntsm's error reaches 0.38 m by design, case 3's noise is no glitch, case 1's lengths
+    move the measured pose: 20 s runs give the in-process loop's torques, bit for bit, with no
+    fault and no state rejected as implausible."""
+    sc = Scenario(case, reading, cumulative=cumulative)
     log = simulate(variant, sc, 20.0)
     core = TDEController(variant, default_params(variant), trajectory=circle(), lengths=sc.estimated_lengths())
     x = None if variant == "joint_ntsm" else log.x_measured
-    taus = [core.update(k * 1_000_000, log.theta[k], log.dtheta[k], log.tau[k - 1] if k else np.zeros(2),
-                        None if x is None else x[k]).tau for k in range(len(log.t))]
-    assert core.fault is None
+    steps = [core.update(k * 1_000_000, log.theta[k], log.dtheta[k], log.tau[k - 1] if k else np.zeros(2),
+                         None if x is None else x[k]) for k in range(len(log.t))]
+    taus = [s.tau for s in steps]
+    assert core.fault is None and not [s.rejected for s in steps if s.rejected]
     np.testing.assert_array_equal(np.array(taus), log.tau)
 
 

@@ -61,17 +61,26 @@ def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
     ("trajectory_time:=wall", "trajectory_time must be one of auto, stamp, since_first_state; got 'wall'"),
     ("joints:=[joint1, joint1]", "joints must name the arm's 2 joints"),
     ("joints:=[a, b, c]", "joints must name the arm's 2 joints"),
-    ("input_queue_depth:=0", "input_queue_depth must be >= 1"),
-    ("diagnostics_decimation:=0", "diagnostics_decimation must be >= 1"),
-    ("expected_subscribers:=-1", "expected_subscribers must be an integer >= 0"),
+    ("input_queue_depth:=0", "input_queue_depth must be an integer in [1, 1000], got 0"),
+    ("diagnostics_decimation:=0", "diagnostics_decimation must be an integer in [1, 1000000]"),
+    ("expected_subscribers:=-1", "expected_subscribers must be an integer in [0, 100], got -1"),
     ("cpu_latency_us:=-5", "cpu_latency_us must be -1"),
     ("K:=0.9", "K"),   # a double where a double array is declared: rclpy's type error, passed on
     # misspelt or foreign names were ignored silently
-    ("efort_limit:=[1.0, 1.0]", "unknown parameter 'efort_limit'; did you mean effort_limit?"),
+    ("efort_limit:=[1.0, 1.0]", "unknown parameter 'efort_limit'; did you mean effort_limit or effort_reading_limit?"),
     ("a:=[1.0, 1.0]", "unknown parameter 'a'"),          # afntsm's gain given to task_ntsm
     ("max_time_step_s:=0.0", "max_time_step_s must be in [1e-06, 10.0], got 0.0"),
     ("hold_max_periods:=-1", "hold_max_periods must be in [0, 100000]"),
-    ("max_joints:=1", "max_joints must be in [2, 10000]"),
+    ("max_joints:=1", "max_joints must be an integer in [2, 10000]"),
+    # upper bounds: accepted before, now refused with the valid range
+    ("effort_limit:=[1e308, 1e308]", "effort_limit must be in (0, 10000] element-wise, got [1e+308, 1e+308]"),
+    ("mbar:=[1e300, 0.15]", "mbar must be in (0, 1000] element-wise, got [1e+300, 0.15]"),
+    ("k_sw:=[1e300, 10.0]", "k_sw must be in [0, 10000] element-wise"),
+    ("trajectory_radius:=1e9", "trajectory_radius must be > 0 and <= 100"),
+    ("trajectory_omega:=1e9", "trajectory_omega must be in [-100.0, 100.0]"),
+    ("pose_max_age_s:=1e9", "pose_max_age_s must be > 0 and <= 10"),
+    ("startup_timeout_s:=1e12", "startup_timeout_s must be >= 0 and <= 3600"),
+    ("input_queue_depth:=1000000000", "input_queue_depth must be an integer in [1, 1000]"),
 ])
 def test_invalid_startup_parameter_exits_with_reason(ros_env, arg, message):
     r = subprocess.run([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", arg], env=_env(ros_env, 183),

@@ -108,3 +108,15 @@ def test_length_rows_take_constant_lengths_or_rows_with_rates():
     assert length_rows(rows) is not None and np.array_equal(length_rows(rows), rows)
     with pytest.raises(ValueError, match=r"link lengths must be \(l1, l2\) or rows"):
         length_rows([1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("kw, message", [
+    ({"radius": 1e9}, r"trajectory_radius must be > 0 and <= 100"),
+    ({"radius": 0.0}, r"trajectory_radius must be > 0"),
+    ({"centre": (1e300, 1.0)}, r"trajectory_centre must be in \[-100, 100\] element-wise"),
+    ({"omega": float("nan")}, r"trajectory_omega must be finite"),
+    ({"omega": -1e9}, r"trajectory_omega must be in \[-100.0, 100.0\]"),
+])
+def test_a_circle_out_of_its_bounds_is_refused(kw, message):
+    with pytest.raises(ValueError, match=message):
+        circle(**kw)

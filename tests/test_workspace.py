@@ -44,8 +44,8 @@ def test_simulator_without_controller_gives_up_with_a_reason(repo_root, ros_env,
     ('case:=7', 'case must be one of nominal, 1, 2, 3'),
     ('duration_s:=-1.0', 'duration_s must be > 0'),
     ('period_s:=0.0', 'period_s must be > 0'),
-    ('substeps:=0', 'substeps must be an integer >= 1'),
-    ('seed:=-3', 'seed must be an integer >= 0'),
+    ('substeps:=0', 'substeps must be an integer in [1, 1000], got 0'),
+    ('seed:=-3', 'seed must be an integer in [0, 4294967295], got -3'),
     ('reading:=sideways', 'reading must be one of plant, estimate'),
     ('effort_limit:=[10.0]', r'effort_limit must have shape (2,)'),
     ('use_default_initial_state:=false', 'initial_theta'),
@@ -53,6 +53,11 @@ def test_simulator_without_controller_gives_up_with_a_reason(repo_root, ros_env,
     ('command_timeout_s:=0.0', 'command_timeout_s must be > 0'),
     ('command_timeout_s:=0.0015', 'command_timeout_s must be at least 2 periods (0.002 s)'),
     ('cpu_latency_us:=-2', "cpu_latency_us must be -1 (leave the CPUs' idle states to the system) or an integer >= 0"),
+    # upper bounds: accepted before, now refused with the valid range
+    ('effort_limit:=[1e308, 1e308]', 'effort_limit must be in (0, 100000] element-wise, got [1e+308, 1e+308]'),
+    ('duration_s:=1e300', 'duration_s must be > 0 and <= 1e+06'),
+    ('substeps:=100000000', 'substeps must be an integer in [1, 1000]'),
+    ('max_lag_s:=1e9', 'max_lag_s must be > 0 and <= 10'),
 ])
 def test_simulator_rejects_each_invalid_parameter(repo_root, ros_env, arg, message):
     exe = repo_root / 'ros2_ws' / 'install' / 'tde_sim_node' / 'lib' / 'tde_sim_node' / 'simulator'

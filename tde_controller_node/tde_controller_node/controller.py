@@ -33,11 +33,12 @@ def make_node():
                                            publisher_nodes)
 
     from tde_core.controller import ON_BAD_INPUT, SAFETY_DEFAULTS, TORQUE_SOURCES, TDEController, validate_safety
+    from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, as_settings, validate_plausibility
     from tde_core.laws import VARIANTS, default_params
     from tde_core.laws.layout import flat_internals
     from tde_core.scenarios import DEFAULT_READING, make_scenario
     from tde_core.trajectory import circle
-    from tde_core.validation import require_choice, require_in_range, require_nonnegative, require_positive
+    from tde_core.validation import require_choice, require_int, require_nonnegative, require_positive
     from tde_msgs_bridge import contract as c
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
@@ -66,30 +67,28 @@ def make_node():
                 ("trajectory_time", "auto"), ("pose_max_age_s", 0.1), ("max_joints", c.MAX_JOINTS),
                 *((k, float(v)) for k, v in SAFETY_DEFAULTS.items() if k != "hold_max_periods"),
                 ("hold_max_periods", SAFETY_DEFAULTS["hold_max_periods"]),
+                *PLAUSIBILITY_DEFAULTS.items(),
             ])
             o = {x.name: x.value for x in other}
+            # every parameter but the law's gains is fixed at start-up
+            self.fixed = {x.name for x in other} | {"variant", "case", "cpu_latency_us"}
             self.sync = require_choice("sync", o["sync"], ("exact", "latest"))
             # recorded on /tde/controller_config for offline replay: what TDEController takes
             self.policy = {"effort_limit": list(o["effort_limit"]), "trajectory_time": o["trajectory_time"],
                            "tde_torque_source": require_choice("tde_torque_source", o["tde_torque_source"],
                                                                TORQUE_SOURCES),
                            "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT),
-                           **validate_safety({k: o[k] for k in SAFETY_DEFAULTS})}
-            self.state_timeout = require_nonnegative("state_timeout_s", o["state_timeout_s"])
+                           **validate_safety({k: o[k] for k in SAFETY_DEFAULTS}),
+                           **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS}))}
+            self.state_timeout = require_nonnegative("state_timeout_s", o["state_timeout_s"], 60.0)
             if 0.0 < self.state_timeout < 2.0 * float(self.gains["period"]):
                 raise ValueError(f"state_timeout_s must be 0 (no watchdog) or at least 2 periods "
                                  f"({2.0 * float(self.gains['period'])} s), got {self.state_timeout}")
-            self.input_depth = int(o["input_queue_depth"])
-            if self.input_depth < 1:
-                raise ValueError(f"input_queue_depth must be >= 1, got {self.input_depth}")
-            self.expected = int(o["expected_subscribers"])
-            if self.expected < 0:
-                raise ValueError(f"expected_subscribers must be an integer >= 0, got {o['expected_subscribers']}")
-            self.startup_timeout = require_nonnegative("startup_timeout_s", o["startup_timeout_s"])
+            self.input_depth = require_int("input_queue_depth", o["input_queue_depth"], 1, 1000)
+            self.expected = require_int("expected_subscribers", o["expected_subscribers"], 0, 100)
+            self.startup_timeout = require_nonnegative("startup_timeout_s", o["startup_timeout_s"], 3600.0)
             self.cpu_latency = hold_cpu_latency(self)   # on a real arm, the process that is sure to run
-            self.diag_every = int(o["diagnostics_decimation"])
-            if self.diag_every < 1:
-                raise ValueError(f"diagnostics_decimation must be >= 1, got {self.diag_every}")
+            self.diag_every = require_int("diagnostics_decimation", o["diagnostics_decimation"], 1, 1_000_000)
             self.joints = list(c.validate_joints(o["joints"]))
             self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
             self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
@@ -106,12 +105,13 @@ def make_node():
                     f"{self.scenario.length_centre} + {self.scenario.length_amplitude} sin(2 pi t); "
                     f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used")
             self.needs_pose = self.variant != "joint_ntsm"
-            max_joints = int(require_in_range("max_joints", o["max_joints"], 2, 10_000))
+            max_joints = require_int("max_joints", o["max_joints"], 2, 10_000)
             self.inputs = InputPairing(self.joints, self.needs_pose, self.sync, self.compute, self.bad,
-                                       require_positive("pose_max_age_s", o["pose_max_age_s"]), self.unmatched,
+                                       require_positive("pose_max_age_s", o["pose_max_age_s"], 10.0), self.unmatched,
                                        max_joints)
             self.counts = {"updates": 0, "bad_input": 0, "diagnostics": 0, "clamped": 0, "safe_commands": 0,
-                           "watchdog": 0, "restarts": 0, "unmatched": 0, "faults": 0, "ignored_stopped": 0, "gain_changes": 0}
+                           "watchdog": 0, "restarts": 0, "unmatched": 0, "faults": 0, "ignored_stopped": 0, "gain_changes": 0,
+                           "torque_fallbacks": 0}
             self.last_state_wall = None
             self.stop_timer = None      # ramps the torque to zero during a protective stop
             self.run_id = None          # the simulator's run, from its /sim/status
@@ -224,11 +224,7 @@ def make_node():
         def on_set_parameters(self, params):
             new = dict(self.gains)
             for prm in params:
-                if prm.name in ("variant", "joints", "case", "reading", "cumulative", "sync", "tde_torque_source",
-                                "diagnostics_decimation", "on_bad_input", "effort_limit", "state_timeout_s",
-                                "input_queue_depth", "expected_subscribers", "startup_timeout_s", "cpu_latency_us",
-                                "pose_max_age_s", "max_joints", *SAFETY_DEFAULTS) \
-                        or prm.name.startswith("trajectory_"):
+                if prm.name in self.fixed:
                     return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
                 if prm.name in new:
                     new[prm.name] = prm.value
@@ -372,6 +368,12 @@ def make_node():
                 self.publish_config()   # with the time origin, for offline replay
                 if self.core.time_origin_ns:
                     self.get_logger().info(f"trajectory time from the state stamped {self.core.time_origin_ns} ns")
+            if step.torque_source:
+                if self.core.torque_fallback:
+                    self.counts["torque_fallbacks"] += 1
+                    self.get_logger().warn(step.torque_source)
+                else:
+                    self.get_logger().info(step.torque_source)
             if step.rejected:           # e.g. a stamp equal to the last one
                 self.bad(ValueError(step.rejected))
                 return

@@ -10,6 +10,9 @@ a bag's states, so both apply the same policy:
   tau(t-L) at the torque being applied, so there is no spike from a stale delay line;
 - tau(t-L) of eq 14 from the effort reported with the state (`tde_torque_source="measured"`:
   the torque really applied) or the law's own last output (`"commanded"`);
+- the plausibility of each state (tde_core.plausibility: joint limits, position steps against the
+  velocities, an effort bound, the pose against its own recent motion): an implausible state is
+  rejected; a torque source that falls back (no finite effort in the state) is said (Step.torque_source);
 - the effort limit, a non-finite output replaced by the safe command and the law restarted;
 - faults and the protective stop (industrial drives' and ros2_control's rule: lost feedback or an
   implausible run stops the arm, and only an explicit reset re-arms it): a step in time back
@@ -33,10 +36,12 @@ from .laws import Measurement, make_law
 from .laws import layout as ly
 from .laws.law import not_after_previous
 from .limits import all_finite, saturate
+from .plausibility import PLAUSIBILITY_DEFAULTS, InputCheck, validate_plausibility
 from .timebase import TRAJECTORY_TIMES, time_origin_ns
 from .validation import require_choice, require_in_range, require_vector
 
 TORQUE_SOURCES = ("measured", "commanded")
+EFFORT_LIMIT_MAX = 1e4      # [N m]: the largest effort_limit (a typo such as 1e308 is refused)
 ON_BAD_INPUT = ("hold", "zero")
 
 # The fault limits (README "Reliability and safety"): every run of the paper stays inside them
@@ -77,19 +82,21 @@ class Step:
     origin_changed: bool = False      # time_origin_ns was (re)set by this state
     clamped: bool = False             # the law's torque was beyond effort_limit
     fault: Optional[str] = None       # this state started a protective stop, and why
+    torque_source: Optional[str] = None   # tau(t-L)'s source changed with this state, and how
 
 
 class TDEController:
     def __init__(self, variant: str, gains: dict, trajectory=None, lengths=None, effort_limit=(500.0, 500.0),
                  trajectory_time: str = "auto", tde_torque_source: str = "measured", on_bad_input: str = "hold",
-                 time_origin: Optional[int] = None, **safety):
+                 time_origin: Optional[int] = None, **limits):
         """`gains`: make_law's parameters of `variant` (validated there); `lengths`: the estimated
         link lengths as a callable of t (case 1's estimate reading) or None; `time_origin`: a known
         time origin [stamp ns] (offline replay of a recorded run), else the first state sets it;
-        `safety`: the fault limits (SAFETY_DEFAULTS)."""
+        `limits`: the fault limits (SAFETY_DEFAULTS) and the plausibility settings
+        (plausibility.PLAUSIBILITY_DEFAULTS)."""
         self.variant = variant
         self.trajectory, self.lengths = trajectory, lengths
-        self.effort_limit = require_vector("effort_limit", effort_limit, 2, positive=True)
+        self.effort_limit = require_vector("effort_limit", effort_limit, 2, positive=True, high=EFFORT_LIMIT_MAX)
         self.trajectory_time = require_choice("trajectory_time", trajectory_time, TRAJECTORY_TIMES)
         self.use_measured_torque = require_choice("tde_torque_source", tde_torque_source,
                                                   TORQUE_SOURCES) == "measured"
@@ -100,7 +107,10 @@ class TDEController:
         self.time_origin_ns = time_origin
         self.last_stamp_ns: Optional[int] = None
         self.stale = False
-        self.safety = validate_safety(safety)
+        self.safety = validate_safety({k: v for k, v in limits.items() if k not in PLAUSIBILITY_DEFAULTS})
+        self.plausibility = validate_plausibility({k: v for k, v in limits.items() if k in PLAUSIBILITY_DEFAULTS})
+        self.input_check = InputCheck(self.plausibility)
+        self.torque_fallback = False          # tde_torque_source measured, but tau(t-L) from the command
         self.fault: Optional[str] = None      # a protective stop, and why: no state is answered
         self.new_run_announced = False
         self.saturated_since_ns: Optional[int] = None
@@ -203,7 +213,10 @@ class TDEController:
             self.time_origin_ns = time_origin_ns(self.trajectory_time, stamp_ns)
         t = (stamp_ns - self.time_origin_ns) / 1e9
         restarted = None
-        measured = effort is not None and all_finite(effort)
+        if self.stale or went_back:
+            self.input_check.forget()
+        implausible = self.input_check.problem(stamp_ns, theta, dtheta, effort, x)
+        measured = effort is not None and all_finite(effort) and implausible is None
         if self.stale or went_back:
             restarted = (f"time went back from {self.last_stamp_ns / 1e9:.3f} s to {stamp_ns / 1e9:.3f} s"
                          if went_back else "fresh state again")
@@ -211,8 +224,17 @@ class TDEController:
             self.stale, self.saturated_since_ns = False, None
         self.last_stamp_ns = stamp_ns
         step = Step(None, t, None, restarted, went_back, origin_changed)
-        if self.use_measured_torque and measured:
-            self.law.applied(effort)
+        if implausible:
+            step.rejected = f"implausible state: {implausible}"
+            return step
+        if self.use_measured_torque:
+            if measured:
+                self.law.applied(effort)
+            if self.torque_fallback == measured:     # the source changes
+                self.torque_fallback = not measured
+                step.torque_source = (f"tde_torque_source measured: the state has no finite effort ({effort if effort is None else effort.tolist()}); "
+                                      f"tau(t-L) is the commanded torque until it has" if not measured
+                                      else "tde_torque_source measured: the state has an effort again; tau(t-L) is it")
         try:
             tau = self.law.update(t, Measurement(theta, dtheta, x))
         except ValueError as exc:      # x_d out of reach of the estimated kinematics

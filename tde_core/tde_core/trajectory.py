@@ -21,7 +21,7 @@ from .kinematics import (ELBOWS, IK_TOLERANCE, inverse_kinematics_components, ja
                          out_of_reach_message)
 from .linalg import solve2_components
 from .signals import sample_on_grid
-from .validation import require_positive, require_vector
+from .validation import require_in_range, require_positive, require_vector
 
 Sample = Tuple[np.ndarray, np.ndarray, np.ndarray]
 
@@ -95,9 +95,19 @@ def reference_samples(trajectory, times) -> np.ndarray:
                           lambda parts: np.concatenate([np.asarray(v, float) for v in parts], axis=-1))
 
 
+# Bounds of a circle's parameters: beyond them no arm of this project's scale follows it.
+CIRCLE_MAX = {"centre": 100.0, "radius": 100.0, "omega": 100.0, "phase": 100.0}   # m, m, rad/s, rad
+
+
 def circle(centre=(1.0, 1.0), radius: float = 0.6, omega: float = math.pi / 5.0, phase: float = 0.0) -> Circle:
-    """The paper's desired circle, eq 45 (period 10 s)."""
-    return Circle(tuple(float(c) for c in centre), float(radius), float(omega), float(phase))
+    """The paper's desired circle, eq 45 (period 10 s). ValueError for a value out of CIRCLE_MAX
+    (|centre| element-wise, radius > 0, |omega|, |phase|)."""
+    M = CIRCLE_MAX
+    centre = require_vector("trajectory_centre", centre, 2, low=-M["centre"], high=M["centre"])
+    radius = require_positive("trajectory_radius", radius, M["radius"])
+    omega = require_in_range("trajectory_omega", omega, -M["omega"], M["omega"])
+    phase = require_in_range("trajectory_phase", phase, -M["phase"], M["phase"])
+    return Circle((float(centre[0]), float(centre[1])), radius, omega, phase)
 
 
 @njit

@@ -22,18 +22,30 @@ def require_finite(name: str, value) -> float:
     return x
 
 
-def require_positive(name: str, value) -> float:
+def require_positive(name: str, value, high: float = math.inf) -> float:
     x = require_finite(name, value)
-    if not x > 0.0:
-        raise ValueError(f"{name} must be > 0 (valid range: (0, inf)), got {value!r}")
+    if not 0.0 < x <= high:
+        raise ValueError(f"{name} must be > 0{_upto(high)} (valid range: (0, {_num(high)}{_close(high)}), got {value!r}")
     return x
 
 
-def require_nonnegative(name: str, value) -> float:
+def require_nonnegative(name: str, value, high: float = math.inf) -> float:
     x = require_finite(name, value)
-    if not x >= 0.0:
-        raise ValueError(f"{name} must be >= 0 (valid range: [0, inf)), got {value!r}")
+    if not 0.0 <= x <= high:
+        raise ValueError(f"{name} must be >= 0{_upto(high)} (valid range: [0, {_num(high)}{_close(high)}), got {value!r}")
     return x
+
+
+def _num(x: float) -> str:
+    return "inf" if x == math.inf else f"{x:g}"
+
+
+def _upto(high: float) -> str:
+    return "" if high == math.inf else f" and <= {high:g}"
+
+
+def _close(high: float) -> str:
+    return ")" if high == math.inf else "]"
 
 
 def require_in_range(name: str, value, low: float, high: float) -> float:
@@ -44,8 +56,10 @@ def require_in_range(name: str, value, low: float, high: float) -> float:
     return x
 
 
-def require_vector(name: str, value, size: int, *, positive: bool = False) -> np.ndarray:
-    """A finite float vector of exactly `size` entries (a scalar is broadcast)."""
+def require_vector(name: str, value, size: int, *, positive: bool = False, low: float = -math.inf,
+                   high: float = math.inf) -> np.ndarray:
+    """A finite float vector of exactly `size` entries (a scalar is broadcast), each in
+    [low, high] (and > 0 when `positive`)."""
     try:
         a = np.array(value, dtype=float)
     except (TypeError, ValueError):
@@ -57,8 +71,22 @@ def require_vector(name: str, value, size: int, *, positive: bool = False) -> np
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite, got {a.tolist()}")
     if positive and not np.all(a > 0.0):
-        raise ValueError(f"{name} must be > 0 element-wise (valid range: (0, inf)), got {a.tolist()}")
+        raise ValueError(f"{name} must be > 0 element-wise (valid range: (0, {_num(high)}{_close(high)}), got {a.tolist()}")
+    if not np.all((a >= low) & (a <= high)):
+        lo = "(0" if positive else ("(-inf" if low == -math.inf else f"[{low:g}")
+        raise ValueError(f"{name} must be in {lo}, {_num(high)}{_close(high)} element-wise, got {a.tolist()}")
     return a
+
+
+def require_int(name: str, value, low: int, high: int) -> int:
+    """A whole number in [low, high] (a float with no fraction is accepted)."""
+    try:
+        ok = not isinstance(value, bool) and float(value).is_integer() and low <= int(value) <= high
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+    return int(value)
 
 
 def require_choice(name: str, value, choices) -> str:

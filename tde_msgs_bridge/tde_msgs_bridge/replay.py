@@ -86,6 +86,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     is answered with the safe command, as the node does; the node's watchdog, which runs on the
     wall clock, is not replayed."""
     from tde_core.controller import SAFETY_DEFAULTS, TDEController
+    from tde_core.plausibility import PLAUSIBILITY_DEFAULTS
     from tde_core.laws import default_params
     from tde_core.scenarios import make_scenario
     from tde_core.trajectory import circle
@@ -105,7 +106,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     # older bags recorded none of these: the controller's defaults when they were made
     policy = {k: params.pop(k, recorded.get(k, default)) for k, default in (
         ("effort_limit", (500.0, 500.0)), ("trajectory_time", "stamp"), ("tde_torque_source", "measured"),
-        ("on_bad_input", "hold"), *SAFETY_DEFAULTS.items())}
+        ("on_bad_input", "hold"), *SAFETY_DEFAULTS.items(), *PLAUSIBILITY_DEFAULTS.items())}
     unknown = sorted(set(params) - set(default_params(variant)))
     if unknown:
         raise ValueError(f"unknown parameter(s) {unknown} for {variant}; valid: its gains "

@@ -68,17 +68,20 @@ def make_node():
     from tde_core.plant import Plant
     from tde_core.scenarios import DEFAULT_READING, make_scenario
     from rcl_interfaces.msg import SetParametersResult
-    from tde_core.validation import require_positive, require_vector
+    from tde_core.validation import require_int, require_nonnegative, require_positive, require_vector
+
+    # The largest valid value of each start-up parameter: a typo is refused with its range.
+    SIM_MAX = {"duration_s": 1e6, "period_s": 0.1, "command_timeout_s": 60.0, "startup_timeout_s": 3600.0,
+               "max_lag_s": 10.0, "startup_settle_s": 60.0, "substeps": 1000, "clock_decimation": 1_000_000,
+               "expected_subscribers": 100, "seed": 2 ** 32 - 1, "effort_limit": 1e5, "initial_theta": 100.0}
 
     def validate_sim_params(g):
         """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
         for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s", "max_lag_s"):
-            require_positive(name, g[name])
+            require_positive(name, g[name], SIM_MAX[name])
         for name, low in (("substeps", 1), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
-            if int(g[name]) < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {g[name]}")
-        if float(g["startup_settle_s"]) < 0:
-            raise ValueError(f"startup_settle_s must be >= 0, got {g['startup_settle_s']}")
+            require_int(name, g[name], low, SIM_MAX[name])
+        require_nonnegative("startup_settle_s", g["startup_settle_s"], SIM_MAX["startup_settle_s"])
         c.validate_joints(g["joints"])
         if float(g["command_timeout_s"]) < 2.0 * float(g["period_s"]):
             raise ValueError(f"command_timeout_s must be at least 2 periods ({2.0 * float(g['period_s'])} s): "
@@ -105,13 +108,15 @@ def make_node():
             validate_sim_params(g)
             scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
             g["case"] = case
-            init = None if g["use_default_initial_state"] else require_vector("initial_theta", g["initial_theta"], 2)
+            init = None if g["use_default_initial_state"] else require_vector(
+                "initial_theta", g["initial_theta"], 2, low=-SIM_MAX["initial_theta"], high=SIM_MAX["initial_theta"])
             self.plant = Plant(ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]),
                                initial_theta=init)
             self.plant.warm_up()    # load the compiled integrator before the run starts
             self.g = g
             self.joints = list(g["joints"])
-            self.effort_limit = require_vector("effort_limit", g["effort_limit"], 2, positive=True)
+            self.effort_limit = require_vector("effort_limit", g["effort_limit"], 2, positive=True,
+                                               high=SIM_MAX["effort_limit"])
             self.cpu_latency = hold_cpu_latency(self)   # -1: leave idle states alone; 0: keep CPUs polling
             self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
             q = c.data_qos()

@@ -45,6 +45,14 @@ DEFAULTS = {
     "tau_init": [0.0, 0.0],        # tau(-L) of the TDE history
 }
 
+# The largest valid value of each numeric parameter, element-wise (of |value| for the signed ones:
+# fuzzy_centres, gamma0, tau_init). Far beyond any tuning of a 2-link arm at 1 kHz: a typo such as
+# mbar:=[1e300, ...] is refused with its range, never turned into a torque.
+UPPER = {"period": 0.1, "mbar": 1e3, "K": 1e3, "p": 99, "q": 99, "k_sw": 1e4, "phi": 10.0, "a": 1e5,
+         "eta_gamma": 1e6, "eta_sigma": 1e6, "sigma0": 1e5, "sigma_max": 1e5, "gamma_max": 1e5,
+         "fuzzy_centres": 10.0, "fuzzy_widths": 10.0, "gamma0": 1e5, "l1_hat": 100.0, "l2_hat": 100.0,
+         "tau_init": 1e4}
+
 USED_BY = {
     "joint_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "elbow", "tau_init"},
     "task_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "velocity_source",
@@ -68,34 +76,37 @@ def validate_params(variant: str, params: dict) -> dict:
         raise ValueError(f"unknown parameter(s) for variant {variant}: {', '.join(sorted(unknown))}; "
                          f"valid: {', '.join(sorted(USED_BY[variant]))}")
     v = {**default_params(variant), **params}
-    out = {"period": require_positive("period", v["period"])}
+    U = UPPER
+
+    def vector(name, size=2, positive=False, signed=False):
+        return require_vector(name, v[name], size, positive=positive, low=-U[name] if signed else 0.0, high=U[name])
+
+    out = {"period": require_positive("period", v["period"], U["period"])}
     out["p"], out["q"] = validate_pq(v["p"], v["q"])
-    out["mbar"] = require_vector("mbar", v["mbar"], 2, positive=True)
-    out["K"] = require_vector("K", v["K"], 2, positive=True)
-    out["l1_hat"] = require_positive("l1_hat", v["l1_hat"])
-    out["l2_hat"] = require_positive("l2_hat", v["l2_hat"])
-    out["tau_init"] = require_vector("tau_init", v["tau_init"], 2)
+    if max(out["p"], out["q"]) > U["p"]:
+        raise ValueError(f"p and q must be <= {U['p']}, got p={out['p']}, q={out['q']}")
+    out["mbar"] = vector("mbar", positive=True)
+    out["K"] = vector("K", positive=True)
+    out["l1_hat"] = require_positive("l1_hat", v["l1_hat"], U["l1_hat"])
+    out["l2_hat"] = require_positive("l2_hat", v["l2_hat"], U["l2_hat"])
+    out["tau_init"] = vector("tau_init", signed=True)
     if "k_sw" in v:
-        out["k_sw"] = require_vector("k_sw", v["k_sw"], 2)
-        if np.any(out["k_sw"] < 0):
-            raise ValueError(f"k_sw must be >= 0 element-wise, got {out['k_sw'].tolist()}")
-        out["phi"] = require_vector("phi", v["phi"], 2, positive=True)
+        out["k_sw"] = vector("k_sw")
+        out["phi"] = vector("phi", positive=True)
     if "elbow" in v:
         out["elbow"] = require_choice("elbow", v["elbow"], ELBOWS)
     if "velocity_source" in v:
         out["velocity_source"] = require_choice("velocity_source", v["velocity_source"], VELOCITY_SOURCES)
     if variant == "afntsm":
-        out["a"] = require_vector("a", v["a"], 2, positive=True)
+        out["a"] = vector("a", positive=True)
         for name in ("eta_gamma", "eta_sigma", "sigma0", "sigma_max", "gamma_max"):
-            out[name] = require_vector(name, v[name], 2)
-            if np.any(out[name] < 0):
-                raise ValueError(f"{name} must be >= 0 element-wise, got {out[name].tolist()}")
-        out["fuzzy_centres"] = require_vector("fuzzy_centres", v["fuzzy_centres"], 5)
+            out[name] = vector(name)
+        out["fuzzy_centres"] = vector("fuzzy_centres", 5, signed=True)
         if not np.all(np.diff(out["fuzzy_centres"]) > 0):
             raise ValueError(f"fuzzy_centres must be strictly increasing (NB < NS < ZE < PS < PB), "
                              f"got {out['fuzzy_centres'].tolist()}")
-        out["fuzzy_widths"] = require_vector("fuzzy_widths", v["fuzzy_widths"], 5, positive=True)
-        out["gamma0"] = require_vector("gamma0", v["gamma0"], 5)
+        out["fuzzy_widths"] = vector("fuzzy_widths", 5, positive=True)
+        out["gamma0"] = vector("gamma0", 5, signed=True)
         # the projection keeps sigma in [0, sigma_max] and |gamma| <= gamma_max: a start outside
         # would be clamped silently after the first step
         if np.any(out["sigma0"] > out["sigma_max"]):

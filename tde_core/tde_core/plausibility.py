@@ -1,0 +1,105 @@
+"""Plausibility of a state before the law uses it: a reading can be finite and still impossible.
+
+Each state (theta, dtheta, effort, x) is checked against
+- joint position limits (`position_min`, `position_max` [rad]; from the robot description later);
+- its own recent motion: the position change since the last plausible state against the
+  velocities at both ends, |theta_k - theta_j| <= 2 max(|dtheta_k|, |dtheta_j|) dt + `position_step_margin_rad`
+  (the factor 2 covers a lagging velocity filter; an integrated joint moves at most
+  max |dtheta| dt);
+- an effort bound (`effort_reading_limit` [N m]): the effort field is the torque applied;
+- the end-effector position against its own recent motion, a constant-velocity prediction from
+  the last two plausible poses, within `pose_step_margin_m` (not against the kinematic
+  estimate: case 1's mismatch is 0.2-0.3 m by design).
+
+A state that fails is rejected (the controller answers it with the safe command, and stops
+after hold_max_periods in a row); the next is compared with the last plausible one, so a
+one-sample glitch costs one state and a real jump becomes a protective stop. The defaults are
+far outside every run of the paper (all variants, cases and readings, 20 s: |theta| <= 2.54 rad,
+the position step within 3e-7 rad of max |dtheta| dt, the pose 0.88 mm at most from its
+prediction, |effort| <= 117 N m), so those runs are untouched, bit for bit.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+import numpy as np
+
+from .validation import require_in_range, require_vector
+
+PLAUSIBILITY_DEFAULTS = {
+    "position_min": [-2.0 * math.pi, -2.0 * math.pi],   # one turn either way: the paper's arm has no stops
+    "position_max": [2.0 * math.pi, 2.0 * math.pi],
+    "position_step_margin_rad": 0.002,
+    "effort_reading_limit": [1000.0, 1000.0],           # the simulator's actuator limit
+    "pose_step_margin_m": 0.01,
+}
+POSITION_LIMIT_MAX = 1000.0     # [rad], |position_min|, |position_max|
+
+
+def validate_plausibility(settings: dict) -> dict:
+    """The plausibility settings over PLAUSIBILITY_DEFAULTS, each checked (ValueError names it)."""
+    unknown = sorted(set(settings) - set(PLAUSIBILITY_DEFAULTS))
+    if unknown:
+        raise ValueError(f"unknown plausibility setting(s) {unknown}; valid: {sorted(PLAUSIBILITY_DEFAULTS)}")
+    s = {**PLAUSIBILITY_DEFAULTS, **settings}
+    out = {name: require_vector(name, s[name], 2, low=-POSITION_LIMIT_MAX, high=POSITION_LIMIT_MAX)
+           for name in ("position_min", "position_max")}
+    if not np.all(out["position_min"] < out["position_max"]):
+        raise ValueError(f"position_min must be < position_max element-wise, got {out['position_min'].tolist()}, "
+                         f"{out['position_max'].tolist()}")
+    out["position_step_margin_rad"] = require_in_range("position_step_margin_rad", s["position_step_margin_rad"], 0.0, 10.0)
+    out["effort_reading_limit"] = require_vector("effort_reading_limit", s["effort_reading_limit"], 2, positive=True,
+                                                 high=1e5)
+    out["pose_step_margin_m"] = require_in_range("pose_step_margin_m", s["pose_step_margin_m"], 0.0, 10.0)
+    return out
+
+
+def as_settings(checked: dict) -> dict:
+    """validate_plausibility's result as plain values (for a recorded configuration)."""
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in checked.items()}
+
+
+class InputCheck:
+    """The limits (validate_plausibility's result) and the last plausible state."""
+
+    def __init__(self, settings: dict):
+        self.s = settings
+        self.forget()
+
+    def forget(self) -> None:
+        """A new run or a fresh start: no motion to compare with."""
+        self.last = None          # (stamp ns, theta, dtheta)
+        self.poses = []           # up to two (stamp ns, x) of plausible states, oldest first
+
+    def problem(self, stamp_ns: int, theta, dtheta, effort, x) -> Optional[str]:
+        """Why the state is implausible, or None (then it is remembered as the last plausible)."""
+        s = self.s
+        out = (theta < s["position_min"]) | (theta > s["position_max"])
+        if out.any():
+            return (f"joint position {theta.tolist()} rad outside the limits [{s['position_min'].tolist()}, "
+                    f"{s['position_max'].tolist()}] (position_min, position_max)")
+        if effort is not None and np.all(np.isfinite(effort)) and np.any(np.abs(effort) > s["effort_reading_limit"]):
+            return (f"effort {effort.tolist()} N m beyond effort_reading_limit {s['effort_reading_limit'].tolist()}")
+        if self.last is not None:
+            t_last, theta_last, dtheta_last = self.last
+            dt = (stamp_ns - t_last) / 1e9
+            allowed = 2.0 * np.maximum(np.abs(dtheta), np.abs(dtheta_last)) * dt + s["position_step_margin_rad"]
+            step = np.abs(theta - theta_last)
+            if np.any(step > allowed):
+                return (f"joint position stepped by {step.tolist()} rad in {dt:.6g} s, more than velocity x dt "
+                        f"allows ({allowed.tolist()} rad with position_step_margin_rad = "
+                        f"{s['position_step_margin_rad']})")
+        if x is not None and self.poses:
+            predicted = self.poses[-1][1]
+            if len(self.poses) == 2:
+                (t0, x0), (t1, x1) = self.poses
+                predicted = x1 + (x1 - x0) * ((stamp_ns - t1) / (t1 - t0))
+            miss = math.hypot(x[0] - predicted[0], x[1] - predicted[1])
+            if miss > s["pose_step_margin_m"]:
+                return (f"end-effector position {x.tolist()} m is {miss:.4g} m from where its recent motion "
+                        f"puts it (pose_step_margin_m = {s['pose_step_margin_m']} m)")
+        self.last = (stamp_ns, theta, dtheta)
+        if x is not None:
+            self.poses = (self.poses + [(stamp_ns, x)])[-2:]
+        return None

@@ -1,0 +1,113 @@
+"""Plausibility of inputs (issue 16, item 3): a finite reading can still be impossible. A glitch
+is rejected and costs one state; an absurd position or effort is rejected; a pose outlier does
+not reach the adaptive law; a torque source that falls back says so."""
+import numpy as np
+import pytest
+
+from tde_core.closed_loop import simulate
+from tde_core.controller import TDEController
+from tde_core.laws import default_params
+from tde_core.laws import layout as ly
+from tde_core.plausibility import validate_plausibility
+from tde_core.scenarios import Scenario
+from tde_core.trajectory import circle
+
+GLITCH = 150       # the state that carries the glitch
+
+
+@pytest.fixture(scope="module", params=["joint_ntsm", "afntsm"])
+def run(request):
+    return request.param, simulate(request.param, Scenario("2"), 0.4)
+
+
+def _feed(variant, log, change=None, **limits):
+    """The steps a fresh controller gives for the run's states (open loop), the state k changed by
+    `change(k, theta, dtheta, effort, x)` when given."""
+    core = TDEController(variant, default_params(variant), trajectory=circle(), **limits)
+    steps = []
+    for k in range(len(log.t)):
+        state = [log.theta[k].copy(), log.dtheta[k].copy(), log.tau[k - 1] if k else np.zeros(2),
+                 None if variant == "joint_ntsm" else log.x_measured[k].copy()]
+        if change is not None:
+            change(k, state)
+        steps.append(core.update(k * 1_000_000, *state))
+    return core, steps
+
+
+def _taus(steps):
+    return np.array([s.tau if s.tau is not None else [np.nan, np.nan] for s in steps])
+
+
+def test_a_one_sample_position_glitch_is_rejected_and_costs_one_state(run):
+    variant, log = run
+
+    def glitch(k, state):
+        if k == GLITCH:
+            state[0] += np.array([0.01, 0.0])
+
+    core, steps = _feed(variant, log, glitch)
+    assert "implausible state: joint position stepped by [0.01" in steps[GLITCH].rejected
+    assert all(s.rejected is None for i, s in enumerate(steps) if i != GLITCH)
+    _, clean = _feed(variant, log)
+    after = slice(GLITCH + 1, None)
+    gap = np.abs(_taus(steps)[after] - _taus(clean)[after]).max()
+    print(f"{variant}: after the glitch, torques within {gap:.3g} N m of the run without it")
+    assert gap < 5.0 and core.fault is None
+
+
+@pytest.mark.parametrize("what, value, message", [
+    ("theta", [1e6, 0.0], "joint position [1000000.0, 0.0] rad outside the limits"),
+    ("effort", [1e6, 0.0], "effort [1000000.0, 0.0] N m beyond effort_reading_limit [1000.0, 1000.0]"),
+])
+def test_an_absurd_position_or_effort_is_rejected(run, what, value, message):
+    variant, log = run
+    index = {"theta": 0, "effort": 2}[what]
+
+    def absurd(k, state):
+        if k == GLITCH:
+            state[index] = np.array(value)
+
+    core, steps = _feed(variant, log, absurd)
+    assert message in steps[GLITCH].rejected
+    assert core.fault is None and steps[GLITCH + 1].rejected is None
+
+
+def test_a_pose_outlier_does_not_reach_the_adaptive_law():
+    log = simulate("afntsm", Scenario("2"), 0.4)
+
+    def outlier(k, state):
+        if k == GLITCH:
+            state[3] = state[3] + np.array([0.1, 0.0])
+
+    core, steps = _feed("afntsm", log, outlier)
+    assert "end-effector position" in steps[GLITCH].rejected and "pose_step_margin_m = 0.01 m" in steps[GLITCH].rejected
+    clean_core, clean = _feed("afntsm", log)
+    gap = np.abs(_taus(steps)[GLITCH + 1:] - _taus(clean)[GLITCH + 1:]).max()
+    # the adaptive states (sigma, gamma) at the end: as in the run without the outlier
+    adaptive = slice(ly.SIGMA, ly.N_STATE)
+    drift = np.abs(core.law.D[adaptive] - clean_core.law.D[adaptive]).max()
+    print(f"after the outlier: torques within {gap:.3g} N m, adaptive states within {drift:.3g}")
+    assert gap < 5.0 and drift < 0.05 * np.abs(clean_core.law.D[adaptive]).max(), (gap, drift)
+
+
+def test_a_torque_source_that_falls_back_says_so(run):
+    variant, log = run
+
+    def no_effort(k, state):
+        if 100 <= k < 110:
+            state[2] = np.array([np.nan, 1.0])
+
+    _, steps = _feed(variant, log, no_effort)
+    said = {k: s.torque_source for k, s in enumerate(steps) if s.torque_source}
+    assert sorted(said) == [100, 110], said
+    assert "no finite effort ([nan, 1.0]); tau(t-L) is the commanded torque" in said[100]
+    assert "an effort again" in said[110]
+
+
+def test_the_settings_are_checked():
+    with pytest.raises(ValueError, match=r"position_min must be < position_max"):
+        validate_plausibility({"position_min": [0.0, 0.0], "position_max": [1.0, 0.0]})
+    with pytest.raises(ValueError, match=r"effort_reading_limit must be in \(0, 100000\]"):
+        validate_plausibility({"effort_reading_limit": [1e308, 1.0]})
+    with pytest.raises(ValueError, match=r"unknown plausibility setting\(s\) \['pose_margin'\]"):
+        validate_plausibility({"pose_margin": 1.0})
