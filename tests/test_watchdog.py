@@ -109,3 +109,44 @@ def test_watchdog_ramps_to_zero_stops_and_needs_a_reset(ros_env, tmp_path):
     health = doc["health"]
     first = next(i for i, h in enumerate(health) if h.startswith("protective stop: no fresh state"))
     assert health[first + 1] == "running", health     # the reset
+
+
+def test_the_end_of_a_real_time_run_is_no_fault(ros_env, tmp_path):
+    """The simulator's final status ends its run: the states stop, and the watchdog takes that for
+    no fault (before, every real-time run ended in a stale-state stop)."""
+    from ros_helpers import exe, start, wait_for_text
+
+    env = ros_env(211)
+    ctl = start_controller(env, tmp_path / "ctl.log", "task_ntsm")
+    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=1.0", "-p", "lockstep:=false",
+                 "-p", "startup_settle_s:=0.2"], env, tmp_path / "sim.log")
+    try:
+        assert sim.wait(60) == 0, (tmp_path / "sim.log").read_text()[-2000:]
+        assert wait_for_text(tmp_path / "ctl.log", "finished: no more states expected", timeout=10)
+        import time
+        time.sleep(1.0)       # four times state_timeout_s
+    finally:
+        stop(ctl)
+    log = (tmp_path / "ctl.log").read_text()
+    assert "protective stop" not in log, log[-2000:]
+    assert controller_counts(tmp_path / "ctl.log")["watchdog"] == 0
+
+
+def test_a_controller_fault_ends_a_lock_step_run(ros_env, tmp_path):
+    """In lock-step the next step waits for a command, which a stopped controller does not send:
+    the simulator ends the run with an error naming the controller's fault instead of waiting."""
+    from ros_helpers import exe, start
+
+    env = ros_env(212)
+    ctl = start_controller(env, tmp_path / "ctl.log", "task_ntsm", "state_timeout_s:=0.0",
+                           "effort_limit:=[1.0, 1.0]", "max_saturation_s:=0.0")
+    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=5.0",
+                 "-p", "startup_settle_s:=0.2"], env, tmp_path / "sim.log")
+    try:
+        assert sim.wait(60) == 1
+    finally:
+        stop(sim)
+        stop(ctl)
+    text = (tmp_path / "sim.log").read_text()
+    assert "/controller: protective stop: torque at the effort limit [1.0, 1.0] N m" in text, text[-2000:]
+    assert "the lock-step run ends" in text

@@ -115,6 +115,7 @@ def make_node():
             self.last_state_wall = None
             self.stop_timer = None      # ramps the torque to zero during a protective stop
             self.run_id = None          # the simulator's run, from its /sim/status
+            self.run_ended = False      # that run's final status came
             q = c.data_qos()
             self.pub_cmd = None         # created once the command topic is claimed (ownership.py)
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
@@ -268,6 +269,8 @@ def make_node():
         def watchdog(self):
             if self.last_state_wall is None or time.monotonic() - self.last_state_wall < self.state_timeout:
                 return
+            if self.run_ended:      # the simulator said its run is over: no state is expected
+                return
             if self.core.fault is None:
                 self.counts["watchdog"] += 1
                 self.start_protective_stop(f"no fresh state for {self.state_timeout} s (state_timeout_s)")
@@ -336,18 +339,25 @@ def make_node():
 
         def on_sim_status(self, msg):
             """A simulator announces each run with a run id: a new id lets the next state be stamped
-            before the last one (a new run) instead of faulting."""
+            before the last one (a new run) instead of faulting. The final status of that run
+            (its id and counts, contract.final_status_problem) ends it: the states stop, and the
+            watchdog takes that for no fault."""
             try:
                 doc = c.json_doc(msg.data)
             except ValueError:
                 return
             run_id = doc.get("run_id")
+            if doc.get("state") in c.FINAL_STATES and self.run_id is not None:
+                if c.final_status_problem(doc, self.run_id) is None and not self.run_ended:
+                    self.run_ended = True
+                    self.get_logger().info(f"simulator run {run_id} {doc['state']}: no more states expected")
+                return
             if doc.get("state") != "running" or not isinstance(run_id, str):
                 return
             if self.run_id is not None and run_id != self.run_id:
                 self.core.announce_new_run()
                 self.get_logger().info(f"new simulator run {run_id}: its first state may go back in time")
-            self.run_id = run_id
+            self.run_id, self.run_ended = run_id, False
 
         def compute(self, stamp, theta, dtheta, effort, xy):
             t0 = time.perf_counter()

@@ -210,11 +210,14 @@ def final_status_problem(doc: dict, run_id) -> str | None:
     return None
 
 
+CONTROLLER_HARDWARE_ID = "tde_controller"     # the controller's DiagnosticStatus.hardware_id
+
+
 def health_msg(name: str, fault, stamp):
     """A DiagnosticArray of one status named `name`: OK, or ERROR with the fault as its message."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-    st = DiagnosticStatus(name=name, hardware_id="tde_controller")
+    st = DiagnosticStatus(name=name, hardware_id=CONTROLLER_HARDWARE_ID)
     st.level = DiagnosticStatus.OK if fault is None else DiagnosticStatus.ERROR
     st.message = "running" if fault is None else f"protective stop: {fault}"
     st.values = [KeyValue(key="protective_stop", value="false" if fault is None else "true")]

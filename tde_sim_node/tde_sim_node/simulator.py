@@ -91,6 +91,7 @@ def make_node():
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
     class Simulator(Node):
         def __init__(self):
@@ -126,6 +127,8 @@ def make_node():
             self.pub_clock = self.create_publisher(Clock, c.CLOCK, q)
             self.pub_status = self.create_publisher(String, c.SIM_STATUS, c.status_qos())
             self.create_subscription(Float64MultiArray, c.COMMANDS, self.on_command, q)
+            # lock-step: a controller's protective stop (it answers no state) ends the run
+            self.create_subscription(DiagnosticArray, c.HEALTH, self.on_health, c.status_qos())
             # one message per topic, filled again for every step (publish() serializes at once)
             self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
             self.tau = np.zeros(2)           # command being applied
@@ -164,6 +167,17 @@ def make_node():
             if problem:
                 self.get_logger().error(f"fault: {problem}; the run ends")
                 self.finish("error", reason=problem)
+
+        def on_health(self, msg):
+            """In lock-step the next step waits for a command; a controller in a protective stop
+            sends none until it is reset, so the run ends with an error that names its fault."""
+            if not (self.g["lockstep"] and self.started) or self.done.is_set():
+                return
+            for st in msg.status:
+                if st.hardware_id == c.CONTROLLER_HARDWARE_ID and st.level == DiagnosticStatus.ERROR:
+                    self.get_logger().error(f"{st.name}: {st.message}; the lock-step run ends")
+                    self.finish("error", reason=f"{st.name}: {st.message}")
+                    return
 
         # -- start-up: wait until the graph is connected ---------------------
         def try_start(self):
