@@ -3,7 +3,7 @@
 Runs simulator, controller and recorder in lock-step for the three
 controllers on case 1 (20 s each), records three bags under bags/, scores
 them side by side, prints the MAX/RMS table with the ratios beside the
-paper's, and writes the report with figures.
+paper's, and writes the report with figures. Exits 1 when a run fails or a bag is PARTIAL.
 """
 from __future__ import annotations
 
@@ -59,6 +59,10 @@ def main(argv=None) -> int:
     print(f"bags:   {', '.join(str(b) for b in bags)}")
     print(f"report: {out / 'report' / 'report.md'} (figures beside it)")
     print(f"({time.monotonic() - t_start:.0f} s)", file=sys.stderr)
+    partial = [s["bag"] for s in scores if s["partial"]]
+    if partial:     # a demo whose bags are incomplete has not shown what it claims
+        print(f"tde-demo: PARTIAL bag(s) {', '.join(partial)}", file=sys.stderr)
+        return 1
     return 0
 
 
