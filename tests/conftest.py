@@ -22,12 +22,34 @@ def _prepend(paths, current):
     return os.pathsep.join(dict.fromkeys(entries))
 
 
+DEFAULT_BASE_DOMAIN = 37     # the Makefile's ROS_DOMAIN_ID
+
+
+def base_domain() -> int:
+    """The domain the tests' own domains are counted from: ROS_DOMAIN_ID of the environment
+    (`make test ROS_DOMAIN_ID=42`), 37 when unset."""
+    return int(os.environ.get('ROS_DOMAIN_ID', DEFAULT_BASE_DOMAIN))
+
+
+def domain_of(number: int) -> int:
+    """The domain of a test's own `number`: (base + number) mod 233, distinct for distinct numbers."""
+    return (base_domain() + int(number)) % 233
+
+
+def pytest_configure(config):
+    from tde_msgs_bridge.ros_env import domain_id_problem
+
+    problem = domain_id_problem(os.environ)
+    if problem:
+        raise pytest.UsageError(problem)
+
+
 @pytest.fixture(scope='session')
 def ros_env():
-    """Return ``make(domain_id) -> dict``: an environment for running ROS executables.
+    """Return ``make(number) -> dict``: an environment for running ROS executables.
 
-    Localhost-only discovery on ``domain_id``; AMENT_PREFIX_PATH lists the colcon workspace's
-    package prefixes, then the venv (whose share/ament_index holds the ROS wheels' packages);
+    Localhost-only discovery on the test's own domain, domain_of(number); AMENT_PREFIX_PATH lists
+    the colcon workspace's package prefixes, then the venv (whose share/ament_index holds the ROS wheels' packages);
     PYTHONPATH has what ``install/setup.sh`` would add: ros2_ws/build/<pkg> (where
     --symlink-install puts the egg-info the installed entry-point scripts look up) and
     install/<pkg>/lib/pythonX.Y/site-packages.
@@ -38,12 +60,12 @@ def ros_env():
     prefixes = [install / p for p in WS_PACKAGES] + [Path(sys.prefix)]
     pythonpath = [build / p for p in WS_PACKAGES] + [install / p / site for p in WS_PACKAGES]
 
-    def make(domain_id):
-        if not 0 <= int(domain_id) <= 232:
-            raise ValueError(f'ROS_DOMAIN_ID must be in 0..232, got {domain_id}')
+    def make(number):
+        if not 0 <= int(number) <= 232:
+            raise ValueError(f'a test domain number must be in 0..232, got {number}')
         env = dict(os.environ)
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        env['ROS_DOMAIN_ID'] = str(int(domain_id))
+        env['ROS_DOMAIN_ID'] = str(domain_of(number))
         env['AMENT_PREFIX_PATH'] = _prepend(prefixes, env.get('AMENT_PREFIX_PATH'))
         env['PYTHONPATH'] = _prepend(pythonpath, env.get('PYTHONPATH'))
         return env

@@ -97,7 +97,7 @@ def known_error_records(duration=20.0, with_true=True, variant="task_ntsm", with
     return recs, truth
 
 
-def write_known_bag(path, **kw):
+def write_known_bag(path, registered=(), **kw):
     recs, truth = known_error_records(**kw)
-    write_bag(path, recs)
+    write_bag(path, recs, registered)
     return truth

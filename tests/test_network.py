@@ -5,6 +5,7 @@ import subprocess
 import sys
 import time
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import pytest
 
@@ -100,3 +101,42 @@ def test_a_running_graph_binds_no_socket_outside_loopback(ros_env, tmp_path):
     finally:
         for proc in (ctl, sim):
             stop(proc)
+
+
+@pytest.mark.parametrize("tool", ["tde-graph", "tde-demo"])
+def test_a_domain_id_fast_dds_cannot_use_is_refused_before_anything_runs(tmp_path, tool):
+    """Above 232 the nodes fail only in their logs, after a progress bar showed 100 %: the tools
+    check it first and exit 2 with the reason, no process started, no bag."""
+    import os
+
+    env = {**os.environ, "ROS_DOMAIN_ID": "300"}
+    r = subprocess.run([str(Path(sys.executable).with_name(tool)), "--out", str(tmp_path / "out")], env=env,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stderr and "got '300'" in r.stderr
+    assert not (tmp_path / "out").exists() and "%" not in r.stderr
+
+
+def test_a_node_refuses_a_domain_id_out_of_range(ros_env):
+    env = {**ros_env(213), "ROS_DOMAIN_ID": "300"}
+    r = subprocess.run([exe("tde_controller_node", "controller")], env=env, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_tests_count_their_domains_from_the_environments(ros_env):
+    """`make test ROS_DOMAIN_ID=42`: every test domain moves with the base (mod 233)."""
+    import os
+
+    from conftest import base_domain
+
+    assert ros_env(150)["ROS_DOMAIN_ID"] == str((base_domain() + 150) % 233)
+    if os.environ.get("TDE_BASE_DOMAIN_PROBE"):
+        return
+    env = {**os.environ, "ROS_DOMAIN_ID": "42", "TDE_BASE_DOMAIN_PROBE": "1"}
+    here = Path(__file__)
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                        f"{here}::test_the_tests_count_their_domains_from_the_environments"],
+                       env=env, capture_output=True, text=True, timeout=120, cwd=here.parent.parent)
+    assert r.returncode == 0 and "1 passed" in r.stdout, r.stdout + r.stderr
+    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"{here}::test_localhost_becomes_the_loopback_profile"],
+                       env={**env, "ROS_DOMAIN_ID": "300"}, capture_output=True, text=True, timeout=120, cwd=here.parent.parent)
+    assert r.returncode == 4 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stdout + r.stderr, r.stdout + r.stderr

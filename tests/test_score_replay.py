@@ -371,3 +371,22 @@ def test_only_the_runs_simulator_ends_the_run(tmp_path):
     short = _score_with(tmp_path, "short", running,
                         {"state": "finished", "run_id": "r1", "published": {**counts, c.JOINT_STATES: n - 10}})
     assert short["partial"] and "/joint_states 5001/4991" in short["partial_reasons"][0]
+
+
+def test_the_pose_topic_is_picked_by_what_the_bag_holds(tmp_path, capsys):
+    """The recorder registers /sim/ee_pose_true also for a real arm, with no message: the scorer
+    takes /ee_pose, which holds the poses (before: 'bag lacks /ee_pose'). A bag lacking what
+    scoring needs lists every topic with its count."""
+    from tde_msgs_bridge.bag import bag_info
+
+    registered = [(c.EE_POSE_TRUE, "geometry_msgs/msg/PoseStamped")]
+    write_known_bag(tmp_path / "arm", with_true=False, sim_status=None, duration=2.0, registered=registered)
+    assert bag_info(tmp_path / "arm")["topics"][c.EE_POSE_TRUE]["count"] == 0
+    s = score_bag(tmp_path / "arm", window=(0.0, 2.0))
+    assert s["x_source"] == c.EE_POSE and s["samples_total"] == 2001
+    write_bag(tmp_path / "poses_only", [r for r in __import__("synthetic_bags").known_error_records(duration=0.1)[0]
+                                         if r[0] == c.EE_POSE], registered)
+    assert score_main([str(tmp_path / "poses_only")]) == 2
+    err = capsys.readouterr().err
+    assert "lacks the topic(s) needed for scoring: /tde/reference; its topics (messages): /ee_pose (101), " \
+           "/sim/ee_pose_true (0)" in err, err

@@ -139,7 +139,7 @@ def _read_indexed(src, topics, raw, convert, workers) -> BagContents:
         counts: dict = {}
         for c in reader.connections:
             counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
-        wanted = _wanted(topics, set(counts))
+        wanted = _wanted(topics, {t for t, n in counts.items() if n})     # by what the bag holds
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         types = {c.topic: c.msgtype for c in conns}
         if workers > 1 and not raw and Path(src).is_dir() and reader.message_count:
@@ -220,6 +220,7 @@ def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
 
 
 def _wanted(topics, available):
+    """The topics to decode: `topics` itself, or its answer for the topics that hold messages."""
     if topics is None:
         return None
     return set(topics(set(available))) if callable(topics) else set(topics)
@@ -285,9 +286,11 @@ def bag_info(path) -> dict:
         }
 
 
-def write_bag(path, records) -> Path:
+def write_bag(path, records, registered=()) -> Path:
     """Write a rosbag2 (v9, MCAP) bag from (topic, msgtype, log_time_ns, message) records, where
-    message is a rosbags message object or CDR bytes. For tests, tools and repairs."""
+    message is a rosbags message object or CDR bytes, and a connection with no message for each
+    (topic, msgtype) of `registered` (as the recorder registers every topic it was given). For
+    tests, tools and repairs."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
@@ -297,6 +300,8 @@ def write_bag(path, records) -> Path:
     writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
     writer.open()
     try:
+        for topic, msgtype in registered:
+            conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
         for topic, msgtype, t_ns, msg in records:
             if topic not in conns:
                 conns[topic] = writer.add_connection(topic, msgtype, typestore=store)

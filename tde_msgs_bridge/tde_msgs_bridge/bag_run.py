@@ -47,8 +47,9 @@ class BagRun:
 
 
 def run_topics(available, switching: bool = True, joints: bool = True) -> set:
-    """The topics `load_run` needs from a bag with `available` topics: /sim/ee_pose_true if there,
-    else /ee_pose; /joint_states only for the joint angles, /tde/diagnostics only for the
+    """The topics `load_run` needs from a bag whose topics with messages are `available`:
+    /sim/ee_pose_true if it holds any (a simulator's; our recorder registers it for a real arm
+    too, with no message), else /ee_pose; /joint_states only for the joint angles, /tde/diagnostics only for the
     switching term (scoring needs neither)."""
     wanted = {c.REFERENCE, c.COMMANDS, c.SIM_STATUS, c.CONTROLLER_CONFIG}
     wanted.add(c.EE_POSE_TRUE if c.EE_POSE_TRUE in available else c.EE_POSE)
@@ -219,8 +220,9 @@ def load_run(path, contents: BagContents | None = None, max_age_s: float = DEFAU
     if not msgs.get(x_topic):
         missing.append(f"{c.EE_POSE_TRUE} or {c.EE_POSE}")
     if missing:
+        held = ", ".join(f"{t} ({n})" for t, n in sorted(counts.items())) or "no topic"
         raise ValueError(f"{path}: bag lacks the topic(s) needed for scoring: {', '.join(missing)}; "
-                         f"it has {', '.join(sorted(t for t in msgs if msgs[t])) or 'no messages'}")
+                         f"its topics (messages): {held}")
     refs = msgs[c.REFERENCE]
     stamps, i_ref = np.unique(stamps_ns(refs), return_index=True)    # each stamp once: its first reference
     t0_ns = run_time_origin_ns(stamps, msgs.get(c.CONTROLLER_CONFIG))

@@ -15,8 +15,9 @@ from pathlib import Path
 
 from tde_core.laws import VARIANTS
 
-from .graph import REPO_ROOT, run_graph
+from .graph import REPO_ROOT, run_graph, workspace_env
 from .progress import ProgressLine
+from .ros_env import domain_id_problem
 from .score import format_table, score_bag, write_report
 
 
@@ -26,6 +27,9 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--out", help="folder for the bags and the report (default bags/demo_<UTC time>)")
     args = ap.parse_args(argv)
+    problem = domain_id_problem(workspace_env())
+    if problem:
+        ap.error(problem)
     stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     out = Path(args.out or REPO_ROOT / "bags" / f"demo_{stamp}").absolute()
     out.mkdir(parents=True, exist_ok=False)
@@ -42,9 +46,10 @@ def main(argv=None) -> int:
         show(0.0)
         res = run_graph(variant, args.case, args.duration, out / variant, log_dir=out / "logs" / variant,
                         progress=show)
-        show(1.0)
-        bar.close()
         bad = {n: c for n, c in res["returncodes"].items() if c != 0}
+        if not (bad or res["interrupted"]):
+            show(1.0)       # a failed run is never shown as done
+        bar.close()
         if bad or res["interrupted"]:
             print(f"tde-demo: {variant} run failed {bad or res['interrupted']}; logs in {out / 'logs' / variant}",
                   file=sys.stderr)

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from tde_msgs_bridge.cpu_latency import latency_setting
 from tde_msgs_bridge.progress import ProgressLine
-from tde_msgs_bridge.ros_env import apply_ros_defaults
+from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
 
 PACKAGES = ("tde_core", "tde_sim_node", "tde_controller_node", "tde_msgs_bridge")
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -166,6 +166,9 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
     alone; see tde_msgs_bridge.cpu_latency). `composed`: the simulator and the controller run in one
     process, "container" (with a params file of a section per node), the recorder in its own."""
     env = workspace_env(env)
+    problem = domain_id_problem(env)
+    if problem:
+        raise ValueError(problem)
     out = Path(out).absolute()
     log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
     g = Graph(env)
@@ -240,6 +243,9 @@ def main(argv=None) -> int:
                          "(/dev/cpu_dma_latency, needs root; 0, the default, keeps idle CPUs polling); "
                          "-1 leaves the system's idle states alone")
     args = ap.parse_args(argv)
+    problem = domain_id_problem(workspace_env())
+    if problem:
+        ap.error(problem)
     try:
         latency_setting(args.cpu_latency_us, "--cpu-latency-us")
     except ValueError as exc:
@@ -261,7 +267,7 @@ def main(argv=None) -> int:
                         args.cumulative, cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us,
                         composed=args.composed)
         bar.close()
-    except FileNotFoundError as exc:
+    except (FileNotFoundError, ValueError) as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)
         return 2
     bad = {n: c for n, c in res["returncodes"].items() if c not in (0, None)}

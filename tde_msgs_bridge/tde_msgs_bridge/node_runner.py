@@ -67,11 +67,17 @@ def make_executor(*nodes):
 def run_nodes(builders, args=None) -> int:
     """Build the nodes of `builders`, [(label, factory)], in order, spin them on one executor until
     a signal or a node's `after_spin` sets the stop flag, then shut all down (see the hooks above).
-    Returns the exit code: 2 when the arguments or a parameters file are malformed, a node could
+    Returns the exit code: 2 when ROS_DOMAIN_ID is out of range, the arguments or a parameters file are malformed, a node could
     not be built (its label and why are printed, the nodes already built are destroyed) or a
     parameter given is one no node declares; else the highest of the nodes' `exit_code`s."""
     import rclpy
 
+    from .ros_env import domain_id_problem
+
+    problem = domain_id_problem()
+    if problem:
+        print(problem, file=sys.stderr)
+        return 2
     try:
         stop = init_ros(args)
     except Exception as exc:    # rclpy's RCLError: a malformed --ros-args or parameters file

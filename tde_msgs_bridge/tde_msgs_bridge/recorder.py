@@ -16,7 +16,7 @@ from pathlib import Path
 
 from tde_msgs_bridge import contract
 from tde_msgs_bridge.node_runner import init_ros, make_executor, shutdown, spin_until
-from tde_msgs_bridge.ros_env import apply_ros_defaults
+from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
 
 MIN_FREE_BYTES = 50 * 1024 * 1024
 
@@ -51,6 +51,10 @@ def rosbags_qos(profile):
 
 def main(args=None):
     apply_ros_defaults()
+    problem = domain_id_problem()
+    if problem:
+        print(problem, file=sys.stderr)
+        return 2
     import rclpy
     from rclpy.serialization import deserialize_message
     from rosbags.rosbag2 import StoragePlugin, Writer

@@ -41,6 +41,23 @@ def apply_ros_defaults(environ=os.environ):
     return environ
 
 
+MAX_DOMAIN_ID = 232     # Fast DDS: 7400 + 250 * domain + the participant offsets must be a UDP port
+
+
+def domain_id_problem(environ=os.environ):
+    """Why ``ROS_DOMAIN_ID`` in ``environ`` cannot work, or None: an integer in 0..232 (Fast DDS's
+    ports), else the nodes fail in their logs only. Unset is fine (apply_ros_defaults sets it)."""
+    value = environ.get('ROS_DOMAIN_ID')
+    if value is None:
+        return None
+    try:
+        ok = 0 <= int(value) <= MAX_DOMAIN_ID
+    except ValueError:
+        ok = False
+    return None if ok else (f'ROS_DOMAIN_ID must be an integer in 0..{MAX_DOMAIN_ID} (the UDP ports Fast DDS '
+                            f'derives from it), got {value!r}')
+
+
 def loopback_only(environ=os.environ) -> bool:
     """Whether ``environ`` keeps this process's DDS traffic on 127.0.0.1: the project's loopback
     profile with the range it needs (what apply_ros_defaults makes of LOCALHOST)."""
