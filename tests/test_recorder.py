@@ -143,7 +143,7 @@ def test_signal_while_recording_still_closes_the_bag(repo_root, ros_env, tmp_pat
         rec.kill(), pub.kill()
     assert rec.returncode == 0, rec_err
     assert _bag_line(rec_out) == str(out)
-    assert (out / 'metadata.yaml').is_file()
+    assert (out / 'metadata.yaml').is_file(), rec_err
     msgs = read_bag(out)
     assert set(msgs) == {contract.JOINT_STATES, contract.COMMANDS}
     assert 0 < len(msgs[contract.JOINT_STATES]) < 3000
@@ -162,17 +162,57 @@ def test_existing_out_is_refused(repo_root, ros_env, tmp_path):
     assert list(out.iterdir()) == []
 
 
-def test_unknown_topic_is_refused(repo_root, ros_env, tmp_path):
-    rec = _start(repo_root, ros_env(175), tmp_path, f'out:={tmp_path / "x"}', 'topics:=["/nope"]')
-    _, rec_err = rec.communicate(timeout=20)
-    assert rec.returncode != 0 and "unknown topic(s) ['/nope']" in rec_err
-    assert not (tmp_path / 'x').exists()
+# A driver's and a tracker's topics that are not in the contract: a joint state under another name
+# (reliable) and a temperature (best effort, as sensor drivers publish), at ~200 Hz for 3 s.
+OTHER_TOPICS = r'''
+import time
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+apply_ros_defaults()
+import rclpy
+from rclpy.qos import qos_profile_sensor_data
+from sensor_msgs.msg import JointState, Temperature
+rclpy.init()
+node = rclpy.create_node('arm_driver')
+js = node.create_publisher(JointState, '/arm/joint_states', 10)
+temp = node.create_publisher(Temperature, '/arm/motor_temperature', qos_profile_sensor_data)
+end = time.monotonic() + 3.0
+while time.monotonic() < end:
+    js.publish(JointState(name=['shoulder', 'elbow'], position=[0.1, 0.2]))
+    temp.publish(Temperature(temperature=41.5))
+    time.sleep(0.005)
+'''
+
+
+def test_any_topic_is_recorded_with_its_type_from_the_graph_and_duration_s_stops(repo_root, ros_env, tmp_path):
+    """A real arm: topics outside the contract, typed from the graph (a best-effort one too), no
+    simulator status: duration_s ends the recording (before: 'unknown topic(s)', exit 1)."""
+    env = ros_env(214)
+    out = tmp_path / 'arm'
+    rec = _start(repo_root, env, tmp_path, f'out:={out}', 'duration_s:=2.5',
+                 'topics:=["/arm/joint_states", "/arm/motor_temperature", "/joint_states"]')
+    pub = subprocess.Popen([sys.executable, '-c', OTHER_TOPICS], env=env)
+    try:
+        _, rec_err = rec.communicate(timeout=30)
+        pub.wait(30)
+    finally:
+        rec.kill(), pub.kill()
+    assert rec.returncode == 0, rec_err
+    assert 'duration_s = 2.5 s reached' in rec_err
+    info = bag_info(out)['topics']
+    assert info['/arm/joint_states']['type'] == 'sensor_msgs/msg/JointState'
+    assert info['/arm/motor_temperature']['type'] == 'sensor_msgs/msg/Temperature'
+    assert info['/arm/joint_states']['count'] > 100 and info['/arm/motor_temperature']['count'] > 100, info
+    msgs = read_bag(out)
+    assert list(msgs['/arm/joint_states'][0][1].name) == ['shoulder', 'elbow']
+    assert msgs['/arm/motor_temperature'][0][1].temperature == 41.5
 
 
 @pytest.mark.parametrize('param, message', [
     ('topics:=["/joint_states", "/joint_states"]', "topic(s) ['/joint_states'] given more than once"),
     ('drain_timeout_s:=-1.0', 'drain_timeout_s must be >= 0 s, got -1.0'),
     ('drain_timeout_s:=.nan', 'drain_timeout_s must be >= 0 s, got nan'),
+    ('topics:=["joint_states"]', "topic(s) ['joint_states'] are not absolute topic names"),
+    ('duration_s:=-1.0', 'duration_s must be in [0, 1e6] s (0: no limit), got -1.0'),
 ])
 def test_bad_recorder_parameters_are_refused_before_a_bag_exists(repo_root, ros_env, tmp_path, param, message):
     rec = _start(repo_root, ros_env(175), tmp_path, f'out:={tmp_path / "x"}', param)
@@ -207,3 +247,72 @@ def test_a_final_status_not_from_the_runs_simulator_is_ignored(repo_root, ros_en
     msgs = read_bag(out)
     _check_content(msgs, N)                 # nothing lost after the spoof
     assert len(msgs[contract.SIM_STATUS]) == 4
+
+
+# ~80 kB commands at 100 Hz until killed: a chunk (1 MiB) every ~0.13 s
+BULK = r"""
+import time
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+apply_ros_defaults()
+import rclpy
+from tde_msgs_bridge import contract as c
+rclpy.init()
+node = rclpy.create_node('bulk')
+cmd = node.create_publisher(c.msg_class(c.TOPIC_TYPES[c.COMMANDS]), c.COMMANDS, c.data_qos())
+while True:
+    cmd.publish(c.command_msg([0.5] * 10_000))
+    time.sleep(0.01)
+"""
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 64 MB tmpfs (root only), unmounted after the test."""
+    disk = tmp_path / 'disk'
+    disk.mkdir()
+    r = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=64m', 'tmpfs', str(disk)], capture_output=True, text=True)
+    if r.returncode != 0:
+        pytest.skip(f'cannot mount a tmpfs here: {r.stderr.strip()}')
+    yield disk
+    subprocess.run(['umount', '-l', str(disk)], check=False)
+
+
+def _fill(disk, leave_bytes):
+    """Fill the disk up to `leave_bytes` free (the recorder writes meanwhile: a full disk ends it)."""
+    import shutil
+
+    left = shutil.disk_usage(disk).free - leave_bytes
+    with open(disk / 'filler', 'wb') as f:
+        while left > 0:
+            try:
+                f.write(bytes(min(left, 1 << 20)))
+                f.flush()
+            except OSError:      # full (the recorder wrote meanwhile)
+                return
+            left -= 1 << 20
+
+
+@pytest.mark.parametrize('min_free_mb, leave_bytes, reason', [
+    (20.0, 10_000_000, 'MB free on the disk of'),   # the 1 Hz check sees the disk filling
+    (0.0, 0, 'cannot write to'),                     # no check: the write itself fails (ENOSPC)
+])
+def test_a_full_disk_ends_the_recording_with_a_closed_bag_and_exit_1(repo_root, ros_env, tmp_path, small_disk,
+                                                                     min_free_mb, leave_bytes, reason):
+    """Before: a chained ENOSPC traceback and no metadata.yaml."""
+    env = ros_env(215 if leave_bytes else 216)
+    out = small_disk / 'bag'
+    rec = _start(repo_root, env, tmp_path, f'out:={out}', f'min_free_mb:={min_free_mb}',
+                 'topics:=["/effort_controller/commands"]')
+    bulk = subprocess.Popen([sys.executable, '-c', BULK], env=env)
+    try:
+        time.sleep(3.0)                      # recording: some chunks written
+        _fill(small_disk, leave_bytes)
+        _, rec_err = rec.communicate(timeout=30)
+    finally:
+        rec.kill(), bulk.kill()
+    assert rec.returncode == 1, rec_err
+    assert reason in rec_err and 'closing the bag with what it has' in rec_err and 'Traceback' not in rec_err, rec_err
+    (small_disk / 'filler').unlink()         # room for reading
+    assert (out / 'metadata.yaml').is_file(), rec_err
+    info = bag_info(out)
+    assert info['topics'][contract.COMMANDS]['count'] > 10, info

@@ -1,11 +1,18 @@
-"""The recorder node: write contract topics, serialized bytes untouched, to a rosbag2 (MCAP) bag.
+"""The recorder node: write topics, serialized bytes untouched, to a rosbag2 (MCAP) bag.
 
-Stops on SIGINT/SIGTERM, or (stop_on_sim_finished) once /sim/status says "finished"/"error" and
-every topic it records has received the "published" count that status reports, or drain_timeout_s
-passed. Only the simulator that started the run ends it: a final status must carry the run id of
-the first status heard and the message counts (contract.final_status_problem); any other is
-logged and ignored, and recording goes on. Always closes the writer, so the bag has its MCAP
-summary and metadata.yaml.
+`topics` (default: the contract's) may name any topic: a contract topic is subscribed at once with
+its contract type; another once a publisher shows its type in the graph, as `ros2 bag record`
+does, with a QoS that matches its publishers (best effort if one is). It stops on SIGINT/SIGTERM,
+after `duration_s` (0: no limit), or (stop_on_sim_finished) once /sim/status says
+"finished"/"error" and every topic it records has received the "published" count that status
+reports, or drain_timeout_s passed. Only the simulator that started the run ends it: a final status
+must carry the run id of the first status heard and the message counts
+(contract.final_status_problem); any other is logged and ignored, and recording goes on.
+
+A disk that fills ends the recording with exit code 1 and the reason logged: below `min_free_mb`
+free (checked every second), or at a failed write. A reserve of RESERVE_BYTES, taken at start and
+freed then, leaves room to close the bag. Always closes the writer, so the bag has its MCAP summary
+and metadata.yaml (unless closing itself fails: then tde-bag-repair recovers what was written).
 """
 import os
 import shutil
@@ -49,6 +56,28 @@ def rosbags_qos(profile):
                profile.avoid_ros_namespace_conventions)
 
 
+# Kept free for closing the bag on a full disk: the chunk being filled (rosbags closes a chunk at
+# 1 MiB), perhaps the one whose write failed, the summary and metadata.yaml.
+RESERVE_BYTES = 4 * 1024 * 1024
+
+
+def _writable_qos(node, topic):
+    """The QoS to record `topic` with, from its publishers as `ros2 bag record` does: reliable
+    keep-all unless a publisher is best effort (a reliable reader would match none of those),
+    transient local when every publisher is."""
+    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
+
+    if topic in contract.LATCHED_TOPICS:
+        return contract.status_qos()
+    qos = contract.lossless_qos()
+    infos = node.get_publishers_info_by_topic(topic)
+    if any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos):
+        qos.reliability = ReliabilityPolicy.BEST_EFFORT
+    if infos and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos):
+        qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
+    return qos
+
+
 def main(args=None):
     apply_ros_defaults()
     problem = domain_id_problem()
@@ -71,17 +100,21 @@ def main(args=None):
     topics = list(node.declare_parameter('topics', list(contract.TOPIC_TYPES)).value)
     stop_on_finished = node.declare_parameter('stop_on_sim_finished', True).value
     drain_timeout_s = node.declare_parameter('drain_timeout_s', 5.0).value
+    duration_s = node.declare_parameter('duration_s', 0.0).value
+    min_free_mb = node.declare_parameter('min_free_mb', 20.0).value
 
     from rcl_interfaces.msg import SetParametersResult
 
     node.add_on_set_parameters_callback(lambda params: SetParametersResult(
         successful=False, reason=f"{params[0].name} is fixed once recording has started"))
-    unknown = [t for t in topics if t not in contract.TOPIC_TYPES]
+    relative = [t for t in topics if not (isinstance(t, str) and t.startswith('/') and len(t) > 1)]
     repeated = sorted({t for t in topics if topics.count(t) > 1})
     problem = (check_out(out)
-               or (unknown and f'unknown topic(s) {unknown}; known: {list(contract.TOPIC_TYPES)}')
+               or (relative and f'topic(s) {relative} are not absolute topic names (/name)')
                or (repeated and f'topic(s) {repeated} given more than once in topics')
-               or (not drain_timeout_s >= 0.0 and f'drain_timeout_s must be >= 0 s, got {drain_timeout_s}'))
+               or (not drain_timeout_s >= 0.0 and f'drain_timeout_s must be >= 0 s, got {drain_timeout_s}')
+               or (not 0.0 <= duration_s <= 1e6 and f'duration_s must be in [0, 1e6] s (0: no limit), got {duration_s}')
+               or (not 0.0 <= min_free_mb <= 1e6 and f'min_free_mb must be in [0, 1e6], got {min_free_mb}'))
     if problem:
         log.error(f'{problem}')
         node.destroy_node()
@@ -92,9 +125,13 @@ def main(args=None):
     typestore = get_typestore(Stores.ROS2_JAZZY)
     writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
     writer.open()
+    # Room to close the bag when the disk fills: freed before the writer is closed.
+    reserve = out.parent / f'.{out.name}.close-reserve'
+    reserve.write_bytes(bytes(RESERVE_BYTES))
     counts = {t: 0 for t in topics}
     drain = {'expected': None, 'deadline': None}
     run = {}     # 'id': the run id of the first status heard
+    failure = []     # why recording stopped short (a full disk): the exit code is 1
 
     def on_status(data):
         if not stop_on_finished or drain['expected'] is not None:
@@ -117,46 +154,107 @@ def main(args=None):
             drain['deadline'] = time.monotonic() + drain_timeout_s
             log.info(f'sim {status["state"]}; draining until counts reach {drain["expected"]}')
 
+    def fail(reason):
+        if not failure:
+            failure.append(reason)
+            log.error(f'{reason}; closing the bag with what it has')
+        stop.set(reason)
+
     def make_callback(topic, conn):
         def on_message(data):
-            writer.write(conn, time.time_ns(), data)
+            if failure:
+                return
+            try:
+                writer.write(conn, time.time_ns(), data)
+            except OSError as exc:       # ENOSPC and the like: what was written stays readable
+                fail(f'cannot write to {out}: {exc.strerror or exc}')
+                return
             counts[topic] += 1
             if topic == contract.SIM_STATUS:
                 on_status(data)
         return on_message
 
+    pending = {}     # topic -> when it was first looked for: not a contract topic, its type from the graph
+
+    def subscribe(topic, msgtype):
+        qos = _writable_qos(node, topic)
+        try:
+            conn = writer.add_connection(topic, msgtype, typestore=typestore, serialization_format='cdr',
+                                         offered_qos_profiles=[rosbags_qos(qos)])
+            cls = contract.msg_class(msgtype)
+        except Exception as exc:     # a type rosbags' Jazzy store or this Python does not know
+            log.error(f'cannot record {topic} ({msgtype}): {exc}')
+            counts.pop(topic, None)
+            return
+        node.create_subscription(cls, topic, make_callback(topic, conn), qos, raw=True)
+        log.info(f'recording {topic} ({msgtype})')
+
     for topic in topics:
-        qos = contract.status_qos() if topic in contract.LATCHED_TOPICS else contract.lossless_qos()
-        msgtype = contract.TOPIC_TYPES[topic]
-        conn = writer.add_connection(topic, msgtype, typestore=typestore, serialization_format='cdr',
-                                     offered_qos_profiles=[rosbags_qos(qos)])
-        node.create_subscription(contract.msg_class(msgtype), topic, make_callback(topic, conn), qos, raw=True)
+        if topic in contract.TOPIC_TYPES:
+            subscribe(topic, contract.TOPIC_TYPES[topic])
+        else:
+            pending[topic] = time.monotonic()
     if stop_on_finished and contract.SIM_STATUS not in counts:  # watch the status without recording it
         node.create_subscription(String, contract.SIM_STATUS, on_status, contract.status_qos(), raw=True)
 
     executor = make_executor(node)
-    log.info(f'recording {len(topics)} topic(s) to {out}')
+    log.info(f'recording {len(topics)} topic(s) to {out}'
+             + (f', {len(pending)} once they appear in the graph' if pending else ''))
+    t_start = time.monotonic()
+    checked = {'free': 0.0}
 
-    def check_drained():
+    def find_pending():
+        """Topics not in the contract: subscribed once a publisher shows their type in the graph."""
+        if not pending:
+            return
+        types = dict(node.get_topic_names_and_types())
+        for topic in list(pending):
+            found = types.get(topic)
+            if found and node.count_publishers(topic):
+                del pending[topic]
+                if len(found) > 1:
+                    log.error(f'{topic} is published with {len(found)} types {found}: not recorded')
+                    counts.pop(topic, None)
+                    continue
+                subscribe(topic, found[0])
+            elif time.monotonic() - pending[topic] > 5.0:
+                pending[topic] = time.monotonic()
+                log.warning(f'{topic}: no publisher in the graph yet; recording it once one appears')
+
+    def check():
+        find_pending()
+        now = time.monotonic()
+        if duration_s and now - t_start >= duration_s:
+            stop.set(f'duration_s = {duration_s} s reached')
+        if min_free_mb and now - checked['free'] >= 1.0:
+            checked['free'] = now
+            free = shutil.disk_usage(out).free
+            if free < min_free_mb * 1e6:
+                fail(f'only {free / 1e6:.1f} MB free on the disk of {out} (min_free_mb = {min_free_mb})')
         if drain['expected'] is None:
             return
         short = {t: (counts[t], n) for t, n in drain['expected'].items() if counts[t] < n}
         if not short:
             stop.set('sim finished, all published messages received')
-        elif time.monotonic() > drain['deadline']:
+        elif now > drain['deadline']:
             log.warning('drain timeout; short topics (received, published): '
                         + ', '.join(f'{t} ({got}, {n})' for t, (got, n) in short.items()))
             stop.set('sim finished, drain timeout')
 
     try:
-        spin_until(executor, stop, check_drained)
+        spin_until(executor, stop, check)
     finally:
-        writer.close()
+        reserve.unlink(missing_ok=True)
+        try:
+            writer.close()
+        except OSError as exc:
+            failure.append(f'cannot close {out}')
+            log.error(f'cannot close {out}: {exc.strerror or exc}; tde-bag-repair {out} recovers what was written')
         log.info(f'stopped ({stop.reason or "context shut down"}); counts '
                  + ', '.join(f'{t}={n}' for t, n in counts.items()))
         print(f'bag: {out}', flush=True)
         shutdown(executor, node)
-    return 0
+    return 1 if failure else 0
 
 
 if __name__ == '__main__':
