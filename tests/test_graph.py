@@ -311,3 +311,31 @@ def test_graph_cli_rejects_a_latency_bound_below_minus_one(tmp_path):
     assert r.returncode == 2 and "--cpu-latency-us must be -1 (leave the CPUs' idle states to the system) or an integer >= 0 " \
         "(microseconds; 0 keeps idle CPUs polling), got -3" in r.stderr, r.stderr
     assert not (tmp_path / "bag").exists()
+
+
+def test_graph_takes_a_parameters_file_and_ros_args_for_every_process(ros_env, tmp_path):
+    """tde-graph --params-file FILE (a section per node) replaces its own settings (the variant, the
+    duration); --param wins over the file; what follows --ros-args reaches every process."""
+    params = tmp_path / "mine.yaml"
+    params.write_text("controller:\n  ros__parameters:\n    variant: task_ntsm\n    K: [0.8, 0.8]\n"
+                      "    k_sw: [7.0, 7.0]\n"
+                      "simulator:\n  ros__parameters:\n    duration_s: 0.3\n")
+    env = _env(ros_env, 217)
+    r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.graph", "--out", str(tmp_path / "bag"),
+                        "--params-file", str(params), "--param", "k_sw:=[6.0, 6.0]",
+                        "--ros-args", "--log-level", "warn"], env=env, capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr
+    config = json.loads(read_bag(tmp_path / "bag", [c.CONTROLLER_CONFIG])[c.CONTROLLER_CONFIG][-1][1].data)
+    assert config["variant"] == "task_ntsm" and config["params"]["K"] == [0.8, 0.8]
+    assert config["params"]["k_sw"] == [6.0, 6.0]                    # --param over the file
+    assert len(read_bag(tmp_path / "bag", [c.JOINT_STATES])[c.JOINT_STATES]) == 301
+    logs = sorted((tmp_path / ".bag.logs").glob("*.log"))
+    assert len(logs) == 3 and not any("[INFO]" in p.read_text() for p in logs)   # --log-level warn everywhere
+
+
+def test_graph_refuses_a_malformed_parameters_file(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("controller: [1, 2\n")
+    r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.graph", "--out", str(tmp_path / "bag"),
+                        "--params-file", str(bad)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "cannot read the parameters file" in r.stderr and not (tmp_path / "bag").exists()

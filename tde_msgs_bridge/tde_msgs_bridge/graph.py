@@ -2,7 +2,11 @@
 (the stand-in for `ros2 launch tde_msgs_bridge tde_graph.launch.py`, which
 this machine lacks), wait for the run to end, shut all down cleanly and print
 the bag path. `--composed`: the simulator and the controller in one process
-(tde_msgs_bridge's `container`), the recorder in its own.
+(tde_msgs_bridge's `container`), the recorder in its own. `--params-file FILE`: a
+ROS 2 parameters file for every process (a section per node: controller, simulator,
+recorder; `/**` for all), which replaces tde-graph's own settings (`--param` and
+`--sim-param` win over it); whatever follows `--ros-args` goes to every process
+(`--ros-args --log-level warn`).
 
 Each child runs the installed executable `<prefix>/lib/<pkg>/<exe>` exactly
 as `ros2 run` would, with localhost-only discovery and one ROS_DOMAIN_ID.
@@ -74,6 +78,33 @@ def write_params_file(path: Path, sections: dict) -> Path:
     return path
 
 
+def params_file_sections(path) -> dict:
+    """{node name: {parameter: value}} of a ROS 2 parameters file (sections `node:` or `/node:`
+    with `ros__parameters`; `/**` applies to every node). ValueError naming what is wrong."""
+    import yaml
+
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read the parameters file {path}: {exc}") from None
+    if not isinstance(doc, dict):
+        raise ValueError(f"parameters file {path}: expected sections `<node>: {{ros__parameters: ...}}`, got "
+                         f"{type(doc).__name__}")
+    out = {}
+    for node, section in doc.items():
+        params = section.get("ros__parameters") if isinstance(section, dict) else None
+        if not isinstance(params, dict):
+            raise ValueError(f"parameters file {path}: section {node!r} has no `ros__parameters` mapping")
+        out[str(node).lstrip("/") or "/"] = params
+    return out
+
+
+def _without(defaults: dict, sections: dict, node: str) -> dict:
+    """tde-graph's settings for `node` but those the parameters file sets (for it, or for `**`)."""
+    given = set(sections.get(node, {})) | set(sections.get("**", {}))
+    return {k: v for k, v in defaults.items() if k not in given}
+
+
 def _parse_params(items) -> dict:
     out = {}
     for item in items or []:
@@ -93,13 +124,18 @@ class Graph:
         self.quiet = quiet
         self.logs: dict = {}
 
-    def start(self, name, pkg, exe, params, log_dir: Path, args=(), params_file=None):
+    def start(self, name, pkg, exe, params, log_dir: Path, args=(), params_file=None, ros_args=()):
+        """`params` as -p (they win over the file), `params_file` as --params-file, `ros_args`
+        (what follows --ros-args on tde-graph's command line) after them."""
         log_dir.mkdir(parents=True, exist_ok=True)
         log = open(log_dir / f"{name}.log", "w")
         self.logs[name] = log
-        cmd = [executable(pkg, exe, self.env), *args] + _ros_args(params)
-        if params_file is not None:
+        cmd = [executable(pkg, exe, self.env), *args, "--ros-args"]
+        if params_file is not None:      # first: of a parameter given twice, rcl takes the last
             cmd += ["--params-file", str(params_file)]
+        cmd += _ros_args(params)[1:]
+        if ros_args:
+            cmd += ["--ros-args", *ros_args]
         # Own session: a terminal Ctrl-C reaches only tde-graph, which forwards it in order.
         self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
                                             start_new_session=True)
@@ -159,16 +195,25 @@ def _children_cpu() -> float:
 
 def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False, cumulative=False,
               controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None,
-              progress=None, monitor=None, cpu_latency_us: int = 0, composed: bool = False) -> dict:
+              progress=None, monitor=None, cpu_latency_us: int = 0, composed: bool = False,
+              params_file=None, ros_args=()) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
     `progress(fraction)` and `monitor({name: Popen})` are called while it runs. The simulator holds
     the CPUs' wake-up latency at `cpu_latency_us` while it runs (-1: leaves the system's idle states
     alone; see tde_msgs_bridge.cpu_latency). `composed`: the simulator and the controller run in one
-    process, "container" (with a params file of a section per node), the recorder in its own."""
+    process, "container" (with a params file of a section per node), the recorder in its own.
+    `params_file`: a ROS 2 parameters file given to every process (a section per node name:
+    controller, simulator, recorder; `/**` for all); what it sets replaces run_graph's own
+    settings, and `controller_params`/`sim_params` win over it. `ros_args`: appended to every
+    process's command line after --ros-args (e.g. --log-level warn, a remap)."""
     env = workspace_env(env)
     problem = domain_id_problem(env)
     if problem:
         raise ValueError(problem)
+    sections = params_file_sections(params_file) if params_file else {}
+    if params_file and composed:
+        raise ValueError("params_file with composed: give the container's nodes their settings through "
+                         "controller_params and sim_params")
     out = Path(out).absolute()
     log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
     g = Graph(env)
@@ -177,27 +222,31 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
     previous_term = signal.signal(signal.SIGTERM, lambda *_: interrupted.append("SIGTERM"))
     t_start, cpu_start = time.monotonic(), _children_cpu()
     try:
-        g.start("recorder", "tde_msgs_bridge", "recorder", {"out": str(out), "use_sim_time": "true"}, log_dir)
+        files = {"params_file": Path(params_file).absolute() if params_file else None, "ros_args": tuple(ros_args)}
+        g.start("recorder", "tde_msgs_bridge", "recorder",
+                _without({"out": str(out), "use_sim_time": "true"}, sections, "recorder"), log_dir, **files)
         # /clock at 100 Hz of sim time (its subscribers only log with it; every data message carries
         # its stamp); diagnostics at 100 Hz in real time, to leave CPU for the 1 kHz loop (README).
         decimation = 10 if realtime else 1
         scenario = {"case": case, "reading": reading, "cumulative": "true" if cumulative else "false"}
-        controller = {"variant": variant, **scenario, "use_sim_time": "true",
-                      "diagnostics_decimation": decimation, "expected_subscribers": 2,   # the simulator and the recorder
-                      # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
-                      # must not answer a state); real time: the watchdog guards the stream
-                      "state_timeout_s": 0.25 if realtime else 0.0, **(controller_params or {})}
-        simulator = {**scenario, "seed": seed, "duration_s": float(duration),
-                     "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
-                     "clock_decimation": 10, "cpu_latency_us": int(cpu_latency_us), **(sim_params or {})}
+        controller = {**_without({"variant": variant, **scenario, "use_sim_time": "true",
+                                  "diagnostics_decimation": decimation, "expected_subscribers": 2,   # the simulator and the recorder
+                                  # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
+                                  # must not answer a state); real time: the watchdog guards the stream
+                                  "state_timeout_s": 0.25 if realtime else 0.0}, sections, "controller"),
+                      **(controller_params or {})}
+        simulator = {**_without({**scenario, "seed": seed, "duration_s": float(duration),
+                                 "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
+                                 "clock_decimation": 10, "cpu_latency_us": int(cpu_latency_us)}, sections, "simulator"),
+                     **(sim_params or {})}
         if composed:
             params = write_params_file(log_dir / "container_params.yaml",
                                        {"controller": controller, "simulator": simulator})
             g.start("container", "tde_msgs_bridge", "container", {}, log_dir, args=("controller", "simulator"),
-                    params_file=params)
+                    params_file=params, ros_args=files["ros_args"])
         else:
-            g.start("controller", "tde_controller_node", "controller", controller, log_dir)
-            g.start("simulator", "tde_sim_node", "simulator", simulator, log_dir)
+            g.start("controller", "tde_controller_node", "controller", controller, log_dir, **files)
+            g.start("simulator", "tde_sim_node", "simulator", simulator, log_dir, **files)
         host = "container" if composed else "simulator"    # the process whose end is the run's end
         limit = time.monotonic() + (timeout if timeout else 120.0 + 20.0 * float(duration))
         while not interrupted and time.monotonic() < limit:
@@ -242,7 +291,13 @@ def main(argv=None) -> int:
                     help="while the run lasts, ask Linux to keep CPU wake-up latency <= US microseconds "
                          "(/dev/cpu_dma_latency, needs root; 0, the default, keeps idle CPUs polling); "
                          "-1 leaves the system's idle states alone")
-    args = ap.parse_args(argv)
+    ap.add_argument("--params-file", metavar="FILE",
+                    help="ROS 2 parameters file for every process (sections controller, simulator, recorder, "
+                         "/**); it replaces tde-graph's own settings, --param and --sim-param win over it")
+    argv = list(sys.argv[1:] if argv is None else argv)
+    cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
+    ros_args = argv[cut + 1:]       # for every process, after its own --ros-args
+    args = ap.parse_args(argv[:cut])
     problem = domain_id_problem(workspace_env())
     if problem:
         ap.error(problem)
@@ -265,7 +320,7 @@ def main(argv=None) -> int:
     try:
         res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
                         args.cumulative, cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us,
-                        composed=args.composed)
+                        composed=args.composed, params_file=args.params_file, ros_args=ros_args)
         bar.close()
     except (FileNotFoundError, ValueError) as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)
