@@ -32,7 +32,7 @@ def _string(doc):
 def known_error_records(duration=20.0, with_true=True, variant="task_ntsm", with_switching=False,
                         joint_names=c.JOINT_NAMES, config_joints=None, stamp_base_ns=0, pose_lag_ns=0,
                         joint_lag_ns=0, safe_command_steps=(), lost_command_steps=(), sim_status="finished",
-                        config_extra=None):
+                        config_extra=None, stamped_commands=False, command_log_lag_ns=0):
     """x_d on the circle, x = x_d - e(t) with e known; torque tau_k = (sin k, cos k); with_switching:
     /tde/diagnostics with the switching term u_sw = (k, -k) / 1000 among other fields.
     /joint_states carries `joint_names` in that order; the controller's joints (`config_joints`,
@@ -44,7 +44,10 @@ def known_error_records(duration=20.0, with_true=True, variant="task_ntsm", with
     (a tracker or driver on its own clock); after the command of each of `safe_command_steps` the
     controller sends two safe commands (99, -99) without a reference (watchdog, rejected input);
     the command of each of `lost_command_steps` is missing. `sim_status`: the final /sim/status
-    state, "running" for none final, None for no /sim/status topic (no simulator)."""
+    state, "running" for none final, None for no /sim/status topic (no simulator).
+    `stamped_commands`: /tde/command_stamped with each torque (the controller's joints, reversed in
+    the message: paired by name); `command_log_lag_ns`: the recorder logs every command that much
+    late (as a loaded recorder did, by up to 0.28 s)."""
     n = int(round(duration * 1000)) + 1
     t = np.arange(n) / 1000.0
     e = np.stack([0.002 * np.sin(2 * np.pi * 0.3 * t) + 0.001, -0.003 * np.cos(2 * np.pi * 0.7 * t)], axis=1)
@@ -73,8 +76,14 @@ def known_error_records(duration=20.0, with_true=True, variant="task_ntsm", with
                          _pose(stamp - pose_lag_ns, x[k])))
         recs.append((c.REFERENCE, "geometry_msgs/msg/PoseStamped", log + 3, _pose(stamp, x_d[k])))
         if k not in lost_steps:
-            recs.append((c.COMMANDS, "std_msgs/msg/Float64MultiArray", log + 4, MA(layout=layout, data=tau[k])))
+            recs.append((c.COMMANDS, "std_msgs/msg/Float64MultiArray", log + 4 + command_log_lag_ns,
+                         MA(layout=layout, data=tau[k])))
             commands += 1
+            if stamped_commands:
+                names = list(config_joints or c.JOINT_NAMES)[::-1]
+                recs.append((c.COMMAND_STAMPED, "sensor_msgs/msg/JointState", log + 4 + command_log_lag_ns,
+                             JS(header=_header(stamp), name=names, position=np.zeros(0), velocity=np.zeros(0),
+                                effort=tau[k][::-1].copy())))
         if with_switching:
             recs.append((c.DIAGNOSTICS, "sensor_msgs/msg/JointState", log + 5,
                          JS(header=_header(stamp), name=["s_0", "u_sw_0", "u_sw_1"],

@@ -390,3 +390,19 @@ def test_the_pose_topic_is_picked_by_what_the_bag_holds(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "lacks the topic(s) needed for scoring: /tde/reference; its topics (messages): /ee_pose (101), " \
            "/sim/ee_pose_true (0)" in err, err
+
+
+def test_torques_are_paired_by_the_states_stamp(tmp_path, capsys):
+    """The recorder logged commands up to 0.28 s late, and pairing by log time gave the wrong
+    torque to most samples. With /tde/command_stamped every sample gets the torque sent for its
+    state, and the report says how many were paired, and how."""
+    truth = write_known_bag(tmp_path / "late", duration=3.0, stamped_commands=True, command_log_lag_ns=280_000_000,
+                            lost_command_steps=(5, 6))
+    s = score_bag(tmp_path / "late", window=(0.0, 3.0))
+    run = s["_run"]
+    assert run.tau_source == c.COMMAND_STAMPED and run.tau_paired == 3001 - 2
+    answered = np.setdiff1d(np.arange(3001), [5, 6])
+    np.testing.assert_array_equal(run.tau[answered], truth["tau"][answered])
+    assert np.isnan(run.tau[[5, 6]]).all()
+    assert score_main([str(tmp_path / "late"), "--window", "0", "3"]) == 0
+    assert "torque for 2999 of 3001 samples, paired by stamp (/tde/command_stamped)" in capsys.readouterr().out

@@ -106,7 +106,7 @@ def test_watchdog_ramps_to_zero_stops_and_needs_a_reset(ros_env, tmp_path):
     assert counts["ignored_stopped"] > 50, counts
     text = log.read_text()
     assert "protective stop: no fresh state for 0.2 s (state_timeout_s)" in text and "[ERROR]" in text
-    health = doc["health"]
+    health = [h for i, h in enumerate(doc["health"]) if i == 0 or h != doc["health"][i - 1]]   # the changes
     first = next(i for i, h in enumerate(health) if h.startswith("protective stop: no fresh state"))
     assert health[first + 1] == "running", health     # the reset
 

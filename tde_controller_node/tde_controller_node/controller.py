@@ -119,6 +119,7 @@ def make_node():
             q = c.data_qos()
             self.pub_cmd = None         # created once the command topic is claimed (ownership.py)
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
+            self.pub_cmd_stamped = self.create_publisher(JointState, c.COMMAND_STAMPED, q)
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
             self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
             self.pub_health = self.create_publisher(DiagnosticArray, c.HEALTH, c.status_qos())
@@ -126,11 +127,13 @@ def make_node():
             self.create_service(Trigger, "~/reset", self.on_reset)
             # one message per output, filled again at every step
             self.msg_ref, self.msg_cmd, self.msg_diag = PoseStamped(), Float64MultiArray(), JointState()
+            self.msg_cmd_stamped = JointState()
             # /tde/diagnostics: the law's internals but the reference (on /tde/reference) and gamma (n x M)
             names, self.diag_index = flat_internals(self.variant, exclude=("gamma", "x_d", "theta_d"))
             self.diag_names = names + ("compute_time_us",)
             self.publish_config()
             self.publish_health()
+            steady_timer(self, 1.0, self.publish_health)
             self.add_on_set_parameters_callback(self.on_set_parameters)
             # First the command topic is claimed: the command publisher is created only once no other
             # node publishes it (a second controller started by mistake waits here, and never commands).
@@ -189,7 +192,8 @@ def make_node():
             as the simulator's. Matched readers (DDS), not graph entries, which come first."""
             n = self.expected
             return (self.pub_cmd.get_subscription_count() >= n and self.pub_ref.get_subscription_count() >= n - 1
-                    and self.pub_diag.get_subscription_count() >= n - 1)
+                    and self.pub_diag.get_subscription_count() >= n - 1
+                    and self.pub_cmd_stamped.get_subscription_count() >= n - 1)
 
         def try_subscribe_inputs(self):
             late = time.monotonic() - self.t_created > self.startup_timeout
@@ -334,8 +338,10 @@ def make_node():
             return response
 
         def publish_health(self):
+            """/diagnostics: OK or the fault, and the counters (on each change of state, every second,
+            and at the run's end, so that a bag holds them)."""
             self.pub_health.publish(c.health_msg(self.get_fully_qualified_name(), self.core.fault,
-                                                 self.get_clock().now().to_msg()))
+                                                 self.get_clock().now().to_msg(), self.counts))
 
         def on_sim_status(self, msg):
             """A simulator announces each run with a run id: a new id lets the next state be stamped
@@ -351,6 +357,7 @@ def make_node():
                 if c.final_status_problem(doc, self.run_id) is None and not self.run_ended:
                     self.run_ended = True
                     self.get_logger().info(f"simulator run {run_id} {doc['state']}: no more states expected")
+                    self.publish_health()
                 return
             if doc.get("state") != "running" or not isinstance(run_id, str):
                 return
@@ -402,6 +409,7 @@ def make_node():
                 values.append(dt_us)
                 self.pub_diag.publish(c.diagnostics_msg(stamp, self.diag_names, values, self.msg_diag))
                 self.counts["diagnostics"] += 1
+            self.pub_cmd_stamped.publish(c.command_stamped_msg(stamp, self.joints, tau, self.msg_cmd_stamped))
             self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
 
         # -- the hooks of node_runner.run_nodes ------------------------------------

@@ -33,10 +33,18 @@ class BagRun:
     x: np.ndarray
     x_source: str
     theta: np.ndarray | None  # None when /joint_states was not read
-    tau: np.ndarray          # the command answering each sample's reference (NaN: none was logged)
+    tau: np.ndarray          # the torque sent for each sample's state (NaN: none was recorded)
     switching: np.ndarray | None
     counts: dict
     t0_ns: int = 0           # the stamp t is measured from (run_time_origin_ns)
+    # where tau comes from: /tde/command_stamped (paired by stamp), or for older bags the commands
+    # paired with the references by log order (torque_of_reference)
+    tau_source: str = c.COMMAND_STAMPED
+
+    @property
+    def tau_paired(self) -> int:
+        """Samples with a torque."""
+        return int(np.count_nonzero(np.all(np.isfinite(self.tau), axis=1)))
 
     def as_run(self) -> dict:
         return {"t": self.t, "x_d": self.x_d, "x": self.x, "tau": self.tau, "switching": self.switching}
@@ -51,7 +59,7 @@ def run_topics(available, switching: bool = True, joints: bool = True) -> set:
     /sim/ee_pose_true if it holds any (a simulator's; our recorder registers it for a real arm
     too, with no message), else /ee_pose; /joint_states only for the joint angles, /tde/diagnostics only for the
     switching term (scoring needs neither)."""
-    wanted = {c.REFERENCE, c.COMMANDS, c.SIM_STATUS, c.CONTROLLER_CONFIG}
+    wanted = {c.REFERENCE, c.COMMANDS, c.COMMAND_STAMPED, c.SIM_STATUS, c.CONTROLLER_CONFIG, c.HEALTH}
     wanted.add(c.EE_POSE_TRUE if c.EE_POSE_TRUE in available else c.EE_POSE)
     if joints:
         wanted.add(c.JOINT_STATES)
@@ -81,9 +89,14 @@ def _switching_row(m) -> tuple:
 
 
 # What `load_run` keeps of each message (open_bag's `convert`): a few numbers, not the message.
-ROWS = {c.REFERENCE: _pose_row, c.EE_POSE_TRUE: _pose_row, c.EE_POSE: _pose_row, c.JOINT_STATES: _joint_row,
+def _command_stamped_row(m) -> tuple:
+    """(stamp, names, efforts): the torque sent for the state of that stamp."""
+    return c.stamp_to_ns(m.header.stamp), tuple(m.name), tuple(np.asarray(m.effort, float).tolist())
+
+
+ROWS = {c.COMMAND_STAMPED: _command_stamped_row, c.REFERENCE: _pose_row, c.EE_POSE_TRUE: _pose_row, c.EE_POSE: _pose_row, c.JOINT_STATES: _joint_row,
         c.COMMANDS: lambda m: tuple(np.asarray(m.data, float).tolist()), c.DIAGNOSTICS: _switching_row,
-        c.SIM_STATUS: lambda m: m.data, c.CONTROLLER_CONFIG: lambda m: m.data}
+        c.SIM_STATUS: lambda m: m.data, c.CONTROLLER_CONFIG: lambda m: m.data, c.HEALTH: c.health_counts}
 
 
 def read_run_rows(path, switching: bool = True, joints: bool = True, workers: int = 1):
@@ -209,6 +222,22 @@ def torque_of_reference(refs, commands) -> np.ndarray:
     return tau
 
 
+def torque_by_stamp(stamps, rows, joints) -> np.ndarray:
+    """(len(stamps), 2): the torque the controller sent for the state of each stamp, from its
+    /tde/command_stamped rows, joints by name; NaN where it sent none."""
+    tau = np.full((len(stamps), 2), np.nan)
+    sent = {}
+    for _, (stamp, names, effort) in rows:
+        try:
+            sent[stamp] = [effort[names.index(j)] for j in joints]
+        except (ValueError, IndexError):
+            continue
+    for i, s in enumerate(stamps.tolist()):
+        if s in sent:
+            tau[i] = sent[s]
+    return tau
+
+
 def load_run(path, contents: BagContents | None = None, max_age_s: float = DEFAULT_MAX_AGE_S) -> BagRun:
     """The run of a bag; `contents` (from read_run_rows) if already read. A reference is left out
     when no pose (or, when read, no joint state) is stamped at it or up to `max_age_s` before it."""
@@ -238,9 +267,13 @@ def load_run(path, contents: BagContents | None = None, max_age_s: float = DEFAU
     stamps, i_ref, i_pose = stamps[joined], i_ref[joined], i_pose[joined]
     t = (stamps - t0_ns).astype(float) / 1e9
     x_d, x = _xy(refs)[i_ref], _xy(msgs[x_topic])[i_pose]
-    tau = torque_of_reference(refs, msgs.get(c.COMMANDS, []))[i_ref]
+    if msgs.get(c.COMMAND_STAMPED):      # paired by the state's stamp
+        tau, tau_source = torque_by_stamp(stamps, msgs[c.COMMAND_STAMPED],
+                                          controller_joints(msgs.get(c.CONTROLLER_CONFIG))), c.COMMAND_STAMPED
+    else:                                # a bag from before the stamped command: by log order
+        tau, tau_source = torque_of_reference(refs, msgs.get(c.COMMANDS, []))[i_ref], c.COMMANDS
     diag = {r[0]: r[1:] for _, r in msgs.get(c.DIAGNOSTICS, [])}
     switching = None
     if diag and stamps.size and all(len(diag.get(s, ())) == 2 for s in stamps.tolist()):
         switching = np.array([diag[s] for s in stamps.tolist()], float)
-    return BagRun(str(path), t, x_d, x, x_topic, theta, tau, switching, counts, t0_ns)
+    return BagRun(str(path), t, x_d, x, x_topic, theta, tau, switching, counts, t0_ns, tau_source)

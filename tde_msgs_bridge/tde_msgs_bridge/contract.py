@@ -8,6 +8,9 @@ message <-> numpy conversions. Standard messages only.
                                                             effort_controllers/JointGroupEffortController)
 /clock                       rosgraph_msgs/Clock           from the simulator
 /tde/reference               geometry_msgs/PoseStamped     x_d
+/tde/command_stamped         sensor_msgs/JointState        the torque the controller sent (effort, by joint name), stamped
+                                                            with the state it answers: the command topic has no stamp
+                                                            (ros2_control's contract), so analysis pairs by this one
 /tde/diagnostics             sensor_msgs/JointState        named fields (name[i] = field, position[i] = value), so
                                                             PlotJuggler/Foxglove plot them by name
 /sim/status                  std_msgs/String               JSON: {"state": "running"|"finished"|"error", ...}
@@ -33,6 +36,7 @@ EE_POSE_TRUE = "/sim/ee_pose_true"
 COMMANDS = "/effort_controller/commands"
 CLOCK = "/clock"
 REFERENCE = "/tde/reference"
+COMMAND_STAMPED = "/tde/command_stamped"
 DIAGNOSTICS = "/tde/diagnostics"
 SIM_STATUS = "/sim/status"
 CONTROLLER_CONFIG = "/tde/controller_config"
@@ -48,6 +52,7 @@ TOPIC_TYPES = {
     COMMANDS: "std_msgs/msg/Float64MultiArray",
     CLOCK: "rosgraph_msgs/msg/Clock",
     REFERENCE: "geometry_msgs/msg/PoseStamped",
+    COMMAND_STAMPED: "sensor_msgs/msg/JointState",
     DIAGNOSTICS: "sensor_msgs/msg/JointState",
     SIM_STATUS: "std_msgs/msg/String",
     CONTROLLER_CONFIG: "std_msgs/msg/String",
@@ -150,6 +155,17 @@ def pose_msg(k, period_ns, xy, out=None):
     return m
 
 
+def command_stamped_msg(stamp, names, tau, out=None):
+    """The torque `tau` sent for the state stamped `stamp`, as a JointState (effort by name)."""
+    if out is None:
+        from sensor_msgs.msg import JointState
+        out = JointState()
+    _set_names(out, names)
+    out.header.stamp.sec, out.header.stamp.nanosec = stamp.sec, stamp.nanosec
+    out.effort = array.array("d", tau)
+    return out
+
+
 def command_msg(tau, out=None):
     m = out
     if m is None:
@@ -213,17 +229,27 @@ def final_status_problem(doc: dict, run_id) -> str | None:
 CONTROLLER_HARDWARE_ID = "tde_controller"     # the controller's DiagnosticStatus.hardware_id
 
 
-def health_msg(name: str, fault, stamp):
-    """A DiagnosticArray of one status named `name`: OK, or ERROR with the fault as its message."""
+def health_msg(name: str, fault, stamp, counts=None):
+    """A DiagnosticArray of one status named `name`: OK, or ERROR with the fault as its message;
+    `counts` (the controller's counters) as its values, after `protective_stop`."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
     st = DiagnosticStatus(name=name, hardware_id=CONTROLLER_HARDWARE_ID)
     st.level = DiagnosticStatus.OK if fault is None else DiagnosticStatus.ERROR
     st.message = "running" if fault is None else f"protective stop: {fault}"
     st.values = [KeyValue(key="protective_stop", value="false" if fault is None else "true")]
+    st.values += [KeyValue(key=k, value=str(v)) for k, v in (counts or {}).items()]
     m = DiagnosticArray(status=[st])
     m.header.stamp = stamp
     return m
+
+
+def health_counts(msg) -> dict:
+    """The controller's counters in a /diagnostics message of health_msg (rclpy's or rosbags')."""
+    for st in msg.status:
+        if st.hardware_id == CONTROLLER_HARDWARE_ID:
+            return {kv.key: int(kv.value) for kv in st.values if kv.value.lstrip("-").isdigit()}
+    return {}
 
 
 # ---- readers (validate; raise ValueError with what was wrong) --------------

@@ -41,6 +41,9 @@ def _no_sample_error(path, msgs, x_topic, max_age_s) -> ValueError:
                       f"{_span(stamps_ns(msgs[c.REFERENCE]))}, positions {_span(stamps_ns(msgs[x_topic]))})")
 
 
+# the controller's counters a report shows: answered states, and what went wrong
+REPORTED_COUNTS = ("updates", "clamped", "bad_input", "safe_commands", "watchdog", "faults", "restarts", "unmatched",
+                   "torque_fallbacks")
 SIMULATOR_TOPICS = (c.JOINT_STATES, c.EE_POSE, c.EE_POSE_TRUE, c.CLOCK)   # the simulator's own: counted exactly
 
 
@@ -98,6 +101,8 @@ def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True
             raise _no_sample_error(path, contents.messages, run.x_source, max_age_s)
         status = json_docs(contents.messages.get(c.SIM_STATUS))
         config = json_docs(contents.messages.get(c.CONTROLLER_CONFIG))
+        reported = [counts for _, counts in contents.messages.get(c.HEALTH, []) if counts]
+        controller_counts = reported[-1] if reported else None
         partial, partial_reason = contents.partial, contents.reason
         del contents    # the decoded messages: freed here, before the collector runs again
     reasons, notes = simulator_status_check(status, run.counts)
@@ -119,6 +124,7 @@ def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True
         "partial": bool(reasons), "partial_reasons": reasons, "window_note": window_note, "notes": notes,
         "t0_ns": run.t0_ns, "max_age_s": float(max_age_s),
         "t_end": float(run.t[-1]), "samples_total": int(run.t.size), "metrics": metrics,
+        "tau_source": run.tau_source, "tau_paired": run.tau_paired, "controller_counts": controller_counts,
         "_run": run,
     }
 
@@ -154,6 +160,12 @@ def format_table(scores) -> str:
         if s["window_note"] != "the second period":
             lines.append(f"window of {s['label']}: {s['window_note']}")
         lines += [f"{s['label']}: {note}" for note in s["notes"]]
+        how = ("paired by stamp (/tde/command_stamped)" if s["tau_source"] == c.COMMAND_STAMPED
+               else "paired with the references by log order (a bag without /tde/command_stamped)")
+        lines.append(f"{s['label']}: torque for {s['tau_paired']} of {s['samples_total']} samples, {how}")
+        if s.get("controller_counts"):
+            shown = ", ".join(f"{k} {v}" for k, v in s["controller_counts"].items() if k in REPORTED_COUNTS)
+            lines.append(f"{s['label']}: controller (its last report): {shown}")
     return "\n".join(lines)
 
 

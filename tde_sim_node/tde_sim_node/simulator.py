@@ -327,7 +327,7 @@ def make_node():
                          c.COMMANDS: self.counts["commands"]}
             # For the recorder's drain: our own topics exactly; the controller's (one command and one
             # reference per state) at least as many as we received.
-            published[c.REFERENCE] = self.counts["commands"]
+            published[c.REFERENCE] = published[c.COMMAND_STAMPED] = self.counts["commands"]
             timing = self.tick_stats.summary()
             held = self.cpu_latency is not None and self.cpu_latency.held
             self.pub_status.publish(c.status_msg(state, run_id=self.run_id, published=published, steps=n, timing=timing,
