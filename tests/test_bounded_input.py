@@ -47,8 +47,10 @@ def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp
     ctl = start_controller(env, log, "joint_ntsm", "state_timeout_s:=0.0", "input_queue_depth:=100",
                            "hold_max_periods:=1000")
     try:
-        # 10 messages first: rclpy's deserialisation and the allocator reach their high-water mark
-        warm = subprocess.run([sys.executable, "-c", FLOOD, "300000", "10"], env=env, capture_output=True,
+        # 25 messages first: rclpy's deserialisation and the allocator reach their high-water mark (with
+        # the controller's 1 Hz /diagnostics timer between messages it takes up to 20; after it the
+        # resident size stays flat, within 0.1 MB over 60 more)
+        warm = subprocess.run([sys.executable, "-c", FLOOD, "300000", "25"], env=env, capture_output=True,
                               text=True, timeout=120)
         assert warm.returncode == 0, warm.stderr
         before = _rss_mb(ctl.pid)
@@ -61,7 +63,7 @@ def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp
         assert stop(ctl) == 0
     assert after - before < 20.0, (before, after)
     counts = controller_counts(log)
-    assert counts["bad_input"] == 50 and counts["updates"] == 0, counts
+    assert counts["bad_input"] == 25 + 40 and counts["updates"] == 0, counts
     assert "joint state has 300000 names, more than max_joints = 64" in log.read_text()
 
 

@@ -406,3 +406,33 @@ def test_torques_are_paired_by_the_states_stamp(tmp_path, capsys):
     assert np.isnan(run.tau[[5, 6]]).all()
     assert score_main([str(tmp_path / "late"), "--window", "0", "3"]) == 0
     assert "torque for 2999 of 3001 samples, paired by stamp (/tde/command_stamped)" in capsys.readouterr().out
+
+
+def test_counterfactual_replay_is_exact_whatever_the_recorder_logged_late(ros_env, tmp_path):
+    """Replay feeds the states as the controller saw them, each with the pose of its stamp: a bag
+    whose poses the recorder logged 216 ms late (as once under load) replays to 0.0, not 2-7 N m."""
+    from tde_msgs_bridge.bag import open_bag as read
+
+    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(218), timeout=120)
+    assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
+    contents = read(tmp_path / "bag", raw=True)
+    late = [(topic, contents.types[topic], t + (216_000_000 if topic == c.EE_POSE else 0), data)
+            for topic, entries in contents.raw.items() for t, data in entries]
+    write_bag(tmp_path / "late", sorted(late, key=lambda r: r[2]))
+    for bag in ("bag", "late"):
+        same = counterfactual(tmp_path / bag, "afntsm", {})
+        assert same["compared"] == same["steps"] == 1001 and same["skipped"] == 0, (bag, same["compared"])
+        assert same["max_abs_diff"] == [0.0, 0.0] and same["paired_by"] == c.COMMAND_STAMPED, (bag, same["max_abs_diff"])
+
+
+def test_counterfactual_replay_of_a_real_time_run_replays_the_states_answered(ros_env, tmp_path):
+    """In real time the controller skips states it was too late for: replay feeds the ones it
+    answered (from /tde/command_stamped), says how many it left out, and gives its torques again."""
+    res = run_graph("task_ntsm", "nominal", 2.0, tmp_path / "bag", realtime=True, env=ros_env(219), timeout=120)
+    assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
+    msgs = open_bag(tmp_path / "bag", [c.JOINT_STATES, c.COMMAND_STAMPED]).messages
+    states, answered = len(msgs[c.JOINT_STATES]), len(msgs[c.COMMAND_STAMPED])
+    same = counterfactual(tmp_path / "bag", "task_ntsm", {})
+    print(f"{states} states, {answered} answered, {same['skipped']} left out")
+    assert same["skipped"] == states - answered and same["compared"] == answered
+    assert same["max_abs_diff"] == [0.0, 0.0], same["max_abs_diff"]

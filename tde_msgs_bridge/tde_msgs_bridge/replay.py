@@ -14,6 +14,7 @@ real arm, where the loop cannot be re-run.
 from __future__ import annotations
 
 import argparse
+import bisect
 import json
 import math
 import sys
@@ -79,8 +80,9 @@ def republish(path, rate: float = 1.0, topics=None, wait_subscribers: int = 0, w
 def counterfactual(path, variant: str, params: dict) -> dict:
     """Commands VARIANT would have sent on the recorded measurements, against the recorded ones.
 
-    The recorded states and poses go, in the order the recorder logged them, through what the
-    controller node runs: inputs.InputPairing (checks, pairing by the recorded `sync`) and
+    The recorded states, each with its pose as the live controller paired them (by stamp), and only
+    those it answered when the bag says so (/tde/command_stamped), go through what the controller
+    node runs: inputs.InputPairing (checks, pairing by the recorded `sync`) and
     tde_core.controller.TDEController (time base, restarts, torque source, effort limit), with the
     recorded settings and gains (of the recorded variant), then `params` over them. A rejected input
     is answered with the safe command, as the node does; the node's watchdog, which runs on the
@@ -151,18 +153,52 @@ def counterfactual(path, variant: str, params: dict) -> dict:
 
     inputs = InputPairing(setting["joints"], variant != "joint_ntsm", setting["sync"], compute, reject,
                           setting["pose_max_age_s"])
-    handlers = (on_status, inputs.on_pose, inputs.on_joint_state)
-    stream = sorted([(t, 2, m) for t, m in msgs[c.JOINT_STATES]] + [(t, 1, m) for t, m in msgs.get(c.EE_POSE, [])]
-                    + [(t, 0, m) for t, m in msgs.get(c.SIM_STATUS, [])],
-                    key=lambda e: e[:2])        # log order; a status, then a pose, logged with a state first
+    # The states as the live controller saw them: each with its pose (sync exact: the pose of its
+    # stamp; latest: the newest pose stamped at or before it), not in the recorder's log order, in
+    # which a pose was up to 216 ms late; and, where the bag says which (/tde/command_stamped),
+    # only the states the live controller answered (in real time it skips states it was too late
+    # for). The statuses go in log order among the states (a new run's id).
+    answered = ({c.stamp_to_ns(m.header.stamp) for _, m in msgs[c.COMMAND_STAMPED]}
+                if msgs.get(c.COMMAND_STAMPED) else None)
+    poses = {c.stamp_to_ns(m.header.stamp): m for _, m in msgs.get(c.EE_POSE, [])}
+    pose_stamps = sorted(poses)
+
+    def pose_for(ns):
+        if setting["sync"] == "exact":
+            return poses.get(ns)
+        i = bisect.bisect_right(pose_stamps, ns) - 1
+        return poses[pose_stamps[i]] if i >= 0 else None
+
+    skipped = 0
+    stream = sorted([(t, 1, m) for t, m in msgs[c.JOINT_STATES]] + [(t, 0, m) for t, m in msgs.get(c.SIM_STATUS, [])],
+                    key=lambda e: e[:2])        # log order; a status logged with a state first
     for _, kind, m in stream:
-        handlers[kind](m)
-    # Compared state by state: the recorded command answering the recorded reference of a stamp (paired
-    # as scoring pairs them, by log time: bag_run.torque_of_reference), against ours for that stamp.
-    refs = msgs.get(c.REFERENCE, [])
-    recorded_tau = torque_of_reference(refs, [(t, tuple(np.asarray(m.data, float).tolist()))
-                                              for t, m in msgs.get(c.COMMANDS, [])])
-    recorded_of = {c.stamp_to_ns(m.header.stamp): tau for (_, m), tau in zip(refs, recorded_tau)}
+        if kind == 0:
+            on_status(m)
+            continue
+        ns = c.stamp_to_ns(m.header.stamp)
+        if answered is not None and ns not in answered:
+            skipped += 1
+            continue
+        pose = pose_for(ns) if variant != "joint_ntsm" else None
+        if pose is not None:
+            inputs.on_pose(pose)
+        inputs.on_joint_state(m)
+    # Compared state by state: the torque the live controller sent for a stamp (/tde/command_stamped;
+    # in older bags the recorded command answering the reference of that stamp, paired by log time as
+    # scoring pairs them, bag_run.torque_of_reference), against ours for that stamp.
+    if answered is not None:
+        joints = tuple(setting["joints"])
+        recorded_of = {}
+        for _, m in msgs[c.COMMAND_STAMPED]:
+            names, effort = list(m.name), np.asarray(m.effort, float)
+            if all(j in names for j in joints) and len(effort) == len(names):
+                recorded_of[c.stamp_to_ns(m.header.stamp)] = effort[[names.index(j) for j in joints]]
+    else:
+        refs = msgs.get(c.REFERENCE, [])
+        recorded_tau = torque_of_reference(refs, [(t, tuple(np.asarray(m.data, float).tolist()))
+                                                  for t, m in msgs.get(c.COMMANDS, [])])
+        recorded_of = {c.stamp_to_ns(m.header.stamp): tau for (_, m), tau in zip(refs, recorded_tau)}
     pairs = [(tau, recorded_of[ns]) for tau, ns in zip(ours, stamps)
              if ns is not None and ns in recorded_of and np.all(np.isfinite(recorded_of[ns]))]
     n = len(pairs)
@@ -170,7 +206,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     diff = mine - theirs if n else None
     return {
         "bag": str(path), "variant": variant, "recorded_variant": recorded.get("variant"), "steps": len(ours),
-        "compared": n, "max_abs_diff": np.abs(diff).max(axis=0).tolist() if n else None,
+        "compared": n, "skipped": skipped, "paired_by": c.COMMAND_STAMPED if answered is not None else "log order", "max_abs_diff": np.abs(diff).max(axis=0).tolist() if n else None,
         "rms_diff": np.sqrt(np.mean(diff ** 2, axis=0)).tolist() if n else None,
         "max_rel_diff": float(np.max(np.abs(diff) / np.maximum(np.abs(theirs), 1e-12))) if n else None,
         "commands": np.array(ours), "stamps_ns": np.array(stamps, dtype=object),   # None: a safe command
@@ -208,7 +244,8 @@ def main(argv=None) -> int:
         if args.counterfactual:
             res = counterfactual(args.bag, args.counterfactual, _params(args.param))
             print(f"{res['variant']} on {res['bag']} (recorded: {res['recorded_variant']}): {res['steps']} steps, "
-                  f"{res['compared']} compared")
+                  f"{res['compared']} compared; {res['skipped']} states the live controller did not answer "
+                  f"left out (recorded torques paired by {res['paired_by']})")
             if res["compared"]:
                 print(f"  |command - recorded| max {np.round(res['max_abs_diff'], 6).tolist()} N m, "
                       f"RMS {np.round(res['rms_diff'], 6).tolist()} N m, max relative {res['max_rel_diff']:.3g}")
