@@ -117,6 +117,11 @@ def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_pa
         assert qos[0]['reliability'] == 'reliable'
         assert qos[0]['durability'] == ('transient_local' if name in contract.LATCHED_TOPICS else 'volatile')
 
+    from mcap.reader import make_reader
+
+    with open(next(out.glob('*.mcap')), 'rb') as f:     # chunks zstd-compressed (compression, default)
+        assert {ci.compression for ci in make_reader(f).get_summary().chunk_indexes} == {'zstd'}
+    assert meta['compression_mode'] == '' and meta['compression_format'] == ''    # storage-level, as rosbag2 says
     msgs = read_bag(out)
     _check_content(msgs, N)
     assert len(msgs[contract.SIM_STATUS]) == 1

@@ -87,6 +87,7 @@ def main(args=None):
     import rclpy
     from rclpy.serialization import deserialize_message
     from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
     from rosbags.typesys import Stores, get_typestore
     from std_msgs.msg import String
 
@@ -102,6 +103,7 @@ def main(args=None):
     drain_timeout_s = node.declare_parameter('drain_timeout_s', 5.0).value
     duration_s = node.declare_parameter('duration_s', 0.0).value
     min_free_mb = node.declare_parameter('min_free_mb', 20.0).value
+    compression = node.declare_parameter('compression', 'zstd').value
 
     from rcl_interfaces.msg import SetParametersResult
 
@@ -114,7 +116,8 @@ def main(args=None):
                or (repeated and f'topic(s) {repeated} given more than once in topics')
                or (not drain_timeout_s >= 0.0 and f'drain_timeout_s must be >= 0 s, got {drain_timeout_s}')
                or (not 0.0 <= duration_s <= 1e6 and f'duration_s must be in [0, 1e6] s (0: no limit), got {duration_s}')
-               or (not 0.0 <= min_free_mb <= 1e6 and f'min_free_mb must be in [0, 1e6], got {min_free_mb}'))
+               or (not 0.0 <= min_free_mb <= 1e6 and f'min_free_mb must be in [0, 1e6], got {min_free_mb}')
+               or (compression not in ('zstd', 'none') and f"compression must be one of zstd, none; got {compression!r}"))
     if problem:
         log.error(f'{problem}')
         node.destroy_node()
@@ -124,6 +127,8 @@ def main(args=None):
     out.parent.mkdir(parents=True, exist_ok=True)
     typestore = get_typestore(Stores.ROS2_JAZZY)
     writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
+    if compression == 'zstd':     # each MCAP chunk zstd-compressed: rosbag2's "storage" mode
+        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     writer.open()
     # Room to close the bag when the disk fills: freed before the writer is closed.
     reserve = out.parent / f'.{out.name}.close-reserve'
