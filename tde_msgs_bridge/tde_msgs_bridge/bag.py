@@ -10,6 +10,7 @@ import functools
 import gc
 import os
 import pickle
+import struct
 from pathlib import Path
 
 
@@ -111,6 +112,8 @@ def open_bag(path, topics=None, raw: bool = False, convert=None, workers: int = 
     try:
         with gc_paused():
             return _read_indexed(src, topics, raw, convert or {}, workers)
+    except BagTypeError as exc:
+        raise ValueError(f"{path}: {exc}") from None
     except Exception as exc:  # rosbags: "File end magic is invalid" and kin for a cut-short file
         mcap = src if src.is_file() else next(iter(sorted(Path(src).glob("*.mcap"))), None)
         if mcap is None:
@@ -142,6 +145,7 @@ def _read_indexed(src, topics, raw, convert, workers) -> BagContents:
         wanted = _wanted(topics, {t for t, n in counts.items() if n})     # by what the bag holds
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         types = {c.topic: c.msgtype for c in conns}
+        _check_types(types, convert)
         if workers > 1 and not raw and Path(src).is_dir() and reader.message_count:
             span = (reader.start_time, reader.end_time + 1)
         else:
@@ -219,6 +223,22 @@ def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
     return {t: [e for i in range(workers) for e in parts[i].get(t, [])] for t in topics}
 
 
+def _check_types(types: dict, convert: dict) -> None:
+    """A topic read as a contract topic (`convert` has it) must have the contract's type: a bag with
+    /tde/reference as a String, say, is refused with what it holds instead of failing mid-decode."""
+    from . import contract
+
+    for topic, msgtype in types.items():
+        expected = contract.TOPIC_TYPES.get(topic)
+        if topic in convert and expected is not None and msgtype != expected:
+            raise BagTypeError(f"{topic} has type {msgtype} in the bag, but {expected} is what it carries "
+                               f"(contract.TOPIC_TYPES)")
+
+
+class BagTypeError(ValueError):
+    """A topic of the bag does not have the contract's type."""
+
+
 def _wanted(topics, available):
     """The topics to decode: `topics` itself, or its answer for the topics that hold messages."""
     if topics is None:
@@ -239,25 +259,40 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
     out: dict = {}
     raws: dict = {}
     types: dict = {}
+    undecodable, first_bad, records = 0, None, 0
     with open(mcap_path, "rb") as f:
         try:
             for rec in StreamReader(f, emit_chunks=False).records:
+                records += 1
                 if isinstance(rec, Schema):
                     schemas[rec.id] = rec.name
                 elif isinstance(rec, Channel):
                     channels[rec.id] = (rec.topic, schemas.get(rec.schema_id))
+                    _check_types({rec.topic: schemas.get(rec.schema_id)}, convert)
                 elif isinstance(rec, Message) and rec.channel_id in channels:
                     topic, msgtype = channels[rec.channel_id]
                     if topics is not None and not callable(topics) and topic not in topics:
                         continue
                     types[topic] = msgtype
-                    msg = store.deserialize_cdr(rec.data, msgtype)
                     fn = convert.get(topic)
-                    out.setdefault(topic, []).append((rec.log_time, msg if fn is None else fn(msg)))
+                    try:     # a damaged message: skipped and counted, the rest is read
+                        msg = store.deserialize_cdr(rec.data, msgtype)
+                        value = msg if fn is None else fn(msg)
+                    except Exception as exc:     # rosbags' SerdeError, and what a converter meets
+                        undecodable += 1
+                        first_bad = first_bad or f"{topic} logged at {rec.log_time} ns: {exc}"
+                        continue
+                    out.setdefault(topic, []).append((rec.log_time, value))
                     if raw:
                         raws.setdefault(topic, []).append((rec.log_time, bytes(rec.data)))
-        except (McapError, EOFError, ValueError, OSError):
-            pass  # the cut: everything before the last complete chunk is in `out`
+        except BagTypeError:
+            raise
+        except (McapError, EOFError, ValueError, OSError, struct.error) as exc:
+            if records == 0:    # not even the magic: no MCAP file
+                raise ValueError(f"{mcap_path} is no MCAP file: it does not begin with an MCAP header ({exc})") from None
+            # the cut: everything before the last complete chunk is in `out`
+    if undecodable:
+        why += f"; {undecodable} damaged message(s) skipped (the first: {first_bad})"
     counts = {t: len(v) for t, v in out.items()}
     if callable(topics):  # the wanted topics are known once every channel has been seen
         wanted = _wanted(topics, out)

@@ -106,14 +106,16 @@ def read_run_rows(path, switching: bool = True, joints: bool = True, workers: in
 
 
 def json_docs(rows) -> list:
-    """The JSON documents of String rows (/sim/status, /tde/controller_config); a text that is no
-    JSON is skipped."""
+    """The JSON objects of String rows (/sim/status, /tde/controller_config); a text that is no
+    JSON, or JSON but no object (a list, a number), is skipped."""
     docs = []
     for _, text in rows or []:
         try:
-            docs.append(json.loads(text))
-        except ValueError:
-            pass
+            doc = json.loads(text)
+        except (ValueError, RecursionError):    # RecursionError: [[[[...]]]] nested beyond Python's stack
+            continue
+        if isinstance(doc, dict):
+            docs.append(doc)
     return docs
 
 

@@ -1,0 +1,80 @@
+"""Damaged bags give a clear error or a PARTIAL score, never a traceback (issue 17, item 7 in
+part: chunk CRCs are not written yet, so a flip inside a message's numbers can still pass
+unseen)."""
+import json
+import random
+import subprocess
+import sys
+
+import pytest
+
+from synthetic_bags import _string, known_error_records, write_known_bag
+from tde_msgs_bridge import contract as c
+from tde_msgs_bridge.bag import write_bag
+from tde_msgs_bridge.score import score_bag
+
+TOOLS = [["tde_msgs_bridge.score"], ["tde_msgs_bridge.replay", "--counterfactual", "afntsm"],
+         ["tde_msgs_bridge.bag_repair"]]
+
+
+@pytest.mark.parametrize("tool", TOOLS, ids=lambda t: t[0].split(".")[-1])
+def test_a_seven_byte_file_is_a_clear_error(tmp_path, tool):
+    (tmp_path / "bag").mkdir()
+    (tmp_path / "bag" / "x.mcap").write_bytes(b"\x89MCAP0\r")
+    r = subprocess.run([sys.executable, "-m", tool[0], str(tmp_path / "bag"), *tool[1:]], capture_output=True,
+                       text=True, timeout=60)
+    assert r.returncode == 2 and "is no MCAP file" in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+@pytest.mark.parametrize("text", ["[1, 2]", "5", "null", '"finished"', "[" * 100_000 + "]" * 100_000, "{"])
+def test_odd_json_on_the_status_and_config_topics_is_skipped(tmp_path, text):
+    from synthetic_bags import T
+
+    recs, _ = known_error_records(duration=1.0, sim_status=None)
+    String = T["std_msgs/msg/String"]
+    recs += [(c.SIM_STATUS, "std_msgs/msg/String", 5, String(data=text)),
+             (c.CONTROLLER_CONFIG, "std_msgs/msg/String", 6, String(data=text))]
+    write_bag(tmp_path / "odd", recs)
+    s = score_bag(tmp_path / "odd", window=(0.0, 1.0))
+    assert s["samples_total"] == 1001
+    assert s["partial"] and s["partial_reasons"] == ["no final simulator status (run not finished when "
+                                                     "recording stopped)"]
+
+
+def test_a_contract_topic_of_another_type_is_a_clear_error(tmp_path, capsys):
+    from tde_msgs_bridge.score import main
+
+    recs, _ = known_error_records(duration=0.2, sim_status=None)
+    recs = [r for r in recs if r[0] != c.REFERENCE] + [(c.REFERENCE, "std_msgs/msg/String", 1, _string({"x": 1}))]
+    write_bag(tmp_path / "typed", recs)
+    assert main([str(tmp_path / "typed")]) == 2
+    err = capsys.readouterr().err
+    assert "/tde/reference has type std_msgs/msg/String in the bag, but geometry_msgs/msg/PoseStamped" in err, err
+
+
+def test_byte_flips_give_a_score_or_a_clear_error_never_a_crash(tmp_path):
+    """60 random bits of a complete bag flipped, one at a time: each gives a score (PARTIAL when the
+    damage was seen) or a ValueError that says what is wrong, never another exception. (Without
+    chunk CRCs a flip inside a number is not seen: the 'score' outcomes.)"""
+    write_known_bag(tmp_path / "good", duration=1.0)
+    mcap = next((tmp_path / "good").glob("*.mcap"))
+    data = mcap.read_bytes()
+    rng = random.Random(7)
+    outcomes = {"score": 0, "partial": 0, "error": 0}
+    for i in range(60):
+        bad = bytearray(data)
+        k = rng.randrange(len(bad))
+        bad[k] ^= 1 << rng.randrange(8)
+        folder = tmp_path / f"flip{i}"
+        folder.mkdir()
+        (folder / mcap.name).write_bytes(bytes(bad))
+        (folder / "metadata.yaml").write_bytes((tmp_path / "good" / "metadata.yaml").read_bytes())
+        try:
+            s = score_bag(folder)
+        except ValueError as exc:
+            assert str(exc), k
+            outcomes["error"] += 1
+            continue
+        outcomes["partial" if s["partial"] else "score"] += 1
+    print(outcomes)
+    assert sum(outcomes.values()) == 60 and outcomes["partial"] + outcomes["error"] > 0
