@@ -309,3 +309,32 @@ def test_wrap_angle_is_into_minus_pi_pi_and_leaves_angles_inside_untouched():
     assert wrap_angle(3 * np.pi / 2) == pytest.approx(-np.pi / 2)
     for e in (0.1, -3.0, 3.14159, 1e-300):
         assert wrap_angle(e) == e     # bit for bit: the paper's runs keep their numbers
+
+
+def _held_pose_run(variant, every, duration=20.0, velocity_source="difference"):
+    """MAX ||x_d - x|| over t in [10, 20] s with the pose taken every `every` states and repeated in
+    between (a tracker at 1000/every Hz read with sync:=latest), stepped by hand as the graph does."""
+    from tde_core.closed_loop import make_plant_and_law
+    from tde_core.laws import Measurement
+    from tde_core.scenarios import Scenario
+
+    plant, law = make_plant_and_law(variant, Scenario(), {"velocity_source": velocity_source})
+    worst, held = 0.0, None
+    for k in range(int(round(duration / plant.period)) + 1):
+        out = plant.output()
+        if k % every == 0:
+            held = out.x_measured.copy()
+        tau = law.update(out.t, Measurement(out.theta, out.dtheta, held))
+        if out.t >= 10.0:
+            worst = max(worst, float(np.hypot(*(law.reference[:2] - out.x_true))))
+        plant.advance(tau)
+    return worst
+
+
+def test_a_tracker_slower_than_the_control_rate_keeps_the_velocity_difference_sound():
+    """A 200 Hz pose repeated for 5 states: the backward difference over 1 ms spiked (afntsm MAX
+    100.2 mm against 3.6 mm with a 1 kHz pose, nominal case); differenced between distinct poses it
+    is 4.1 mm, within 3x."""
+    fast, slow = _held_pose_run("afntsm", 1), _held_pose_run("afntsm", 5)
+    print(f"afntsm MAX: 1 kHz pose {fast * 1e3:.3f} mm, 200 Hz pose {slow * 1e3:.3f} mm")
+    assert slow < 3.0 * fast, (fast, slow)

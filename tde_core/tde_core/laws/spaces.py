@@ -6,10 +6,15 @@ reference acceleration, and maps a commanded acceleration of its own space to
 joint space. Kinematics use the *estimated* link lengths (paper 4.1).
 
 Task space, dx: `velocity_source="difference"`: backward difference of the
-measured x over the time since the previous sample (captures what the sensor
-sees, including motion that the estimated kinematics cannot explain);
-"jacobian": J_hat(theta) dtheta. At the first step the difference has no
-history and J_hat dtheta is used.
+measured x between distinct poses, over the time since x last changed
+(captures what the sensor sees, including motion that the estimated kinematics
+cannot explain). A tracker slower than the control rate repeats its pose for
+several states: those keep the dx of the pose's last change instead of a zero
+followed by a spike (a 200 Hz pose differenced over 1 ms made afntsm's MAX
+100.2 mm against 3.6 mm with a 1 kHz pose, nominal case). With a pose at the control rate every pose is new and
+this is the plain backward difference. "jacobian": J_hat(theta) dtheta, for a
+pose too noisy or too slow to difference. At the first step the difference has
+no history and J_hat dtheta is used.
 """
 from __future__ import annotations
 
@@ -55,10 +60,17 @@ def task_space_errors(P, D, theta, dtheta, x, ref, lhat, dt, O):
     """e = x_d - x with x the measured end-effector position (eq 11), into O (E, DE, REF = x_d,
     DX, A_REF = ddx_d); remembers x in D for the next difference."""
     if P[ly.VELOCITY_DIFFERENCE] > 0.5 and D[ly.HAS_X_PREV] > 0.5:
-        dx1, dx2 = (x[0] - D[ly.X_PREV]) / dt, (x[1] - D[ly.X_PREV + 1]) / dt
+        age = D[ly.X_AGE] + dt              # since x last changed (dt itself when every pose is new)
+        if x[0] != D[ly.X_PREV] or x[1] != D[ly.X_PREV + 1]:
+            dx1, dx2 = (x[0] - D[ly.X_PREV]) / age, (x[1] - D[ly.X_PREV + 1]) / age
+            D[ly.X_AGE], D[ly.DX_HELD], D[ly.DX_HELD + 1] = 0.0, dx1, dx2
+        else:                               # the same pose again: its last change's dx
+            dx1, dx2 = D[ly.DX_HELD], D[ly.DX_HELD + 1]
+            D[ly.X_AGE] = age
     else:
         j11, j12, j21, j22 = jacobian_components(lhat[0], lhat[1], theta[0], theta[1])
         dx1, dx2 = j11 * dtheta[0] + j12 * dtheta[1], j21 * dtheta[0] + j22 * dtheta[1]
+        D[ly.X_AGE], D[ly.DX_HELD], D[ly.DX_HELD + 1] = 0.0, dx1, dx2
     D[ly.X_PREV], D[ly.X_PREV + 1], D[ly.HAS_X_PREV] = x[0], x[1], 1.0
     O[ly.REF], O[ly.REF + 1] = ref[0], ref[1]
     O[ly.DX], O[ly.DX + 1] = dx1, dx2
