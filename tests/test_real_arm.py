@@ -113,3 +113,87 @@ def test_time_origin_rule():
     assert time_origin_ns("stamp", WALL_CLOCK_NS) == 0
     with pytest.raises(ValueError, match="trajectory_time must be one of auto, stamp, since_first_state; got 'wall'"):
         time_origin_ns("wall", 0)
+
+
+# A real arm's driver, as a graph test meets one: the plant stepped here on the commands it gets
+# back, states stamped with wall-clock time under its own joint names (in its own order), the pose
+# from a 200 Hz tracker (every 5th state).
+ARM = r"""
+import sys, time
+import numpy as np
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+apply_ros_defaults()
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+from tde_core.model import ArmModel
+from tde_core.plant import Plant
+from tde_core.scenarios import Scenario
+from tde_msgs_bridge import contract as c
+steps, offset = int(sys.argv[1]), int(sys.argv[2])
+plant = Plant(ArmModel(), Scenario())
+plant.warm_up()
+rclpy.init()
+node = rclpy.create_node("arm_driver")
+pjs = node.create_publisher(JointState, c.JOINT_STATES, c.data_qos())
+pps = node.create_publisher(PoseStamped, c.EE_POSE, c.data_qos())
+commands = []
+node.create_subscription(Float64MultiArray, c.COMMANDS, lambda m: commands.append(np.array(m.data)), c.data_qos())
+while pjs.get_subscription_count() < 2 or pps.get_subscription_count() < 2 or node.count_publishers(c.COMMANDS) < 1:
+    rclpy.spin_once(node, timeout_sec=0.05)
+time.sleep(1.0)
+tau = np.zeros(2)
+for k in range(steps):
+    out = plant.output()
+    ns = offset + k * 1_000_000
+    if k % 5 == 0:
+        pose = PoseStamped()
+        pose.header.stamp.sec, pose.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        pose.pose.position.x, pose.pose.position.y = out.x_measured
+        pps.publish(pose)
+    js = JointState()
+    js.header.stamp.sec, js.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+    js.name = ["elbow", "shoulder"]
+    js.position, js.velocity = [out.theta[1], out.theta[0]], [out.dtheta[1], out.dtheta[0]]
+    js.effort = [tau[1], tau[0]]          # the torque applied over the last period
+    pjs.publish(js)
+    deadline = time.monotonic() + 5.0
+    while len(commands) <= k and time.monotonic() < deadline:
+        rclpy.spin_once(node, timeout_sec=0.01)
+    if len(commands) <= k:
+        sys.exit(f"no command for state {k}")
+    tau = commands[k]                     # in the controller's joints order: shoulder, elbow
+    plant.advance(tau)
+print("done", flush=True)
+rclpy.shutdown()
+"""
+
+
+def test_a_real_arm_style_run_is_recorded_with_the_defaults_and_scored(ros_env, tmp_path):
+    """Wall-clock stamps, other joint names in another order, a 200 Hz tracker (sync:=latest), the
+    recorder with its defaults: the bag scores from /ee_pose (its /sim/ee_pose_true is registered
+    and empty), every torque paired by stamp, and tracks as the in-process loop does."""
+    from tde_msgs_bridge.score import score_bag
+
+    env = ros_env(223)
+    rec = start([exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"], env,
+                tmp_path / "recorder.log")
+    ctl = start_controller(env, tmp_path / "controller.log", "afntsm", "joints:=[shoulder, elbow]",
+                           "sync:=latest")
+    try:
+        r = subprocess.run([sys.executable, "-c", ARM, "3000", str(WALL_CLOCK_NS)], env=env, capture_output=True,
+                           text=True, timeout=180)
+        assert r.returncode == 0 and "done" in r.stdout, r.stdout + r.stderr + (tmp_path / "controller.log").read_text()[-1500:]
+    finally:
+        stop(ctl)
+        stop(rec)
+    s = score_bag(tmp_path / "bag", window=(0.0, 3.0))
+    assert s["x_source"] == "/ee_pose" and s["tau_source"] == "/tde/command_stamped"
+    assert s["samples_total"] == 3000 and s["tau_paired"] == 3000, (s["samples_total"], s["tau_paired"])
+    assert not s["partial"] and s["t0_ns"] == WALL_CLOCK_NS
+    inproc = simulate("afntsm", Scenario(), 3.0)
+    reference = float(np.max(inproc.error_norm))
+    print(f"MAX over 3 s: {s['metrics']['max'] * 1e3:.2f} mm on the arm with a 200 Hz pose, "
+          f"{reference * 1e3:.2f} mm in-process with a 1 kHz pose")
+    assert s["metrics"]["max"] < 3.0 * reference
