@@ -1,6 +1,5 @@
-"""Damaged bags give a clear error or a PARTIAL score, never a traceback (issue 17, item 7 in
-part: chunk CRCs are not written yet, so a flip inside a message's numbers can still pass
-unseen)."""
+"""Damaged bags give a clear error or a PARTIAL score, never a traceback, and never a score
+changed unseen (issue 17, item 7)."""
 import json
 import random
 import subprocess
@@ -52,16 +51,20 @@ def test_a_contract_topic_of_another_type_is_a_clear_error(tmp_path, capsys):
     assert "/tde/reference has type std_msgs/msg/String in the bag, but geometry_msgs/msg/PoseStamped" in err, err
 
 
-def test_byte_flips_give_a_score_or_a_clear_error_never_a_crash(tmp_path):
-    """60 random bits of a complete bag flipped, one at a time: each gives a score (PARTIAL when the
-    damage was seen) or a ValueError that says what is wrong, never another exception. (Without
-    chunk CRCs a flip inside a number is not seen: the 'score' outcomes.)"""
-    write_known_bag(tmp_path / "good", duration=1.0)
+def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
+    """200 random single-bit flips in a complete bag, one at a time: each gives a clear error, or a
+    PARTIAL score that says what was lost, or exactly the score of the bag before the flip (the
+    flip was somewhere no decoded value comes from: an index, padding). Never a crash, never a
+    changed score unseen. The chunks carry their CRCs (bag.fill_chunk_crcs)."""
+    import numpy as np
+
+    write_known_bag(tmp_path / "good", duration=3.0)
+    good = score_bag(tmp_path / "good")
     mcap = next((tmp_path / "good").glob("*.mcap"))
     data = mcap.read_bytes()
     rng = random.Random(7)
-    outcomes = {"score": 0, "partial": 0, "error": 0}
-    for i in range(60):
+    outcomes = {"harmless": 0, "partial": 0, "error": 0}
+    for i in range(200):
         bad = bytearray(data)
         k = rng.randrange(len(bad))
         bad[k] ^= 1 << rng.randrange(8)
@@ -75,6 +78,14 @@ def test_byte_flips_give_a_score_or_a_clear_error_never_a_crash(tmp_path):
             assert str(exc), k
             outcomes["error"] += 1
             continue
-        outcomes["partial" if s["partial"] else "score"] += 1
+        if s["partial"]:
+            assert s["partial_reasons"], k
+            outcomes["partial"] += 1
+            continue
+        run, ref = s["_run"], good["_run"]
+        same = (s["metrics"] == good["metrics"] and np.array_equal(run.t, ref.t) and np.array_equal(run.x, ref.x)
+                and np.array_equal(run.x_d, ref.x_d) and np.array_equal(run.tau, ref.tau, equal_nan=True))
+        assert same, f"a flip of byte {k} changed the score unseen"
+        outcomes["harmless"] += 1
     print(outcomes)
-    assert sum(outcomes.values()) == 60 and outcomes["partial"] + outcomes["error"] > 0
+    assert sum(outcomes.values()) == 200

@@ -119,8 +119,15 @@ def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_pa
 
     from mcap.reader import make_reader
 
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
     with open(next(out.glob('*.mcap')), 'rb') as f:     # chunks zstd-compressed (compression, default)
         assert {ci.compression for ci in make_reader(f).get_summary().chunk_indexes} == {'zstd'}
+    with open(next(out.glob('*.mcap')), 'rb') as f:     # each with its CRC, which holds
+        chunks = [r for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
+    assert chunks and all(ch.uncompressed_crc != 0 for ch in chunks)
+    assert all(breakup_chunk(ch, validate_crc=True) for ch in chunks)
     assert meta['compression_mode'] == '' and meta['compression_format'] == ''    # storage-level, as rosbag2 says
     msgs = read_bag(out)
     _check_content(msgs, N)

@@ -248,51 +248,77 @@ def _wanted(topics, available):
 
 def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents:
     """Read an MCAP file front to back without its index (mcap's StreamReader), decoding with the
-    Jazzy typestore, until the data ends."""
+    Jazzy typestore, until the data ends or breaks. Each chunk is checked against its CRC (when it
+    has one): a damaged chunk is skipped and reported, the chunks after it are read; the schemas and
+    channels are taken from every readable chunk and the summary, so a message whose channel was
+    defined in a damaged chunk is still decoded."""
     from mcap.exceptions import McapError
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
+    from mcap.records import Channel, Chunk, Message, Schema
+    from mcap.stream_reader import StreamReader, breakup_chunk
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
-    schemas, channels = {}, {}
-    out: dict = {}
-    raws: dict = {}
-    types: dict = {}
-    undecodable, first_bad, records = 0, None, 0
+    schemas, channels, messages = {}, {}, []
+    lost, lost_span, records = 0, [], 0
     with open(mcap_path, "rb") as f:
         try:
-            for rec in StreamReader(f, emit_chunks=False).records:
+            for rec in StreamReader(f, emit_chunks=True).records:
                 records += 1
-                if isinstance(rec, Schema):
-                    schemas[rec.id] = rec.name
-                elif isinstance(rec, Channel):
-                    channels[rec.id] = (rec.topic, schemas.get(rec.schema_id))
-                    _check_types({rec.topic: schemas.get(rec.schema_id)}, convert)
-                elif isinstance(rec, Message) and rec.channel_id in channels:
-                    topic, msgtype = channels[rec.channel_id]
-                    if topics is not None and not callable(topics) and topic not in topics:
+                if isinstance(rec, Chunk):
+                    try:
+                        inner = breakup_chunk(rec, validate_crc=True)
+                    except Exception:       # a CRC mismatch, or data that does not decompress
+                        lost += 1
+                        lost_span.append((rec.message_start_time, rec.message_end_time))
                         continue
-                    types[topic] = msgtype
-                    fn = convert.get(topic)
-                    try:     # a damaged message: skipped and counted, the rest is read
-                        msg = store.deserialize_cdr(rec.data, msgtype)
-                        value = msg if fn is None else fn(msg)
-                    except Exception as exc:     # rosbags' SerdeError, and what a converter meets
-                        undecodable += 1
-                        first_bad = first_bad or f"{topic} logged at {rec.log_time} ns: {exc}"
-                        continue
-                    out.setdefault(topic, []).append((rec.log_time, value))
-                    if raw:
-                        raws.setdefault(topic, []).append((rec.log_time, bytes(rec.data)))
-        except BagTypeError:
-            raise
+                else:
+                    inner = [rec]
+                for r in inner:
+                    if isinstance(r, Schema):
+                        schemas[r.id] = r.name
+                    elif isinstance(r, Channel):
+                        channels[r.id] = r
+                    elif isinstance(r, Message):
+                        messages.append(r)
         except (McapError, EOFError, ValueError, OSError, struct.error) as exc:
             if records == 0:    # not even the magic: no MCAP file
                 raise ValueError(f"{mcap_path} is no MCAP file: it does not begin with an MCAP header ({exc})") from None
-            # the cut: everything before the last complete chunk is in `out`
+            # the cut: everything before the last complete chunk is in `messages`
+    for ch in channels.values():
+        _check_types({ch.topic: schemas.get(ch.schema_id)}, convert)
+    out: dict = {}
+    raws: dict = {}
+    types: dict = {}
+    undecodable, first_bad = 0, None
+    for rec in messages:
+        ch = channels.get(rec.channel_id)
+        if ch is None:
+            undecodable += 1
+            first_bad = first_bad or f"channel {rec.channel_id} logged at {rec.log_time} ns: no channel record"
+            continue
+        topic, msgtype = ch.topic, schemas.get(ch.schema_id)
+        if topics is not None and not callable(topics) and topic not in topics:
+            continue
+        types[topic] = msgtype
+        fn = convert.get(topic)
+        try:     # a damaged message: skipped and counted, the rest is read
+            msg = store.deserialize_cdr(rec.data, msgtype)
+            value = msg if fn is None else fn(msg)
+        except Exception as exc:     # rosbags' SerdeError, and what a converter meets
+            undecodable += 1
+            first_bad = first_bad or f"{topic} logged at {rec.log_time} ns: {exc}"
+            continue
+        out.setdefault(topic, []).append((rec.log_time, value))
+        if raw:
+            raws.setdefault(topic, []).append((rec.log_time, bytes(rec.data)))
+    if lost:
+        t0, t1 = min(a for a, _ in lost_span), max(b for _, b in lost_span)
+        reason = (f"damaged: {lost} chunk(s) failed their CRC and were skipped (messages logged "
+                  f"{t0 / 1e9:.3f} to {t1 / 1e9:.3f} s lost); the rest was read")
+    else:
+        reason = f"cut short ({why}); read up to the last complete chunk"
     if undecodable:
-        why += f"; {undecodable} damaged message(s) skipped (the first: {first_bad})"
+        reason += f"; {undecodable} damaged message(s) skipped (the first: {first_bad})"
     counts = {t: len(v) for t, v in out.items()}
     if callable(topics):  # the wanted topics are known once every channel has been seen
         wanted = _wanted(topics, out)
@@ -301,8 +327,41 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
         types = {t: v for t, v in types.items() if t in wanted}
     for v in out.values():
         v.sort(key=lambda e: e[0])
-    return BagContents(out, True, f"cut short ({why}); read up to the last complete chunk",
-                       raws if raw else None, types, counts)
+    return BagContents(out, True, reason, raws if raw else None, types, counts)
+
+
+def fill_chunk_crcs(mcap_path) -> int:
+    """Write each chunk's CRC (crc32 of its uncompressed records) into a closed MCAP file, in place:
+    rosbags writes 0, "no CRC", so a flipped bit inside a chunk went unseen. Returns the number of
+    chunks. The file's layout and size do not change."""
+    import zlib
+
+    from mcap.reader import make_reader
+
+    with open(mcap_path, "r+b") as f:
+        summary = make_reader(f).get_summary()
+        chunks = summary.chunk_indexes if summary is not None else []
+        for ci in chunks:
+            # chunk record: opcode u8, length u64, message start u64, end u64, uncompressed size u64,
+            # uncompressed CRC u32, compression (u32 length + bytes), records (u64 length + bytes)
+            f.seek(ci.chunk_start_offset + 1 + 8 + 8 + 8 + 8)
+            crc_at = f.tell()
+            f.read(4)
+            (n,) = struct.unpack("<I", f.read(4))
+            compression = f.read(n).decode()
+            (size,) = struct.unpack("<Q", f.read(8))
+            data = f.read(size)
+            if compression == "zstd":
+                import zstandard
+
+                data = zstandard.ZstdDecompressor().decompress(data, max_output_size=ci.uncompressed_size)
+            elif compression == "lz4":
+                import lz4.frame
+
+                data = lz4.frame.decompress(data)
+            f.seek(crc_at)
+            f.write(struct.pack("<I", zlib.crc32(data)))
+    return len(chunks)
 
 
 def bag_info(path) -> dict:
@@ -344,4 +403,6 @@ def write_bag(path, records, registered=()) -> Path:
             writer.write(conns[topic], int(t_ns), bytes(data))
     finally:
         writer.close()
+    for mcap in path.glob("*.mcap"):
+        fill_chunk_crcs(mcap)
     return path

@@ -22,6 +22,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from tde_msgs_bridge import contract
+from tde_msgs_bridge.bag import fill_chunk_crcs
 from tde_msgs_bridge.node_runner import init_ros, make_executor, shutdown, spin_until
 from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
 
@@ -252,6 +253,8 @@ def main(args=None):
         reserve.unlink(missing_ok=True)
         try:
             writer.close()
+            for mcap in out.glob('*.mcap'):     # rosbags writes CRC 0: each chunk's CRC, in place
+                fill_chunk_crcs(mcap)
         except OSError as exc:
             failure.append(f'cannot close {out}')
             log.error(f'cannot close {out}: {exc.strerror or exc}; tde-bag-repair {out} recovers what was written')
