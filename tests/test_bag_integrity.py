@@ -40,6 +40,35 @@ def test_odd_json_on_the_status_and_config_topics_is_skipped(tmp_path, text):
                                                      "recording stopped)"]
 
 
+@pytest.mark.parametrize("config, message", [
+    ({"variant": ["x"], "case": {"a": 1}, "params": 5}, None),                 # odd values: no names
+    ({"joints": 5}, "has joints 5: not the arm's two joint names"),
+    ({"time_origin_ns": 1e999}, "has time_origin_ns inf: not a stamp"),         # JSON's 1e999 is inf
+    ({"time_origin_ns": "noon"}, "has time_origin_ns 'noon': not a stamp"),
+])
+def test_odd_values_in_the_recorded_config_give_a_clear_error(tmp_path, config, message):
+    recs, _ = known_error_records(duration=0.5, sim_status=None, config_extra=config, stamped_commands=True)
+    write_bag(tmp_path / "odd", recs)
+    if message is None:
+        s = score_bag(tmp_path / "odd", window=(0.0, 0.5))
+        assert s["variant"] is None and s["case"] is None and s["params"] is None and s["label"] == "odd"
+    else:
+        with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+            score_bag(tmp_path / "odd", window=(0.0, 0.5))
+
+
+@pytest.mark.parametrize("config", [{"joints": 5}, {"joints": ["a"]}, {"sync": 3}, {"effort_limit": "high"},
+                                    {"trajectory_radius": [1]}])
+def test_counterfactual_replay_of_an_odd_config_is_a_clear_error(tmp_path, config, capsys):
+    from tde_msgs_bridge.replay import main
+
+    recs, _ = known_error_records(duration=0.2, sim_status=None, config_extra=config, stamped_commands=True)
+    write_bag(tmp_path / "odd", recs)
+    assert main([str(tmp_path / "odd"), "--counterfactual", "task_ntsm"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("tde-replay: ") and "Traceback" not in err, err
+
+
 def test_a_contract_topic_of_another_type_is_a_clear_error(tmp_path, capsys):
     from tde_msgs_bridge.score import main
 

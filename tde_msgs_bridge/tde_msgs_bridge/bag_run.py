@@ -128,8 +128,12 @@ def last_recorded(config_rows, key):
 
 def controller_joints(rows) -> tuple:
     """The joints the controller ran on: its recorded `joints`, else joint1, joint2 (the default,
-    and what bags of earlier versions, which did not record them, used)."""
-    return tuple(last_recorded(rows, "joints") or c.JOINT_NAMES)
+    and what bags of earlier versions, which did not record them, used). ValueError for recorded
+    joints that are no two names."""
+    joints = last_recorded(rows, "joints") or c.JOINT_NAMES
+    if not (isinstance(joints, (list, tuple)) and len(joints) == 2 and all(isinstance(j, str) for j in joints)):
+        raise ValueError(f"the recorded /tde/controller_config has joints {joints!r}: not the arm's two joint names")
+    return tuple(joints)
 
 
 def _joint_angles(path, rows, joints) -> np.ndarray:
@@ -199,7 +203,10 @@ def run_time_origin_ns(ref_stamps, config_rows) -> int:
     the run's second period), else 0 (simulated time)."""
     recorded = last_recorded(config_rows, "time_origin_ns")
     if recorded is not None:
-        return int(recorded)
+        if isinstance(recorded, bool) or not isinstance(recorded, int) or not 0 <= recorded < 2 ** 63:
+            raise ValueError(f"the recorded /tde/controller_config has time_origin_ns {recorded!r}: not a stamp "
+                             f"in nanoseconds")
+        return recorded
     first = int(ref_stamps[0]) if ref_stamps.size else 0
     return first if is_wall_clock_stamp(first) else 0
 

@@ -113,12 +113,21 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     if unknown:
         raise ValueError(f"unknown parameter(s) {unknown} for {variant}; valid: its gains "
                          f"{sorted(default_params(variant))} and the settings {sorted({**setting, **policy})}")
+    joints = setting["joints"]
+    if not isinstance(joints, (list, tuple)):
+        raise ValueError(f"{path}: the recorded joints {joints!r} are not the arm's two joint names")
+    setting["joints"] = c.validate_joints(joints)
+    if setting["sync"] not in ("exact", "latest"):
+        raise ValueError(f"{path}: the recorded sync {setting['sync']!r} is not one of exact, latest")
     same_time = policy["trajectory_time"] == recorded.get("trajectory_time")
-    core = TDEController(variant, params, trajectory=circle(setting["trajectory_centre"], setting["trajectory_radius"],
-                                                            setting["trajectory_omega"]),
-                         lengths=make_scenario(str(setting["case"]), setting["reading"],
-                                               cumulative=setting["cumulative"]).estimated_lengths(),
-                         time_origin=recorded.get("time_origin_ns") if same_time else None, **policy)
+    try:     # every recorded value is checked where it is used; a value of the wrong kind is said so
+        core = TDEController(variant, params, trajectory=circle(setting["trajectory_centre"], setting["trajectory_radius"],
+                                                                setting["trajectory_omega"]),
+                             lengths=make_scenario(str(setting["case"]), setting["reading"],
+                                                   cumulative=setting["cumulative"]).estimated_lengths(),
+                             time_origin=recorded.get("time_origin_ns") if same_time else None, **policy)
+    except TypeError as exc:
+        raise ValueError(f"{path}: the recorded /tde/controller_config cannot be used ({exc})") from None
     ours, stamps = [], []      # every command the node would have sent, and the stamp it answers
 
     def compute(stamp, theta, dtheta, effort, xy):

@@ -117,10 +117,14 @@ def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True
     metrics.update(axis_metrics(run.t, run.x_d, run.x, window))
     metrics.update(torque_metrics(run.t, run.tau, window))
     cfg = config[-1] if config else {}
+
+    def text(key):     # a recorded name, as text (odd JSON values are no names)
+        value = cfg.get(key)
+        return str(value) if isinstance(value, (str, int)) and not isinstance(value, bool) else None
     return {
-        "bag": str(Path(path)), "label": cfg.get("variant") or Path(path).name,
-        "variant": cfg.get("variant"), "case": cfg.get("case"), "reading": cfg.get("reading"),
-        "params": cfg.get("params"), "x_source": run.x_source,
+        "bag": str(Path(path)), "label": text("variant") or Path(path).name,
+        "variant": text("variant"), "case": text("case"), "reading": text("reading"),
+        "params": cfg.get("params") if isinstance(cfg.get("params"), dict) else None, "x_source": run.x_source,
         "partial": bool(reasons), "partial_reasons": reasons, "window_note": window_note, "notes": notes,
         "t0_ns": run.t0_ns, "max_age_s": float(max_age_s),
         "t_end": float(run.t[-1]), "samples_total": int(run.t.size), "metrics": metrics,
