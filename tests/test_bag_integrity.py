@@ -80,6 +80,28 @@ def test_a_contract_topic_of_another_type_is_a_clear_error(tmp_path, capsys):
     assert "/tde/reference has type std_msgs/msg/String in the bag, but geometry_msgs/msg/PoseStamped" in err, err
 
 
+def test_a_damaged_chunk_is_skipped_and_reported_the_rest_scored(tmp_path):
+    """A flip inside one chunk's records: that chunk fails its CRC and is skipped, with how many
+    messages it held and when; the other chunks are scored, PARTIAL."""
+    from mcap.reader import make_reader
+
+    write_known_bag(tmp_path / "good", duration=6.0)
+    mcap = next((tmp_path / "good").glob("*.mcap"))
+    with open(mcap, "rb") as f:
+        chunks = make_reader(f).get_summary().chunk_indexes
+    assert len(chunks) >= 3
+    middle = chunks[1]
+    data = bytearray(mcap.read_bytes())
+    data[middle.chunk_start_offset + middle.chunk_length // 2] ^= 0x10
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / mcap.name).write_bytes(bytes(data))
+    s = score_bag(tmp_path / "bad", window=(0.0, 6.0))
+    reason = s["partial_reasons"][0]
+    assert s["partial"] and reason.startswith("damaged: 1 chunk(s) failed their CRC and were skipped ("), reason
+    assert "messages (/ee_pose " in reason and f"logged {middle.message_start_time / 1e9:.3f} to" in reason, reason
+    assert 0 < s["samples_total"] < 6001
+
+
 def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
     """200 random single-bit flips in a complete bag, one at a time: each gives a clear error, or a
     PARTIAL score that says what was lost, or exactly the score of the bag before the flip (the

@@ -253,13 +253,13 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
     channels are taken from every readable chunk and the summary, so a message whose channel was
     defined in a damaged chunk is still decoded."""
     from mcap.exceptions import McapError
-    from mcap.records import Channel, Chunk, Message, Schema
+    from mcap.records import Channel, Chunk, Message, Schema, Statistics
     from mcap.stream_reader import StreamReader, breakup_chunk
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
     schemas, channels, messages = {}, {}, []
-    lost, lost_span, records = 0, [], 0
+    lost, lost_span, records, written = 0, [], 0, {}    # written: channel id -> count (the summary's)
     with open(mcap_path, "rb") as f:
         try:
             for rec in StreamReader(f, emit_chunks=True).records:
@@ -273,6 +273,8 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
                         continue
                 else:
                     inner = [rec]
+                    if isinstance(rec, Statistics):
+                        written = dict(rec.channel_message_counts)
                 for r in inner:
                     if isinstance(r, Schema):
                         schemas[r.id] = r.name
@@ -313,7 +315,14 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
             raws.setdefault(topic, []).append((rec.log_time, bytes(rec.data)))
     if lost:
         t0, t1 = min(a for a, _ in lost_span), max(b for _, b in lost_span)
-        reason = (f"damaged: {lost} chunk(s) failed their CRC and were skipped (messages logged "
+        read_of = {}
+        for rec in messages:
+            read_of[rec.channel_id] = read_of.get(rec.channel_id, 0) + 1
+        missing = {channels[i].topic: n - read_of.get(i, 0) for i, n in written.items()
+                   if i in channels and n > read_of.get(i, 0)}
+        how_many = (f"{sum(missing.values())} messages (" + ", ".join(f"{t} {n}" for t, n in sorted(missing.items()))
+                    + ")") if missing else "messages"
+        reason = (f"damaged: {lost} chunk(s) failed their CRC and were skipped ({how_many} logged "
                   f"{t0 / 1e9:.3f} to {t1 / 1e9:.3f} s lost); the rest was read")
     else:
         reason = f"cut short ({why}); read up to the last complete chunk"
