@@ -140,3 +140,26 @@ def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
         outcomes["harmless"] += 1
     print(outcomes)
     assert sum(outcomes.values()) == 200
+
+
+def test_byte_flips_do_not_crash_replay_or_repair(tmp_path):
+    """tde-replay --counterfactual and tde-bag-repair on 30 flipped copies of a bag: each works
+    (on what could be read) or says what is wrong; before, SerdeError tracebacks in most."""
+    from tde_msgs_bridge.bag_repair import RepairError, repair
+    from tde_msgs_bridge.replay import counterfactual
+
+    write_known_bag(tmp_path / "good", duration=1.0, stamped_commands=True)
+    mcap = next((tmp_path / "good").glob("*.mcap"))
+    data = mcap.read_bytes()
+    rng = random.Random(11)
+    for i in range(30):
+        bad = bytearray(data)
+        bad[rng.randrange(len(bad))] ^= 1 << rng.randrange(8)
+        folder = tmp_path / f"flip{i}"
+        folder.mkdir()
+        (folder / mcap.name).write_bytes(bytes(bad))
+        for tool in (lambda: counterfactual(folder, "task_ntsm", {}), lambda: repair(folder)):
+            try:
+                tool()
+            except (ValueError, RepairError) as exc:
+                assert str(exc)
