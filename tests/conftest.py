@@ -103,16 +103,24 @@ def _orphaned_fastdds_segments(since: float):
             os.close(fd)
 
 
-@pytest.fixture(scope='session', autouse=True)
-def remove_orphaned_fastdds_segments():
-    """After the session, remove what the session's killed nodes left in /dev/shm."""
-    import time
-
-    start = time.time() - 1.0
-    yield
-    for segment, el in list(_orphaned_fastdds_segments(start)):
+def _remove(segments) -> None:
+    for segment, el in list(segments):
         for path in (segment, el):
             try:
                 path.unlink()
             except OSError:
                 pass
+
+
+@pytest.fixture(scope='session', autouse=True)
+def remove_orphaned_fastdds_segments():
+    """Before the session, remove every segment whose owner is gone (a session that was itself
+    killed leaves them; a new participant on the same port could then read a dead one's last
+    announcement from it and see a ghost publisher until its lease ends, which the ownership
+    checks take for a second publisher); after it, what the session's killed nodes left."""
+    import time
+
+    _remove(_orphaned_fastdds_segments(0.0))
+    start = time.time() - 1.0
+    yield
+    _remove(_orphaned_fastdds_segments(start))
