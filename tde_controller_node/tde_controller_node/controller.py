@@ -27,7 +27,7 @@ def make_node():
     from rclpy.node import Node
     from rcl_interfaces.msg import ParameterDescriptor
 
-    from tde_msgs_bridge.inputs import InputPairing
+    from tde_msgs_bridge.inputs import SYNCS, InputPairing
     from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
     from tde_msgs_bridge.ownership import (CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem,
                                            publisher_nodes)
@@ -72,7 +72,7 @@ def make_node():
             o = {x.name: x.value for x in other}
             # every parameter but the law's gains is fixed at start-up
             self.fixed = {x.name for x in other} | {"variant", "case", "cpu_latency_us"}
-            self.sync = require_choice("sync", o["sync"], ("exact", "latest"))
+            self.sync = require_choice("sync", o["sync"], SYNCS)
             # recorded on /tde/controller_config for offline replay: what TDEController takes
             self.policy = {"effort_limit": list(o["effort_limit"]), "trajectory_time": o["trajectory_time"],
                            "tde_torque_source": require_choice("tde_torque_source", o["tde_torque_source"],

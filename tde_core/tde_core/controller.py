@@ -213,11 +213,12 @@ class TDEController:
             self.time_origin_ns = time_origin_ns(self.trajectory_time, stamp_ns)
         t = (stamp_ns - self.time_origin_ns) / 1e9
         restarted = None
-        if self.stale or went_back:
+        fresh = self.stale or went_back      # the law restarts with this state
+        if fresh:
             self.input_check.forget()
         implausible = self.input_check.problem(stamp_ns, theta, dtheta, effort, x)
         measured = effort is not None and all_finite(effort) and implausible is None
-        if self.stale or went_back:
+        if fresh:
             restarted = (f"time went back from {self.last_stamp_ns / 1e9:.3f} s to {stamp_ns / 1e9:.3f} s"
                          if went_back else "fresh state again")
             self.law = self._build(self.gains, tau_init=effort if measured else self.last_tau)

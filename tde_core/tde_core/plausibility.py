@@ -25,6 +25,7 @@ from typing import Optional
 
 import numpy as np
 
+from .limits import all_finite
 from .validation import require_in_range, require_vector
 
 PLAUSIBILITY_DEFAULTS = {
@@ -79,7 +80,7 @@ class InputCheck:
         if out.any():
             return (f"joint position {theta.tolist()} rad outside the limits [{s['position_min'].tolist()}, "
                     f"{s['position_max'].tolist()}] (position_min, position_max)")
-        if effort is not None and np.all(np.isfinite(effort)) and np.any(np.abs(effort) > s["effort_reading_limit"]):
+        if effort is not None and all_finite(effort) and np.any(np.abs(effort) > s["effort_reading_limit"]):
             return (f"effort {effort.tolist()} N m beyond effort_reading_limit {s['effort_reading_limit'].tolist()}")
         if self.last is not None:
             t_last, theta_last, dtheta_last = self.last

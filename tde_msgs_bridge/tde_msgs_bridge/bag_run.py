@@ -15,7 +15,6 @@ the next one.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 
 import numpy as np
@@ -89,12 +88,12 @@ def _switching_row(m) -> tuple:
 
 
 # What `load_run` keeps of each message (open_bag's `convert`): a few numbers, not the message.
-def _command_stamped_row(m) -> tuple:
+def command_stamped_row(m) -> tuple:
     """(stamp, names, efforts): the torque sent for the state of that stamp."""
     return c.stamp_to_ns(m.header.stamp), tuple(m.name), tuple(np.asarray(m.effort, float).tolist())
 
 
-ROWS = {c.COMMAND_STAMPED: _command_stamped_row, c.REFERENCE: _pose_row, c.EE_POSE_TRUE: _pose_row, c.EE_POSE: _pose_row, c.JOINT_STATES: _joint_row,
+ROWS = {c.COMMAND_STAMPED: command_stamped_row, c.REFERENCE: _pose_row, c.EE_POSE_TRUE: _pose_row, c.EE_POSE: _pose_row, c.JOINT_STATES: _joint_row,
         c.COMMANDS: lambda m: tuple(np.asarray(m.data, float).tolist()), c.DIAGNOSTICS: _switching_row,
         c.SIM_STATUS: lambda m: m.data, c.CONTROLLER_CONFIG: lambda m: m.data, c.HEALTH: c.health_counts}
 
@@ -111,11 +110,9 @@ def json_docs(rows) -> list:
     docs = []
     for _, text in rows or []:
         try:
-            doc = json.loads(text)
-        except (ValueError, RecursionError):    # RecursionError: [[[[...]]]] nested beyond Python's stack
+            docs.append(c.json_doc(text))
+        except ValueError:
             continue
-        if isinstance(doc, dict):
-            docs.append(doc)
     return docs
 
 
@@ -131,9 +128,11 @@ def controller_joints(rows) -> tuple:
     and what bags of earlier versions, which did not record them, used). ValueError for recorded
     joints that are no two names."""
     joints = last_recorded(rows, "joints") or c.JOINT_NAMES
-    if not (isinstance(joints, (list, tuple)) and len(joints) == 2 and all(isinstance(j, str) for j in joints)):
-        raise ValueError(f"the recorded /tde/controller_config has joints {joints!r}: not the arm's two joint names")
-    return tuple(joints)
+    try:
+        return c.validate_joints(joints)
+    except ValueError:
+        raise ValueError(f"the recorded /tde/controller_config has joints {joints!r}: not the arm's two joint "
+                         f"names") from None
 
 
 def _joint_angles(path, rows, joints) -> np.ndarray:
@@ -231,16 +230,22 @@ def torque_of_reference(refs, commands) -> np.ndarray:
     return tau
 
 
-def torque_by_stamp(stamps, rows, joints) -> np.ndarray:
-    """(len(stamps), 2): the torque the controller sent for the state of each stamp, from its
-    /tde/command_stamped rows, joints by name; NaN where it sent none."""
-    tau = np.full((len(stamps), 2), np.nan)
+def sent_torques(rows, joints) -> dict:
+    """{stamp ns: the torque the controller sent for the state of that stamp, in `joints` order}
+    from /tde/command_stamped rows (command_stamped_row); a row without those joints is left out."""
     sent = {}
     for _, (stamp, names, effort) in rows:
         try:
             sent[stamp] = [effort[names.index(j)] for j in joints]
         except (ValueError, IndexError):
             continue
+    return sent
+
+
+def torque_by_stamp(stamps, rows, joints) -> np.ndarray:
+    """(len(stamps), 2): sent_torques at each stamp, NaN where the controller sent none."""
+    tau = np.full((len(stamps), 2), np.nan)
+    sent = sent_torques(rows, joints)
     for i, s in enumerate(stamps.tolist()):
         if s in sent:
             tau[i] = sent[s]

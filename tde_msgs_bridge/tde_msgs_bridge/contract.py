@@ -202,8 +202,12 @@ def status_msg(state: str, **info):
 
 
 def json_doc(text: str) -> dict:
-    """The JSON object of a String message (/sim/status); ValueError for anything else."""
-    doc = json.loads(text)
+    """The JSON object of a String message (/sim/status); ValueError for anything else (also for
+    JSON nested beyond Python's stack, which json.loads meets as RecursionError)."""
+    try:
+        doc = json.loads(text)
+    except RecursionError:
+        raise ValueError("JSON nested too deep") from None
     if not isinstance(doc, dict):
         raise ValueError(f"expected a JSON object, got {type(doc).__name__}")
     return doc
@@ -257,10 +261,11 @@ def health_counts(msg) -> dict:
 def validate_joints(names) -> tuple:
     """The `joints` parameter of the simulator and the controller: the arm's 2 joints, by distinct,
     non-empty names (ValueError saying what was given)."""
-    names = tuple(names)
-    if len(names) != 2 or len(set(names)) != 2 or not all(isinstance(n, str) and n for n in names):
-        raise ValueError(f"joints must name the arm's 2 joints, distinct and non-empty, got {list(names)}")
-    return names
+    shown = list(names) if isinstance(names, (list, tuple)) else names
+    if not (isinstance(names, (list, tuple)) and len(names) == 2 and all(isinstance(n, str) and n for n in names)
+            and names[0] != names[1]):
+        raise ValueError(f"joints must name the arm's 2 joints, distinct and non-empty, got {shown!r}")
+    return tuple(names)
 
 
 MAX_JOINTS = 64     # the controller's `max_joints` default: names beyond it are no arm's

@@ -6,6 +6,7 @@ from __future__ import annotations
 from . import contract as c
 
 UNMATCHED_KEPT = 100    # unmatched states or poses kept for pairing, newest
+SYNCS = ("exact", "latest")     # how a state and a pose are paired (InputPairing's `sync`)
 
 
 class InputPairing:

@@ -3,13 +3,14 @@
 Any process on the domain can publish /effort_controller/commands or /joint_states: a rogue
 publisher, a second controller started by mistake, a bag played into a live graph. DDS does not
 stop it, so the simulator (in a driver's place) and the controller watch the publishers of the
-topics they depend on, from the ROS graph, and take more than one as a fault. A controller
-claims the command topic: it creates its publisher only once no other node has published there
-for CLAIM_SETTLE_S, so a second controller started by mistake waits instead of commanding (or,
-when discovery was slower than that, both controllers see two publishers and stop). A killed node's publishers stay
-in the graph until its participant's lease ends (the project's Fast DDS profiles set 5 s). The graph is
-read at `OWNERSHIP_CHECK_S`; a publisher that comes and goes between two reads can be missed,
-which is why this is a guard against mistakes, not a security boundary (docs/reliability.md).
+topics they depend on, from the ROS graph, and take more than one as a fault. A controller claims
+the command topic: it creates its publisher only once no other node has published there for
+CLAIM_SETTLE_S, so a second controller started by mistake waits instead of commanding (or, when
+discovery was slower than that, both controllers see two publishers and stop). A killed node's
+publishers stay in the graph until its participant's lease ends (the project's Fast DDS profiles
+set 5 s). The graph is read at `OWNERSHIP_CHECK_S`; a publisher that comes and goes between two
+reads can be missed, which is why this is a guard against mistakes, not a security boundary
+(docs/reliability.md).
 """
 from __future__ import annotations
 

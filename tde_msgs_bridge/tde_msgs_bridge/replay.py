@@ -24,7 +24,7 @@ import numpy as np
 
 from . import contract as c
 from .bag import open_bag
-from .bag_run import json_docs, torque_of_reference
+from .bag_run import command_stamped_row, json_docs, sent_torques, torque_of_reference
 from .ros_env import apply_ros_defaults
 
 
@@ -93,7 +93,9 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     from tde_core.scenarios import make_scenario
     from tde_core.trajectory import circle
 
-    from .inputs import InputPairing
+    from tde_core.validation import require_choice
+
+    from .inputs import SYNCS, InputPairing
 
     msgs = open_bag(path).messages
     if not msgs.get(c.JOINT_STATES):
@@ -113,12 +115,8 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     if unknown:
         raise ValueError(f"unknown parameter(s) {unknown} for {variant}; valid: its gains "
                          f"{sorted(default_params(variant))} and the settings {sorted({**setting, **policy})}")
-    joints = setting["joints"]
-    if not isinstance(joints, (list, tuple)):
-        raise ValueError(f"{path}: the recorded joints {joints!r} are not the arm's two joint names")
-    setting["joints"] = c.validate_joints(joints)
-    if setting["sync"] not in ("exact", "latest"):
-        raise ValueError(f"{path}: the recorded sync {setting['sync']!r} is not one of exact, latest")
+    setting["joints"] = c.validate_joints(setting["joints"])
+    require_choice("sync", setting["sync"], SYNCS)
     same_time = policy["trajectory_time"] == recorded.get("trajectory_time")
     try:     # every recorded value is checked where it is used; a value of the wrong kind is said so
         core = TDEController(variant, params, trajectory=circle(setting["trajectory_centre"], setting["trajectory_radius"],
@@ -167,8 +165,8 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     # which a pose was up to 216 ms late; and, where the bag says which (/tde/command_stamped),
     # only the states the live controller answered (in real time it skips states it was too late
     # for). The statuses go in log order among the states (a new run's id).
-    answered = ({c.stamp_to_ns(m.header.stamp) for _, m in msgs[c.COMMAND_STAMPED]}
-                if msgs.get(c.COMMAND_STAMPED) else None)
+    sent_rows = [(t, command_stamped_row(m)) for t, m in msgs.get(c.COMMAND_STAMPED, [])]
+    answered = {row[0] for _, row in sent_rows} if sent_rows else None
     poses = {c.stamp_to_ns(m.header.stamp): m for _, m in msgs.get(c.EE_POSE, [])}
     pose_stamps = sorted(poses)
 
@@ -197,12 +195,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     # in older bags the recorded command answering the reference of that stamp, paired by log time as
     # scoring pairs them, bag_run.torque_of_reference), against ours for that stamp.
     if answered is not None:
-        joints = tuple(setting["joints"])
-        recorded_of = {}
-        for _, m in msgs[c.COMMAND_STAMPED]:
-            names, effort = list(m.name), np.asarray(m.effort, float)
-            if all(j in names for j in joints) and len(effort) == len(names):
-                recorded_of[c.stamp_to_ns(m.header.stamp)] = effort[[names.index(j) for j in joints]]
+        recorded_of = {s: np.array(tau) for s, tau in sent_torques(sent_rows, setting["joints"]).items()}
     else:
         refs = msgs.get(c.REFERENCE, [])
         recorded_tau = torque_of_reference(refs, [(t, tuple(np.asarray(m.data, float).tolist()))
