@@ -32,7 +32,7 @@ def _string(doc):
 def known_error_records(duration=20.0, with_true=True, variant="task_ntsm", with_switching=False,
                         joint_names=c.JOINT_NAMES, config_joints=None, stamp_base_ns=0, pose_lag_ns=0,
                         joint_lag_ns=0, safe_command_steps=(), lost_command_steps=(), sim_status="finished",
-                        config_extra=None, stamped_commands=False, command_log_lag_ns=0):
+                        config_extra=None, stamped_commands=False, command_log_lag_ns=0, seed=None):
     """x_d on the circle, x = x_d - e(t) with e known; torque tau_k = (sin k, cos k); with_switching:
     /tde/diagnostics with the switching term u_sw = (k, -k) / 1000 among other fields.
     /joint_states carries `joint_names` in that order; the controller's joints (`config_joints`,
@@ -47,7 +47,8 @@ def known_error_records(duration=20.0, with_true=True, variant="task_ntsm", with
     state, "running" for none final, None for no /sim/status topic (no simulator).
     `stamped_commands`: /tde/command_stamped with each torque (the controller's joints, reversed in
     the message: paired by name); `command_log_lag_ns`: the recorder logs every command that much
-    late (as a loaded recorder did, by up to 0.28 s)."""
+    late (as a loaded recorder did, by up to 0.28 s). `seed`: a first "running" /sim/status names the
+    scenario with it (case 1, reading plant)."""
     n = int(round(duration * 1000)) + 1
     t = np.arange(n) / 1000.0
     e = np.stack([0.002 * np.sin(2 * np.pi * 0.3 * t) + 0.001, -0.003 * np.cos(2 * np.pi * 0.7 * t)], axis=1)
@@ -59,6 +60,10 @@ def known_error_records(duration=20.0, with_true=True, variant="task_ntsm", with
         config["joints"] = list(config_joints)
     config.update(config_extra or {})
     recs = [(c.CONTROLLER_CONFIG, "std_msgs/msg/String", 1, _string(config))]
+    if seed is not None and sim_status is not None:
+        recs.append((c.SIM_STATUS, "std_msgs/msg/String", 2, _string(
+            {"state": "running", "steps": n, "scenario": {"case": "1", "reading": "plant", "cumulative": False,
+                                                          "seed": seed}})))
     angle = dict(zip(config_joints or c.JOINT_NAMES, (0.1, 0.2)))
     js_position = np.array([angle.get(name, -5.0) for name in joint_names])
     JS = T["sensor_msgs/msg/JointState"]

@@ -234,6 +234,7 @@ def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case, 
     assert counts[c.EE_POSE] == counts[c.EE_POSE_TRUE] == counts[c.REFERENCE] == counts[c.DIAGNOSTICS] == steps
     score = score_bag(tmp_path / "bag")     # the simulator's own final status, its counts matched
     assert not score["partial"] and score["notes"] == [], (score["partial_reasons"], score["notes"])
+    assert (score["case"], score["reading"], score["seed"]) == (case, reading, "3")   # a report's title
     # every torque paired with its state by stamp; the controller's counters in the report
     assert counts[c.COMMAND_STAMPED] == steps and score["tau_source"] == c.COMMAND_STAMPED
     assert score["tau_paired"] == steps and "updates" in score["controller_counts"], score["controller_counts"]

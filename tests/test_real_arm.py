@@ -192,6 +192,7 @@ def test_a_real_arm_style_run_is_recorded_with_the_defaults_and_scored(ros_env, 
     assert s["x_source"] == "/ee_pose" and s["tau_source"] == "/tde/command_stamped"
     assert s["samples_total"] == 3000 and s["tau_paired"] == 3000, (s["samples_total"], s["tau_paired"])
     assert not s["partial"] and s["t0_ns"] == WALL_CLOCK_NS
+    assert s["seed"] is None and not s["simulator"]      # no simulator: a report says so, names no seed
     inproc = simulate("afntsm", Scenario(), 3.0)
     reference = float(np.max(inproc.error_norm))
     print(f"MAX over 3 s: {s['metrics']['max'] * 1e3:.2f} mm on the arm with a 200 Hz pose, "

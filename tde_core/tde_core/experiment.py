@@ -4,7 +4,7 @@ from __future__ import annotations
 from typing import Dict, Iterable, Optional
 
 from .closed_loop import Log, simulate
-from .metrics import DEFAULT_WINDOW, PAPER_RATIOS, tracking_metrics
+from .metrics import DEFAULT_WINDOW, tracking_metrics
 from .scenarios import Scenario
 
 
@@ -24,15 +24,3 @@ def run_comparison(scenario: Scenario, variants: Iterable[str], duration: float 
         logs[v] = simulate(v, scenario, duration, law_params=(law_params or {}).get(v))
         metrics[v] = tracking_metrics(logs[v].t, logs[v].error_norm, window)
     return logs, metrics
-
-
-def ratio_rows(metrics: Dict[str, dict], case: str):
-    """(key, measured afntsm/joint, afntsm/task, paper's) rows where those variants ran."""
-    rows = []
-    if not {"afntsm", "joint_ntsm", "task_ntsm"} <= set(metrics):
-        return rows
-    for key in ("max", "rms"):
-        a = metrics["afntsm"][key]
-        paper = PAPER_RATIOS.get(case, {}).get(key)
-        rows.append((key, a / metrics["joint_ntsm"][key], a / metrics["task_ntsm"][key], paper))
-    return rows

@@ -6,9 +6,9 @@ import json
 import sys
 import time
 
-from .experiment import log_as_run, ratio_rows, run_comparison
+from .experiment import log_as_run, run_comparison
 from .laws import VARIANTS
-from .metrics import default_window
+from .metrics import default_window, paper_ratio_rows
 from .scenarios import CASES, DEFAULT_READING, READINGS, make_scenario
 
 
@@ -27,7 +27,10 @@ def format_table(metrics, case, reading, cumulative=False) -> str:
     for v, m in metrics.items():
         conv = "-" if m["convergence_time"] is None else f"{m['convergence_time']:.2f}"
         lines.append(f"{v:<12} {m['max']:12.6f} {m['rms']:12.6f} {conv:>10}")
-    rows = ratio_rows(metrics, case)
+    m = next(iter(metrics.values()))
+    lines.append(f"conv.: the time after which ||x_d - x|| stays below {m['convergence_threshold'] * 1e3:g} mm to the "
+                 f"end, for at least {m['convergence_hold_s']:g} s ('-': it does not)")
+    rows = paper_ratio_rows(metrics, case)
     if rows:
         lines.append("")
         lines.append(f"{'afntsm /':<8} {'joint_ntsm':>11} {'task_ntsm':>10}   {'paper':>16}")
@@ -74,14 +77,15 @@ def main(argv=None) -> int:
         doc = {"case": args.case, "reading": args.reading, "cumulative": args.cumulative, "seed": args.seed, "duration": args.duration,
                "window": list(window), "results": metrics,
                "ratios": {key: {"afntsm/joint_ntsm": rj, "afntsm/task_ntsm": rt, "paper": paper}
-                          for key, rj, rt, paper in ratio_rows(metrics, args.case)}}
+                          for key, rj, rt, paper in paper_ratio_rows(metrics, args.case)}}
         with open(args.json, "w") as f:
             json.dump(doc, f, indent=2)
     if args.plots:
-        from .figures import write_figures
+        from .figures import scenario_text, write_figures
 
-        paths = write_figures({v: log_as_run(l) for v, l in logs.items()}, metrics, args.plots,
-                              f"case {args.case} ({args.reading}{', cumulative' if args.cumulative else ''})")
+        title = scenario_text([args.case], [args.reading], [args.seed], "cumulative" if args.cumulative else "")
+        paths = write_figures({v: dict(log_as_run(l), variant=v) for v, l in logs.items()}, metrics, args.plots,
+                              title, paper_ratio_rows(metrics, args.case))
         print(f"figures: {', '.join(sorted(paths.values()))}", file=sys.stderr)
     return 0
 

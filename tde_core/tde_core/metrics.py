@@ -28,10 +28,38 @@ def window_mask(t, window=DEFAULT_WINDOW) -> np.ndarray:
     return (t >= window[0] - eps) & (t <= window[1] + eps)
 
 
-def tracking_metrics(t, error_norm, window=DEFAULT_WINDOW, threshold: float = 1e-3) -> dict:
-    """MAX, RMS, mean, median, std, min of the error norm in `window`, and the
-    convergence time: the first t after which the error stays below `threshold` [m]
-    (None if it never does)."""
+# The unit of each metric (metrics.json carries this table): errors in metres, times in seconds,
+# torques in N m; the chattering index is the torque's total variation in the window, so N m,
+# and per second of the window, N m/s.
+UNITS = {"max": "m", "rms": "m", "mean": "m", "median": "m", "std": "m", "min": "m",
+         "convergence_time": "s", "convergence_threshold": "m", "convergence_hold_s": "s", "window": "s",
+         "max_abs_x": "m", "max_abs_y": "m", "rms_x": "m", "rms_y": "m",
+         "tau_rms": "N m", "tau_peak": "N m", "chattering": "N m", "chattering_per_s": "N m/s"}
+
+DEFAULT_HOLD_S = 1.0
+
+
+def convergence_time(t, error_norm, threshold: float = 1e-3, hold_s: float = DEFAULT_HOLD_S):
+    """The time after which the error norm stays below `threshold` [m] to the end of the run: the
+    sample after the last one at or above it (a NaN counts as above). None when the error never
+    stays below for `hold_s` seconds before the run ends: a run whose last few samples happen to
+    dip below the threshold has not shown that it converged."""
+    t = np.asarray(t, float)
+    below = np.asarray(error_norm, float) < threshold      # False for NaN
+    above = np.nonzero(~below)[0]
+    if above.size == 0:
+        start = 0
+    elif above[-1] == below.size - 1:
+        return None
+    else:
+        start = above[-1] + 1
+    return float(t[start]) if t[-1] - t[start] >= hold_s - 1e-9 else None
+
+
+def tracking_metrics(t, error_norm, window=DEFAULT_WINDOW, threshold: float = 1e-3,
+                     hold_s: float = DEFAULT_HOLD_S) -> dict:
+    """MAX, RMS, mean, median, std, min of the error norm in `window`, and the convergence time
+    (convergence_time: below `threshold` [m] from then to the end, for at least `hold_s`)."""
     t = np.asarray(t, float)
     err = np.asarray(error_norm, float)
     m = window_mask(t, window)
@@ -39,19 +67,27 @@ def tracking_metrics(t, error_norm, window=DEFAULT_WINDOW, threshold: float = 1e
         raise ValueError(f"no samples in window [{window[0]}, {window[1]}] s (data spans "
                          f"[{t[0] if t.size else 'nan'}, {t[-1] if t.size else 'nan'}] s)")
     w = err[m]
-    above = np.nonzero(err >= threshold)[0]
-    if above.size == 0:
-        conv = float(t[0])
-    elif above[-1] == err.size - 1:
-        conv = None
-    else:
-        conv = float(t[above[-1] + 1])
     return {
         "max": float(np.max(w)), "rms": float(np.sqrt(np.mean(w * w))), "mean": float(np.mean(w)),
         "median": float(np.median(w)), "std": float(np.std(w)), "min": float(np.min(w)),
-        "convergence_time": conv, "convergence_threshold": threshold, "samples": int(w.size),
+        "convergence_time": convergence_time(t, err, threshold, hold_s), "convergence_threshold": threshold,
+        "convergence_hold_s": float(hold_s), "samples": int(w.size),
         "window": [float(window[0]), float(window[1])],
     }
+
+
+def paper_ratio_rows(metrics, case):
+    """[(key, afntsm/joint_ntsm, afntsm/task_ntsm, the paper's pair or None)] for MAX and RMS when
+    all three variants are in `metrics` ({variant: tracking metrics}); [] otherwise. The paper gives
+    these ratios in its text (section 4.2, cases 1 and 2); its absolute values only in figures."""
+    if not {"afntsm", "joint_ntsm", "task_ntsm"} <= set(metrics):
+        return []
+    rows = []
+    for key in ("max", "rms"):
+        a = metrics["afntsm"][key]
+        rows.append((key, a / metrics["joint_ntsm"][key], a / metrics["task_ntsm"][key],
+                     PAPER_RATIOS.get(str(case), {}).get(key)))
+    return rows
 
 
 def axis_metrics(t, x_d, x, window=DEFAULT_WINDOW) -> dict:
@@ -63,8 +99,8 @@ def axis_metrics(t, x_d, x, window=DEFAULT_WINDOW) -> dict:
 
 
 def torque_metrics(t, tau, window=DEFAULT_WINDOW) -> dict:
-    """Per joint: RMS and peak |tau|, and the chattering index = total variation sum |tau_k+1 - tau_k|
-    in the window (also per second)."""
+    """Per joint: RMS and peak |tau| [N m], and the chattering index = total variation
+    sum |tau_k+1 - tau_k| in the window [N m] (and per second of the window [N m/s])."""
     t = np.asarray(t, float)
     m = window_mask(t, window)
     tau = np.asarray(tau, float)[m]

@@ -13,7 +13,9 @@ message <-> numpy conversions. Standard messages only.
                                                             (ros2_control's contract), so analysis pairs by this one
 /tde/diagnostics             sensor_msgs/JointState        named fields (name[i] = field, position[i] = value), so
                                                             PlotJuggler/Foxglove plot them by name
-/sim/status                  std_msgs/String               JSON: {"state": "running"|"finished"|"error", ...}
+/sim/status                  std_msgs/String               JSON: {"state": "running"|"finished"|"error", ...}; the
+                                                            "running" one names the run (run_id) and its scenario
+                                                            (case, reading, cumulative, seed)
 /tde/controller_config       std_msgs/String               JSON: {"variant": ..., "params": {...}} (transient local),
                                                             so a bag says which law and gains produced it
 /diagnostics                 diagnostic_msgs/DiagnosticArray the controller's health: OK, or ERROR with the reason of

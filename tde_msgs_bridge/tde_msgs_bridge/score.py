@@ -2,8 +2,9 @@
 
 For each bag: MAX, RMS, mean, median, std, min of ||x_d - x|| over the window
 (default: the second period of the reference, t in [10, 20] s), per-axis
-errors, convergence time, torque RMS and peak, and the chattering index (total
-variation of the torque). x is /sim/ee_pose_true when the bag has it, else
+errors, convergence time (below the threshold to the end, for at least --hold s),
+torque RMS and peak, and the chattering index (total variation of the torque, N m, and per second
+of the window, N m/s). x is /sim/ee_pose_true when the bag has it, else
 /ee_pose (a real arm), and the output says which. Several bags: a side-by-side
 table with the ratio of each to each other, and the paper's ratios where the
 bags are the three controllers on case 1 or 2.
@@ -17,7 +18,8 @@ import sys
 from pathlib import Path
 
 
-from tde_core.metrics import PAPER_RATIOS, axis_metrics, default_window, torque_metrics, tracking_metrics
+from tde_core.metrics import (DEFAULT_HOLD_S, UNITS, axis_metrics, default_window, paper_ratio_rows,
+                              torque_metrics, tracking_metrics)
 
 from . import contract as c
 from .bag import gc_paused
@@ -85,8 +87,15 @@ def _time_origin_notes(t0_ns) -> list:
             f"the first reference's wall-clock stamp)"]
 
 
+def _scenario(status) -> dict:
+    """The scenario of the run's first "running" /sim/status ({} for a simulator that sends none)."""
+    running = next((s for s in status if s.get("state") == "running"), None)
+    doc = running.get("scenario") if running else None
+    return doc if isinstance(doc, dict) else {}
+
+
 def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True, workers: int | None = None,
-              max_age_s: float = DEFAULT_MAX_AGE_S) -> dict:
+              max_age_s: float = DEFAULT_MAX_AGE_S, hold_s: float = DEFAULT_HOLD_S) -> dict:
     """Metrics of one bag (ValueError if it is no bag or lacks the needed topics). Only the topics
     scoring needs are decoded (a cut-short bag, read front to back, is decoded whole), by `workers`
     processes (default_workers()); `switching=False` also skips /tde/diagnostics (the
@@ -113,17 +122,20 @@ def score_bag(path, window=None, threshold: float = 1e-3, switching: bool = True
         window, window_note = default_window(float(run.t[-1]))
     else:
         window, window_note = tuple(window), "given"
-    metrics = tracking_metrics(run.t, run.error_norm, window, threshold)
+    metrics = tracking_metrics(run.t, run.error_norm, window, threshold, hold_s)
     metrics.update(axis_metrics(run.t, run.x_d, run.x, window))
     metrics.update(torque_metrics(run.t, run.tau, window))
     cfg = config[-1] if config else {}
 
-    def text(key):     # a recorded name, as text (odd JSON values are no names)
-        value = cfg.get(key)
+    scenario = _scenario(status)
+
+    def text(key, doc=cfg):     # a recorded name, as text (odd JSON values are no names)
+        value = doc.get(key)
         return str(value) if isinstance(value, (str, int)) and not isinstance(value, bool) else None
     return {
         "bag": str(Path(path)), "label": text("variant") or Path(path).name,
         "variant": text("variant"), "case": text("case"), "reading": text("reading"),
+        "seed": text("seed", scenario), "simulator": bool(run.counts.get(c.SIM_STATUS)),
         "params": cfg.get("params") if isinstance(cfg.get("params"), dict) else None, "x_source": run.x_source,
         "partial": bool(reasons), "partial_reasons": reasons, "window_note": window_note, "notes": notes,
         "t0_ns": run.t0_ns, "max_age_s": float(max_age_s),
@@ -137,14 +149,18 @@ def format_table(scores) -> str:
     lines = []
     w = max(12, *(len(s["label"]) for s in scores))
     lines.append(f"{'run':<{w}} {'MAX [m]':>11} {'RMS [m]':>11} {'mean [m]':>11} {'conv [s]':>8} "
-                 f"{'tau rms 1/2 [Nm]':>17} {'chatter/s 1/2':>15}  x from")
+                 f"{'tau rms 1/2 [N m]':>18} {'chatter 1/2 [N m/s]':>19}  x from")
     for s in scores:
         m = s["metrics"]
         conv = "-" if m["convergence_time"] is None else f"{m['convergence_time']:.2f}"
         flag = "  PARTIAL" if s["partial"] else ""
         lines.append(f"{s['label']:<{w}} {m['max']:11.6f} {m['rms']:11.6f} {m['mean']:11.6f} {conv:>8} "
-                     f"{m['tau_rms_1']:8.2f}/{m['tau_rms_2']:<8.2f} {m['chattering_per_s_1']:7.0f}/"
-                     f"{m['chattering_per_s_2']:<7.0f}  {s['x_source']}{flag}")
+                     f"{m['tau_rms_1']:9.2f}/{m['tau_rms_2']:<8.2f} {m['chattering_per_s_1']:9.0f}/"
+                     f"{m['chattering_per_s_2']:<9.0f}  {s['x_source']}{flag}")
+    m = scores[0]["metrics"]
+    lines.append(f"conv: the time after which ||x_d - x|| stays below {m['convergence_threshold'] * 1e3:g} mm to "
+                 f"the end, for at least {m['convergence_hold_s']:g} s ('-': it does not); chatter: total "
+                 f"variation of each joint's torque per second of the window {m['window']} s")
     if len(scores) > 1:
         for key in ("max", "rms"):
             lines.append("")
@@ -174,19 +190,30 @@ def format_table(scores) -> str:
 
 
 def paper_comparison(scores):
-    by = {s["variant"]: s for s in scores if s["variant"]}
+    """afntsm's MAX and RMS as fractions of the other two laws', beside the paper's, when the bags
+    are the three variants on one case the paper reports (1 or 2); None otherwise."""
     cases = {s["case"] for s in scores}
-    if not {"afntsm", "joint_ntsm", "task_ntsm"} <= set(by) or len(cases) != 1:
+    if len(cases) != 1:
         return None
     case = cases.pop()
-    if case not in PAPER_RATIOS:
+    rows = paper_ratio_rows({s["variant"]: s["metrics"] for s in scores if s["variant"]}, case)
+    if not rows or rows[0][3] is None:
         return None
-    rows = {}
-    for key in ("max", "rms"):
-        a = by["afntsm"]["metrics"][key]
-        rows[key] = (a / by["joint_ntsm"]["metrics"][key], a / by["task_ntsm"]["metrics"][key],
-                     *PAPER_RATIOS[case][key])
-    return {"case": case, "rows": rows}
+    return {"case": case, "rows": {key: (rj, rt, *paper) for key, rj, rt, paper in rows}}
+
+
+def report_scenario(scores) -> str:
+    from tde_core.figures import scenario_text
+
+    return scenario_text((s["case"] for s in scores), (s["reading"] for s in scores), (_seed_text(s) for s in scores))
+
+
+def _seed_text(score):
+    """The simulator's seed; None for a bag with no simulator; "not recorded" for a simulator
+    that did not name its scenario."""
+    if score["seed"] is not None or not score["simulator"]:
+        return score["seed"]
+    return "not recorded"
 
 
 def public(score) -> dict:
@@ -204,16 +231,22 @@ def write_report(scores, out_dir) -> dict:
         labels[label] = labels.get(label, 0) + 1
         if labels[label] > 1:
             s["label"] = f"{label}#{labels[label]}"
-    runs = {s["label"]: s["_run"].as_run() for s in scores}
+    runs = {s["label"]: dict(s["_run"].as_run(), variant=s["variant"]) for s in scores}
     metrics = {s["label"]: s["metrics"] for s in scores}
-    figures = write_figures(runs, metrics, str(out))
-    (out / "metrics.json").write_text(json.dumps({"runs": [public(s) for s in scores],
-                                                  "paper": paper_comparison(scores)}, indent=2))
-    md = ["# Tracking report", "", "```", format_table(scores), "```", ""]
-    md += [f"- `{s['bag']}`: {s['variant'] or 'unknown variant'}, case {s['case']}, x from `{s['x_source']}`, "
-           f"window {s['metrics']['window']} s ({s['window_note']})" + (" — **partial**" if s["partial"] else "")
-           for s in scores]
-    md += [""] + [f"![{name}]({Path(p).name})" for name, p in figures.items()]
+    paper = paper_comparison(scores)
+    ratios = [(key, rj, rt, (pj, pt)) for key, (rj, rt, pj, pt) in paper["rows"].items()] if paper else []
+    figures = write_figures(runs, metrics, str(out), report_scenario(scores), ratios)
+    (out / "metrics.json").write_text(json.dumps({"runs": [public(s) for s in scores], "paper": paper,
+                                                  "units": UNITS}, indent=2))
+
+    def near(path):     # a path as seen from the report's folder, so that the folder can move
+        return Path(os.path.relpath(Path(path).absolute(), out.absolute())).as_posix()
+    md = ["# Tracking report", "", ", ".join(s["label"] for s in scores) + " | " + report_scenario(scores), "", "```", format_table(scores), "```", ""]
+    md += [f"- [`{near(s['bag'])}`]({near(s['bag'])}): {s['variant'] or 'unknown variant'}, case {s['case']}, "
+           f"reading {s['reading']}, seed {_seed_text(s) or 'none (no simulator)'}, "
+           f"x from `{s['x_source']}`, window {s['metrics']['window']} s ({s['window_note']})"
+           + (" — **partial**" if s["partial"] else "") for s in scores]
+    md += [""] + [f"![{name}]({near(p)})" for name, p in figures.items()]
     (out / "report.md").write_text("\n".join(md) + "\n")
     return figures
 
@@ -223,18 +256,23 @@ def main(argv=None) -> int:
     ap.add_argument("bags", nargs="+", metavar="BAG")
     ap.add_argument("--window", type=float, nargs=2, metavar=("T0", "T1"))
     ap.add_argument("--threshold", type=float, default=1e-3, help="convergence threshold [m] (default 1e-3)")
+    ap.add_argument("--hold", type=float, default=DEFAULT_HOLD_S, metavar="S",
+                    help="converged: below the threshold to the end, for at least S seconds "
+                         f"(default {DEFAULT_HOLD_S:g})")
     ap.add_argument("--max-age", type=float, default=DEFAULT_MAX_AGE_S, metavar="S",
                     help="join a reference to the latest pose stamped at most S seconds before it "
                          f"(default {DEFAULT_MAX_AGE_S})")
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--report", metavar="DIR")
     args = ap.parse_args(argv)
+    if not 0 <= args.hold < float("inf"):
+        ap.error(f"--hold is a duration in seconds, 0 or more; got {args.hold}")
     progress = ProgressLine("scoring")
     scores = []
     for i, path in enumerate(args.bags, 1):
         try:
             scores.append(score_bag(path, args.window, args.threshold, switching=bool(args.report),
-                                    max_age_s=args.max_age))
+                                    max_age_s=args.max_age, hold_s=args.hold))
         except ValueError as exc:
             print(f"tde-score: {exc}", file=sys.stderr)
             return 2

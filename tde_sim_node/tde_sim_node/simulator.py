@@ -203,10 +203,15 @@ def make_node():
             self.started = True
             self.get_logger().info(f"starting {self.n_steps} steps, case {self.g['case']}, "
                                    f"{'lock-step' if self.g['lockstep'] else 'real-time'}")
-            self.pub_status.publish(c.status_msg("running", steps=self.n_steps + 1, run_id=self.run_id))
+            self.pub_status.publish(c.status_msg("running", steps=self.n_steps + 1, run_id=self.run_id,
+                                                 scenario=self.scenario_doc()))
             if self.g["lockstep"]:
                 self.publish_state()
             # real-time: main() runs realtime_loop once started
+
+        def scenario_doc(self) -> dict:
+            """What the run simulates, for the bag (a report's title names the seed)."""
+            return {k: self.g[k] for k in ("case", "reading", "cumulative", "seed")}
 
         def publish_state(self):
             try:

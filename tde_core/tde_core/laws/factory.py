@@ -1,9 +1,6 @@
 """Build a law by variant name with the paper's gains (section 4.1) as defaults.
 
-Variants (the names the controller node takes as `variant`):
-  joint_ntsm  controller 1, eq 46: joint space, K_sw sat(s, Phi)
-  task_ntsm   controller 2, eq 15 with sat (eq 47): task space, K_sw sat(s, Phi)
-  afntsm      controller 3, eq 22: task space, adaptive fuzzy k + rho s (eqs 24-34)
+Variants: the names the controller node takes as `variant` (tde_core.variants).
 
 Choices where the paper is silent are parameters too (README "Choices").
 """
@@ -14,12 +11,11 @@ import numpy as np
 from ..kinematics import ELBOWS
 from ..trajectory import circle
 from ..validation import require_choice, require_positive, require_vector
+from ..variants import VARIANTS
 from .layout import pack_params
 from .law import BatchLaw, TDELaw
 from .ntsm import validate_pq
 from .spaces import VELOCITY_SOURCES
-
-VARIANTS = ("joint_ntsm", "task_ntsm", "afntsm")
 
 # Every parameter of every law, with its default. Vectors have one entry per
 # joint/task axis (n = 2); fuzzy vectors one entry per fuzzy set (M = 5).

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..variants import FUZZY as FUZZY_VARIANTS, SPACE
+
 N_AXES, N_SETS = 2, 5
 
 # P: parameters (constant during a run)
@@ -54,8 +56,8 @@ def pack_params(variant: str, p: dict) -> np.ndarray:
             P[i:i + N_SETS] = p[name]
     if variant != "afntsm":     # unused by sat variants; keeps the widths non-zero
         P[WIDTHS:WIDTHS + N_SETS] = 1.0
-    P[TASK_SPACE] = float(variant != "joint_ntsm")
-    P[FUZZY] = float(variant == "afntsm")
+    P[TASK_SPACE] = float(SPACE[variant] == "task")
+    P[FUZZY] = float(variant in FUZZY_VARIANTS)
     P[VELOCITY_DIFFERENCE] = float(p.get("velocity_source", "difference") == "difference")
     P[ELBOW_UP] = float(p.get("elbow", "up") == "up")
     return P
