@@ -22,11 +22,12 @@ def pose(ns, x=1.5, y=0.5):
 
 class Sink:
     def __init__(self):
-        self.computed, self.rejected, self.unmatched = [], [], []
+        self.computed, self.rejected, self.unmatched, self.pose_stamps = [], [], [], []
 
     def pairing(self, sync="exact", **kw):
         return InputPairing(("joint1", "joint2"), True, sync, lambda stamp, *rest: self.computed.append(
-            (stamp.sec * 10**9 + stamp.nanosec, rest[-1].tolist())), self.rejected.append,
+            (stamp.sec * 10**9 + stamp.nanosec, rest[-2].tolist())) or self.pose_stamps.append(rest[-1]),
+            self.rejected.append,
             unmatched=self.unmatched.append, **kw)
 
 
@@ -49,6 +50,7 @@ def test_latest_rejects_a_state_whose_newest_pose_is_too_old():
     p.on_joint_state(js(50_000_000))        # 50 ms: still fresh
     p.on_joint_state(js(50_000_001))
     assert sink.computed == [(50_000_000, [1.0, 0.5])]
+    assert sink.pose_stamps == [0]           # the pose's own stamp goes on with it (its velocity difference)
     assert len(sink.rejected) == 1 and "is stamped -0.050 s from the state (pose_max_age_s = 0.05 s)" in str(
         sink.rejected[0])
     p.on_joint_state(js(0))                 # a new run's first state: the pose stamped 0 s is fine...

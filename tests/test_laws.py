@@ -311,22 +311,33 @@ def test_wrap_angle_is_into_minus_pi_pi_and_leaves_angles_inside_untouched():
         assert wrap_angle(e) == e     # bit for bit: the paper's runs keep their numbers
 
 
-def _held_pose_run(variant, every, duration=20.0, velocity_source="difference"):
-    """MAX ||x_d - x|| over t in [10, 20] s with the pose taken every `every` states and repeated in
-    between (a tracker at 1000/every Hz read with sync:=latest), stepped by hand as the graph does."""
+def _held_pose_run(variant, every, duration=20.0, velocity_source="difference", jitter=0, stamped=True, seed=1):
+    """MAX ||x_d - x|| over t in [10, 20] s (NaN once the loop diverged) with the pose taken every
+    `every` states and repeated in between (a tracker at 1000/every Hz read with sync:=latest),
+    stepped by hand as the graph does. Each pose reaches the law 0..`jitter` states after it was
+    taken (latency jitter), with its stamp when `stamped` (else the law knows only the state's time)."""
     from tde_core.closed_loop import make_plant_and_law
     from tde_core.laws import Measurement
     from tde_core.scenarios import Scenario
 
+    rng = np.random.default_rng(seed)
     plant, law = make_plant_and_law(variant, Scenario(), {"velocity_source": velocity_source})
-    worst, held = 0.0, None
+    worst, held, held_t, in_flight = 0.0, None, None, []
     for k in range(int(round(duration / plant.period)) + 1):
         out = plant.output()
         if k % every == 0:
-            held = out.x_measured.copy()
-        tau = law.update(out.t, Measurement(out.theta, out.dtheta, held))
+            in_flight.append((k + int(rng.integers(0, jitter + 1)), out.x_measured.copy(), out.t))
+        while in_flight and in_flight[0][0] <= k:
+            _, held, held_t = in_flight.pop(0)
+        if held is None:        # the first pose is late: the controller waits for it (sync:=latest)
+            plant.advance(np.zeros(2))
+            continue
+        tau = law.update(out.t, Measurement(out.theta, out.dtheta, held, held_t if stamped else None))
         if out.t >= 10.0:
-            worst = max(worst, float(np.hypot(*(law.reference[:2] - out.x_true))))
+            error = float(np.hypot(*(law.reference[:2] - out.x_true)))
+            worst = error if not np.isfinite(error) else max(worst, error)
+            if not np.isfinite(worst):
+                return worst
         plant.advance(tau)
     return worst
 
@@ -338,3 +349,16 @@ def test_a_tracker_slower_than_the_control_rate_keeps_the_velocity_difference_so
     fast, slow = _held_pose_run("afntsm", 1), _held_pose_run("afntsm", 5)
     print(f"afntsm MAX: 1 kHz pose {fast * 1e3:.3f} mm, 200 Hz pose {slow * 1e3:.3f} mm")
     assert slow < 3.0 * fast, (fast, slow)
+
+
+def test_a_jittery_tracker_is_differenced_over_its_own_stamps():
+    """A 200 Hz pose arriving 0-3 ms late at random: differenced over the states' times, the
+    velocity of a 5 ms pose step was taken over 2-8 ms and the loop diverged (14 mm MAX with 2 ms of
+    jitter); over the poses' own stamps afntsm stays within 3x of its MAX with a 1 kHz pose."""
+    fast = _held_pose_run("afntsm", 1)
+    jittery = _held_pose_run("afntsm", 5, jitter=3)
+    unstamped = _held_pose_run("afntsm", 5, jitter=3, stamped=False)
+    print(f"afntsm MAX: 1 kHz pose {fast * 1e3:.3f} mm, 200 Hz with 0-3 ms jitter {jittery * 1e3:.3f} mm "
+          f"(over the states' times: {unstamped * 1e3:.3f} mm)")
+    assert jittery < 3.0 * fast, (fast, jittery)
+    assert not unstamped < 3.0 * fast        # the check can fail: without the stamps it does

@@ -366,10 +366,10 @@ def make_node():
                 self.get_logger().info(f"new simulator run {run_id}: its first state may go back in time")
             self.run_id, self.run_ended = run_id, False
 
-        def compute(self, stamp, theta, dtheta, effort, xy):
+        def compute(self, stamp, theta, dtheta, effort, xy, pose_ns):
             t0 = time.perf_counter()
             self.last_state_wall = time.monotonic()
-            step = self.core.update(c.stamp_to_ns(stamp), theta, dtheta, effort, xy)
+            step = self.core.update(c.stamp_to_ns(stamp), theta, dtheta, effort, xy, pose_ns)
             if step.fault:
                 self.start_protective_stop(step.fault)
                 return

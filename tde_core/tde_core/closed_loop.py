@@ -87,7 +87,7 @@ def closed_loop_kernel(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat
             x_true[k, b, 0], x_true[k, b, 1] = x1, x2
             x_meas[k, b, 0], x_meas[k, b, 1] = x1 + noise[k, b, 0], x2 + noise[k, b, 1]
             o = O[row, b]
-            code = law_step(P[b], D[b], t[k], theta[k, b], dtheta[k, b], x_meas[k, b], ref[k], lhat[k], o)
+            code = law_step(P[b], D[b], t[k], theta[k, b], dtheta[k, b], x_meas[k, b], t[k], ref[k], lhat[k], o)
             if code == ly.OK and not (np.isfinite(o[ly.TAU]) and np.isfinite(o[ly.TAU + 1])):
                 code = ly.NON_FINITE
             if code != ly.OK:

@@ -187,10 +187,11 @@ class TDEController:
         step.rejected = step.fault = self.protective_stop(reason)
         return step
 
-    def update(self, stamp_ns: int, theta, dtheta, effort=None, x=None) -> Step:
+    def update(self, stamp_ns: int, theta, dtheta, effort=None, x=None, x_stamp_ns=None) -> Step:
         """The torque for the state stamped `stamp_ns`, or why it was rejected (a stamp equal to the
         last one, x_d out of reach, a non-finite torque: nothing of the law changed but what the
-        Step says), or the fault that stopped the controller (Step.fault)."""
+        Step says), or the fault that stopped the controller (Step.fault). `x_stamp_ns`: the stamp
+        of the pose x (a tracker at its own rate); None: the state's."""
         if self.fault is not None:
             t = (stamp_ns - (self.time_origin_ns or 0)) / 1e9
             return Step(None, t, rejected=f"protective stop ({self.fault}); call reset to re-arm")
@@ -237,7 +238,8 @@ class TDEController:
                                       f"tau(t-L) is the commanded torque until it has" if not measured
                                       else "tde_torque_source measured: the state has an effort again; tau(t-L) is it")
         try:
-            tau = self.law.update(t, Measurement(theta, dtheta, x))
+            x_time = None if x_stamp_ns is None else (int(x_stamp_ns) - self.time_origin_ns) / 1e9
+            tau = self.law.update(t, Measurement(theta, dtheta, x, x_time))
         except ValueError as exc:      # x_d out of reach of the estimated kinematics
             step.rejected = str(exc)
             return step

@@ -26,5 +26,5 @@ def law_loop(P, D, n, O):
     x, ref, lhat = np.array([1.5, 0.9]), np.array([1.6, 1.0, 0.1, 0.2, 0.01, 0.02]), np.array([1.2, 1.3])
     for k in range(n):
         theta[0] += 1e-6
-        law_step(P, D, k * 1e-3, theta, dtheta, x, ref, lhat, O)
+        law_step(P, D, k * 1e-3, theta, dtheta, x, k * 1e-3, ref, lhat, O)
     return O[0]

@@ -12,8 +12,8 @@ SYNCS = ("exact", "latest")     # how a state and a pose are paired (InputPairin
 class InputPairing:
     def __init__(self, joints, needs_pose: bool, sync: str, compute, reject, pose_max_age_s: float = 0.1,
                  unmatched=None, max_joints: int = c.MAX_JOINTS):
-        """`compute(stamp, theta, dtheta, effort, xy)` gets each state with its pose (xy None when
-        the law needs none); `reject(exc)` each message that cannot be used. `sync`: `exact` pairs a
+        """`compute(stamp, theta, dtheta, effort, xy, pose_ns)` gets each state with its pose and
+        the pose's stamp (both None when the law needs none); `reject(exc)` each message that cannot be used. `sync`: `exact` pairs a
         state and a pose by stamp; `latest` takes the newest pose (a tracker at another rate), and
         rejects a state when that pose is stamped over `pose_max_age_s` before or after it (a
         tracker that stopped must not leave the law on a frozen x, nor a pose of the run before
@@ -38,7 +38,7 @@ class InputPairing:
         self.latest_pose, self.latest_pose_ns = xy, ns
         self.poses[ns] = xy
         if ns in self.states:
-            self.compute(*self.states.pop(ns), xy)
+            self.compute(*self.states.pop(ns), xy, ns)
 
     def on_joint_state(self, msg) -> None:
         try:
@@ -49,7 +49,7 @@ class InputPairing:
         ns = c.stamp_to_ns(msg.header.stamp)
         state = (msg.header.stamp, theta, dtheta, effort)
         if not self.needs_pose:
-            self.compute(*state, None)
+            self.compute(*state, None, None)
         elif self.sync == "latest":
             if self.latest_pose is None:
                 return
@@ -57,9 +57,9 @@ class InputPairing:
                 self.reject(ValueError(f"the newest {c.EE_POSE} is stamped {(self.latest_pose_ns - ns) / 1e9:+.3f} s "
                                        f"from the state (pose_max_age_s = {self.pose_max_age_ns / 1e9} s)"))
                 return
-            self.compute(*state, self.latest_pose)
+            self.compute(*state, self.latest_pose, self.latest_pose_ns)
         elif ns in self.poses:
-            self.compute(*state, self.poses.pop(ns))
+            self.compute(*state, self.poses.pop(ns), ns)
         else:
             self.states[ns] = state
         while len(self.poses) > UNMATCHED_KEPT:   # forget unmatched old entries

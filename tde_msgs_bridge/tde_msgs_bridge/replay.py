@@ -128,9 +128,9 @@ def counterfactual(path, variant: str, params: dict) -> dict:
         raise ValueError(f"{path}: the recorded /tde/controller_config cannot be used ({exc})") from None
     ours, stamps = [], []      # every command the node would have sent, and the stamp it answers
 
-    def compute(stamp, theta, dtheta, effort, xy):
+    def compute(stamp, theta, dtheta, effort, xy, pose_ns):
         ns = c.stamp_to_ns(stamp)
-        step = core.update(ns, theta, dtheta, effort, xy)
+        step = core.update(ns, theta, dtheta, effort, xy, pose_ns)
         if step.went_back:
             inputs.forget_unmatched()
         if step.rejected:

@@ -35,15 +35,17 @@ class Measurement:
     theta: np.ndarray
     dtheta: np.ndarray
     x: Optional[np.ndarray] = None
+    x_time: Optional[float] = None      # the time x was taken (its stamp); None: the state's time
 
 
 @njit
-def law_step(P, D, t, theta, dtheta, x, ref, lhat, O):
+def law_step(P, D, t, theta, dtheta, x, tx, ref, lhat, O):
     """One update at time t: writes tau and the internals into O, moves the state D on, and
     returns layout.OK; or returns an error code and changes nothing (a time not after the previous
     one; x_d out of reach of the estimated kinematics, joint space).
 
-    theta, dtheta, x: (2,) measurement; ref: (6,) reference (x_d, dx_d, ddx_d); lhat: (6,)
+    theta, dtheta, x: (2,) measurement, x taken at time tx (t for a pose at the control rate);
+    ref: (6,) reference (x_d, dx_d, ddx_d); lhat: (6,)
     estimated link lengths and their first two time derivatives (trajectory.length_rows). Differences and the adaptive integration use the time since the
     previous update (the period L when samples are uniform, more when one was skipped)."""
     started = D[ly.STARTED] > 0.5
@@ -56,7 +58,7 @@ def law_step(P, D, t, theta, dtheta, x, ref, lhat, O):
     h_hat = O[ly.H_HAT:ly.H_HAT + 2]
     tde_estimate(P, D, theta, t, h_hat, O[ly.TDE_ACCEL:ly.TDE_ACCEL + 2])   # eq 14
     if task:
-        task_space_errors(P, D, theta, dtheta, x, ref, lhat, dt, O)
+        task_space_errors(P, D, theta, dtheta, x, tx, ref, lhat, O)
     p, q = P[ly.P_EXP], P[ly.Q_EXP]
     for i in range(ly.N_AXES):
         e, de, K = O[ly.E + i], O[ly.DE + i], P[ly.GAIN_K + i]
@@ -90,7 +92,7 @@ def law_step(P, D, t, theta, dtheta, x, ref, lhat, O):
 def law_step_batch(P, D, t, theta, dtheta, x, ref, lhat, O, codes):
     """law_step for B laws (rows of P, D, theta, dtheta, x, lhat, O; one ref), spread over the cores."""
     for b in prange(P.shape[0]):
-        codes[b] = law_step(P[b], D[b], t, theta[b], dtheta[b], x[b], ref, lhat[b], O[b])
+        codes[b] = law_step(P[b], D[b], t, theta[b], dtheta[b], x[b], t, ref, lhat[b], O[b])
 
 
 def not_after_previous(t: float, previous: float) -> str:
@@ -136,7 +138,8 @@ class TDELaw:
         ref = reference_samples(self.trajectory, [t])[0]
         lhat = length_rows(self.lengths(t))
         x = self._zero_x if meas.x is None else np.asarray(meas.x, float)
-        code = law_step(self.P, self.D, t, np.asarray(meas.theta, float), np.asarray(meas.dtheta, float), x,
+        tx = t if meas.x_time is None else float(meas.x_time)
+        code = law_step(self.P, self.D, t, np.asarray(meas.theta, float), np.asarray(meas.dtheta, float), x, tx,
                         ref, lhat, self._O)
         if code != ly.OK:
             raise_for(code, t, float(self.D[ly.T_PREV]), lhat)

@@ -25,7 +25,7 @@ THETA_1, THETA_2, TAU_1 = 0, 2, 4       # theta(t-L), theta(t-2L), tau(t-L) of e
 T_1, T_2, T_PREV, STARTED = 6, 7, 8, 9  # their times; the previous update's time; 1.0 after it
 X_PREV, HAS_X_PREV = 10, 12             # the previous measured x (task-space difference)
 SIGMA, GAMMA = 13, 15                   # adaptive states: sigma (n), gamma (n x M, row per axis)
-X_AGE, DX_HELD = 25, 26                 # time since x last changed; the dx of that change (a held pose)
+X_TIME, DX_HELD = 25, 26                # the time of the previous x (its stamp); the dx of its change (a held pose)
 N_STATE = 28
 
 # O: one step's outputs (the law's internals, for logs and /tde/diagnostics)

@@ -56,22 +56,28 @@ def joint_space_errors(P, theta, dtheta, ref, lhat, O):
 
 
 @njit
-def task_space_errors(P, D, theta, dtheta, x, ref, lhat, dt, O):
-    """e = x_d - x with x the measured end-effector position (eq 11), into O (E, DE, REF = x_d,
-    DX, A_REF = ddx_d); remembers x in D for the next difference."""
+def task_space_errors(P, D, theta, dtheta, x, tx, ref, lhat, O):
+    """e = x_d - x with x the measured end-effector position (eq 11) taken at time tx (its stamp;
+    the state's time for a pose at the control rate), into O (E, DE, REF = x_d, DX, A_REF = ddx_d).
+
+    velocity_source difference: dx is the difference between distinct poses over their own times,
+    so a tracker slower than the control rate, or one whose poses arrive with jitter, gives the
+    velocity of its samples; a pose seen again, or one whose time is not after the previous
+    one's, keeps the dx of the last change (and x, tx of the previous pose stay the reference of
+    the next difference)."""
     if P[ly.VELOCITY_DIFFERENCE] > 0.5 and D[ly.HAS_X_PREV] > 0.5:
-        age = D[ly.X_AGE] + dt              # since x last changed (dt itself when every pose is new)
-        if x[0] != D[ly.X_PREV] or x[1] != D[ly.X_PREV + 1]:
-            dx1, dx2 = (x[0] - D[ly.X_PREV]) / age, (x[1] - D[ly.X_PREV + 1]) / age
-            D[ly.X_AGE], D[ly.DX_HELD], D[ly.DX_HELD + 1] = 0.0, dx1, dx2
+        span = tx - D[ly.X_TIME]
+        if (x[0] != D[ly.X_PREV] or x[1] != D[ly.X_PREV + 1]) and span > 0.0:
+            dx1, dx2 = (x[0] - D[ly.X_PREV]) / span, (x[1] - D[ly.X_PREV + 1]) / span
+            D[ly.X_PREV], D[ly.X_PREV + 1], D[ly.X_TIME] = x[0], x[1], tx
+            D[ly.DX_HELD], D[ly.DX_HELD + 1] = dx1, dx2
         else:                               # the same pose again: its last change's dx
             dx1, dx2 = D[ly.DX_HELD], D[ly.DX_HELD + 1]
-            D[ly.X_AGE] = age
     else:
         j11, j12, j21, j22 = jacobian_components(lhat[0], lhat[1], theta[0], theta[1])
         dx1, dx2 = j11 * dtheta[0] + j12 * dtheta[1], j21 * dtheta[0] + j22 * dtheta[1]
-        D[ly.X_AGE], D[ly.DX_HELD], D[ly.DX_HELD + 1] = 0.0, dx1, dx2
-    D[ly.X_PREV], D[ly.X_PREV + 1], D[ly.HAS_X_PREV] = x[0], x[1], 1.0
+        D[ly.X_PREV], D[ly.X_PREV + 1], D[ly.X_TIME] = x[0], x[1], tx
+        D[ly.DX_HELD], D[ly.DX_HELD + 1], D[ly.HAS_X_PREV] = dx1, dx2, 1.0
     O[ly.REF], O[ly.REF + 1] = ref[0], ref[1]
     O[ly.DX], O[ly.DX + 1] = dx1, dx2
     O[ly.E], O[ly.E + 1] = ref[0] - x[0], ref[1] - x[1]
