@@ -124,3 +124,36 @@ def remove_orphaned_fastdds_segments():
     start = time.time() - 1.0
     yield
     _remove(_orphaned_fastdds_segments(start))
+
+
+@pytest.fixture
+def tmpfs_disk(tmp_path):
+    """Return ``make(size, fill=False) -> Path``: a tmpfs of `size` (mount's syntax: 64m) under
+    tmp_path, filled to the last byte when `fill`; unmounted after the test. Needs root: the test
+    is skipped where a tmpfs cannot be mounted."""
+    import subprocess
+
+    mounted = []
+
+    def make(size, fill=False):
+        disk = tmp_path / f'disk{len(mounted)}'
+        disk.mkdir()
+        r = subprocess.run(['mount', '-t', 'tmpfs', '-o', f'size={size}', 'tmpfs', str(disk)],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            pytest.skip(f'cannot mount a tmpfs here: {r.stderr.strip()}')
+        mounted.append(disk)
+        if fill:
+            with open(disk / 'filler', 'wb') as f:
+                try:
+                    while True:
+                        f.write(bytes(1 << 16))
+                        f.flush()
+                except OSError:
+                    pass
+        return disk
+
+    yield make
+    for disk in mounted:
+        subprocess.run(['umount', '-l', str(disk)], check=False)
+

@@ -106,7 +106,7 @@ def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
     """200 random single-bit flips in a complete bag, one at a time: each gives a clear error, or a
     PARTIAL score that says what was lost, or exactly the score of the bag before the flip (the
     flip was somewhere no decoded value comes from: an index, padding). Never a crash, never a
-    changed score unseen. The chunks carry their CRCs (bag.fill_chunk_crcs)."""
+    changed score unseen. The chunks carry their CRCs (bag.bag_writer)."""
     import numpy as np
 
     write_known_bag(tmp_path / "good", duration=3.0)
@@ -163,3 +163,62 @@ def test_byte_flips_do_not_crash_replay_or_repair(tmp_path):
                 tool()
             except (ValueError, RepairError) as exc:
                 assert str(exc)
+
+
+def _killed_mid_run(path, writer):
+    """The bag a recorder leaves when killed (SIGKILL) after 10 s of a 20 s run: its chunks so far,
+    flushed, then nothing (no summary, no metadata.yaml)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    recs, _ = known_error_records(duration=20.0, stamped_commands=True)
+    writer.open()
+    conns = {}
+    for topic, msgtype, t_ns, msg in recs:
+        if t_ns > 10_000_000_000:
+            break
+        if topic not in conns:
+            conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
+        writer.write(conns[topic], int(t_ns), bytes(store.serialize_cdr(msg, msgtype)))
+    writer.storage.bio.flush()
+    mcap = next(path.glob("*.mcap"))
+    cut = path.parent / f"{path.name}_killed"
+    cut.mkdir()
+    (cut / mcap.name).write_bytes(mcap.read_bytes())
+    writer.close()
+    return cut, cut / mcap.name
+
+
+def test_a_killed_recorders_chunks_carry_their_crcs_and_a_flip_in_them_is_seen(tmp_path):
+    """bag.bag_writer writes each chunk's CRC as the chunk is written (before: once the bag was
+    closed, so a killed recorder's chunks kept 0 and a flipped bit in them went unseen)."""
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    from tde_msgs_bridge.bag import bag_writer
+
+    cut, mcap = _killed_mid_run(tmp_path / "bag", bag_writer(tmp_path / "bag"))
+    chunks = []
+    with open(mcap, "rb") as f:
+        try:
+            for r in StreamReader(f, emit_chunks=True).records:
+                if isinstance(r, Chunk):
+                    chunks.append(r)
+        except Exception:       # the cut end
+            pass
+    assert len(chunks) >= 3 and all(ch.uncompressed_crc != 0 for ch in chunks)
+    clean = score_bag(cut, window=(0.0, 9.0))
+    assert clean["partial"] and not any("no CRC" in r for r in clean["partial_reasons"]), clean["partial_reasons"]
+    data = bytearray(mcap.read_bytes())
+    data[len(data) // 3] ^= 0x10            # inside a chunk's records
+    mcap.write_bytes(bytes(data))
+    s = score_bag(cut, window=(0.0, 9.0))
+    assert any(r.startswith("damaged: 1 chunk(s) failed their CRC") for r in s["partial_reasons"]), s["partial_reasons"]
+
+
+def test_a_cut_bag_without_crcs_says_it_cannot_be_checked(tmp_path):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    cut, _ = _killed_mid_run(tmp_path / "bag", Writer(tmp_path / "bag", version=9, storage_plugin=StoragePlugin.MCAP))
+    s = score_bag(cut, window=(0.0, 9.0))
+    assert any("chunk(s) carry no CRC" in r and "cannot be detected" in r for r in s["partial_reasons"]), s

@@ -36,6 +36,7 @@ def test_sigkill_recorder_then_score_partial_and_repair(ros_env, tmp_path):
             stop(p)
     s = score_bag(tmp_path / "bag")
     assert s["partial"] and any("cut short" in r for r in s["partial_reasons"])
+    assert not any("no CRC" in r for r in s["partial_reasons"]), s["partial_reasons"]   # each chunk checked
     recovered = open_bag(tmp_path / "bag").messages
     n = sum(len(v) for v in recovered.values())
     assert len(recovered[c.JOINT_STATES]) > 500

@@ -278,15 +278,9 @@ while True:
 
 
 @pytest.fixture
-def small_disk(tmp_path):
+def small_disk(tmpfs_disk):
     """A 64 MB tmpfs (root only), unmounted after the test."""
-    disk = tmp_path / 'disk'
-    disk.mkdir()
-    r = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=64m', 'tmpfs', str(disk)], capture_output=True, text=True)
-    if r.returncode != 0:
-        pytest.skip(f'cannot mount a tmpfs here: {r.stderr.strip()}')
-    yield disk
-    subprocess.run(['umount', '-l', str(disk)], check=False)
+    return tmpfs_disk('64m')
 
 
 def _fill(disk, leave_bytes):

@@ -260,11 +260,14 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
     store = get_typestore(Stores.ROS2_JAZZY)
     schemas, channels, messages = {}, {}, []
     lost, lost_span, records, written = 0, [], 0, {}    # written: channel id -> count (the summary's)
+    chunks, unchecked = 0, 0        # chunks read; of them, with no CRC to check (0: "none")
     with open(mcap_path, "rb") as f:
         try:
             for rec in StreamReader(f, emit_chunks=True).records:
                 records += 1
                 if isinstance(rec, Chunk):
+                    chunks += 1
+                    unchecked += rec.uncompressed_crc == 0
                     try:
                         inner = breakup_chunk(rec, validate_crc=True)
                     except Exception:       # a CRC mismatch, or data that does not decompress
@@ -328,6 +331,9 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
         reason = f"cut short ({why}); read up to the last complete chunk"
     if undecodable:
         reason += f"; {undecodable} damaged message(s) skipped (the first: {first_bad})"
+    if unchecked:
+        reason += (f"; {unchecked} of {chunks} chunk(s) carry no CRC (written by a tool that leaves it 0), "
+                   f"so damage inside them cannot be detected")
     counts = {t: len(v) for t, v in out.items()}
     if callable(topics):  # the wanted topics are known once every channel has been seen
         wanted = _wanted(topics, out)
@@ -339,38 +345,32 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
     return BagContents(out, True, reason, raws if raw else None, types, counts)
 
 
-def fill_chunk_crcs(mcap_path) -> int:
-    """Write each chunk's CRC (crc32 of its uncompressed records) into a closed MCAP file, in place:
-    rosbags writes 0, "no CRC", so a flipped bit inside a chunk went unseen. Returns the number of
-    chunks. The file's layout and size do not change."""
+def bag_writer(path):
+    """A rosbags Writer (rosbag2 v9, MCAP) whose chunks carry their CRC: rosbags writes 0, "no
+    CRC", so a flipped bit inside a chunk went unseen. Each chunk's CRC (crc32 of its uncompressed
+    records, as MCAP defines it) goes in as the chunk is written, so a recorder killed mid-run
+    leaves chunks that are checked too."""
     import zlib
 
-    from mcap.reader import make_reader
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.rosbag2.storage_mcap import McapWriter
 
-    with open(mcap_path, "r+b") as f:
-        summary = make_reader(f).get_summary()
-        chunks = summary.chunk_indexes if summary is not None else []
-        for ci in chunks:
-            # chunk record: opcode u8, length u64, message start u64, end u64, uncompressed size u64,
-            # uncompressed CRC u32, compression (u32 length + bytes), records (u64 length + bytes)
-            f.seek(ci.chunk_start_offset + 1 + 8 + 8 + 8 + 8)
-            crc_at = f.tell()
-            f.read(4)
-            (n,) = struct.unpack("<I", f.read(4))
-            compression = f.read(n).decode()
-            (size,) = struct.unpack("<Q", f.read(8))
-            data = f.read(size)
-            if compression == "zstd":
-                import zstandard
+    class CheckedMcapWriter(McapWriter):
+        def close_chunk(self) -> None:
+            records = self.chunk.bio.getvalue()
+            start = self.bio.tell()
+            super().close_chunk()
+            end = self.bio.tell()
+            # chunk record: opcode u8, length u64, message start u64, end u64, uncompressed size
+            # u64, then the uncompressed CRC u32
+            self.bio.seek(start + 1 + 8 + 8 + 8 + 8)
+            self.bio.write(struct.pack("<I", zlib.crc32(records)))
+            self.bio.seek(end)
 
-                data = zstandard.ZstdDecompressor().decompress(data, max_output_size=ci.uncompressed_size)
-            elif compression == "lz4":
-                import lz4.frame
+    class CheckedWriter(Writer):
+        STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: CheckedMcapWriter}
 
-                data = lz4.frame.decompress(data)
-            f.seek(crc_at)
-            f.write(struct.pack("<I", zlib.crc32(data)))
-    return len(chunks)
+    return CheckedWriter(Path(path), version=9, storage_plugin=StoragePlugin.MCAP)
 
 
 def bag_info(path) -> dict:
@@ -394,13 +394,12 @@ def write_bag(path, records, registered=()) -> Path:
     message is a rosbags message object or CDR bytes, and a connection with no message for each
     (topic, msgtype) of `registered` (as the recorder registers every topic it was given). For
     tests, tools and repairs."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_JAZZY)
     conns = {}
     path = Path(path)
-    writer = Writer(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer = bag_writer(path)
     writer.open()
     try:
         for topic, msgtype in registered:
@@ -412,6 +411,4 @@ def write_bag(path, records, registered=()) -> Path:
             writer.write(conns[topic], int(t_ns), bytes(data))
     finally:
         writer.close()
-    for mcap in path.glob("*.mcap"):
-        fill_chunk_crcs(mcap)
     return path

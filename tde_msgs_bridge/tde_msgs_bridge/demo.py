@@ -44,8 +44,13 @@ def main(argv=None) -> int:
             bar.update(fraction, f"{time.monotonic() - t0:5.1f} s")
 
         show(0.0)
-        res = run_graph(variant, args.case, args.duration, out / variant, log_dir=out / "logs" / variant,
-                        progress=show)
+        try:
+            res = run_graph(variant, args.case, args.duration, out / variant, log_dir=out / "logs" / variant,
+                            progress=show)
+        except ValueError as exc:      # a full disk for the logs, before the run starts
+            bar.close()
+            print(f"tde-demo: {exc}", file=sys.stderr)
+            return 2
         bad = {n: c for n, c in res["returncodes"].items() if c != 0}
         if not (bad or res["interrupted"]):
             show(1.0)       # a failed run is never shown as done

@@ -24,6 +24,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from tde_msgs_bridge.cpu_latency import latency_setting
+from tde_msgs_bridge.log_space import LogSpaceWatch, log_space_problem, ros_log_dir
 from tde_msgs_bridge.progress import ProgressLine
 from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
 
@@ -205,7 +206,10 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
     `params_file`: a ROS 2 parameters file given to every process (a section per node name:
     controller, simulator, recorder; `/**` for all); what it sets replaces run_graph's own
     settings, and `controller_params`/`sim_params` win over it. `ros_args`: appended to every
-    process's command line after --ros-args (e.g. --log-level warn, a remap)."""
+    process's command line after --ros-args (e.g. --log-level warn, a remap). Each process's console
+    goes to `log_dir`/<name>.log (default: .<bag name>.logs beside the bag): a ValueError when its
+    disk is full already; a warning on stderr, and in "log_warnings", when it or the ROS log
+    directory runs short of room during the run (log_space)."""
     env = workspace_env(env)
     problem = domain_id_problem(env)
     if problem:
@@ -216,6 +220,14 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
                          "controller_params and sim_params")
     out = Path(out).absolute()
     log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
+    problem = log_space_problem(log_dir)
+    if problem:         # the processes' consoles would be lost from the first line
+        raise ValueError(problem)
+    log_warnings = []
+    log_watch = LogSpaceWatch([log_dir, ros_log_dir(env)], say=lambda text: (
+        log_warnings.append(text), print(f"tde-graph: {text}", file=sys.stderr, flush=True)))
+    log_watch.check()
+    next_log_check = time.monotonic() + 1.0
     g = Graph(env)
     interrupted = []
     previous = signal.signal(signal.SIGINT, lambda *_: interrupted.append("SIGINT"))
@@ -258,6 +270,9 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
                 progress(sim_progress(log_dir / f"{host}.log"))
             if monitor:
                 monitor(g.procs)
+            if time.monotonic() >= next_log_check:
+                log_watch.check()
+                next_log_check = time.monotonic() + 1.0
             time.sleep(0.25)
         if not interrupted:
             g.wait(host, 10.0)             # the simulator sends its final status, then exits
@@ -268,7 +283,8 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
         signal.signal(signal.SIGTERM, previous_term)
     rc = {name: p.returncode for name, p in g.procs.items()}
     return {"bag": str(out), "returncodes": rc, "interrupted": interrupted[0] if interrupted else None,
-            "logs": str(log_dir), "cpu_s": _children_cpu() - cpu_start, "wall_s": time.monotonic() - t_start}
+            "logs": str(log_dir), "log_warnings": log_warnings, "cpu_s": _children_cpu() - cpu_start,
+            "wall_s": time.monotonic() - t_start}
 
 
 def main(argv=None) -> int:
@@ -291,6 +307,8 @@ def main(argv=None) -> int:
                     help="while the run lasts, ask Linux to keep CPU wake-up latency <= US microseconds "
                          "(/dev/cpu_dma_latency, needs root; 0, the default, keeps idle CPUs polling); "
                          "-1 leaves the system's idle states alone")
+    ap.add_argument("--log-dir", metavar="DIR",
+                    help="folder of the processes' console logs (default: .<bag name>.logs beside the bag)")
     ap.add_argument("--params-file", metavar="FILE",
                     help="ROS 2 parameters file for every process (sections controller, simulator, recorder, "
                          "/**); it replaces tde-graph's own settings, --param and --sim-param win over it")
@@ -320,12 +338,15 @@ def main(argv=None) -> int:
     try:
         res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
                         args.cumulative, cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us,
-                        composed=args.composed, params_file=args.params_file, ros_args=ros_args)
+                        composed=args.composed, params_file=args.params_file, ros_args=ros_args,
+                        log_dir=args.log_dir)
         bar.close()
     except (FileNotFoundError, ValueError) as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)
         return 2
     bad = {n: c for n, c in res["returncodes"].items() if c not in (0, None)}
+    if res["log_warnings"]:
+        print(f"tde-graph: the logs may be incomplete: {'; '.join(res['log_warnings'])}", file=sys.stderr)
     if res["interrupted"]:
         print(f"tde-graph: interrupted ({res['interrupted']}); all processes stopped", file=sys.stderr)
     if bad and not res["interrupted"]:

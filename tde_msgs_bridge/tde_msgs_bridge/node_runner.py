@@ -4,6 +4,7 @@
   node always leaves its loop and cleans up (closes its bag, logs its counts).
 - EventsExecutor driven in chunks (spin_until): here its spin() busy-loops at
   100 % CPU and does not return on shutdown (measured with the PyPI wheels).
+- The free space of the ROS log directory is watched (log_space): a full disk is said on stderr.
 - `run_nodes`: one or more nodes in one process on one executor, the way each
   node's own executable runs it and the way the `container` executable runs
   several (composition, as rclcpp_components' component_container does).
@@ -123,7 +124,12 @@ def unknown_overrides(nodes) -> Optional[str]:
 
 
 def _spin(nodes, stop: StopFlag) -> int:
+    from .log_space import LOG_CHECK_S, LogSpaceWatch, ros_log_dir
+
     executor = make_executor(*nodes)
+    log_watch = LogSpaceWatch([ros_log_dir()])      # a full disk must not silence the log unnoticed
+    log_watch.check()
+    log_timer = steady_timer(nodes[0], LOG_CHECK_S, log_watch.check)
     hooks = [_hook(node, "after_spin") for node in nodes if hasattr(node, "after_spin")]
 
     def check():
@@ -139,6 +145,7 @@ def _spin(nodes, stop: StopFlag) -> int:
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
     finally:
+        nodes[0].destroy_timer(log_timer)
         shutdown(executor, nodes)
         for node in nodes:
             _release(node)

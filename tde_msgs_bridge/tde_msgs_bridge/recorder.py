@@ -22,7 +22,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from tde_msgs_bridge import contract
-from tde_msgs_bridge.bag import fill_chunk_crcs
+from tde_msgs_bridge.bag import bag_writer
+from tde_msgs_bridge.log_space import console
 from tde_msgs_bridge.node_runner import init_ros, make_executor, shutdown, spin_until
 from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
 
@@ -87,7 +88,6 @@ def main(args=None):
         return 2
     import rclpy
     from rclpy.serialization import deserialize_message
-    from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
     from rosbags.typesys import Stores, get_typestore
     from std_msgs.msg import String
@@ -127,7 +127,7 @@ def main(args=None):
 
     out.parent.mkdir(parents=True, exist_ok=True)
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    writer = Writer(out, version=9, storage_plugin=StoragePlugin.MCAP)
+    writer = bag_writer(out)        # each chunk with its CRC
     if compression == 'zstd':     # each MCAP chunk zstd-compressed: rosbag2's "storage" mode
         writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     writer.open()
@@ -253,14 +253,12 @@ def main(args=None):
         reserve.unlink(missing_ok=True)
         try:
             writer.close()
-            for mcap in out.glob('*.mcap'):     # rosbags writes CRC 0: each chunk's CRC, in place
-                fill_chunk_crcs(mcap)
         except OSError as exc:
             failure.append(f'cannot close {out}')
             log.error(f'cannot close {out}: {exc.strerror or exc}; tde-bag-repair {out} recovers what was written')
         log.info(f'stopped ({stop.reason or "context shut down"}); counts '
                  + ', '.join(f'{t}={n}' for t, n in counts.items()))
-        print(f'bag: {out}', flush=True)
+        console(f'bag: {out}', sys.stdout)      # a console on a full disk must not turn exit 0 into 1
         shutdown(executor, node)
     return 1 if failure else 0
 
