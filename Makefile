@@ -17,7 +17,7 @@ PIP := $(PY) -m pip --disable-pip-version-check
 PIP_FILTER := sed -u '/is ignored: it is neither a file nor a directory/d'
 STAMPS := $(VENV)/.stamps
 WS := ros2_ws
-PKGS := tde_core tde_sim_node tde_controller_node tde_msgs_bridge
+PKGS := tde_core tde_msgs_bridge tde_sim_node tde_controller_node tde_analysis tde_bringup
 WS_STAMP := $(WS)/install/.tde-build-stamp
 
 PKG_META := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml $(p)/resource/$(p))
@@ -37,7 +37,7 @@ WS_PYTHONPATH = $(foreach p,$(PKGS),$(CURDIR)/$(WS)/build/$(p)) \
 RUN_ENV = AMENT_PREFIX_PATH="$(call pathjoin,$(WS_PREFIXES) $(CURDIR)/$(VENV))$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}" \
 	PYTHONPATH="$(call pathjoin,$(WS_PYTHONPATH))$${PYTHONPATH:+:$$PYTHONPATH}"
 
-.PHONY: setup test demo bench clean distclean env lock
+.PHONY: setup test lint demo bench clean distclean env lock
 
 setup: $(STAMPS)/editable $(WS_STAMP)
 
@@ -61,6 +61,10 @@ $(WS_STAMP): $(STAMPS)/requirements $(PKG_META) $(PKG_TOPS) $(PKG_DATA)
 		--event-handlers console_direct-
 	@touch $@
 
+lint: $(STAMPS)/requirements
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
 test: setup
 	$(RUN_ENV) $(PY) -m pytest tests -q
 
@@ -68,7 +72,7 @@ demo: setup
 	$(RUN_ENV) $(VENV)/bin/tde-demo
 
 bench: setup
-	$(RUN_ENV) $(VENV)/bin/tde-bench --json bench/results.json --markdown bench/results.md --readme README.md
+	$(RUN_ENV) $(PY) bench/bench.py --json bench/results.json --markdown bench/results.md
 
 # Shell exports for running nodes by hand: eval "$(make -s env)"
 env: setup

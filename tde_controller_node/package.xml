@@ -3,7 +3,7 @@
 <package format="3">
   <name>tde_controller_node</name>
   <version>0.1.0</version>
-  <description>ROS 2 node running the time-delay-estimation task-space controller.</description>
+  <description>The TDE task-space controller node (joint_ntsm, task_ntsm, afntsm): states in, effort commands out.</description>
   <maintainer email="maintainers@example.com">TDE maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -11,11 +11,11 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
-  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>tde_core</exec_depend>
   <exec_depend>tde_msgs_bridge</exec_depend>
-
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -3,13 +3,13 @@
 <package format="3">
   <name>tde_core</name>
   <version>0.1.0</version>
-  <description>ROS-free library: arm model, time-delay estimation and task-space controllers (AFNTSM and baselines).</description>
+  <description>ROS-free library: arm model, time-delay estimation and task-space controllers (AFNTSM and baselines), scenarios, metrics and figures.</description>
   <maintainer email="maintainers@example.com">TDE maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-numba</exec_depend>
-
+  <exec_depend>python3-matplotlib</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -3,7 +3,7 @@
 <package format="3">
   <name>tde_sim_node</name>
   <version>0.1.0</version>
-  <description>ROS 2 node that simulates the arm and publishes its joint state and /clock.</description>
+  <description>Simulated 2-DOF arm: joint states and a noisy end-effector pose at 1 kHz, effort commands in.</description>
   <maintainer email="maintainers@example.com">TDE maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -13,9 +13,10 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>tde_core</exec_depend>
   <exec_depend>tde_msgs_bridge</exec_depend>
-
+  <exec_depend>python3-numpy</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

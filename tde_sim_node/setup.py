@@ -1,39 +1,39 @@
-from glob import glob
 import os
+from glob import glob
 
 from setuptools import find_packages, setup
 
-package_name = 'tde_sim_node'
+package_name = "tde_sim_node"
 
 
 def data_files():
     files = [
-        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
     ]
     # Picked up when the directories exist (paths are relative to this file's directory,
     # which is where pip and colcon run setup.py).
-    for subdir, pattern in (('config', '*.yaml'), ('launch', '*.py')):
+    for subdir, pattern in (("config", "*.yaml"), ("launch", "*.py")):
         matches = sorted(glob(os.path.join(subdir, pattern)))
         if matches:
-            files.append((os.path.join('share', package_name, subdir), matches))
+            files.append((os.path.join("share", package_name, subdir), matches))
     return files
 
 
 setup(
     name=package_name,
-    version='0.1.0',
-    packages=find_packages(exclude=['test', 'test.*']),
+    version="0.1.0",
+    packages=find_packages(exclude=["test", "test.*"]),
     data_files=data_files(),
-    install_requires=['setuptools'],
+    install_requires=["setuptools"],
     zip_safe=True,
-    maintainer='TDE maintainers',
-    maintainer_email='maintainers@example.com',
-    description='ROS 2 node that simulates the arm and publishes its joint state and /clock.',
-    license='Apache-2.0',
+    maintainer="TDE maintainers",
+    maintainer_email="maintainers@example.com",
+    description="ROS 2 node that simulates the arm and publishes its joint state and /clock.",
+    license="Apache-2.0",
     entry_points={
-        'console_scripts': [
-            'simulator = tde_sim_node.simulator:main',
+        "console_scripts": [
+            "simulator = tde_sim_node.simulator:main",
         ],
     },
 )

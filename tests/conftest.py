@@ -1,4 +1,5 @@
 """Shared pytest fixtures."""
+
 import os
 import sys
 from pathlib import Path
@@ -6,10 +7,10 @@ from pathlib import Path
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-WS_PACKAGES = ('tde_core', 'tde_sim_node', 'tde_controller_node', 'tde_msgs_bridge')
+WS_PACKAGES = ("tde_core", "tde_msgs_bridge", "tde_sim_node", "tde_controller_node", "tde_analysis", "tde_bringup")
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope="session")
 def repo_root():
     """Absolute path of the repository root."""
     return REPO_ROOT
@@ -18,17 +19,17 @@ def repo_root():
 def _prepend(paths, current):
     """Join ``paths`` (existing ones only) before the entries of ``current``, without duplicates."""
     entries = [str(p) for p in paths if Path(p).exists()]
-    entries += [c for c in (current or '').split(os.pathsep) if c]
+    entries += [c for c in (current or "").split(os.pathsep) if c]
     return os.pathsep.join(dict.fromkeys(entries))
 
 
-DEFAULT_BASE_DOMAIN = 37     # the Makefile's ROS_DOMAIN_ID
+DEFAULT_BASE_DOMAIN = 37  # the Makefile's ROS_DOMAIN_ID
 
 
 def base_domain() -> int:
     """The domain the tests' own domains are counted from: ROS_DOMAIN_ID of the environment
     (`make test ROS_DOMAIN_ID=42`), 37 when unset."""
-    return int(os.environ.get('ROS_DOMAIN_ID', DEFAULT_BASE_DOMAIN))
+    return int(os.environ.get("ROS_DOMAIN_ID", DEFAULT_BASE_DOMAIN))
 
 
 def domain_of(number: int) -> int:
@@ -44,7 +45,7 @@ def pytest_configure(config):
         raise pytest.UsageError(problem)
 
 
-@pytest.fixture(scope='session')
+@pytest.fixture(scope="session")
 def ros_env():
     """Return ``make(number) -> dict``: an environment for running ROS executables.
 
@@ -54,26 +55,26 @@ def ros_env():
     --symlink-install puts the egg-info the installed entry-point scripts look up) and
     install/<pkg>/lib/pythonX.Y/site-packages.
     """
-    install = REPO_ROOT / 'ros2_ws' / 'install'
-    build = REPO_ROOT / 'ros2_ws' / 'build'
-    site = Path('lib') / f'python{sys.version_info[0]}.{sys.version_info[1]}' / 'site-packages'
+    install = REPO_ROOT / "ros2_ws" / "install"
+    build = REPO_ROOT / "ros2_ws" / "build"
+    site = Path("lib") / f"python{sys.version_info[0]}.{sys.version_info[1]}" / "site-packages"
     prefixes = [install / p for p in WS_PACKAGES] + [Path(sys.prefix)]
     pythonpath = [build / p for p in WS_PACKAGES] + [install / p / site for p in WS_PACKAGES]
 
     def make(number):
         if not 0 <= int(number) <= 232:
-            raise ValueError(f'a test domain number must be in 0..232, got {number}')
+            raise ValueError(f"a test domain number must be in 0..232, got {number}")
         env = dict(os.environ)
-        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-        env['ROS_DOMAIN_ID'] = str(domain_of(number))
-        env['AMENT_PREFIX_PATH'] = _prepend(prefixes, env.get('AMENT_PREFIX_PATH'))
-        env['PYTHONPATH'] = _prepend(pythonpath, env.get('PYTHONPATH'))
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        env["ROS_DOMAIN_ID"] = str(domain_of(number))
+        env["AMENT_PREFIX_PATH"] = _prepend(prefixes, env.get("AMENT_PREFIX_PATH"))
+        env["PYTHONPATH"] = _prepend(pythonpath, env.get("PYTHONPATH"))
         return env
 
     return make
 
 
-SHM = Path('/dev/shm')
+SHM = Path("/dev/shm")
 
 
 def _orphaned_fastdds_segments(since: float):
@@ -83,9 +84,9 @@ def _orphaned_fastdds_segments(since: float):
     lack that tool). Port files (`fastrtps_port*`) are shared and left alone."""
     import fcntl
 
-    for el in SHM.glob('fastrtps_*_el'):
+    for el in SHM.glob("fastrtps_*_el"):
         segment = el.with_name(el.name[:-3])
-        if segment.name.startswith('fastrtps_port'):
+        if segment.name.startswith("fastrtps_port"):
             continue
         try:
             if el.stat().st_mtime < since:
@@ -96,7 +97,7 @@ def _orphaned_fastdds_segments(since: float):
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
-            continue   # its owner is alive
+            continue  # its owner is alive
         else:
             yield segment, el
         finally:
@@ -112,7 +113,7 @@ def _remove(segments) -> None:
                 pass
 
 
-@pytest.fixture(scope='session', autouse=True)
+@pytest.fixture(scope="session", autouse=True)
 def remove_orphaned_fastdds_segments():
     """Before the session, remove every segment whose owner is gone (a session that was itself
     killed leaves them; a new participant on the same port could then read a dead one's last
@@ -136,15 +137,16 @@ def tmpfs_disk(tmp_path):
     mounted = []
 
     def make(size, fill=False):
-        disk = tmp_path / f'disk{len(mounted)}'
+        disk = tmp_path / f"disk{len(mounted)}"
         disk.mkdir()
-        r = subprocess.run(['mount', '-t', 'tmpfs', '-o', f'size={size}', 'tmpfs', str(disk)],
-                           capture_output=True, text=True)
+        r = subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(disk)], capture_output=True, text=True
+        )
         if r.returncode != 0:
-            pytest.skip(f'cannot mount a tmpfs here: {r.stderr.strip()}')
+            pytest.skip(f"cannot mount a tmpfs here: {r.stderr.strip()}")
         mounted.append(disk)
         if fill:
-            with open(disk / 'filler', 'wb') as f:
+            with open(disk / "filler", "wb") as f:
                 try:
                     while True:
                         f.write(bytes(1 << 16))
@@ -155,5 +157,4 @@ def tmpfs_disk(tmp_path):
 
     yield make
     for disk in mounted:
-        subprocess.run(['umount', '-l', str(disk)], check=False)
-
+        subprocess.run(["umount", "-l", str(disk)], check=False)

@@ -1,4 +1,5 @@
 """Helpers for tests that start the installed ROS executables."""
+
 import signal
 import subprocess
 import time
@@ -66,10 +67,10 @@ def udp_sockets(pid) -> list:
     for fd in os.listdir(f"/proc/{pid}/fd"):
         try:
             link = os.readlink(f"/proc/{pid}/fd/{fd}")
-        except OSError:     # closed meanwhile
+        except OSError:  # closed meanwhile
             continue
         if link.startswith("socket:["):
-            inodes.add(link[len("socket:["):-1])
+            inodes.add(link[len("socket:[") : -1])
     found = []
     for table, width in (("udp", 4), ("udp6", 16)):
         for line in Path(f"/proc/{pid}/net/{table}").read_text().splitlines()[1:]:
@@ -79,6 +80,6 @@ def udp_sockets(pid) -> list:
             hex_addr, hex_port = fields[1].split(":")
             raw = bytes.fromhex(hex_addr)
             # the kernel prints each 32-bit word in host (little-endian) order
-            raw = b"".join(raw[i:i + 4][::-1] for i in range(0, width, 4))
+            raw = b"".join(raw[i : i + 4][::-1] for i in range(0, width, 4))
             found.append((ipaddress.ip_address(raw), int(hex_port, 16)))
     return found

@@ -1,6 +1,6 @@
 """Damaged bags give a clear error or a PARTIAL score, never a traceback, and never a score
 changed unseen (issue 17, item 7)."""
-import json
+
 import random
 import subprocess
 import sys
@@ -8,20 +8,20 @@ import sys
 import pytest
 
 from synthetic_bags import _string, known_error_records, write_known_bag
+from tde_analysis.bag import write_bag
+from tde_analysis.score import score_bag
 from tde_msgs_bridge import contract as c
-from tde_msgs_bridge.bag import write_bag
-from tde_msgs_bridge.score import score_bag
 
-TOOLS = [["tde_msgs_bridge.score"], ["tde_msgs_bridge.replay", "--counterfactual", "afntsm"],
-         ["tde_msgs_bridge.bag_repair"]]
+TOOLS = [["tde_analysis.score"], ["tde_analysis.replay", "--counterfactual", "afntsm"], ["tde_analysis.bag_repair"]]
 
 
 @pytest.mark.parametrize("tool", TOOLS, ids=lambda t: t[0].split(".")[-1])
 def test_a_seven_byte_file_is_a_clear_error(tmp_path, tool):
     (tmp_path / "bag").mkdir()
     (tmp_path / "bag" / "x.mcap").write_bytes(b"\x89MCAP0\r")
-    r = subprocess.run([sys.executable, "-m", tool[0], str(tmp_path / "bag"), *tool[1:]], capture_output=True,
-                       text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", tool[0], str(tmp_path / "bag"), *tool[1:]], capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 2 and "is no MCAP file" in r.stderr and "Traceback" not in r.stderr, r.stderr
 
 
@@ -31,21 +31,27 @@ def test_odd_json_on_the_status_and_config_topics_is_skipped(tmp_path, text):
 
     recs, _ = known_error_records(duration=1.0, sim_status=None)
     String = T["std_msgs/msg/String"]
-    recs += [(c.SIM_STATUS, "std_msgs/msg/String", 5, String(data=text)),
-             (c.CONTROLLER_CONFIG, "std_msgs/msg/String", 6, String(data=text))]
+    recs += [
+        (c.SIM_STATUS, "std_msgs/msg/String", 5, String(data=text)),
+        (c.CONTROLLER_CONFIG, "std_msgs/msg/String", 6, String(data=text)),
+    ]
     write_bag(tmp_path / "odd", recs)
     s = score_bag(tmp_path / "odd", window=(0.0, 1.0))
     assert s["samples_total"] == 1001
-    assert s["partial"] and s["partial_reasons"] == ["no final simulator status (run not finished when "
-                                                     "recording stopped)"]
+    assert s["partial"] and s["partial_reasons"] == [
+        "no final simulator status (run not finished when recording stopped)"
+    ]
 
 
-@pytest.mark.parametrize("config, message", [
-    ({"variant": ["x"], "case": {"a": 1}, "params": 5}, None),                 # odd values: no names
-    ({"joints": 5}, "has joints 5: not the arm's two joint names"),
-    ({"time_origin_ns": 1e999}, "has time_origin_ns inf: not a stamp"),         # JSON's 1e999 is inf
-    ({"time_origin_ns": "noon"}, "has time_origin_ns 'noon': not a stamp"),
-])
+@pytest.mark.parametrize(
+    "config, message",
+    [
+        ({"variant": ["x"], "case": {"a": 1}, "params": 5}, None),  # odd values: no names
+        ({"joints": 5}, "has joints 5: not the arm's two joint names"),
+        ({"time_origin_ns": 1e999}, "has time_origin_ns inf: not a stamp"),  # JSON's 1e999 is inf
+        ({"time_origin_ns": "noon"}, "has time_origin_ns 'noon': not a stamp"),
+    ],
+)
 def test_odd_values_in_the_recorded_config_give_a_clear_error(tmp_path, config, message):
     recs, _ = known_error_records(duration=0.5, sim_status=None, config_extra=config, stamped_commands=True)
     write_bag(tmp_path / "odd", recs)
@@ -57,10 +63,11 @@ def test_odd_values_in_the_recorded_config_give_a_clear_error(tmp_path, config, 
             score_bag(tmp_path / "odd", window=(0.0, 0.5))
 
 
-@pytest.mark.parametrize("config", [{"joints": 5}, {"joints": ["a"]}, {"sync": 3}, {"effort_limit": "high"},
-                                    {"trajectory_radius": [1]}])
+@pytest.mark.parametrize(
+    "config", [{"joints": 5}, {"joints": ["a"]}, {"sync": 3}, {"effort_limit": "high"}, {"trajectory_radius": [1]}]
+)
 def test_counterfactual_replay_of_an_odd_config_is_a_clear_error(tmp_path, config, capsys):
-    from tde_msgs_bridge.replay import main
+    from tde_analysis.replay import main
 
     recs, _ = known_error_records(duration=0.2, sim_status=None, config_extra=config, stamped_commands=True)
     write_bag(tmp_path / "odd", recs)
@@ -70,7 +77,7 @@ def test_counterfactual_replay_of_an_odd_config_is_a_clear_error(tmp_path, confi
 
 
 def test_a_contract_topic_of_another_type_is_a_clear_error(tmp_path, capsys):
-    from tde_msgs_bridge.score import main
+    from tde_analysis.score import main
 
     recs, _ = known_error_records(duration=0.2, sim_status=None)
     recs = [r for r in recs if r[0] != c.REFERENCE] + [(c.REFERENCE, "std_msgs/msg/String", 1, _string({"x": 1}))]
@@ -106,7 +113,7 @@ def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
     """200 random single-bit flips in a complete bag, one at a time: each gives a clear error, or a
     PARTIAL score that says what was lost, or exactly the score of the bag before the flip (the
     flip was somewhere no decoded value comes from: an index, padding). Never a crash, never a
-    changed score unseen. The chunks carry their CRCs (bag.bag_writer)."""
+    changed score unseen. The chunks carry their CRCs (tde_msgs_bridge.bag_writer)."""
     import numpy as np
 
     write_known_bag(tmp_path / "good", duration=3.0)
@@ -134,8 +141,13 @@ def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
             outcomes["partial"] += 1
             continue
         run, ref = s["_run"], good["_run"]
-        same = (s["metrics"] == good["metrics"] and np.array_equal(run.t, ref.t) and np.array_equal(run.x, ref.x)
-                and np.array_equal(run.x_d, ref.x_d) and np.array_equal(run.tau, ref.tau, equal_nan=True))
+        same = (
+            s["metrics"] == good["metrics"]
+            and np.array_equal(run.t, ref.t)
+            and np.array_equal(run.x, ref.x)
+            and np.array_equal(run.x_d, ref.x_d)
+            and np.array_equal(run.tau, ref.tau, equal_nan=True)
+        )
         assert same, f"a flip of byte {k} changed the score unseen"
         outcomes["harmless"] += 1
     print(outcomes)
@@ -145,8 +157,8 @@ def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
 def test_byte_flips_do_not_crash_replay_or_repair(tmp_path):
     """tde-replay --counterfactual and tde-bag-repair on 30 flipped copies of a bag: each works
     (on what could be read) or says what is wrong; before, SerdeError tracebacks in most."""
-    from tde_msgs_bridge.bag_repair import RepairError, repair
-    from tde_msgs_bridge.replay import counterfactual
+    from tde_analysis.bag_repair import RepairError, repair
+    from tde_analysis.replay import counterfactual
 
     write_known_bag(tmp_path / "good", duration=1.0, stamped_commands=True)
     mcap = next((tmp_path / "good").glob("*.mcap"))
@@ -158,7 +170,7 @@ def test_byte_flips_do_not_crash_replay_or_repair(tmp_path):
         folder = tmp_path / f"flip{i}"
         folder.mkdir()
         (folder / mcap.name).write_bytes(bytes(bad))
-        for tool in (lambda: counterfactual(folder, "task_ntsm", {}), lambda: repair(folder)):
+        for tool in (lambda f=folder: counterfactual(f, "task_ntsm", {}), lambda f=folder: repair(f)):
             try:
                 tool()
             except (ValueError, RepairError) as exc:
@@ -190,12 +202,12 @@ def _killed_mid_run(path, writer):
 
 
 def test_a_killed_recorders_chunks_carry_their_crcs_and_a_flip_in_them_is_seen(tmp_path):
-    """bag.bag_writer writes each chunk's CRC as the chunk is written (before: once the bag was
+    """bag_writer writes each chunk's CRC as the chunk is written (before: once the bag was
     closed, so a killed recorder's chunks kept 0 and a flipped bit in them went unseen)."""
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader
 
-    from tde_msgs_bridge.bag import bag_writer
+    from tde_msgs_bridge.bag_writer import bag_writer
 
     cut, mcap = _killed_mid_run(tmp_path / "bag", bag_writer(tmp_path / "bag"))
     chunks = []
@@ -204,13 +216,13 @@ def test_a_killed_recorders_chunks_carry_their_crcs_and_a_flip_in_them_is_seen(t
             for r in StreamReader(f, emit_chunks=True).records:
                 if isinstance(r, Chunk):
                     chunks.append(r)
-        except Exception:       # the cut end
+        except Exception:  # the cut end
             pass
     assert len(chunks) >= 3 and all(ch.uncompressed_crc != 0 for ch in chunks)
     clean = score_bag(cut, window=(0.0, 9.0))
     assert clean["partial"] and not any("no CRC" in r for r in clean["partial_reasons"]), clean["partial_reasons"]
     data = bytearray(mcap.read_bytes())
-    data[len(data) // 3] ^= 0x10            # inside a chunk's records
+    data[len(data) // 3] ^= 0x10  # inside a chunk's records
     mcap.write_bytes(bytes(data))
     s = score_bag(cut, window=(0.0, 9.0))
     assert any(r.startswith("damaged: 1 chunk(s) failed their CRC") for r in s["partial_reasons"]), s["partial_reasons"]

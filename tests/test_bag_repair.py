@@ -1,14 +1,15 @@
 """tde-bag-repair touches only the bag it is given (issue 17, item 8): a lone .mcap among a user's
 files is read, not moved; a cut with nothing to recover changes nothing; a write that fails (a
 full disk) leaves the original as it was."""
+
 import errno
 import os
 
 import pytest
 
 from synthetic_bags import write_known_bag
-from tde_msgs_bridge import bag_repair
-from tde_msgs_bridge.bag import open_bag
+from tde_analysis import bag_repair
+from tde_analysis.bag import open_bag
 
 
 def _cut(tmp_path, folder, fraction=0.6):
@@ -31,8 +32,8 @@ def test_a_lone_mcap_among_other_files_is_read_not_moved(tmp_path, capsys):
     before = mcap.read_bytes()
     assert bag_repair.main([str(mcap)]) == 0
     assert (downloads / "notes.txt").read_text() == "mine" and not (tmp_path / "Downloads.cut").exists()
-    assert mcap.read_bytes() == before                       # the original, untouched
-    repaired = open_bag(downloads / "run")                   # a new bag folder beside it
+    assert mcap.read_bytes() == before  # the original, untouched
+    repaired = open_bag(downloads / "run")  # a new bag folder beside it
     assert not repaired.partial and len(repaired.messages["/joint_states"]) > 0
     assert f"original left as it was: {mcap}" in capsys.readouterr().out
 
@@ -64,7 +65,7 @@ def test_a_full_disk_leaves_the_original_as_it_was(tmp_path, monkeypatch, capsys
     assert bag_repair.main([str(tmp_path / "bag")]) == 1
     err = capsys.readouterr().err
     assert "cannot write the repaired bag" in err and "No space left on device" in err and "nothing was changed" in err
-    assert _listing(tmp_path) == before                      # no half-written bag left either
+    assert _listing(tmp_path) == before  # no half-written bag left either
 
 
 @pytest.mark.parametrize("taken", ["bag.cut"])

@@ -1,4 +1,5 @@
 """Batched closed loops (a leading batch axis) give the numbers of single runs."""
+
 import numpy as np
 import pytest
 
@@ -26,11 +27,12 @@ def test_batch_equals_single_runs(variant, case):
         np.testing.assert_array_equal(batch.theta[:, i], single.theta)
         np.testing.assert_array_equal(batch.x_measured[:, i], single.x_measured)
         np.testing.assert_array_equal(batch.internals["s"][:, i], single.internals["s"])
-    assert not np.array_equal(batch.tau[:, 0], batch.tau[:, 1])   # the gains did change something
+    assert not np.array_equal(batch.tau[:, 0], batch.tau[:, 1])  # the gains did change something
 
 
 def test_batch_law_steps_like_single_laws():
     from tde_core.laws import Measurement, make_law
+
     params = [{}, {"p": 7, "q": 5, "K": [0.5, 0.7]}]
     batch = make_batch_law("afntsm", params)
     singles = [make_law("afntsm", **p) for p in params]
@@ -55,13 +57,13 @@ def test_batch_rejects_mixed_scenarios_and_mixed_periods():
 
 def test_batch_law_applied_and_nearly_equal_gains_stay_distinct():
     from tde_core.laws import layout as ly
+
     batch = make_batch_law("task_ntsm", [{"K": [0.9, 0.9]}, {"K": [0.9000000001, 0.9]}])
-    assert batch.P[0, ly.GAIN_K] != batch.P[1, ly.GAIN_K]   # one validation per distinct set, compared exactly
+    assert batch.P[0, ly.GAIN_K] != batch.P[1, ly.GAIN_K]  # one validation per distinct set, compared exactly
     batch.applied(np.array([[1.0, 2.0], [3.0, 4.0]]))
-    np.testing.assert_array_equal(batch.D[:, ly.TAU_1:ly.TAU_1 + 2], [[1.0, 2.0], [3.0, 4.0]])
+    np.testing.assert_array_equal(batch.D[:, ly.TAU_1 : ly.TAU_1 + 2], [[1.0, 2.0], [3.0, 4.0]])
 
 
 def test_batch_rejects_per_loop_initial_states():
     with pytest.raises(ValueError, match="initial_theta and initial_dtheta must have shape"):
-        simulate_batch("task_ntsm", [Scenario("1"), Scenario("1", seed=1)], 0.01,
-                       initial_theta=np.zeros((2, 2)))
+        simulate_batch("task_ntsm", [Scenario("1"), Scenario("1", seed=1)], 0.01, initial_theta=np.zeros((2, 2)))

@@ -1,5 +1,6 @@
 """Bounded input: a JointState with more names than max_joints is rejected before any work, and
 nothing the controller keeps grows with what a publisher sends."""
+
 import subprocess
 import sys
 import time
@@ -44,18 +45,21 @@ def _rss_mb(pid) -> float:
 def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp_path):
     env = ros_env(171)
     log = tmp_path / "controller.log"
-    ctl = start_controller(env, log, "joint_ntsm", "state_timeout_s:=0.0", "input_queue_depth:=100",
-                           "hold_max_periods:=1000")
+    ctl = start_controller(
+        env, log, "joint_ntsm", "state_timeout_s:=0.0", "input_queue_depth:=100", "hold_max_periods:=1000"
+    )
     try:
         # 25 messages first: rclpy's deserialisation and the allocator reach their high-water mark (with
         # the controller's 1 Hz /diagnostics timer between messages it takes up to 20; after it the
         # resident size stays flat, within 0.1 MB over 60 more)
-        warm = subprocess.run([sys.executable, "-c", FLOOD, "300000", "25"], env=env, capture_output=True,
-                              text=True, timeout=120)
+        warm = subprocess.run(
+            [sys.executable, "-c", FLOOD, "300000", "25"], env=env, capture_output=True, text=True, timeout=120
+        )
         assert warm.returncode == 0, warm.stderr
         before = _rss_mb(ctl.pid)
-        r = subprocess.run([sys.executable, "-c", FLOOD, "300000", "40"], env=env, capture_output=True, text=True,
-                           timeout=300)
+        r = subprocess.run(
+            [sys.executable, "-c", FLOOD, "300000", "40"], env=env, capture_output=True, text=True, timeout=300
+        )
         assert r.returncode == 0, r.stderr
         time.sleep(0.5)
         after = _rss_mb(ctl.pid)
@@ -69,10 +73,12 @@ def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp
 
 def test_joint_state_arrays_checks_the_name_count_first():
     class Msg:
-        name = ["a"] * 100        # duplicates too, but the count is what is said
+        name = ["a"] * 100  # duplicates too, but the count is what is said
         position = velocity = effort = []
 
     with pytest.raises(ValueError, match="joint state has 100 names, more than max_joints = 64"):
         c.joint_state_arrays(Msg(), ("a", "b"))
-    assert c.joint_state_arrays(type("M", (), {"name": ["j2", "j1"], "position": [2.0, 1.0], "velocity": [0.0, 0.0],
-                                               "effort": []})(), ("j1", "j2"))[0].tolist() == [1.0, 2.0]
+    assert c.joint_state_arrays(
+        type("M", (), {"name": ["j2", "j1"], "position": [2.0, 1.0], "velocity": [0.0, 0.0], "effort": []})(),
+        ("j1", "j2"),
+    )[0].tolist() == [1.0, 2.0]

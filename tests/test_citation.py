@@ -1,4 +1,5 @@
 """The paper is cited by its DOI, and nothing in the repository points outside it."""
+
 import subprocess
 from pathlib import Path
 
@@ -19,6 +20,6 @@ def test_citation_cff_lists_the_paper_as_reference():
 def test_readme_cites_the_doi_and_no_tracked_file_refers_to_a_path_outside_the_repository():
     assert f"doi:{DOI}" in (ROOT / "README.md").read_text()
     files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
-    outside_path = "../" + "shared"      # spelt in two parts, so that this file is no match itself
+    outside_path = "../" + "shared"  # spelt in two parts, so that this file is no match itself
     outside = [f for f in files if (ROOT / f).is_file() and outside_path in (ROOT / f).read_text(errors="replace")]
     assert outside == []

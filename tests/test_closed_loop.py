@@ -1,4 +1,5 @@
 """The in-process loop: determinism, metrics, and the paper's ordering (section 4.2)."""
+
 import json
 
 import numpy as np
@@ -17,7 +18,7 @@ def test_metrics_exact_on_known_errors():
     m = tracking_metrics(t, err)
     w = err[10000:]
     assert m["max"] == pytest.approx(w.max(), abs=0) and m["min"] == pytest.approx(w.min(), abs=0)
-    assert m["rms"] == pytest.approx(np.sqrt(np.mean(w ** 2)), rel=1e-15)
+    assert m["rms"] == pytest.approx(np.sqrt(np.mean(w**2)), rel=1e-15)
     assert m["samples"] == 10001
     assert m["convergence_time"] is None  # 0.003 m > 1 mm threshold at the end
     assert tracking_metrics(t, err, threshold=0.01)["convergence_time"] == pytest.approx(10.0)
@@ -42,10 +43,10 @@ def test_case_3_noise_is_band_limited_white_noise_at_the_simulink_default_sample
     """Power 4e-8 with the block's default sample time of 0.1 s (paper 4.2.3: "other parameters
     remain at default values"): each sample held for 0.1 s, sigma = sqrt(4e-8 / 0.1) = 0.63 mm."""
     noise = Scenario("3", seed=1).noise()
-    t = np.arange(200_000) * 1e-3                       # 200 s at the control rate: 2000 samples per axis
+    t = np.arange(200_000) * 1e-3  # 200 s at the control rate: 2000 samples per axis
     held = np.array([noise.held(tk) for tk in t]).reshape(2000, 100, 2)
-    assert np.all(held == held[:, :1])                  # constant over each 0.1 s
-    assert np.all(held[1:, 0] != held[:-1, 0])          # a new sample every 0.1 s
+    assert np.all(held == held[:, :1])  # constant over each 0.1 s
+    assert np.all(held[1:, 0] != held[:-1, 0])  # a new sample every 0.1 s
     assert held[:, 0].std() == pytest.approx(np.sqrt(4e-8 / 0.1), rel=0.05)
     assert abs(held[:, 0].mean()) < 0.1 * np.sqrt(4e-8 / 0.1)
 
@@ -71,8 +72,21 @@ def test_paper_ordering_afntsm_beats_task_beats_joint(case):
 
 def test_experiment_cli_writes_json(tmp_path, capsys):
     out = tmp_path / "r.json"
-    rc = experiment_main(["--case", "2", "--duration", "10.5", "--window", "10", "10.5", "--json", str(out),
-                          "--plots", str(tmp_path / "fig")])
+    rc = experiment_main(
+        [
+            "--case",
+            "2",
+            "--duration",
+            "10.5",
+            "--window",
+            "10",
+            "10.5",
+            "--json",
+            str(out),
+            "--plots",
+            str(tmp_path / "fig"),
+        ]
+    )
     assert rc == 0
     doc = json.loads(out.read_text())
     assert doc["case"] == "2" and doc["reading"] == "plant" and doc["window"] == [10.0, 10.5]
@@ -119,7 +133,7 @@ def test_case_1_lengths_follow_the_paper_whatever_the_controllers_estimate():
         plant = Scenario("1", l_hat=l_hat).plant_lengths(np.array([0.0, 0.25]), nominal)
         np.testing.assert_allclose(plant, [[1.2, 1.3], [1.3, 1.4]], rtol=0, atol=1e-15)
         estimate = Scenario("1", reading="estimate", l_hat=l_hat).estimated_lengths()(0.25)
-        w = 2 * np.pi   # rows with the rates: 0.1 w cos(w t), -0.1 w^2 sin(w t)
+        w = 2 * np.pi  # rows with the rates: 0.1 w cos(w t), -0.1 w^2 sin(w t)
         np.testing.assert_allclose(estimate, [1.3, 1.4, 0.0, 0.0, -0.1 * w * w, -0.1 * w * w], rtol=0, atol=1e-15)
     with pytest.raises(ValueError, match=r"length_centre\[1\] must be > 0"):
         Scenario("1", length_centre=(1.2, -1.0))
@@ -170,8 +184,9 @@ def test_afntsm_advantage_over_task_ntsm_comes_from_the_a_s_term():
     d = {"a": [1e-9, 1e-9], "eta_gamma": [0.0, 0.0], "eta_sigma": [0.0, 0.0]}
     centres, widths, gamma = [-0.04, -0.02, 0.0, 0.02, 0.04], [0.02] * 5, [-10.0, -5.0, 0.0, 5.0, 10.0]
     h = 1e-7
-    slope = (fuzzy_switching(np.array(h), gamma, centres, widths)
-             - fuzzy_switching(np.array(-h), gamma, centres, widths)) / (2 * h)
+    slope = (
+        fuzzy_switching(np.array(h), gamma, centres, widths) - fuzzy_switching(np.array(-h), gamma, centres, widths)
+    ) / (2 * h)
     assert float(slope) == pytest.approx(248.9, abs=0.05) and float(slope) < 10.0 / 0.04
     sc = Scenario("2")
 

@@ -1,5 +1,6 @@
 """The compiled kernels are the plain Python source compiled: run uncompiled (numba's
 NUMBA_DISABLE_JIT=1) they give the same numbers."""
+
 import json
 import os
 import subprocess
@@ -39,8 +40,9 @@ def test_uncompiled_source_gives_the_compiled_numbers():
     for variant, case in (("joint_ntsm", "2"), ("task_ntsm", "1"), ("afntsm", "3")):
         log = simulate(variant, Scenario(case, seed=3), 0.2)
         for key, ours in (("tau", log.tau), ("theta", log.theta), ("s", log.internals["s"])):
-            np.testing.assert_allclose(np.array(plain[variant][key]), ours, rtol=1e-12, atol=1e-12,
-                                       err_msg=f"{variant} {key}")
+            np.testing.assert_allclose(
+                np.array(plain[variant][key]), ours, rtol=1e-12, atol=1e-12, err_msg=f"{variant} {key}"
+            )
 
 
 def test_cache_folder_follows_every_source_file(tmp_path):
@@ -54,8 +56,9 @@ def test_cache_folder_follows_every_source_file(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
 
     def folder():
-        res = subprocess.run([sys.executable, "-c", code, str(tmp_path)], env=env, capture_output=True, text=True,
-                             timeout=120)
+        res = subprocess.run(
+            [sys.executable, "-c", code, str(tmp_path)], env=env, capture_output=True, text=True, timeout=120
+        )
         assert res.returncode == 0, res.stderr
         return res.stdout.strip()
 

@@ -1,6 +1,7 @@
 """The container: the simulator and the controller composed in one process (one executor), with a
 params file of a section per node; the recorder in its own process. Same results as three
 processes and as the in-process loop."""
+
 import json
 import signal
 import subprocess
@@ -11,59 +12,79 @@ import numpy as np
 import pytest
 
 from ros_helpers import exe, start, wait_for_text
+from tde_analysis.bag import read_bag
+from tde_analysis.bag_run import load_run
+from tde_bringup.graph import run_graph, write_params_file
 from tde_core.closed_loop import simulate
 from tde_core.scenarios import Scenario
 from tde_msgs_bridge import contract as c
-from tde_msgs_bridge.bag import read_bag
-from tde_msgs_bridge.bag_run import load_run
-from tde_msgs_bridge.graph import run_graph, write_params_file
 
-CONTAINER = exe("tde_msgs_bridge", "container")
+CONTAINER = exe("tde_bringup", "container")
 
 
-@pytest.mark.parametrize("names, message", [
-    (["simulator", "planner"], "unknown component 'planner'; valid components: simulator, controller"),
-    (["controller", "controller"], "component(s) given twice: controller (a node name must be unique)"),
-    ([], "no component given; valid components: simulator, controller"),
-])
+@pytest.mark.parametrize(
+    "names, message",
+    [
+        (["simulator", "planner"], "unknown component 'planner'; valid components: simulator, controller"),
+        (["controller", "controller"], "component(s) given twice: controller (a node name must be unique)"),
+        ([], "no component given; valid components: simulator, controller"),
+    ],
+)
 def test_container_rejects_bad_component_lists(ros_env, names, message):
-    r = subprocess.run([CONTAINER, *names, "--ros-args", "-p", "case:=1"], env=ros_env(150),
-                       capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [CONTAINER, *names, "--ros-args", "-p", "case:=1"], env=ros_env(150), capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 2 and f"container: {message}" in r.stderr, r.stderr
 
 
 def test_a_bad_parameter_of_one_node_stops_the_container_with_its_reason(ros_env, tmp_path):
-    params = write_params_file(tmp_path / "p.yaml", {"controller": {"variant": "pid"},
-                                                     "simulator": {"duration_s": 1.0}})
-    r = subprocess.run([CONTAINER, "simulator", "controller", "--ros-args", "--params-file", str(params)],
-                       env=ros_env(151), capture_output=True, text=True, timeout=60)
+    params = write_params_file(
+        tmp_path / "p.yaml", {"controller": {"variant": "pid"}, "simulator": {"duration_s": 1.0}}
+    )
+    r = subprocess.run(
+        [CONTAINER, "simulator", "controller", "--ros-args", "--params-file", str(params)],
+        env=ros_env(151),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2, r.stderr
-    assert "controller: invalid parameter: unknown variant 'pid'; valid variants: joint_ntsm, task_ntsm, afntsm" \
-        in r.stderr, r.stderr
+    assert (
+        "controller: invalid parameter: unknown variant 'pid'; valid variants: joint_ntsm, task_ntsm, afntsm"
+        in r.stderr
+    ), r.stderr
 
 
 def test_each_node_takes_its_own_section_of_the_params_file(ros_env, tmp_path):
     """Both nodes declare `effort_limit` and `cpu_latency_us`; each gets the value of its section."""
-    params = write_params_file(tmp_path / "p.yaml", {
-        "controller": {"variant": "task_ntsm", "effort_limit": [123.0, 45.0], "state_timeout_s": 0.0},
-        "simulator": {"duration_s": 1.0, "effort_limit": [7.0, 8.0], "expected_subscribers": 5,
-                      "startup_timeout_s": 60.0}})
+    params = write_params_file(
+        tmp_path / "p.yaml",
+        {
+            "controller": {"variant": "task_ntsm", "effort_limit": [123.0, 45.0], "state_timeout_s": 0.0},
+            "simulator": {
+                "duration_s": 1.0,
+                "effort_limit": [7.0, 8.0],
+                "expected_subscribers": 5,
+                "startup_timeout_s": 60.0,
+            },
+        },
+    )
     log = tmp_path / "container.log"
-    proc = start([CONTAINER, "controller", "simulator", "--ros-args", "--params-file", str(params)],
-                 ros_env(152), log)
+    proc = start([CONTAINER, "controller", "simulator", "--ros-args", "--params-file", str(params)], ros_env(152), log)
     try:
         assert wait_for_text(log, "subscribed to the inputs", 30.0), log.read_text()
-        code = ("import rclpy, sys\n"
-                "from rcl_interfaces.srv import GetParameters\n"
-                "rclpy.init(); n = rclpy.create_node('probe')\n"
-                "for node in ('controller', 'simulator'):\n"
-                "    cli = n.create_client(GetParameters, f'/{node}/get_parameters')\n"
-                "    assert cli.wait_for_service(timeout_sec=20.0), node\n"
-                "    f = cli.call_async(GetParameters.Request(names=['effort_limit']))\n"
-                "    rclpy.spin_until_future_complete(n, f, timeout_sec=20.0)\n"
-                "    print(node, list(f.result().values[0].double_array_value))\n")
-        r = subprocess.run([sys.executable, "-c", code], env=ros_env(152),
-                           capture_output=True, text=True, timeout=90)
+        code = (
+            "import rclpy, sys\n"
+            "from rcl_interfaces.srv import GetParameters\n"
+            "rclpy.init(); n = rclpy.create_node('probe')\n"
+            "for node in ('controller', 'simulator'):\n"
+            "    cli = n.create_client(GetParameters, f'/{node}/get_parameters')\n"
+            "    assert cli.wait_for_service(timeout_sec=20.0), node\n"
+            "    f = cli.call_async(GetParameters.Request(names=['effort_limit']))\n"
+            "    rclpy.spin_until_future_complete(n, f, timeout_sec=20.0)\n"
+            "    print(node, list(f.result().values[0].double_array_value))\n"
+        )
+        r = subprocess.run([sys.executable, "-c", code], env=ros_env(152), capture_output=True, text=True, timeout=90)
         assert r.returncode == 0, r.stderr
         assert "controller [123.0, 45.0]" in r.stdout and "simulator [7.0, 8.0]" in r.stdout, r.stdout
     finally:
@@ -89,8 +110,9 @@ def test_composed_lockstep_run_matches_in_process_loop(ros_env, tmp_path):
 
 def test_composed_realtime_run_closes_the_loop(ros_env, tmp_path):
     t0 = time.monotonic()
-    res = run_graph("task_ntsm", "nominal", 3.0, tmp_path / "bag", realtime=True, env=ros_env(154), timeout=120,
-                    composed=True)
+    res = run_graph(
+        "task_ntsm", "nominal", 3.0, tmp_path / "bag", realtime=True, env=ros_env(154), timeout=120, composed=True
+    )
     assert res["returncodes"] == {"recorder": 0, "container": 0}, res
     assert time.monotonic() - t0 < 60
     msgs = read_bag(tmp_path / "bag")

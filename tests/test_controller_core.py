@@ -1,5 +1,6 @@
 """tde_core.controller.TDEController: the law with its time base, restarts, torque source and limit,
 ROS-free (the controller node and counterfactual replay run it)."""
+
 import re
 
 import numpy as np
@@ -43,20 +44,23 @@ def test_it_gives_the_in_process_loops_torques_whatever_the_stamps_origin(run, o
 def test_a_stamp_before_the_last_starts_a_new_run_when_one_was_announced(run):
     core = _core()
     _feed(core, run, WALL_NS)
-    core.announce_new_run()       # the simulator's status named a new run
+    core.announce_new_run()  # the simulator's status named a new run
     step = core.update(WALL_NS - 10**9, run.theta[0], run.dtheta[0], np.zeros(2), run.x_measured[0])
     assert step.went_back and step.origin_changed and step.t == 0.0 and step.fault is None
     assert step.restarted.startswith("time went back from 1765000000.300 s to 1764999999.000 s")
-    np.testing.assert_array_equal(step.tau, run.tau[0])          # as a fresh controller's first command
-    assert not core.new_run_announced                             # one announcement, one new run
+    np.testing.assert_array_equal(step.tau, run.tau[0])  # as a fresh controller's first command
+    assert not core.new_run_announced  # one announcement, one new run
 
 
-@pytest.mark.parametrize("jump_ns, text", [
-    (-3600 * 10**9, "time went back by 3600 s"),            # -1 h: was a restart at x_d(0), a 0.97 m step
-    (-10**6, "time went back by 0.001 s"),                   # any step back without a new run
-    (86400 * 10**9, "time stepped forward by 86400 s (max_time_step_s = 0.25 s)"),   # +1 day, dt = 86 400 s
-    (2 * 10**9, "time stepped forward by 2 s"),              # a 2 s stall: a 0.71 m reference jump
-])
+@pytest.mark.parametrize(
+    "jump_ns, text",
+    [
+        (-3600 * 10**9, "time went back by 3600 s"),  # -1 h: was a restart at x_d(0), a 0.97 m step
+        (-(10**6), "time went back by 0.001 s"),  # any step back without a new run
+        (86400 * 10**9, "time stepped forward by 86400 s (max_time_step_s = 0.25 s)"),  # +1 day, dt = 86 400 s
+        (2 * 10**9, "time stepped forward by 2 s"),  # a 2 s stall: a 0.71 m reference jump
+    ],
+)
 def test_a_jump_in_time_is_a_protective_stop_not_a_jump_of_the_reference(run, jump_ns, text):
     core = _core()
     _feed(core, run, WALL_NS)
@@ -74,30 +78,30 @@ def test_the_stop_ramps_the_torque_to_zero_then_commands_nothing_and_reset_rearm
     core = _core(safe_ramp_s=0.2)
     _feed(core, run, steps=100)
     tau0 = core.last_tau.copy()
-    assert core.stop_command(5.0) is None                       # no stop: nothing to ramp
+    assert core.stop_command(5.0) is None  # no stop: nothing to ramp
     core.protective_stop("no fresh state for 0.25 s")
     ramp = [core.stop_command(5.0 + 0.001 * i) for i in range(201)]
     np.testing.assert_allclose(ramp[0], tau0)
     np.testing.assert_allclose(ramp[100], 0.5 * tau0, rtol=1e-9)
     norms = [np.abs(r).max() for r in ramp]
-    assert all(a >= b for a, b in zip(norms, norms[1:]))      # monotone to zero
+    assert all(a >= b for a, b in zip(norms, norms[1:]))  # monotone to zero
     np.testing.assert_array_equal(ramp[200], np.zeros(2))
-    assert core.stop_command(5.3) is None and core.stop_command(9.0) is None   # then nothing at all
+    assert core.stop_command(5.3) is None and core.stop_command(9.0) is None  # then nothing at all
     assert core.update(150 * 10**6, run.theta[150], run.dtheta[150], run.tau[149], run.x_measured[150]).tau is None
     assert core.reset() and not core.reset()
-    k = 200     # re-armed: the law restarts from the applied torque, whatever the gap in stamps
+    k = 200  # re-armed: the law restarts from the applied torque, whatever the gap in stamps
     step = core.update(k * 1_000_000, run.theta[k], run.dtheta[k], run.tau[k - 1], run.x_measured[k])
-    fresh = TDEController("afntsm", {**default_params("afntsm"), "tau_init": list(run.tau[k - 1])},
-                          trajectory=circle()).update(k * 1_000_000, run.theta[k], run.dtheta[k], run.tau[k - 1],
-                                                     run.x_measured[k])
+    fresh = TDEController(
+        "afntsm", {**default_params("afntsm"), "tau_init": list(run.tau[k - 1])}, trajectory=circle()
+    ).update(k * 1_000_000, run.theta[k], run.dtheta[k], run.tau[k - 1], run.x_measured[k])
     assert step.restarted == "fresh state again" and step.fault is None
     np.testing.assert_array_equal(step.tau, fresh.tau)
 
 
 def test_a_following_error_beyond_the_limit_stops(run):
-    core = _core(max_tracking_error_m=0.05, pose_step_margin_m=1.0)   # a 6 cm step is plausible here
+    core = _core(max_tracking_error_m=0.05, pose_step_margin_m=1.0)  # a 6 cm step is plausible here
     _feed(core, run, steps=10)
-    far = run.x_measured[10] + np.array([0.06, 0.0])       # the pose 6 cm off
+    far = run.x_measured[10] + np.array([0.06, 0.0])  # the pose 6 cm off
     step = core.update(10 * 1_000_000, run.theta[10], run.dtheta[10], run.tau[9], far)
     assert step.tau is None and "following error 0.06" in step.fault and "max_tracking_error_m = 0.05" in step.fault
 
@@ -117,15 +121,23 @@ def test_rejected_inputs_are_held_at_most_hold_max_periods(run):
     assert fault.startswith("4 inputs in a row rejected (hold_max_periods = 3)") and core.fault == fault
     ok = _core(hold_max_periods=3)
     _feed(ok, run, steps=5)
-    for k in range(5, 15):            # a good state in between starts the count again
+    for k in range(5, 15):  # a good state in between starts the count again
         assert ok.reject("glitch") is None and ok.reject("glitch") is None
         ok.update(k * 1_000_000, run.theta[k], run.dtheta[k], run.tau[k - 1], run.x_measured[k])
     assert ok.fault is None
 
 
-@pytest.mark.parametrize("variant, case, reading, cumulative", [
-    ("joint_ntsm", "1", "estimate", False), ("afntsm", "3", "plant", False), ("task_ntsm", "1", "plant", False),
-    ("afntsm", "1", "plant", False), ("joint_ntsm", "2", "plant", False), ("task_ntsm", "3", "plant", True)])
+@pytest.mark.parametrize(
+    "variant, case, reading, cumulative",
+    [
+        ("joint_ntsm", "1", "estimate", False),
+        ("afntsm", "3", "plant", False),
+        ("task_ntsm", "1", "plant", False),
+        ("afntsm", "1", "plant", False),
+        ("joint_ntsm", "2", "plant", False),
+        ("task_ntsm", "3", "plant", True),
+    ],
+)
 def test_the_default_limits_leave_every_run_of_the_paper_untouched(variant, case, reading, cumulative):
     """joint_ntsm's error reaches 0.38 m by design, case 3's noise is no glitch, case 1's lengths
     move the measured pose: 20 s runs give the in-process loop's torques, bit for bit, with no
@@ -134,8 +146,16 @@ def test_the_default_limits_leave_every_run_of_the_paper_untouched(variant, case
     log = simulate(variant, sc, 20.0)
     core = TDEController(variant, default_params(variant), trajectory=circle(), lengths=sc.estimated_lengths())
     x = None if variant == "joint_ntsm" else log.x_measured
-    steps = [core.update(k * 1_000_000, log.theta[k], log.dtheta[k], log.tau[k - 1] if k else np.zeros(2),
-                         None if x is None else x[k]) for k in range(len(log.t))]
+    steps = [
+        core.update(
+            k * 1_000_000,
+            log.theta[k],
+            log.dtheta[k],
+            log.tau[k - 1] if k else np.zeros(2),
+            None if x is None else x[k],
+        )
+        for k in range(len(log.t))
+    ]
     taus = [s.tau for s in steps]
     assert core.fault is None and not [s.rejected for s in steps if s.rejected]
     np.testing.assert_array_equal(np.array(taus), log.tau)
@@ -145,7 +165,7 @@ def test_the_effort_limit_clamps_and_the_safe_command_follows_on_bad_input(run):
     core = _core(effort_limit=(1.0, 1.0))
     step = core.update(0, run.theta[0], run.dtheta[0], np.zeros(2), run.x_measured[0])
     assert step.clamped and np.all(np.abs(step.tau) <= 1.0)
-    np.testing.assert_array_equal(core.safe_command(), step.tau)                 # hold
+    np.testing.assert_array_equal(core.safe_command(), step.tau)  # hold
     zero = _core(on_bad_input="zero")
     zero.update(0, run.theta[0], run.dtheta[0], np.zeros(2), run.x_measured[0])
     np.testing.assert_array_equal(zero.safe_command(), np.zeros(2))
@@ -157,7 +177,7 @@ def test_an_equal_stamp_is_rejected_and_changes_nothing(run):
     D, O = core.law.D.copy(), core.law._O.copy()
     step = core.update(0, run.theta[1], run.dtheta[1], np.full(2, 7.0), run.x_measured[1])
     assert step.tau is None and "is not after the previous one" in step.rejected
-    np.testing.assert_array_equal(core.law.D, D)          # not even tau(t-L) from the rejected effort
+    np.testing.assert_array_equal(core.law.D, D)  # not even tau(t-L) from the rejected effort
     np.testing.assert_array_equal(core.law._O, O)
     np.testing.assert_array_equal(core.safe_command(), first)
 
@@ -168,7 +188,7 @@ def test_a_rejected_first_state_of_a_new_run_still_starts_it(run):
     from tde_core.trajectory import circle as make_circle
 
     core = TDEController("joint_ntsm", default_params("joint_ntsm"), trajectory=make_circle((9.0, 9.0), 0.1))
-    core.last_stamp_ns, core.time_origin_ns = WALL_NS, 0       # as after a run on wall-clock stamps
+    core.last_stamp_ns, core.time_origin_ns = WALL_NS, 0  # as after a run on wall-clock stamps
     core.announce_new_run()
     step = core.update(5_000_000, run.theta[0], run.dtheta[0], np.zeros(2), None)
     assert step.rejected and "out of reach" in step.rejected
@@ -177,16 +197,19 @@ def test_a_rejected_first_state_of_a_new_run_still_starts_it(run):
     assert not core.update(6_000_000, run.theta[0], run.dtheta[0], np.zeros(2), None).went_back
 
 
-@pytest.mark.parametrize("kw, message", [
-    ({"trajectory_time": "wall"}, "trajectory_time must be one of auto, stamp, since_first_state; got 'wall'"),
-    ({"tde_torque_source": "guess"}, "tde_torque_source must be one of measured, commanded; got 'guess'"),
-    ({"on_bad_input": "explode"}, "on_bad_input must be one of hold, zero; got 'explode'"),
-    ({"effort_limit": (1.0,)}, "effort_limit must have shape (2,)"),
-    ({"max_time_step_s": 0.0}, "max_time_step_s must be in [1e-06, 10.0], got 0.0"),
-    ({"hold_max_periods": 2.5}, "hold_max_periods must be a whole number of states, got 2.5"),
-    ({"max_tracking_error_m": float("inf")}, "max_tracking_error_m must be finite"),
-    ({"safe_ramp_s": 1e9}, "safe_ramp_s must be in [0.0, 10.0]"),
-])
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        ({"trajectory_time": "wall"}, "trajectory_time must be one of auto, stamp, since_first_state; got 'wall'"),
+        ({"tde_torque_source": "guess"}, "tde_torque_source must be one of measured, commanded; got 'guess'"),
+        ({"on_bad_input": "explode"}, "on_bad_input must be one of hold, zero; got 'explode'"),
+        ({"effort_limit": (1.0,)}, "effort_limit must have shape (2,)"),
+        ({"max_time_step_s": 0.0}, "max_time_step_s must be in [1e-06, 10.0], got 0.0"),
+        ({"hold_max_periods": 2.5}, "hold_max_periods must be a whole number of states, got 2.5"),
+        ({"max_tracking_error_m": float("inf")}, "max_tracking_error_m must be finite"),
+        ({"safe_ramp_s": 1e9}, "safe_ramp_s must be in [0.0, 10.0]"),
+    ],
+)
 def test_bad_settings_say_what_is_valid(kw, message):
     with pytest.raises(ValueError, match=re.escape(message)):
         _core(**kw)

@@ -1,5 +1,6 @@
 """The PM QoS request that keeps idle CPUs polling during a 1 kHz run, and the project's Fast DDS
 profile that apply_ros_defaults loads."""
+
 import os
 import struct
 import subprocess
@@ -22,9 +23,9 @@ def test_request_writes_the_bound_and_release_withdraws_it(tmp_path):
     fd = req.fd
     req.release()
     assert not req.held
-    with pytest.raises(OSError):   # the descriptor is closed: the kernel drops the request with it
+    with pytest.raises(OSError):  # the descriptor is closed: the kernel drops the request with it
         os.fstat(fd)
-    req.release()                  # twice is harmless
+    req.release()  # twice is harmless
 
 
 @pytest.mark.parametrize("bad", [-1, 1.5, True, "0", 2**31])
@@ -35,8 +36,11 @@ def test_request_rejects_what_is_not_a_microsecond_count(bad):
 
 def test_a_setting_is_minus_one_for_none_or_a_bound():
     assert latency_setting(-1) is None and latency_setting(0) == 0 and latency_setting(50) == 50
-    with pytest.raises(ValueError, match=r"--opt must be -1 \(leave the CPUs' idle states to the system\) or an "
-                                         r"integer >= 0 \(microseconds; 0 keeps idle CPUs polling\), got -2"):
+    with pytest.raises(
+        ValueError,
+        match=r"--opt must be -1 \(leave the CPUs' idle states to the system\) or an "
+        r"integer >= 0 \(microseconds; 0 keeps idle CPUs polling\), got -2",
+    ):
         latency_setting(-2, "--opt")
 
 
@@ -58,7 +62,7 @@ def test_the_real_device_holds_zero_while_the_request_is_open():
 
 
 def test_ros_defaults_load_the_project_fastdds_profile_unless_one_is_set():
-    env = apply_ros_defaults({"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})   # LOCALHOST: tests/test_network.py
+    env = apply_ros_defaults({"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})  # LOCALHOST: tests/test_network.py
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(FASTDDS_PROFILE)
     mine = apply_ros_defaults({"FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/my_profiles.xml"})
     assert mine["FASTRTPS_DEFAULT_PROFILES_FILE"] == "/etc/my_profiles.xml"
@@ -68,7 +72,7 @@ def test_the_profile_sets_only_the_default_writer_nack_suppression_and_the_lease
     ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
     root = ET.parse(FASTDDS_PROFILE).getroot()
     assert [child.tag.split("}")[1] for child in root] == ["participant", "data_writer"]
-    builtin = root.find("f:participant/f:rtps/f:builtin", ns)   # the lease only: no locator, no transport
+    builtin = root.find("f:participant/f:rtps/f:builtin", ns)  # the lease only: no locator, no transport
     assert [e.tag.split("}")[1] for e in root.find("f:participant/f:rtps", ns)] == ["builtin"]
     assert [e.tag.split("}")[1] for e in builtin] == ["discovery_config"]
     assert int(builtin.find("f:discovery_config/f:leaseDuration/f:sec", ns).text) == 5
@@ -81,7 +85,8 @@ def test_the_profile_sets_only_the_default_writer_nack_suppression_and_the_lease
 @pytest.mark.parametrize("name", ["FASTDDS_PROFILE", "FASTDDS_LOOPBACK_PROFILE"])
 def test_the_built_workspace_ships_the_profile(ros_env, name):
     code = f"from tde_msgs_bridge.ros_env import {name} as p; print(p.is_file(), p)"
-    r = subprocess.run([sys.executable, "-c", code], env=ros_env(198), capture_output=True, text=True, timeout=60,
-                       cwd="/")
+    r = subprocess.run(
+        [sys.executable, "-c", code], env=ros_env(198), capture_output=True, text=True, timeout=60, cwd="/"
+    )
     assert r.returncode == 0 and r.stdout.startswith("True "), r.stdout + r.stderr
-    assert "ros2_ws" in r.stdout   # the workspace's copy, not the source tree's through the venv
+    assert "ros2_ws" in r.stdout  # the workspace's copy, not the source tree's through the venv

@@ -1,5 +1,6 @@
 """Garbage on the controller's and the simulator's inputs (issue 7): neither crashes, every bad
 message is counted, no non-finite torque is ever published."""
+
 import json
 import re
 import subprocess
@@ -85,8 +86,13 @@ rclpy.shutdown()
 def _fuzz(env, target, seconds=10.0, clamped_every=10):
     """Garbage for `seconds`; to the simulator, every `clamped_every`-th step also a valid command
     beyond the effort limit (0: none)."""
-    r = subprocess.run([sys.executable, "-c", FUZZER, target, str(seconds), str(clamped_every)], env=env,
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-c", FUZZER, target, str(seconds), str(clamped_every)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout.strip().splitlines()[-1])
 
@@ -105,7 +111,7 @@ def test_fuzzing_the_controller(ros_env, tmp_path):
     assert rc == 0
     counts = controller_counts(log)
     sent = res["bad"]["joint_states"] + res["bad"]["ee_pose"]
-    assert counts["bad_input"] == sent, (counts, res)      # every bad message counted
+    assert counts["bad_input"] == sent, (counts, res)  # every bad message counted
     assert counts["updates"] == 0
     # the first hold_max_periods (20) answered with the safe command (hold), then a protective
     # stop: the torque ramps to zero and nothing more is sent, however much garbage comes
@@ -123,8 +129,20 @@ def _final_counts(log):
 def test_fuzzing_the_simulator(ros_env, tmp_path):
     env = ros_env(192)
     log = tmp_path / "simulator.log"
-    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", "lockstep:=false", "-p", "duration_s:=14.0",
-                 "-p", "startup_settle_s:=0.2"], env, log)
+    sim = start(
+        [
+            exe("tde_sim_node", "simulator"),
+            "--ros-args",
+            "-p",
+            "lockstep:=false",
+            "-p",
+            "duration_s:=14.0",
+            "-p",
+            "startup_settle_s:=0.2",
+        ],
+        env,
+        log,
+    )
     try:
         res = _fuzz(env, "simulator")
         assert sim.wait(60) is not None
@@ -132,8 +150,8 @@ def test_fuzzing_the_simulator(ros_env, tmp_path):
         stop(sim)
     text = log.read_text()
     final = _final_counts(log)
-    assert sim.returncode == 0, text[-2000:]                 # ran to the end: no crash, no blow-up
-    assert final["rejected"] == res["bad"]["commands"]      # every bad command counted
+    assert sim.returncode == 0, text[-2000:]  # ran to the end: no crash, no blow-up
+    assert final["rejected"] == res["bad"]["commands"]  # every bad command counted
     assert final["clamped"] >= 1
 
 
@@ -142,13 +160,25 @@ def test_rejected_commands_do_not_hold_off_the_command_timeout(ros_env, tmp_path
     command for command_timeout_s it applies zero torque, step after step, counted as timeouts."""
     env = ros_env(157)
     log = tmp_path / "simulator.log"
-    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", "lockstep:=false", "-p", "duration_s:=2.0",
-                 "-p", "startup_settle_s:=0.2"], env, log)
+    sim = start(
+        [
+            exe("tde_sim_node", "simulator"),
+            "--ros-args",
+            "-p",
+            "lockstep:=false",
+            "-p",
+            "duration_s:=2.0",
+            "-p",
+            "startup_settle_s:=0.2",
+        ],
+        env,
+        log,
+    )
     try:
-        _fuzz(env, "simulator", seconds=6.0, clamped_every=0)     # outlasts the run
+        _fuzz(env, "simulator", seconds=6.0, clamped_every=0)  # outlasts the run
         assert sim.wait(60) == 0, log.read_text()[-2000:]
     finally:
         stop(sim)
     final = _final_counts(log)
     assert final["rejected"] > 100 and final["commands"] == final["rejected"], final
-    assert final["timeouts"] >= 1900, final                   # of 2000 steps: all but none
+    assert final["timeouts"] >= 1900, final  # of 2000 steps: all but none

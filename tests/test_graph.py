@@ -1,6 +1,7 @@
 """The ROS 2 node graph over real rclpy and Fast DDS (localhost discovery only):
 installed executables, lock-step determinism against the in-process loop,
 real-time mode, parameters."""
+
 import json
 import os
 import signal
@@ -12,16 +13,16 @@ import numpy as np
 import pytest
 
 from ros_helpers import exe, start, stop, wait_for_text
+from tde_analysis.bag import read_bag
+from tde_analysis.bag_run import load_run
+from tde_analysis.score import score_bag
+from tde_bringup.graph import run_graph
 from tde_core.closed_loop import simulate
 from tde_core.laws.layout import flat_internals
 from tde_core.metrics import tracking_metrics
 from tde_core.scenarios import Scenario
 from tde_msgs_bridge import contract as c
-from tde_msgs_bridge.bag import read_bag
-from tde_msgs_bridge.bag_run import load_run
 from tde_msgs_bridge.cpu_latency import DEVICE
-from tde_msgs_bridge.graph import run_graph
-from tde_msgs_bridge.score import score_bag
 
 CONTROLLER = exe("tde_controller_node", "controller")
 
@@ -43,56 +44,77 @@ def test_installed_controller_reports_its_variant(ros_env, tmp_path):
 
 
 def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
-    r = subprocess.run([CONTROLLER, "--ros-args", "-p", "variant:=pid"], env=_env(ros_env, 182),
-                       capture_output=True, text=True, timeout=30)
+    r = subprocess.run(
+        [CONTROLLER, "--ros-args", "-p", "variant:=pid"],
+        env=_env(ros_env, 182),
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert r.returncode != 0
     assert "unknown variant 'pid'; valid variants: joint_ntsm, task_ntsm, afntsm" in r.stderr
 
 
-@pytest.mark.parametrize("arg, message", [
-    ("p:=4", "p must be a positive odd integer"),
-    ("phi:=[0.04, -1.0]", "phi must be > 0"),
-    ("sync:=sometimes", "sync must be one of exact, latest"),
-    ("on_bad_input:=explode", "on_bad_input must be one of hold, zero"),
-    ("effort_limit:=[100.0, 0.0]", "effort_limit must be > 0"),
-    ("state_timeout_s:=-1.0", "state_timeout_s must be >= 0"),
-    ("state_timeout_s:=0.0005", "state_timeout_s must be 0 (no watchdog) or at least 2 periods (0.002 s)"),
-    ("joints:=[joint1]", "joints must name the arm's 2 joints, distinct and non-empty, got ['joint1']"),
-    ("trajectory_time:=wall", "trajectory_time must be one of auto, stamp, since_first_state; got 'wall'"),
-    ("joints:=[joint1, joint1]", "joints must name the arm's 2 joints"),
-    ("joints:=[a, b, c]", "joints must name the arm's 2 joints"),
-    ("input_queue_depth:=0", "input_queue_depth must be an integer in [1, 1000], got 0"),
-    ("diagnostics_decimation:=0", "diagnostics_decimation must be an integer in [1, 1000000]"),
-    ("expected_subscribers:=-1", "expected_subscribers must be an integer in [0, 100], got -1"),
-    ("cpu_latency_us:=-5", "cpu_latency_us must be -1"),
-    ("K:=0.9", "K"),   # a double where a double array is declared: rclpy's type error, passed on
-    # misspelt or foreign names were ignored silently
-    ("efort_limit:=[1.0, 1.0]", "unknown parameter 'efort_limit'; did you mean effort_limit or effort_reading_limit?"),
-    ("a:=[1.0, 1.0]", "unknown parameter 'a'"),          # afntsm's gain given to task_ntsm
-    ("max_time_step_s:=0.0", "max_time_step_s must be in [1e-06, 10.0], got 0.0"),
-    ("hold_max_periods:=-1", "hold_max_periods must be in [0, 100000]"),
-    ("max_joints:=1", "max_joints must be an integer in [2, 10000]"),
-    # upper bounds: accepted before, now refused with the valid range
-    ("effort_limit:=[1e308, 1e308]", "effort_limit must be in (0, 10000] element-wise, got [1e+308, 1e+308]"),
-    ("mbar:=[1e300, 0.15]", "mbar must be in (0, 1000] element-wise, got [1e+300, 0.15]"),
-    ("k_sw:=[1e300, 10.0]", "k_sw must be in [0, 10000] element-wise"),
-    ("trajectory_radius:=1e9", "trajectory_radius must be > 0 and <= 100"),
-    ("trajectory_omega:=1e9", "trajectory_omega must be in [-100.0, 100.0]"),
-    ("pose_max_age_s:=1e9", "pose_max_age_s must be > 0 and <= 10"),
-    ("startup_timeout_s:=1e12", "startup_timeout_s must be >= 0 and <= 3600"),
-    ("input_queue_depth:=1000000000", "input_queue_depth must be an integer in [1, 1000]"),
-])
+@pytest.mark.parametrize(
+    "arg, message",
+    [
+        ("p:=4", "p must be a positive odd integer"),
+        ("phi:=[0.04, -1.0]", "phi must be > 0"),
+        ("sync:=sometimes", "sync must be one of exact, latest"),
+        ("on_bad_input:=explode", "on_bad_input must be one of hold, zero"),
+        ("effort_limit:=[100.0, 0.0]", "effort_limit must be > 0"),
+        ("state_timeout_s:=-1.0", "state_timeout_s must be >= 0"),
+        ("state_timeout_s:=0.0005", "state_timeout_s must be 0 (no watchdog) or at least 2 periods (0.002 s)"),
+        ("joints:=[joint1]", "joints must name the arm's 2 joints, distinct and non-empty, got ['joint1']"),
+        ("trajectory_time:=wall", "trajectory_time must be one of auto, stamp, since_first_state; got 'wall'"),
+        ("joints:=[joint1, joint1]", "joints must name the arm's 2 joints"),
+        ("joints:=[a, b, c]", "joints must name the arm's 2 joints"),
+        ("input_queue_depth:=0", "input_queue_depth must be an integer in [1, 1000], got 0"),
+        ("diagnostics_decimation:=0", "diagnostics_decimation must be an integer in [1, 1000000]"),
+        ("expected_subscribers:=-1", "expected_subscribers must be an integer in [0, 100], got -1"),
+        ("cpu_latency_us:=-5", "cpu_latency_us must be -1"),
+        ("K:=0.9", "K"),  # a double where a double array is declared: rclpy's type error, passed on
+        # misspelt or foreign names were ignored silently
+        (
+            "efort_limit:=[1.0, 1.0]",
+            "unknown parameter 'efort_limit'; did you mean effort_limit or effort_reading_limit?",
+        ),
+        ("a:=[1.0, 1.0]", "unknown parameter 'a'"),  # afntsm's gain given to task_ntsm
+        ("max_time_step_s:=0.0", "max_time_step_s must be in [1e-06, 10.0], got 0.0"),
+        ("hold_max_periods:=-1", "hold_max_periods must be in [0, 100000]"),
+        ("max_joints:=1", "max_joints must be an integer in [2, 10000]"),
+        # upper bounds: accepted before, now refused with the valid range
+        ("effort_limit:=[1e308, 1e308]", "effort_limit must be in (0, 10000] element-wise, got [1e+308, 1e+308]"),
+        ("mbar:=[1e300, 0.15]", "mbar must be in (0, 1000] element-wise, got [1e+300, 0.15]"),
+        ("k_sw:=[1e300, 10.0]", "k_sw must be in [0, 10000] element-wise"),
+        ("trajectory_radius:=1e9", "trajectory_radius must be > 0 and <= 100"),
+        ("trajectory_omega:=1e9", "trajectory_omega must be in [-100.0, 100.0]"),
+        ("pose_max_age_s:=1e9", "pose_max_age_s must be > 0 and <= 10"),
+        ("startup_timeout_s:=1e12", "startup_timeout_s must be >= 0 and <= 3600"),
+        ("input_queue_depth:=1000000000", "input_queue_depth must be an integer in [1, 1000]"),
+    ],
+)
 def test_invalid_startup_parameter_exits_with_reason(ros_env, arg, message):
-    r = subprocess.run([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", arg], env=_env(ros_env, 183),
-                       capture_output=True, text=True, timeout=30)
+    r = subprocess.run(
+        [CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", arg],
+        env=_env(ros_env, 183),
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert r.returncode == 2 and message in r.stderr, r.stderr
 
 
 def test_malformed_parameters_file_exits_2_with_the_reason(ros_env, tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("controller:\n  ros__parameters:\n    variant: [afntsm\n")
-    r = subprocess.run([CONTROLLER, "--ros-args", "--params-file", str(bad)], env=_env(ros_env, 183),
-                       capture_output=True, text=True, timeout=30)
+    r = subprocess.run(
+        [CONTROLLER, "--ros-args", "--params-file", str(bad)],
+        env=_env(ros_env, 183),
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
     assert r.returncode == 2, (r.returncode, r.stderr)
     assert "invalid ROS arguments or parameters file" in r.stderr and "Traceback" not in r.stderr, r.stderr
 
@@ -100,8 +122,7 @@ def test_malformed_parameters_file_exits_2_with_the_reason(ros_env, tmp_path):
 def test_parameter_file_loads_and_command_line_wins(ros_env, tmp_path, repo_root):
     cfg = repo_root / "ros2_ws/install/tde_controller_node/share/tde_controller_node/config/afntsm.yaml"
     log = tmp_path / "c.log"
-    p = start([CONTROLLER, "--ros-args", "--params-file", str(cfg), "-p", "a:=[150.0, 150.0]"],
-              _env(ros_env, 184), log)
+    p = start([CONTROLLER, "--ros-args", "--params-file", str(cfg), "-p", "a:=[150.0, 150.0]"], _env(ros_env, 184), log)
     try:
         assert wait_for_text(log, "variant afntsm"), log.read_text()
     finally:
@@ -112,14 +133,30 @@ def test_parameter_file_loads_and_command_line_wins(ros_env, tmp_path, repo_root
 
 def test_estimate_reading_says_the_constant_estimate_is_not_used(ros_env, tmp_path):
     log = tmp_path / "c.log"
-    p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", "case:=1", "-p", "reading:=estimate",
-               "-p", "l1_hat:=1.0"], _env(ros_env, 184), log)
+    p = start(
+        [
+            CONTROLLER,
+            "--ros-args",
+            "-p",
+            "variant:=task_ntsm",
+            "-p",
+            "case:=1",
+            "-p",
+            "reading:=estimate",
+            "-p",
+            "l1_hat:=1.0",
+        ],
+        _env(ros_env, 184),
+        log,
+    )
     try:
         assert wait_for_text(log, "variant task_ntsm"), log.read_text()
     finally:
         stop(p)
-    assert "the estimated lengths vary as (1.2, 1.3) + 0.1 sin(2 pi t); l1_hat, l2_hat (1.0, 1.3) are not used" \
+    assert (
+        "the estimated lengths vary as (1.2, 1.3) + 0.1 sin(2 pi t); l1_hat, l2_hat (1.0, 1.3) are not used"
         in log.read_text()
+    )
 
 
 GATE_PROBE = r"""
@@ -165,8 +202,20 @@ def test_controller_subscribes_once_its_outputs_are_matched(ros_env, tmp_path):
 
 def test_controller_subscribes_anyway_after_the_startup_timeout(ros_env, tmp_path):
     log = tmp_path / "c.log"
-    p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", "expected_subscribers:=3",
-               "-p", "startup_timeout_s:=1.0"], _env(ros_env, 197), log)
+    p = start(
+        [
+            CONTROLLER,
+            "--ros-args",
+            "-p",
+            "variant:=task_ntsm",
+            "-p",
+            "expected_subscribers:=3",
+            "-p",
+            "startup_timeout_s:=1.0",
+        ],
+        _env(ros_env, 197),
+        log,
+    )
     try:
         assert wait_for_text(log, "subscribed to the inputs", timeout=30), log.read_text()
     finally:
@@ -215,26 +264,32 @@ def test_runtime_gain_change_is_validated(ros_env, tmp_path):
     assert "use_sim_time: True" in r.stdout and log.read_text().count("gains changed: law rebuilt") == 1
 
 
-@pytest.mark.parametrize("variant, case, reading, cumulative, domain", [
-    ("afntsm", "1", "plant", False, 186), ("task_ntsm", "3", "plant", False, 187),
-    # both nodes take the cumulative reading: the simulator's disturbance and noise, the controller's
-    # varying estimate (with its rates) of case 1 under them
-    ("joint_ntsm", "3", "estimate", True, 199)])
+@pytest.mark.parametrize(
+    "variant, case, reading, cumulative, domain",
+    [
+        ("afntsm", "1", "plant", False, 186),
+        ("task_ntsm", "3", "plant", False, 187),
+        # both nodes take the cumulative reading: the simulator's disturbance and noise, the controller's
+        # varying estimate (with its rates) of case 1 under them
+        ("joint_ntsm", "3", "estimate", True, 199),
+    ],
+)
 def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case, reading, cumulative, domain):
     """Three processes over DDS; the bag has exactly one state and one command per step, and its
     torques, angles, positions, references and metrics equal the in-process run's with the same
     seed, bit for bit."""
     env = _env(ros_env, domain)
-    res = run_graph(variant, case, 2.0, tmp_path / "bag", reading=reading, seed=3, cumulative=cumulative, env=env,
-                    timeout=120)
+    res = run_graph(
+        variant, case, 2.0, tmp_path / "bag", reading=reading, seed=3, cumulative=cumulative, env=env, timeout=120
+    )
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     counts = {t: len(v) for t, v in read_bag(tmp_path / "bag").items()}
     steps = 2001  # states k = 0..2000 at 1 ms, one command each
     assert counts[c.JOINT_STATES] == steps and counts[c.COMMANDS] == steps, counts
     assert counts[c.EE_POSE] == counts[c.EE_POSE_TRUE] == counts[c.REFERENCE] == counts[c.DIAGNOSTICS] == steps
-    score = score_bag(tmp_path / "bag")     # the simulator's own final status, its counts matched
+    score = score_bag(tmp_path / "bag")  # the simulator's own final status, its counts matched
     assert not score["partial"] and score["notes"] == [], (score["partial_reasons"], score["notes"])
-    assert (score["case"], score["reading"], score["seed"]) == (case, reading, "3")   # a report's title
+    assert (score["case"], score["reading"], score["seed"]) == (case, reading, "3")  # a report's title
     # every torque paired with its state by stamp; the controller's counters in the report
     assert counts[c.COMMAND_STAMPED] == steps and score["tau_source"] == c.COMMAND_STAMPED
     assert score["tau_paired"] == steps and "updates" in score["controller_counts"], score["controller_counts"]
@@ -277,7 +332,7 @@ def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path
     # run_graph asks for CPU wake-up latency 0; the simulator holds it where it may open the device
     assert final["cpu_latency_us"] == (0 if os.access(DEVICE, os.W_OK) else None)
     run = load_run(tmp_path / "bag")
-    # No tracking bound: this VM stalls processes for 5-100 ms now and then (README), which a
+    # No tracking bound: this VM stalls processes for 5-100 ms now and then (docs/performance.md), which a
     # 1 kHz loop feels. The loop stays closed: finite, bounded motion and torques.
     assert np.all(np.isfinite(run.error_norm)) and np.all(np.abs(run.theta) < 10.0)
     commands = np.array([m.data for _, m in msgs[c.COMMANDS]])
@@ -299,8 +354,17 @@ def test_realtime_simulator_keeps_up_with_the_wall_clock_after_a_stall(ros_env, 
                 time.sleep(seconds)
                 procs["simulator"].send_signal(signal.SIGCONT)
 
-    res = run_graph("task_ntsm", "nominal", 6.0, tmp_path / "bag", realtime=True, env=env, timeout=120,
-                    log_dir=log_dir, monitor=stall)
+    res = run_graph(
+        "task_ntsm",
+        "nominal",
+        6.0,
+        tmp_path / "bag",
+        realtime=True,
+        env=env,
+        timeout=120,
+        log_dir=log_dir,
+        monitor=stall,
+    )
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     assert done == ["progress 2000/", "progress 4000/"]
     final = json.loads(read_bag(tmp_path / "bag", [c.SIM_STATUS])[c.SIM_STATUS][-1][1].data)
@@ -310,10 +374,18 @@ def test_realtime_simulator_keeps_up_with_the_wall_clock_after_a_stall(ros_env, 
 
 
 def test_graph_cli_rejects_a_latency_bound_below_minus_one(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.graph", "--cpu-latency-us", "-3", "--out",
-                        str(tmp_path / "bag")], capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and "--cpu-latency-us must be -1 (leave the CPUs' idle states to the system) or an integer >= 0 " \
-        "(microseconds; 0 keeps idle CPUs polling), got -3" in r.stderr, r.stderr
+    r = subprocess.run(
+        [sys.executable, "-m", "tde_bringup.graph", "--cpu-latency-us", "-3", "--out", str(tmp_path / "bag")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert (
+        r.returncode == 2
+        and "--cpu-latency-us must be -1 (leave the CPUs' idle states to the system) or an integer >= 0 "
+        "(microseconds; 0 keeps idle CPUs polling), got -3"
+        in r.stderr
+    ), r.stderr
     assert not (tmp_path / "bag").exists()
 
 
@@ -321,25 +393,48 @@ def test_graph_takes_a_parameters_file_and_ros_args_for_every_process(ros_env, t
     """tde-graph --params-file FILE (a section per node) replaces its own settings (the variant, the
     duration); --param wins over the file; what follows --ros-args reaches every process."""
     params = tmp_path / "mine.yaml"
-    params.write_text("controller:\n  ros__parameters:\n    variant: task_ntsm\n    K: [0.8, 0.8]\n"
-                      "    k_sw: [7.0, 7.0]\n"
-                      "simulator:\n  ros__parameters:\n    duration_s: 0.3\n")
+    params.write_text(
+        "controller:\n  ros__parameters:\n    variant: task_ntsm\n    K: [0.8, 0.8]\n"
+        "    k_sw: [7.0, 7.0]\n"
+        "simulator:\n  ros__parameters:\n    duration_s: 0.3\n"
+    )
     env = _env(ros_env, 217)
-    r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.graph", "--out", str(tmp_path / "bag"),
-                        "--params-file", str(params), "--param", "k_sw:=[6.0, 6.0]",
-                        "--ros-args", "--log-level", "warn"], env=env, capture_output=True, text=True, timeout=180)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tde_bringup.graph",
+            "--out",
+            str(tmp_path / "bag"),
+            "--params-file",
+            str(params),
+            "--param",
+            "k_sw:=[6.0, 6.0]",
+            "--ros-args",
+            "--log-level",
+            "warn",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert r.returncode == 0, r.stderr
     config = json.loads(read_bag(tmp_path / "bag", [c.CONTROLLER_CONFIG])[c.CONTROLLER_CONFIG][-1][1].data)
     assert config["variant"] == "task_ntsm" and config["params"]["K"] == [0.8, 0.8]
-    assert config["params"]["k_sw"] == [6.0, 6.0]                    # --param over the file
+    assert config["params"]["k_sw"] == [6.0, 6.0]  # --param over the file
     assert len(read_bag(tmp_path / "bag", [c.JOINT_STATES])[c.JOINT_STATES]) == 301
     logs = sorted((tmp_path / ".bag.logs").glob("*.log"))
-    assert len(logs) == 3 and not any("[INFO]" in p.read_text() for p in logs)   # --log-level warn everywhere
+    assert len(logs) == 3 and not any("[INFO]" in p.read_text() for p in logs)  # --log-level warn everywhere
 
 
 def test_graph_refuses_a_malformed_parameters_file(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("controller: [1, 2\n")
-    r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.graph", "--out", str(tmp_path / "bag"),
-                        "--params-file", str(bad)], capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [sys.executable, "-m", "tde_bringup.graph", "--out", str(tmp_path / "bag"), "--params-file", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2 and "cannot read the parameters file" in r.stderr and not (tmp_path / "bag").exists()

@@ -1,5 +1,6 @@
 """tde_msgs_bridge.inputs.InputPairing: the controller's input checks and pairing (ROS-free: the
 messages here are stand-ins with the fields of rclpy's and rosbags' classes)."""
+
 from types import SimpleNamespace as NS
 
 import pytest
@@ -12,8 +13,9 @@ def _stamp(ns):
 
 
 def js(ns, names=("joint1", "joint2"), position=(0.1, 0.2)):
-    return NS(header=NS(stamp=_stamp(ns)), name=list(names), position=list(position), velocity=[0.0, 0.0],
-              effort=[0.0, 0.0])
+    return NS(
+        header=NS(stamp=_stamp(ns)), name=list(names), position=list(position), velocity=[0.0, 0.0], effort=[0.0, 0.0]
+    )
 
 
 def pose(ns, x=1.5, y=0.5):
@@ -25,10 +27,18 @@ class Sink:
         self.computed, self.rejected, self.unmatched, self.pose_stamps = [], [], [], []
 
     def pairing(self, sync="exact", **kw):
-        return InputPairing(("joint1", "joint2"), True, sync, lambda stamp, *rest: self.computed.append(
-            (stamp.sec * 10**9 + stamp.nanosec, rest[-2].tolist())) or self.pose_stamps.append(rest[-1]),
+        return InputPairing(
+            ("joint1", "joint2"),
+            True,
+            sync,
+            lambda stamp, *rest: (
+                self.computed.append((stamp.sec * 10**9 + stamp.nanosec, rest[-2].tolist()))
+                or self.pose_stamps.append(rest[-1])
+            ),
             self.rejected.append,
-            unmatched=self.unmatched.append, **kw)
+            unmatched=self.unmatched.append,
+            **kw,
+        )
 
 
 def test_exact_pairs_a_state_and_a_pose_by_stamp_in_either_order():
@@ -37,7 +47,7 @@ def test_exact_pairs_a_state_and_a_pose_by_stamp_in_either_order():
     p.on_pose(pose(1_000_000, 1.0))
     p.on_joint_state(js(1_000_000))
     p.on_joint_state(js(2_000_000))
-    p.on_pose(pose(3_000_000, 3.0))        # no state of that stamp: kept
+    p.on_pose(pose(3_000_000, 3.0))  # no state of that stamp: kept
     p.on_pose(pose(2_000_000, 2.0))
     assert sink.computed == [(1_000_000, [1.0, 0.5]), (2_000_000, [2.0, 0.5])] and not sink.rejected
 
@@ -45,19 +55,20 @@ def test_exact_pairs_a_state_and_a_pose_by_stamp_in_either_order():
 def test_latest_rejects_a_state_whose_newest_pose_is_too_old():
     sink = Sink()
     p = sink.pairing("latest", pose_max_age_s=0.05)
-    p.on_joint_state(js(0))                 # no pose yet: nothing
+    p.on_joint_state(js(0))  # no pose yet: nothing
     p.on_pose(pose(0, 1.0))
-    p.on_joint_state(js(50_000_000))        # 50 ms: still fresh
+    p.on_joint_state(js(50_000_000))  # 50 ms: still fresh
     p.on_joint_state(js(50_000_001))
     assert sink.computed == [(50_000_000, [1.0, 0.5])]
-    assert sink.pose_stamps == [0]           # the pose's own stamp goes on with it (its velocity difference)
+    assert sink.pose_stamps == [0]  # the pose's own stamp goes on with it (its velocity difference)
     assert len(sink.rejected) == 1 and "is stamped -0.050 s from the state (pose_max_age_s = 0.05 s)" in str(
-        sink.rejected[0])
-    p.on_joint_state(js(0))                 # a new run's first state: the pose stamped 0 s is fine...
-    p.on_pose(pose(20 * 10**9, 2.0))        # ...but not one from 20 s after it
+        sink.rejected[0]
+    )
+    p.on_joint_state(js(0))  # a new run's first state: the pose stamped 0 s is fine...
+    p.on_pose(pose(20 * 10**9, 2.0))  # ...but not one from 20 s after it
     p.on_joint_state(js(1_000_000))
     assert len(sink.computed) == 2 and "is stamped +19.999 s from the state" in str(sink.rejected[-1])
-    p.forget_unmatched()                    # a new run: the newest pose is the run before's
+    p.forget_unmatched()  # a new run: the newest pose is the run before's
     p.on_joint_state(js(2_000_000))
     assert len(sink.computed) == 2 and len(sink.rejected) == 2
 
@@ -69,15 +80,18 @@ def test_states_without_their_pose_are_reported_once_dropped():
         p.on_joint_state(js(k * 1_000_000))
     assert sink.unmatched == [0, 1_000_000] and not sink.computed
     p.forget_unmatched()
-    p.on_pose(pose(5_000_000))              # the state of that stamp was forgotten
+    p.on_pose(pose(5_000_000))  # the state of that stamp was forgotten
     assert not sink.computed
 
 
-@pytest.mark.parametrize("message, text", [
-    (js(0, names=("joint1", "wrist")), "lacks joint(s) ['joint2']"),
-    (js(0, position=(float("nan"), 0.0)), "non-finite joint state"),
-    (pose(0, x=float("inf")), "non-finite end-effector position"),
-])
+@pytest.mark.parametrize(
+    "message, text",
+    [
+        (js(0, names=("joint1", "wrist")), "lacks joint(s) ['joint2']"),
+        (js(0, position=(float("nan"), 0.0)), "non-finite joint state"),
+        (pose(0, x=float("inf")), "non-finite end-effector position"),
+    ],
+)
 def test_bad_messages_are_rejected_with_the_reason(message, text):
     sink = Sink()
     p = sink.pairing()

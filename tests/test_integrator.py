@@ -1,4 +1,5 @@
 """ZOH + RK4 integrator: sub-step convergence with the Coulomb discontinuity."""
+
 import numpy as np
 import pytest
 

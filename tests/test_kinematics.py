@@ -1,4 +1,5 @@
 """Kinematics (eqs 3, 42): Jacobian and its derivative by finite differences, IK round trip."""
+
 import itertools
 import math
 
@@ -15,8 +16,12 @@ ANGLES = [np.array(p) for p in itertools.product(np.linspace(-3.0, 3.0, 9), repe
 def test_jacobian_matches_finite_differences(lengths):
     eps = 1e-6
     for th in ANGLES:
-        fd = np.column_stack([(forward_kinematics(lengths, th + eps * e) - forward_kinematics(lengths, th - eps * e))
-                              / (2 * eps) for e in np.eye(2)])
+        fd = np.column_stack(
+            [
+                (forward_kinematics(lengths, th + eps * e) - forward_kinematics(lengths, th - eps * e)) / (2 * eps)
+                for e in np.eye(2)
+            ]
+        )
         np.testing.assert_allclose(jacobian(lengths, th), fd, atol=1e-9)
 
 
@@ -50,8 +55,9 @@ def test_forward_then_inverse_is_identity_on_the_branch(elbow):
     for th in ANGLES:
         if abs(math.sin(th[1])) < 0.05 or (th[1] > 0) != (elbow == "down"):
             continue
-        np.testing.assert_allclose(inverse_kinematics(lengths, forward_kinematics(lengths, th), elbow), th,
-                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            inverse_kinematics(lengths, forward_kinematics(lengths, th), elbow), th, rtol=0, atol=1e-12
+        )
 
 
 def test_batched_ik_matches_single():
@@ -63,7 +69,9 @@ def test_batched_ik_matches_single():
 
 @pytest.mark.parametrize("x", [[3.0, 0.0], [0.1, 0.0], [0.0, 0.0]])
 def test_out_of_reach_target_is_a_clear_error(x):
-    with pytest.raises(ValueError, match=r"target out of reach: \|x\| = .* reachable range is \[\|l1 - l2\|, l1 \+ l2\]"):
+    with pytest.raises(
+        ValueError, match=r"target out of reach: \|x\| = .* reachable range is \[\|l1 - l2\|, l1 \+ l2\]"
+    ):
         inverse_kinematics(LENGTHS[0], x)
 
 

@@ -1,10 +1,24 @@
 """Control-law pieces: eqs 11, 14, 24-26, 34, 47, and parameter validation."""
+
 import numpy as np
 import pytest
 
-from tde_core.laws import (VARIANTS, AdaptiveFuzzySwitching, Measurement, TimeDelayEstimator, default_params,
-                           fractional_power, fuzzy_basis, fuzzy_switching, make_law, ntsm_term, rate_factor, sat,
-                           sliding_surface, validate_pq)
+from tde_core.laws import (
+    VARIANTS,
+    AdaptiveFuzzySwitching,
+    Measurement,
+    TimeDelayEstimator,
+    default_params,
+    fractional_power,
+    fuzzy_basis,
+    fuzzy_switching,
+    make_law,
+    ntsm_term,
+    rate_factor,
+    sat,
+    sliding_surface,
+    validate_pq,
+)
 
 CENTRES = np.array([-0.04, -0.02, 0.0, 0.02, 0.04])
 WIDTHS = np.full(5, 0.02)
@@ -32,8 +46,24 @@ def test_sat_eq47():
     np.testing.assert_array_equal(sat(np.array([0.0, 1e9]), phi), [0.0, 1.0])
 
 
-@pytest.mark.parametrize("p, q", [(3, 3), (7, 3), (4, 3), (5, 2), (-5, 3), (5, 0), (5.5, 3), (1, 1), (9, 5.0001),
-                                  (None, 3), ("abc", 3), (5, float("inf")), (True, 3)])
+@pytest.mark.parametrize(
+    "p, q",
+    [
+        (3, 3),
+        (7, 3),
+        (4, 3),
+        (5, 2),
+        (-5, 3),
+        (5, 0),
+        (5.5, 3),
+        (1, 1),
+        (9, 5.0001),
+        (None, 3),
+        ("abc", 3),
+        (5, float("inf")),
+        (True, 3),
+    ],
+)
 def test_invalid_p_q_rejected(p, q):
     with pytest.raises(ValueError, match=r"(positive odd integer|p/q must lie in \(1, 2\))"):
         validate_pq(p, q)
@@ -70,9 +100,15 @@ def test_fuzzy_basis_stays_finite_far_outside_every_set():
 
 
 def _afntsm_switching():
-    return AdaptiveFuzzySwitching(CENTRES, WIDTHS, np.tile([-10.0, -5.0, 0.0, 5.0, 10.0], (2, 1)),
-                                  np.array([200.0, 200.0]), np.array([10.0, 10.0]), np.array([200.0, 200.0]),
-                                  np.zeros(2))
+    return AdaptiveFuzzySwitching(
+        CENTRES,
+        WIDTHS,
+        np.tile([-10.0, -5.0, 0.0, 5.0, 10.0], (2, 1)),
+        np.array([200.0, 200.0]),
+        np.array([10.0, 10.0]),
+        np.array([200.0, 200.0]),
+        np.zeros(2),
+    )
 
 
 @pytest.mark.parametrize("s", [np.array([0.01, -0.03]), np.array([-0.002, 0.05])])
@@ -92,8 +128,17 @@ def test_adaptive_laws_move_gamma_and_sigma_to_lower_V(s):
 
 
 def test_adaptive_projection_bounds_sigma_and_gamma():
-    sw = AdaptiveFuzzySwitching(CENTRES, WIDTHS, np.zeros((2, 5)), np.ones(2), np.full(2, 1e6), np.full(2, 1e6),
-                                np.zeros(2), sigma_max=np.full(2, 5.0), gamma_max=np.full(2, 3.0))
+    sw = AdaptiveFuzzySwitching(
+        CENTRES,
+        WIDTHS,
+        np.zeros((2, 5)),
+        np.ones(2),
+        np.full(2, 1e6),
+        np.full(2, 1e6),
+        np.zeros(2),
+        sigma_max=np.full(2, 5.0),
+        gamma_max=np.full(2, 3.0),
+    )
     for _ in range(100):
         sw.output(np.array([1.0, -1.0]), None, np.ones(2), 1e-3)
     assert np.all(sw.sigma <= 5.0) and np.all(np.abs(sw.gamma) <= 3.0)
@@ -109,9 +154,9 @@ def test_tde_recovers_constant_H_exactly():
     est.tde_estimate(th)
     tau = rng.normal(0, 5, 2)
     est.record_torque(tau)
-    for k in range(200):
-        a = (tau - H) / mbar                      # the plant's response to tau over [t_k, t_k+1]
-        th_prev, th = th, 2 * th - th_prev + L * L * a   # exact second-difference dynamics
+    for _ in range(200):
+        a = (tau - H) / mbar  # the plant's response to tau over [t_k, t_k+1]
+        th_prev, th = th, 2 * th - th_prev + L * L * a  # exact second-difference dynamics
         np.testing.assert_allclose(est.tde_estimate(th), H, rtol=1e-9, atol=1e-9)
         tau = rng.normal(0, 5, 2)
         est.record_torque(tau)
@@ -127,30 +172,41 @@ def test_unknown_variant_lists_the_valid_ones():
         make_law("pid")
 
 
-@pytest.mark.parametrize("variant, params, message", [
-    ("afntsm", {"p": 7, "q": 3}, r"p/q must lie in \(1, 2\)"),
-    ("task_ntsm", {"phi": [0.04, 0.0]}, r"phi must be > 0"),
-    ("task_ntsm", {"mbar": [0.15]}, r"mbar must have shape \(2,\)"),
-    ("joint_ntsm", {"K": float("nan")}, r"K must be finite"),
-    ("afntsm", {"fuzzy_centres": [0, 1, 2, 3, 3]}, r"fuzzy_centres must be strictly increasing"),
-    ("afntsm", {"eta_sigma": -1.0}, r"eta_sigma must be in \[0, 1e\+06\] element-wise, got \[-1.0, -1.0\]"),
-    # upper bounds (factory.UPPER): a typo is refused with the range, never turned into a torque
-    ("afntsm", {"mbar": [1e300, 0.15]}, r"mbar must be in \(0, 1000\] element-wise, got \[1e\+300, 0.15\]"),
-    ("task_ntsm", {"k_sw": [1e5, 10.0]}, r"k_sw must be in \[0, 10000\] element-wise"),
-    ("afntsm", {"gamma0": [-1e6, -5.0, 0.0, 5.0, 10.0]}, r"gamma0 must be in \[-100000, 100000\] element-wise"),
-    ("joint_ntsm", {"tau_init": [2e4, 0.0]}, r"tau_init must be in \[-10000, 10000\] element-wise"),
-    ("joint_ntsm", {"period": 1.0}, r"period must be > 0 and <= 0.1 \(valid range: \(0, 0.1\]\), got 1.0"),
-    ("task_ntsm", {"l1_hat": 1e9}, r"l1_hat must be > 0 and <= 100"),
-    ("afntsm", {"p": 101, "q": 99}, r"p and q must be <= 99, got p=101, q=99"),
-    ("task_ntsm", {"a": 1.0}, r"unknown parameter\(s\) for variant task_ntsm: a"),
-    ("joint_ntsm", {"elbow": "left"}, r"elbow must be one of up, down"),
-    ("task_ntsm", {"velocity_source": "magic"}, r"velocity_source must be one of difference, jacobian"),
-    # the projection would clamp these after the first step, silently
-    ("afntsm", {"sigma0": [150.0, 0.0]}, r"sigma0 must be <= sigma_max .*sigma0 = \[150.0, 0.0\], sigma_max = \[100.0, 100.0\]"),
-    ("afntsm", {"sigma0": [5.0, 5.0], "sigma_max": [5.0, 4.0]}, r"sigma0 must be <= sigma_max"),
-    ("afntsm", {"gamma0": [-60.0, -5.0, 0.0, 5.0, 10.0]}, r"\|gamma0\| must be <= gamma_max .*gamma_max = \[50.0, 50.0\]"),
-    ("afntsm", {"gamma_max": [50.0, 8.0]}, r"\|gamma0\| must be <= gamma_max"),
-])
+@pytest.mark.parametrize(
+    "variant, params, message",
+    [
+        ("afntsm", {"p": 7, "q": 3}, r"p/q must lie in \(1, 2\)"),
+        ("task_ntsm", {"phi": [0.04, 0.0]}, r"phi must be > 0"),
+        ("task_ntsm", {"mbar": [0.15]}, r"mbar must have shape \(2,\)"),
+        ("joint_ntsm", {"K": float("nan")}, r"K must be finite"),
+        ("afntsm", {"fuzzy_centres": [0, 1, 2, 3, 3]}, r"fuzzy_centres must be strictly increasing"),
+        ("afntsm", {"eta_sigma": -1.0}, r"eta_sigma must be in \[0, 1e\+06\] element-wise, got \[-1.0, -1.0\]"),
+        # upper bounds (factory.UPPER): a typo is refused with the range, never turned into a torque
+        ("afntsm", {"mbar": [1e300, 0.15]}, r"mbar must be in \(0, 1000\] element-wise, got \[1e\+300, 0.15\]"),
+        ("task_ntsm", {"k_sw": [1e5, 10.0]}, r"k_sw must be in \[0, 10000\] element-wise"),
+        ("afntsm", {"gamma0": [-1e6, -5.0, 0.0, 5.0, 10.0]}, r"gamma0 must be in \[-100000, 100000\] element-wise"),
+        ("joint_ntsm", {"tau_init": [2e4, 0.0]}, r"tau_init must be in \[-10000, 10000\] element-wise"),
+        ("joint_ntsm", {"period": 1.0}, r"period must be > 0 and <= 0.1 \(valid range: \(0, 0.1\]\), got 1.0"),
+        ("task_ntsm", {"l1_hat": 1e9}, r"l1_hat must be > 0 and <= 100"),
+        ("afntsm", {"p": 101, "q": 99}, r"p and q must be <= 99, got p=101, q=99"),
+        ("task_ntsm", {"a": 1.0}, r"unknown parameter\(s\) for variant task_ntsm: a"),
+        ("joint_ntsm", {"elbow": "left"}, r"elbow must be one of up, down"),
+        ("task_ntsm", {"velocity_source": "magic"}, r"velocity_source must be one of difference, jacobian"),
+        # the projection would clamp these after the first step, silently
+        (
+            "afntsm",
+            {"sigma0": [150.0, 0.0]},
+            r"sigma0 must be <= sigma_max .*sigma0 = \[150.0, 0.0\], sigma_max = \[100.0, 100.0\]",
+        ),
+        ("afntsm", {"sigma0": [5.0, 5.0], "sigma_max": [5.0, 4.0]}, r"sigma0 must be <= sigma_max"),
+        (
+            "afntsm",
+            {"gamma0": [-60.0, -5.0, 0.0, 5.0, 10.0]},
+            r"\|gamma0\| must be <= gamma_max .*gamma_max = \[50.0, 50.0\]",
+        ),
+        ("afntsm", {"gamma_max": [50.0, 8.0]}, r"\|gamma0\| must be <= gamma_max"),
+    ],
+)
 def test_invalid_law_parameters_rejected(variant, params, message):
     with pytest.raises(ValueError, match=message):
         make_law(variant, **params)
@@ -188,8 +244,9 @@ def test_flat_internals_name_and_place_every_internal(variant):
         law.update(k * 1e-3, m)
     names, index = flat_internals(variant, exclude=("gamma",))
     values = dict(zip(names, law.internal_values(index)))
-    expected = {f"{key}_{i}": float(v) for key, vec in law.internals.items() if key != "gamma"
-                for i, v in enumerate(vec)}
+    expected = {
+        f"{key}_{i}": float(v) for key, vec in law.internals.items() if key != "gamma" for i, v in enumerate(vec)
+    }
     assert values == expected and len(names) == len(set(names))
     assert "u_sw_1" in values and not any(n.startswith("gamma") for n in names)
     assert ("fuzzy_k_0" in values) == (variant == "afntsm")
@@ -198,7 +255,7 @@ def test_flat_internals_name_and_place_every_internal(variant):
 def test_tde_second_difference_with_a_skipped_sample_is_exact_for_constant_acceleration():
     est = TimeDelayEstimator(np.array([0.15, 0.15]), 1e-3)
     a = np.array([2.0, -3.0])
-    for t in (0.0, 1e-3, 3e-3, 4e-3):          # the sample at 2 ms was skipped
+    for t in (0.0, 1e-3, 3e-3, 4e-3):  # the sample at 2 ms was skipped
         est.tde_estimate(0.5 * a * t * t, t)
     np.testing.assert_allclose(est.acceleration, a, rtol=1e-6)
 
@@ -226,7 +283,7 @@ def test_joint_states_are_matched_by_name_not_index():
     m.name = ["a", "b", "joint2"]
     with pytest.raises(ValueError, match=r"lacks joint\(s\) \['joint1'\]"):
         joint_state_arrays(m)
-    with pytest.raises(ValueError, match=r"lacks joint\(s\) \['joint1'\]"):   # asked again: still an error
+    with pytest.raises(ValueError, match=r"lacks joint\(s\) \['joint1'\]"):  # asked again: still an error
         joint_state_arrays(m)
     m.name, m.position = ["joint1", "joint2", "extra"], [1.0, float("nan"), 0.0]
     with pytest.raises(ValueError, match="non-finite joint state"):
@@ -265,23 +322,30 @@ def test_a_message_filled_again_equals_a_new_one():
         fa, fb = _wire_fields(serialize_message(a), type(a)), _wire_fields(serialize_message(b), type(b))
         assert fa == fb
 
-    js, pose, cmd = c.joint_state_msg(1, 10**6, [0, 0], [0, 0], [0, 0], names=("a", "b")), c.pose_msg(1, 1, [0, 0]), \
-        c.command_msg([0, 0])
+    js, pose, cmd = (
+        c.joint_state_msg(1, 10**6, [0, 0], [0, 0], [0, 0], names=("a", "b")),
+        c.pose_msg(1, 1, [0, 0]),
+        c.command_msg([0, 0]),
+    )
     for k, v in ((7, [0.1, -0.2]), (1_000_000_123, [3.0, float("nan")])):
-        same_on_the_wire(c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0], out=js),
-                         c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0]))
+        same_on_the_wire(
+            c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0], out=js),
+            c.joint_state_msg(k, 10**6, v, v[::-1], [1.0, 2.0]),
+        )
         same_on_the_wire(c.pose_msg(k, 10**6, v, out=pose), c.pose_msg(k, 10**6, v))
         same_on_the_wire(c.command_msg(v, out=cmd), c.command_msg(v))
     from builtin_interfaces.msg import Time
 
     diag = c.diagnostics_msg(Time(sec=1, nanosec=2), ("a_0", "a_1"), [0.5, 1.5])
-    for stamp, names, values in ((Time(sec=3, nanosec=4), ("a_0", "a_1"), [2.0, 3.0]),
-                                 (Time(sec=5, nanosec=6), ("b_0", "b_1", "c"), [4.0, 5.0, 6.0])):
+    for stamp, names, values in (
+        (Time(sec=3, nanosec=4), ("a_0", "a_1"), [2.0, 3.0]),
+        (Time(sec=5, nanosec=6), ("b_0", "b_1", "c"), [4.0, 5.0, 6.0]),
+    ):
         same_on_the_wire(c.diagnostics_msg(stamp, names, values, out=diag), c.diagnostics_msg(stamp, names, values))
     with pytest.raises(ValueError, match="2 diagnostic values for 3 names"):
         c.diagnostics_msg(Time(), ("a", "b", "c"), [1.0, 2.0])
     fresh = _wire_fields(serialize_message(c.command_msg([1.0, 2.0])), type(cmd))
-    assert fresh != _wire_fields(serialize_message(c.command_msg([1.0, 2.5])), type(cmd))   # the comparison can fail
+    assert fresh != _wire_fields(serialize_message(c.command_msg([1.0, 2.5])), type(cmd))  # the comparison can fail
     assert list(js.name) == list(c.JOINT_NAMES)
 
 
@@ -308,7 +372,7 @@ def test_wrap_angle_is_into_minus_pi_pi_and_leaves_angles_inside_untouched():
     assert wrap_angle(np.pi) == np.pi and wrap_angle(-np.pi) == np.pi
     assert wrap_angle(3 * np.pi / 2) == pytest.approx(-np.pi / 2)
     for e in (0.1, -3.0, 3.14159, 1e-300):
-        assert wrap_angle(e) == e     # bit for bit: the paper's runs keep their numbers
+        assert wrap_angle(e) == e  # bit for bit: the paper's runs keep their numbers
 
 
 def _held_pose_run(variant, every, duration=20.0, velocity_source="difference", jitter=0, stamped=True, seed=1):
@@ -329,7 +393,7 @@ def _held_pose_run(variant, every, duration=20.0, velocity_source="difference", 
             in_flight.append((k + int(rng.integers(0, jitter + 1)), out.x_measured.copy(), out.t))
         while in_flight and in_flight[0][0] <= k:
             _, held, held_t = in_flight.pop(0)
-        if held is None:        # the first pose is late: the controller waits for it (sync:=latest)
+        if held is None:  # the first pose is late: the controller waits for it (sync:=latest)
             plant.advance(np.zeros(2))
             continue
         tau = law.update(out.t, Measurement(out.theta, out.dtheta, held, held_t if stamped else None))
@@ -358,7 +422,9 @@ def test_a_jittery_tracker_is_differenced_over_its_own_stamps():
     fast = _held_pose_run("afntsm", 1)
     jittery = _held_pose_run("afntsm", 5, jitter=3)
     unstamped = _held_pose_run("afntsm", 5, jitter=3, stamped=False)
-    print(f"afntsm MAX: 1 kHz pose {fast * 1e3:.3f} mm, 200 Hz with 0-3 ms jitter {jittery * 1e3:.3f} mm "
-          f"(over the states' times: {unstamped * 1e3:.3f} mm)")
+    print(
+        f"afntsm MAX: 1 kHz pose {fast * 1e3:.3f} mm, 200 Hz with 0-3 ms jitter {jittery * 1e3:.3f} mm "
+        f"(over the states' times: {unstamped * 1e3:.3f} mm)"
+    )
     assert jittery < 3.0 * fast, (fast, jittery)
-    assert not unstamped < 3.0 * fast        # the check can fail: without the stamps it does
+    assert not unstamped < 3.0 * fast  # the check can fail: without the stamps it does

@@ -1,12 +1,13 @@
 """A full disk does not silence the node logs unnoticed (issue 17, item 9): the nodes and
 tde-graph say so on stderr; tde-graph does not start a run whose log folder is full."""
+
 import time
 
 import pytest
 
 from ros_helpers import exe, start, stop, wait_for_text
-from tde_msgs_bridge.graph import main as graph_main
-from tde_msgs_bridge.graph import run_graph
+from tde_bringup.graph import main as graph_main
+from tde_bringup.graph import run_graph
 from tde_msgs_bridge.log_space import LogSpaceWatch, log_space_problem, ros_log_dir
 
 
@@ -36,18 +37,22 @@ def test_a_node_whose_log_folder_is_full_says_so_and_runs_on(ros_env, tmp_path, 
     full = tmpfs_disk("1m", fill=True)
     assert "MB free" in log_space_problem(full / "log")
     env = dict(ros_env(224), ROS_LOG_DIR=str(full / "log"))
-    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"], env,
-                tmp_path / "controller.log")
+    ctl = start(
+        [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"],
+        env,
+        tmp_path / "controller.log",
+    )
     try:
         assert wait_for_text(tmp_path / "controller.log", "subscribed to the inputs", timeout=60)
         text = (tmp_path / "controller.log").read_text()
         assert f"WARNING: the log folder {full / 'log'} has 0.0 MB free" in text, text
         assert "log lines written there from now on may be lost" in text
     finally:
-        assert stop(ctl) == 0          # a full log disk is no fault of the controller
+        assert stop(ctl) == 0  # a full log disk is no fault of the controller
     # its console on the full disk too: the warning cannot be written, and the node runs on
-    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"], env,
-                full / "controller.log")
+    ctl = start(
+        [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"], env, full / "controller.log"
+    )
     try:
         time.sleep(8.0)
         assert ctl.poll() is None
@@ -64,14 +69,14 @@ def test_tde_graph_refuses_a_run_whose_log_folder_is_full(ros_env, tmp_path, tmp
     assert graph_main(["--duration", "1", "--out", str(tmp_path / "bag2"), "--log-dir", str(full / "logs")]) == 2
     err = capsys.readouterr().err
     assert f"tde-graph: the log folder {full / 'logs'} has 0.0 MB free" in err and "100%" not in err
-    assert not (tmp_path / "bag").exists() and not (tmp_path / "bag2").exists()     # nothing started
+    assert not (tmp_path / "bag").exists() and not (tmp_path / "bag2").exists()  # nothing started
 
 
 def test_tde_graph_warns_when_the_log_disk_fills_during_the_run(ros_env, tmp_path, tmpfs_disk):
     disk = tmpfs_disk("48m")
     filled = []
 
-    def monitor(procs):         # once the run is going, the disk fills up
+    def monitor(procs):  # once the run is going, the disk fills up
         if not filled and time.monotonic() - started > 3.0:
             filled.append(True)
             with open(disk / "filler", "wb") as f:

@@ -1,4 +1,5 @@
 """Arm model (eqs 43-44): structure of M and C, energy, input validation."""
+
 import itertools
 import math
 
@@ -6,8 +7,18 @@ import numpy as np
 import pytest
 
 from tde_core.integrator import ArmState, rk4_step
-from tde_core.model import (ArmModel, coriolis, coriolis_vector, forward_dynamics, friction, gravity,
-                            inverse_dynamics, kinetic_energy, mass_matrix, potential_energy)
+from tde_core.model import (
+    ArmModel,
+    coriolis,
+    coriolis_vector,
+    forward_dynamics,
+    friction,
+    gravity,
+    inverse_dynamics,
+    kinetic_energy,
+    mass_matrix,
+    potential_energy,
+)
 
 GRID = [np.array(p) for p in itertools.product(np.linspace(-math.pi, math.pi, 13), repeat=2)]
 MODELS = [ArmModel(), ArmModel(delta_e=0.3)]
@@ -39,9 +50,12 @@ def test_christoffel_c_gives_the_papers_c_times_dtheta():
     for _ in range(20):
         th, d = rng.uniform(-3, 3, 2), rng.uniform(-5, 5, 2)
         s2, c2 = math.sin(th[1]), math.cos(th[1])
-        paper_c = np.array([
-            [(-2 * m.delta * s2 + 2 * m.eta * c2) * d[1], (-m.delta * s2 + m.eta * c2) * d[1]],
-            [(m.delta * s2 - m.eta * c2) * d[0], 0.0]])
+        paper_c = np.array(
+            [
+                [(-2 * m.delta * s2 + 2 * m.eta * c2) * d[1], (-m.delta * s2 + m.eta * c2) * d[1]],
+                [(m.delta * s2 - m.eta * c2) * d[0], 0.0],
+            ]
+        )
         np.testing.assert_allclose(coriolis(m, th, d) @ d, paper_c @ d, rtol=1e-13, atol=1e-12)
         np.testing.assert_allclose(coriolis_vector(m, th, d), paper_c @ d, rtol=1e-13, atol=1e-12)
 
@@ -50,8 +64,7 @@ def test_gravity_is_gradient_of_potential():
     m = ArmModel(delta_e=0.2)
     eps = 1e-6
     for th in GRID[::7]:
-        grad = [(potential_energy(m, th + eps * e) - potential_energy(m, th - eps * e)) / (2 * eps)
-                for e in np.eye(2)]
+        grad = [(potential_energy(m, th + eps * e) - potential_energy(m, th - eps * e)) / (2 * eps) for e in np.eye(2)]
         np.testing.assert_allclose(gravity(m, th), grad, atol=1e-7)
 
 

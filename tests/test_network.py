@@ -1,5 +1,6 @@
 """Network: with LOCALHOST discovery every DDS socket of the project's processes is bound to the
 loopback interface (ros_env's translation to the loopback Fast DDS profile)."""
+
 import ipaddress
 import subprocess
 import sys
@@ -24,16 +25,19 @@ def test_localhost_becomes_the_loopback_profile():
     env = apply_ros_defaults({})
     assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(FASTDDS_LOOPBACK_PROFILE)
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT" and loopback_only(env)
-    assert apply_ros_defaults(dict(env)) == env                      # a child process: unchanged
+    assert apply_ros_defaults(dict(env)) == env  # a child process: unchanged
     inherited = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "FASTRTPS_DEFAULT_PROFILES_FILE": str(FASTDDS_PROFILE)}
-    assert loopback_only(apply_ros_defaults(inherited))             # one of the project's profiles: translated
+    assert loopback_only(apply_ros_defaults(inherited))  # one of the project's profiles: translated
 
 
-@pytest.mark.parametrize("given", [
-    {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"},                                 # another range
-    {"FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/my_profiles.xml"},                  # the user's own profile
-    {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},                                # not Fast DDS
-])
+@pytest.mark.parametrize(
+    "given",
+    [
+        {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"},  # another range
+        {"FASTRTPS_DEFAULT_PROFILES_FILE": "/etc/my_profiles.xml"},  # the user's own profile
+        {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},  # not Fast DDS
+    ],
+)
 def test_other_settings_keep_their_discovery_range(given):
     env = apply_ros_defaults(dict(given))
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == given.get("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -51,20 +55,10 @@ def test_both_profiles_set_the_same_writer_timing_and_lease(element):
 
 def _probe(env, seconds=1.5):
     """A node that publishes to itself, then prints its UDP sockets: whether DDS traffic flows."""
-    code = (
-        "import os, sys, time\n"
-        "sys.path.insert(0, %r)\n"
-        "from tde_msgs_bridge.ros_env import apply_ros_defaults\n"
-        "apply_ros_defaults()\n"
-        "import rclpy\nfrom std_msgs.msg import String\nfrom ros_helpers import udp_sockets\n"
-        "rclpy.init(); n = rclpy.create_node('probe'); got = []\n"
-        "p = n.create_publisher(String, '/probe', 10); n.create_subscription(String, '/probe', got.append, 10)\n"
-        "t = time.monotonic()\n"
-        "while time.monotonic() - t < %r:\n"
-        "    p.publish(String(data='x')); rclpy.spin_once(n, timeout_sec=0.01)\n"
-        "print(len(got), [(str(a), port) for a, port in udp_sockets(os.getpid())])\n") % (
-        str(__import__("pathlib").Path(__file__).parent), seconds)
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=60)
+    probe = Path(__file__).parent / "programs" / "udp_probe.py"
+    out = subprocess.run(
+        [sys.executable, str(probe), str(seconds)], env=env, capture_output=True, text=True, timeout=60
+    )
     assert out.returncode == 0, out.stderr
     count, sockets = out.stdout.strip().splitlines()[-1].split(" ", 1)
     return int(count), eval(sockets)
@@ -87,10 +81,14 @@ def test_plain_rmw_localhost_binds_every_interface_the_profile_only_loopback(ros
 
 def test_a_running_graph_binds_no_socket_outside_loopback(ros_env, tmp_path):
     env = ros_env(201)
-    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=30.0",
-                 "-p", "startup_settle_s:=0.2"], env, tmp_path / "sim.log")
-    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"], env,
-                tmp_path / "ctl.log")
+    sim = start(
+        [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=30.0", "-p", "startup_settle_s:=0.2"],
+        env,
+        tmp_path / "sim.log",
+    )
+    ctl = start(
+        [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"], env, tmp_path / "ctl.log"
+    )
     try:
         assert wait_for_text(tmp_path / "sim.log", "progress 1000/"), (tmp_path / "sim.log").read_text()
         time.sleep(0.5)
@@ -110,8 +108,13 @@ def test_a_domain_id_fast_dds_cannot_use_is_refused_before_anything_runs(tmp_pat
     import os
 
     env = {**os.environ, "ROS_DOMAIN_ID": "300"}
-    r = subprocess.run([str(Path(sys.executable).with_name(tool)), "--out", str(tmp_path / "out")], env=env,
-                       capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [str(Path(sys.executable).with_name(tool)), "--out", str(tmp_path / "out")],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stderr and "got '300'" in r.stderr
     assert not (tmp_path / "out").exists() and "%" not in r.stderr
 
@@ -119,7 +122,9 @@ def test_a_domain_id_fast_dds_cannot_use_is_refused_before_anything_runs(tmp_pat
 def test_a_node_refuses_a_domain_id_out_of_range(ros_env):
     env = {**ros_env(213), "ROS_DOMAIN_ID": "300"}
     r = subprocess.run([exe("tde_controller_node", "controller")], env=env, capture_output=True, text=True, timeout=60)
-    assert r.returncode == 2 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stderr and "Traceback" not in r.stderr
+    assert (
+        r.returncode == 2 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stderr and "Traceback" not in r.stderr
+    )
 
 
 def test_the_tests_count_their_domains_from_the_environments(ros_env):
@@ -133,10 +138,39 @@ def test_the_tests_count_their_domains_from_the_environments(ros_env):
         return
     env = {**os.environ, "ROS_DOMAIN_ID": "42", "TDE_BASE_DOMAIN_PROBE": "1"}
     here = Path(__file__)
-    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
-                        f"{here}::test_the_tests_count_their_domains_from_the_environments"],
-                       env=env, capture_output=True, text=True, timeout=120, cwd=here.parent.parent)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            f"{here}::test_the_tests_count_their_domains_from_the_environments",
+        ],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=here.parent.parent,
+    )
     assert r.returncode == 0 and "1 passed" in r.stdout, r.stdout + r.stderr
-    r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", f"{here}::test_localhost_becomes_the_loopback_profile"],
-                       env={**env, "ROS_DOMAIN_ID": "300"}, capture_output=True, text=True, timeout=120, cwd=here.parent.parent)
-    assert r.returncode == 4 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stdout + r.stderr, r.stdout + r.stderr
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            f"{here}::test_localhost_becomes_the_loopback_profile",
+        ],
+        env={**env, "ROS_DOMAIN_ID": "300"},
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=here.parent.parent,
+    )
+    assert r.returncode == 4 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stdout + r.stderr, (
+        r.stdout + r.stderr
+    )

@@ -1,6 +1,7 @@
 """One owner per command and state topic (issue 16, item 4): a rogue command or state publisher
 is a fault in the controller and the simulator, naming the nodes; a second controller started
 by mistake never commands."""
+
 import subprocess
 import sys
 import time
@@ -10,7 +11,7 @@ from ros_helpers import exe, start, stop, wait_for_text
 
 # argv: topic. A node named "rogue" publishing [400, -400] N m on the command topic, or a joint
 # state, at ~1 kHz until killed.
-ROGUE = r'''
+ROGUE = r"""
 import sys, time
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 apply_ros_defaults()
@@ -29,21 +30,47 @@ while True:
     else:
         pub.publish(c.joint_state_msg(10 ** 6 + k, 1_000_000, [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]))
     time.sleep(0.001)
-'''
+"""
 
 
 def _graph(env, tmp_path, duration=30.0, *controller_params):
-    sim = start([exe("tde_sim_node", "simulator"), "--ros-args", "-p", f"duration_s:={duration}",
-                 "-p", "lockstep:=false", "-p", "startup_settle_s:=0.2"], env, tmp_path / "sim.log")
-    ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=task_ntsm",
-                 *[a for p in controller_params for a in ("-p", p)]], env, tmp_path / "ctl.log")
+    sim = start(
+        [
+            exe("tde_sim_node", "simulator"),
+            "--ros-args",
+            "-p",
+            f"duration_s:={duration}",
+            "-p",
+            "lockstep:=false",
+            "-p",
+            "startup_settle_s:=0.2",
+        ],
+        env,
+        tmp_path / "sim.log",
+    )
+    ctl = start(
+        [
+            exe("tde_controller_node", "controller"),
+            "--ros-args",
+            "-p",
+            "variant:=task_ntsm",
+            *[a for p in controller_params for a in ("-p", p)],
+        ],
+        env,
+        tmp_path / "ctl.log",
+    )
     assert wait_for_text(tmp_path / "sim.log", "progress 1000/", timeout=60), (tmp_path / "sim.log").read_text()
     return sim, ctl
 
 
 def _rogue(env, topic, log):
-    proc = subprocess.Popen([sys.executable, "-c", ROGUE, topic], env=env, stdout=open(log, "w"),
-                            stderr=subprocess.STDOUT, start_new_session=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", ROGUE, topic],
+        env=env,
+        stdout=open(log, "w"),
+        stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )
     assert wait_for_text(log, "publishing"), Path(log).read_text()
     return proc
 
@@ -54,9 +81,12 @@ def _named_fault(tmp_path, fault, names):
     the names."""
     sim_log = (tmp_path / "sim.log").read_text()
     assert f"fault: {fault}" in sim_log, sim_log[-2000:]
-    assert wait_for_text(tmp_path / "ctl.log", f"protective stop: {fault}", timeout=10), \
-        (tmp_path / "ctl.log").read_text()[-2000:]
-    assert wait_for_text(tmp_path / "ctl.log", f"{fault}{names}", timeout=10), (tmp_path / "ctl.log").read_text()[-2000:]
+    assert wait_for_text(tmp_path / "ctl.log", f"protective stop: {fault}", timeout=10), (
+        tmp_path / "ctl.log"
+    ).read_text()[-2000:]
+    assert wait_for_text(tmp_path / "ctl.log", f"{fault}{names}", timeout=10), (tmp_path / "ctl.log").read_text()[
+        -2000:
+    ]
 
 
 def test_a_rogue_command_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
@@ -65,7 +95,7 @@ def test_a_rogue_command_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
     rogue = _rogue(env, "/effort_controller/commands", tmp_path / "rogue.log")
     try:
         t0 = time.monotonic()
-        assert sim.wait(30) == 1                   # the simulated arm stops: the run ends with an error
+        assert sim.wait(30) == 1  # the simulated arm stops: the run ends with an error
         _named_fault(tmp_path, "2 publishers on /effort_controller/commands (nodes /controller, ", "/rogue")
         print(f"run ended {time.monotonic() - t0:.2f} s after the rogue's first command")
     finally:
@@ -92,8 +122,18 @@ def test_a_controller_does_not_claim_a_command_topic_another_node_publishes(ros_
     ctl = None
     try:
         time.sleep(1.0)
-        ctl = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm",
-                     "-p", "startup_timeout_s:=3.0"], env, tmp_path / "ctl.log")
+        ctl = start(
+            [
+                exe("tde_controller_node", "controller"),
+                "--ros-args",
+                "-p",
+                "variant:=afntsm",
+                "-p",
+                "startup_timeout_s:=3.0",
+            ],
+            env,
+            tmp_path / "ctl.log",
+        )
         assert ctl.wait(30) == 1
         log = (tmp_path / "ctl.log").read_text()
         assert "waiting to claim /effort_controller/commands: published by /rogue" in log, log
@@ -113,14 +153,27 @@ def test_a_second_controller_started_by_mistake_is_noticed(ros_env, tmp_path):
     sim, ctl = _graph(env, tmp_path, 8.0)
     second = None
     try:
-        second = start([exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm",
-                        "-p", "startup_timeout_s:=3.0"], env, tmp_path / "ctl2.log")
+        second = start(
+            [
+                exe("tde_controller_node", "controller"),
+                "--ros-args",
+                "-p",
+                "variant:=afntsm",
+                "-p",
+                "startup_timeout_s:=3.0",
+            ],
+            env,
+            tmp_path / "ctl2.log",
+        )
         second.wait(30)
         log2 = (tmp_path / "ctl2.log").read_text()
         sim_code = sim.wait(30)
         if "claimed /effort_controller/commands" in log2:
             print("the second controller claimed the topic before it had discovered the first")
-            assert sim_code == 1 and "fault: 2 publishers on /effort_controller/commands" in (tmp_path / "sim.log").read_text()
+            assert (
+                sim_code == 1
+                and "fault: 2 publishers on /effort_controller/commands" in (tmp_path / "sim.log").read_text()
+            )
             assert "protective stop: 2 publishers on /effort_controller/commands" in (tmp_path / "ctl.log").read_text()
         else:
             assert second.returncode == 1

@@ -1,6 +1,7 @@
 """Plausibility of inputs (issue 16, item 3): a finite reading can still be impossible. A glitch
 is rejected and costs one state; an absurd position or effort is rejected; a pose outlier does
 not reach the adaptive law; a torque source that falls back says so."""
+
 import numpy as np
 import pytest
 
@@ -12,7 +13,7 @@ from tde_core.plausibility import validate_plausibility
 from tde_core.scenarios import Scenario
 from tde_core.trajectory import circle
 
-GLITCH = 150       # the state that carries the glitch
+GLITCH = 150  # the state that carries the glitch
 
 
 @pytest.fixture(scope="module", params=["joint_ntsm", "afntsm"])
@@ -26,8 +27,12 @@ def _feed(variant, log, change=None, **limits):
     core = TDEController(variant, default_params(variant), trajectory=circle(), **limits)
     steps = []
     for k in range(len(log.t)):
-        state = [log.theta[k].copy(), log.dtheta[k].copy(), log.tau[k - 1] if k else np.zeros(2),
-                 None if variant == "joint_ntsm" else log.x_measured[k].copy()]
+        state = [
+            log.theta[k].copy(),
+            log.dtheta[k].copy(),
+            log.tau[k - 1] if k else np.zeros(2),
+            None if variant == "joint_ntsm" else log.x_measured[k].copy(),
+        ]
         if change is not None:
             change(k, state)
         steps.append(core.update(k * 1_000_000, *state))
@@ -55,10 +60,13 @@ def test_a_one_sample_position_glitch_is_rejected_and_costs_one_state(run):
     assert gap < 5.0 and core.fault is None
 
 
-@pytest.mark.parametrize("what, value, message", [
-    ("theta", [1e6, 0.0], "joint position [1000000.0, 0.0] rad outside the limits"),
-    ("effort", [1e6, 0.0], "effort [1000000.0, 0.0] N m beyond effort_reading_limit [1000.0, 1000.0]"),
-])
+@pytest.mark.parametrize(
+    "what, value, message",
+    [
+        ("theta", [1e6, 0.0], "joint position [1000000.0, 0.0] rad outside the limits"),
+        ("effort", [1e6, 0.0], "effort [1000000.0, 0.0] N m beyond effort_reading_limit [1000.0, 1000.0]"),
+    ],
+)
 def test_an_absurd_position_or_effort_is_rejected(run, what, value, message):
     variant, log = run
     index = {"theta": 0, "effort": 2}[what]
@@ -82,7 +90,7 @@ def test_a_pose_outlier_does_not_reach_the_adaptive_law():
     core, steps = _feed("afntsm", log, outlier)
     assert "end-effector position" in steps[GLITCH].rejected and "pose_step_margin_m = 0.01 m" in steps[GLITCH].rejected
     clean_core, clean = _feed("afntsm", log)
-    gap = np.abs(_taus(steps)[GLITCH + 1:] - _taus(clean)[GLITCH + 1:]).max()
+    gap = np.abs(_taus(steps)[GLITCH + 1 :] - _taus(clean)[GLITCH + 1 :]).max()
     # the adaptive states (sigma, gamma) at the end: as in the run without the outlier
     adaptive = slice(ly.SIGMA, ly.GAMMA + ly.N_AXES * ly.N_SETS)
     drift = np.abs(core.law.D[adaptive] - clean_core.law.D[adaptive]).max()

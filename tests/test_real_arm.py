@@ -1,4 +1,5 @@
 """A real arm's driver in place of the simulator: states stamped with wall-clock time."""
+
 import json
 import subprocess
 import sys
@@ -49,31 +50,47 @@ print(json.dumps(commands), flush=True)
 rclpy.shutdown()
 """
 
-WALL_CLOCK_NS = 1_765_000_000 * 1_000_000_000    # December 2025
+WALL_CLOCK_NS = 1_765_000_000 * 1_000_000_000  # December 2025
 
 
 def _drive(env, log, offset_ns, readers=1):
     """The commands answering `log`'s states, sent once `readers` subscribers listen to them."""
-    r = subprocess.run([sys.executable, "-c", DRIVER, str(offset_ns), str(readers)], input=json.dumps(
-        {"theta": log.theta.tolist(), "dtheta": log.dtheta.tolist(), "x": log.x_measured.tolist(),
-         "tau": log.tau.tolist()}), env=env, capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-c", DRIVER, str(offset_ns), str(readers)],
+        input=json.dumps(
+            {
+                "theta": log.theta.tolist(),
+                "dtheta": log.dtheta.tolist(),
+                "x": log.x_measured.tolist(),
+                "tau": log.tau.tolist(),
+            }
+        ),
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     return np.array(json.loads(r.stdout.strip().splitlines()[-1]))
 
 
-@pytest.mark.parametrize("offset_ns, trajectory_time, same", [
-    (WALL_CLOCK_NS, "auto", True),                 # wall-clock stamps: time from the first state
-    (0, "auto", True),                             # a run's own time from 0: the stamps are the time
-    (WALL_CLOCK_NS + 123_456, "since_first_state", True),
-    (WALL_CLOCK_NS, "stamp", False),               # x_d(t) at t = 1.765e9 s: another point on the circle
-])
+@pytest.mark.parametrize(
+    "offset_ns, trajectory_time, same",
+    [
+        (WALL_CLOCK_NS, "auto", True),  # wall-clock stamps: time from the first state
+        (0, "auto", True),  # a run's own time from 0: the stamps are the time
+        (WALL_CLOCK_NS + 123_456, "since_first_state", True),
+        (WALL_CLOCK_NS, "stamp", False),  # x_d(t) at t = 1.765e9 s: another point on the circle
+    ],
+)
 def test_the_controller_on_wall_clock_stamps(ros_env, tmp_path, offset_ns, trajectory_time, same):
     """Fed the states of an in-process run, the controller answers with that run's torques, bit for
     bit, whatever the stamps' origin, when its time starts at the first state."""
     log = simulate("task_ntsm", Scenario(), 0.2)
     env = ros_env(159)
-    ctl = start_controller(env, tmp_path / "controller.log", "task_ntsm", "state_timeout_s:=0.0",
-                           f"trajectory_time:={trajectory_time}")
+    ctl = start_controller(
+        env, tmp_path / "controller.log", "task_ntsm", "state_timeout_s:=0.0", f"trajectory_time:={trajectory_time}"
+    )
     try:
         commands = _drive(env, log, offset_ns)
     finally:
@@ -85,17 +102,20 @@ def test_the_controller_on_wall_clock_stamps(ros_env, tmp_path, offset_ns, traje
 def test_counterfactual_replay_of_a_wall_clock_bag(ros_env, tmp_path):
     """The controller records its time origin; replaying its bag offline runs the law on the same
     times and gives its commands again."""
-    from tde_msgs_bridge.replay import counterfactual
+    from tde_analysis.replay import counterfactual
 
     log = simulate("task_ntsm", Scenario(), 0.2)
     env = ros_env(159)
-    rec = start([exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"], env,
-                tmp_path / "recorder.log")
+    rec = start(
+        [exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"],
+        env,
+        tmp_path / "recorder.log",
+    )
     ctl = None
     try:
         assert wait_for_text(tmp_path / "recorder.log", "recording"), (tmp_path / "recorder.log").read_text()
         ctl = start_controller(env, tmp_path / "controller.log", "task_ntsm", "state_timeout_s:=0.0")
-        _drive(env, log, WALL_CLOCK_NS, readers=2)     # the controller and the recorder
+        _drive(env, log, WALL_CLOCK_NS, readers=2)  # the controller and the recorder
     finally:
         for p in (ctl, rec):
             if p is not None:
@@ -174,17 +194,26 @@ def test_a_real_arm_style_run_is_recorded_with_the_defaults_and_scored(ros_env, 
     """Wall-clock stamps, other joint names in another order, a 200 Hz tracker (sync:=latest), the
     recorder with its defaults: the bag scores from /ee_pose (its /sim/ee_pose_true is registered
     and empty), every torque paired by stamp, and tracks as the in-process loop does."""
-    from tde_msgs_bridge.score import score_bag
+    from tde_analysis.score import score_bag
 
     env = ros_env(223)
-    rec = start([exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"], env,
-                tmp_path / "recorder.log")
-    ctl = start_controller(env, tmp_path / "controller.log", "afntsm", "joints:=[shoulder, elbow]",
-                           "sync:=latest")
+    rec = start(
+        [exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"],
+        env,
+        tmp_path / "recorder.log",
+    )
+    ctl = start_controller(env, tmp_path / "controller.log", "afntsm", "joints:=[shoulder, elbow]", "sync:=latest")
     try:
-        r = subprocess.run([sys.executable, "-c", ARM, "3000", str(WALL_CLOCK_NS)], env=env, capture_output=True,
-                           text=True, timeout=180)
-        assert r.returncode == 0 and "done" in r.stdout, r.stdout + r.stderr + (tmp_path / "controller.log").read_text()[-1500:]
+        r = subprocess.run(
+            [sys.executable, "-c", ARM, "3000", str(WALL_CLOCK_NS)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=180,
+        )
+        assert r.returncode == 0 and "done" in r.stdout, (
+            r.stdout + r.stderr + (tmp_path / "controller.log").read_text()[-1500:]
+        )
     finally:
         stop(ctl)
         stop(rec)
@@ -192,9 +221,11 @@ def test_a_real_arm_style_run_is_recorded_with_the_defaults_and_scored(ros_env, 
     assert s["x_source"] == "/ee_pose" and s["tau_source"] == "/tde/command_stamped"
     assert s["samples_total"] == 3000 and s["tau_paired"] == 3000, (s["samples_total"], s["tau_paired"])
     assert not s["partial"] and s["t0_ns"] == WALL_CLOCK_NS
-    assert s["seed"] is None and not s["simulator"]      # no simulator: a report says so, names no seed
+    assert s["seed"] is None and not s["simulator"]  # no simulator: a report says so, names no seed
     inproc = simulate("afntsm", Scenario(), 3.0)
     reference = float(np.max(inproc.error_norm))
-    print(f"MAX over 3 s: {s['metrics']['max'] * 1e3:.2f} mm on the arm with a 200 Hz pose, "
-          f"{reference * 1e3:.2f} mm in-process with a 1 kHz pose")
+    print(
+        f"MAX over 3 s: {s['metrics']['max'] * 1e3:.2f} mm on the arm with a 200 Hz pose, "
+        f"{reference * 1e3:.2f} mm in-process with a 1 kHz pose"
+    )
     assert s["metrics"]["max"] < 3.0 * reference

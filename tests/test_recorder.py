@@ -1,4 +1,5 @@
 """The recorder executable against a publisher in another process; bag.py on good and bad paths."""
+
 import signal
 import subprocess
 import sys
@@ -7,16 +8,16 @@ import time
 import pytest
 import yaml
 
+from tde_analysis.bag import bag_info, read_bag
 from tde_msgs_bridge import contract
-from tde_msgs_bridge.bag import bag_info, read_bag
 
-RECORDER = ('ros2_ws', 'install', 'tde_msgs_bridge', 'lib', 'tde_msgs_bridge', 'recorder')
+RECORDER = ("ros2_ws", "install", "tde_msgs_bridge", "lib", "tde_msgs_bridge", "recorder")
 N = 2000
 
 # argv: count, then "status" to send /sim/status finished at the end ("spoof": with a run id, first
 # "running", and half-way a final status without counts from another node). Waits until the recorder
 # subscribed, prints "publishing", publishes at ~1 kHz, then stays until the recorder has left.
-PUBLISHER = r'''
+PUBLISHER = r"""
 import sys, time
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 apply_ros_defaults()
@@ -54,26 +55,30 @@ while st.get_subscription_count() > 0 and time.monotonic() < deadline:
     time.sleep(0.05)
 node.destroy_node()
 rclpy.shutdown()
-'''
+"""
 
 
 def _start(repo_root, env, tmp_path, *params):
-    cmd = [str(repo_root.joinpath(*RECORDER)), '--ros-args']
+    cmd = [str(repo_root.joinpath(*RECORDER)), "--ros-args"]
     for p in params:
-        cmd += ['-p', p]
-    return subprocess.Popen(cmd, env=env, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+        cmd += ["-p", p]
+    return subprocess.Popen(cmd, env=env, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def _publisher(env, n, *flags):
-    return subprocess.Popen([sys.executable, '-c', PUBLISHER, str(n), *flags], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", PUBLISHER, str(n), *flags],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def _bag_line(stdout):
-    lines = [ln for ln in stdout.splitlines() if ln.startswith('bag: ')]
+    lines = [ln for ln in stdout.splitlines() if ln.startswith("bag: ")]
     assert len(lines) == 1, stdout
-    return lines[0][len('bag: '):]
+    return lines[0][len("bag: ") :]
 
 
 def _check_content(msgs, n_expected=None):
@@ -92,10 +97,10 @@ def _check_content(msgs, n_expected=None):
 
 def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_path):
     env = ros_env(171)
-    out = tmp_path / 'run1'
+    out = tmp_path / "run1"
     t0 = time.monotonic()
-    rec = _start(repo_root, env, tmp_path, f'out:={out}')
-    pub = _publisher(env, N, 'status')
+    rec = _start(repo_root, env, tmp_path, f"out:={out}")
+    pub = _publisher(env, N, "status")
     try:
         rec_out, rec_err = rec.communicate(timeout=30)
         pub_out, pub_err = pub.communicate(timeout=10)
@@ -105,49 +110,47 @@ def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_pa
     assert rec.returncode == 0, rec_err
     assert pub.returncode == 0, pub_err
     assert _bag_line(rec_out) == str(out)
-    print(f'recorder run {elapsed:.1f} s; publisher {pub_out.split()[-2:]}')
+    print(f"recorder run {elapsed:.1f} s; publisher {pub_out.split()[-2:]}")
 
-    meta = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
-    assert meta['version'] == 9 and meta['storage_identifier'] == 'mcap'
-    assert len(list(out.glob('*.mcap'))) == 1
-    for entry in meta['topics_with_message_count']:
-        qos = entry['topic_metadata']['offered_qos_profiles']
+    meta = yaml.safe_load((out / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    assert len(list(out.glob("*.mcap"))) == 1
+    for entry in meta["topics_with_message_count"]:
+        qos = entry["topic_metadata"]["offered_qos_profiles"]
         assert qos, entry
-        name = entry['topic_metadata']['name']
-        assert qos[0]['reliability'] == 'reliable'
-        assert qos[0]['durability'] == ('transient_local' if name in contract.LATCHED_TOPICS else 'volatile')
+        name = entry["topic_metadata"]["name"]
+        assert qos[0]["reliability"] == "reliable"
+        assert qos[0]["durability"] == ("transient_local" if name in contract.LATCHED_TOPICS else "volatile")
 
     from mcap.reader import make_reader
-
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader, breakup_chunk
 
-    with open(next(out.glob('*.mcap')), 'rb') as f:     # chunks zstd-compressed (compression, default)
-        assert {ci.compression for ci in make_reader(f).get_summary().chunk_indexes} == {'zstd'}
-    with open(next(out.glob('*.mcap')), 'rb') as f:     # each with its CRC, which holds
+    with open(next(out.glob("*.mcap")), "rb") as f:  # chunks zstd-compressed (compression, default)
+        assert {ci.compression for ci in make_reader(f).get_summary().chunk_indexes} == {"zstd"}
+    with open(next(out.glob("*.mcap")), "rb") as f:  # each with its CRC, which holds
         chunks = [r for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
     assert chunks and all(ch.uncompressed_crc != 0 for ch in chunks)
     assert all(breakup_chunk(ch, validate_crc=True) for ch in chunks)
-    assert meta['compression_mode'] == '' and meta['compression_format'] == ''    # storage-level, as rosbag2 says
+    assert meta["compression_mode"] == "" and meta["compression_format"] == ""  # storage-level, as rosbag2 says
     msgs = read_bag(out)
     _check_content(msgs, N)
     assert len(msgs[contract.SIM_STATUS]) == 1
     assert '"finished"' in msgs[contract.SIM_STATUS][0][1].data
     info = bag_info(out)
-    assert info['topics'][contract.JOINT_STATES] == {'type': 'sensor_msgs/msg/JointState', 'count': N}
-    assert info['topics'][contract.COMMANDS]['count'] == N
-    assert info['topics'][contract.CLOCK]['count'] == 0
+    assert info["topics"][contract.JOINT_STATES] == {"type": "sensor_msgs/msg/JointState", "count": N}
+    assert info["topics"][contract.COMMANDS]["count"] == N
+    assert info["topics"][contract.CLOCK]["count"] == 0
 
 
-@pytest.mark.parametrize('sig, domain', [(signal.SIGINT, 172), (signal.SIGTERM, 173)])
+@pytest.mark.parametrize("sig, domain", [(signal.SIGINT, 172), (signal.SIGTERM, 173)])
 def test_signal_while_recording_still_closes_the_bag(repo_root, ros_env, tmp_path, sig, domain):
     env = ros_env(domain)
-    out = tmp_path / 'interrupted'
-    rec = _start(repo_root, env, tmp_path, f'out:={out}', f'topics:=["{contract.JOINT_STATES}", '
-                 f'"{contract.COMMANDS}"]')
+    out = tmp_path / "interrupted"
+    rec = _start(repo_root, env, tmp_path, f"out:={out}", f'topics:=["{contract.JOINT_STATES}", "{contract.COMMANDS}"]')
     pub = _publisher(env, 3000)
     try:
-        assert pub.stdout.readline().strip() == 'publishing'
+        assert pub.stdout.readline().strip() == "publishing"
         time.sleep(0.8)
         rec.send_signal(sig)
         rec_out, rec_err = rec.communicate(timeout=15)
@@ -155,28 +158,28 @@ def test_signal_while_recording_still_closes_the_bag(repo_root, ros_env, tmp_pat
         rec.kill(), pub.kill()
     assert rec.returncode == 0, rec_err
     assert _bag_line(rec_out) == str(out)
-    assert (out / 'metadata.yaml').is_file(), rec_err
+    assert (out / "metadata.yaml").is_file(), rec_err
     msgs = read_bag(out)
     assert set(msgs) == {contract.JOINT_STATES, contract.COMMANDS}
     assert 0 < len(msgs[contract.JOINT_STATES]) < 3000
     _check_content(msgs)  # no gaps from index 0 up to the interruption
-    assert bag_info(out)['topics'][contract.JOINT_STATES]['count'] == len(msgs[contract.JOINT_STATES])
+    assert bag_info(out)["topics"][contract.JOINT_STATES]["count"] == len(msgs[contract.JOINT_STATES])
 
 
 def test_existing_out_is_refused(repo_root, ros_env, tmp_path):
-    out = tmp_path / 'taken'
+    out = tmp_path / "taken"
     out.mkdir()
-    rec = _start(repo_root, ros_env(174), tmp_path, f'out:={out}')
+    rec = _start(repo_root, ros_env(174), tmp_path, f"out:={out}")
     rec_out, rec_err = rec.communicate(timeout=20)
     assert rec.returncode != 0
-    assert f'{out} exists already' in rec_err
-    assert 'bag:' not in rec_out
+    assert f"{out} exists already" in rec_err
+    assert "bag:" not in rec_out
     assert list(out.iterdir()) == []
 
 
 # A driver's and a tracker's topics that are not in the contract: a joint state under another name
 # (reliable) and a temperature (best effort, as sensor drivers publish), at ~200 Hz for 3 s.
-OTHER_TOPICS = r'''
+OTHER_TOPICS = r"""
 import time
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 apply_ros_defaults()
@@ -192,72 +195,81 @@ while time.monotonic() < end:
     js.publish(JointState(name=['shoulder', 'elbow'], position=[0.1, 0.2]))
     temp.publish(Temperature(temperature=41.5))
     time.sleep(0.005)
-'''
+"""
 
 
 def test_any_topic_is_recorded_with_its_type_from_the_graph_and_duration_s_stops(repo_root, ros_env, tmp_path):
     """A real arm: topics outside the contract, typed from the graph (a best-effort one too), no
     simulator status: duration_s ends the recording (before: 'unknown topic(s)', exit 1)."""
     env = ros_env(214)
-    out = tmp_path / 'arm'
-    rec = _start(repo_root, env, tmp_path, f'out:={out}', 'duration_s:=2.5',
-                 'topics:=["/arm/joint_states", "/arm/motor_temperature", "/joint_states"]')
-    pub = subprocess.Popen([sys.executable, '-c', OTHER_TOPICS], env=env)
+    out = tmp_path / "arm"
+    rec = _start(
+        repo_root,
+        env,
+        tmp_path,
+        f"out:={out}",
+        "duration_s:=2.5",
+        'topics:=["/arm/joint_states", "/arm/motor_temperature", "/joint_states"]',
+    )
+    pub = subprocess.Popen([sys.executable, "-c", OTHER_TOPICS], env=env)
     try:
         _, rec_err = rec.communicate(timeout=30)
         pub.wait(30)
     finally:
         rec.kill(), pub.kill()
     assert rec.returncode == 0, rec_err
-    assert 'duration_s = 2.5 s reached' in rec_err
-    info = bag_info(out)['topics']
-    assert info['/arm/joint_states']['type'] == 'sensor_msgs/msg/JointState'
-    assert info['/arm/motor_temperature']['type'] == 'sensor_msgs/msg/Temperature'
-    assert info['/arm/joint_states']['count'] > 100 and info['/arm/motor_temperature']['count'] > 100, info
+    assert "duration_s = 2.5 s reached" in rec_err
+    info = bag_info(out)["topics"]
+    assert info["/arm/joint_states"]["type"] == "sensor_msgs/msg/JointState"
+    assert info["/arm/motor_temperature"]["type"] == "sensor_msgs/msg/Temperature"
+    assert info["/arm/joint_states"]["count"] > 100 and info["/arm/motor_temperature"]["count"] > 100, info
     msgs = read_bag(out)
-    assert list(msgs['/arm/joint_states'][0][1].name) == ['shoulder', 'elbow']
-    assert msgs['/arm/motor_temperature'][0][1].temperature == 41.5
+    assert list(msgs["/arm/joint_states"][0][1].name) == ["shoulder", "elbow"]
+    assert msgs["/arm/motor_temperature"][0][1].temperature == 41.5
 
 
-@pytest.mark.parametrize('param, message', [
-    ('topics:=["/joint_states", "/joint_states"]', "topic(s) ['/joint_states'] given more than once"),
-    ('drain_timeout_s:=-1.0', 'drain_timeout_s must be >= 0 s, got -1.0'),
-    ('drain_timeout_s:=.nan', 'drain_timeout_s must be >= 0 s, got nan'),
-    ('topics:=["joint_states"]', "topic(s) ['joint_states'] are not absolute topic names"),
-    ('duration_s:=-1.0', 'duration_s must be in [0, 1e6] s (0: no limit), got -1.0'),
-])
+@pytest.mark.parametrize(
+    "param, message",
+    [
+        ('topics:=["/joint_states", "/joint_states"]', "topic(s) ['/joint_states'] given more than once"),
+        ("drain_timeout_s:=-1.0", "drain_timeout_s must be >= 0 s, got -1.0"),
+        ("drain_timeout_s:=.nan", "drain_timeout_s must be >= 0 s, got nan"),
+        ('topics:=["joint_states"]', "topic(s) ['joint_states'] are not absolute topic names"),
+        ("duration_s:=-1.0", "duration_s must be in [0, 1e6] s (0: no limit), got -1.0"),
+    ],
+)
 def test_bad_recorder_parameters_are_refused_before_a_bag_exists(repo_root, ros_env, tmp_path, param, message):
-    rec = _start(repo_root, ros_env(175), tmp_path, f'out:={tmp_path / "x"}', param)
+    rec = _start(repo_root, ros_env(175), tmp_path, f"out:={tmp_path / 'x'}", param)
     _, rec_err = rec.communicate(timeout=20)
     assert rec.returncode != 0 and message in rec_err, rec_err
-    assert not (tmp_path / 'x').exists()
+    assert not (tmp_path / "x").exists()
 
 
 def test_read_bag_on_non_bag_folder(tmp_path):
-    (tmp_path / 'notes.txt').write_text('hello')
-    with pytest.raises(ValueError, match='no metadata.yaml and no .mcap') as err:
+    (tmp_path / "notes.txt").write_text("hello")
+    with pytest.raises(ValueError, match="no metadata.yaml and no .mcap") as err:
         read_bag(tmp_path)
     assert str(tmp_path) in str(err.value)
-    with pytest.raises(ValueError, match='does not exist'):
-        bag_info(tmp_path / 'missing')
+    with pytest.raises(ValueError, match="does not exist"):
+        bag_info(tmp_path / "missing")
 
 
 def test_a_final_status_not_from_the_runs_simulator_is_ignored(repo_root, ros_env, tmp_path):
     """A spoofed final status (no counts; another run id) half-way neither ends the recording nor
     makes the bag score as complete; the simulator's own final status still ends it."""
     env = ros_env(204)
-    out = tmp_path / 'spoofed'
-    rec = _start(repo_root, env, tmp_path, f'out:={out}')
-    pub = _publisher(env, N, 'status', 'spoof')
+    out = tmp_path / "spoofed"
+    rec = _start(repo_root, env, tmp_path, f"out:={out}")
+    pub = _publisher(env, N, "status", "spoof")
     try:
         rec_out, rec_err = rec.communicate(timeout=30)
         pub.communicate(timeout=10)
     finally:
         rec.kill(), pub.kill()
     assert rec.returncode == 0, rec_err
-    assert rec_err.count('ignored a final /sim/status') == 2, rec_err
+    assert rec_err.count("ignored a final /sim/status") == 2, rec_err
     msgs = read_bag(out)
-    _check_content(msgs, N)                 # nothing lost after the spoof
+    _check_content(msgs, N)  # nothing lost after the spoof
     assert len(msgs[contract.SIM_STATUS]) == 4
 
 
@@ -280,7 +292,7 @@ while True:
 @pytest.fixture
 def small_disk(tmpfs_disk):
     """A 64 MB tmpfs (root only), unmounted after the test."""
-    return tmpfs_disk('64m')
+    return tmpfs_disk("64m")
 
 
 def _fill(disk, leave_bytes):
@@ -288,37 +300,47 @@ def _fill(disk, leave_bytes):
     import shutil
 
     left = shutil.disk_usage(disk).free - leave_bytes
-    with open(disk / 'filler', 'wb') as f:
+    with open(disk / "filler", "wb") as f:
         while left > 0:
             try:
                 f.write(bytes(min(left, 1 << 20)))
                 f.flush()
-            except OSError:      # full (the recorder wrote meanwhile)
+            except OSError:  # full (the recorder wrote meanwhile)
                 return
             left -= 1 << 20
 
 
-@pytest.mark.parametrize('min_free_mb, leave_bytes, reason', [
-    (20.0, 10_000_000, 'MB free on the disk of'),   # the 1 Hz check sees the disk filling
-    (0.0, 0, 'cannot write to'),                     # no check: the write itself fails (ENOSPC)
-])
-def test_a_full_disk_ends_the_recording_with_a_closed_bag_and_exit_1(repo_root, ros_env, tmp_path, small_disk,
-                                                                     min_free_mb, leave_bytes, reason):
+@pytest.mark.parametrize(
+    "min_free_mb, leave_bytes, reason",
+    [
+        (20.0, 10_000_000, "MB free on the disk of"),  # the 1 Hz check sees the disk filling
+        (0.0, 0, "cannot write to"),  # no check: the write itself fails (ENOSPC)
+    ],
+)
+def test_a_full_disk_ends_the_recording_with_a_closed_bag_and_exit_1(
+    repo_root, ros_env, tmp_path, small_disk, min_free_mb, leave_bytes, reason
+):
     """Before: a chained ENOSPC traceback and no metadata.yaml."""
     env = ros_env(215 if leave_bytes else 216)
-    out = small_disk / 'bag'
-    rec = _start(repo_root, env, tmp_path, f'out:={out}', f'min_free_mb:={min_free_mb}',
-                 'topics:=["/effort_controller/commands"]')
-    bulk = subprocess.Popen([sys.executable, '-c', BULK], env=env)
+    out = small_disk / "bag"
+    rec = _start(
+        repo_root,
+        env,
+        tmp_path,
+        f"out:={out}",
+        f"min_free_mb:={min_free_mb}",
+        'topics:=["/effort_controller/commands"]',
+    )
+    bulk = subprocess.Popen([sys.executable, "-c", BULK], env=env)
     try:
-        time.sleep(3.0)                      # recording: some chunks written
+        time.sleep(3.0)  # recording: some chunks written
         _fill(small_disk, leave_bytes)
         _, rec_err = rec.communicate(timeout=30)
     finally:
         rec.kill(), bulk.kill()
     assert rec.returncode == 1, rec_err
-    assert reason in rec_err and 'closing the bag with what it has' in rec_err and 'Traceback' not in rec_err, rec_err
-    (small_disk / 'filler').unlink()         # room for reading
-    assert (out / 'metadata.yaml').is_file(), rec_err
+    assert reason in rec_err and "closing the bag with what it has" in rec_err and "Traceback" not in rec_err, rec_err
+    (small_disk / "filler").unlink()  # room for reading
+    assert (out / "metadata.yaml").is_file(), rec_err
     info = bag_info(out)
-    assert info['topics'][contract.COMMANDS]['count'] > 10, info
+    assert info["topics"][contract.COMMANDS]["count"] > 10, info

@@ -1,4 +1,5 @@
 """Offline scoring of bags, replay and counterfactual replay (issue 5)."""
+
 import json
 import subprocess
 import sys
@@ -8,14 +9,14 @@ import pytest
 
 from ros_helpers import exe, start, stop
 from synthetic_bags import write_known_bag
-from tde_msgs_bridge import bag as bag_module
+from tde_analysis import bag as bag_module
+from tde_analysis.bag import open_bag, write_bag
+from tde_analysis.bag_run import load_run, read_run_rows
+from tde_analysis.replay import counterfactual
+from tde_analysis.score import main as score_main
+from tde_analysis.score import score_bag, simulator_status_check
+from tde_bringup.graph import run_graph
 from tde_msgs_bridge import contract as c
-from tde_msgs_bridge.bag import open_bag, write_bag
-from tde_msgs_bridge.bag_run import load_run, read_run_rows
-from tde_msgs_bridge.graph import run_graph
-from tde_msgs_bridge.replay import counterfactual
-from tde_msgs_bridge.score import main as score_main
-from tde_msgs_bridge.score import score_bag, simulator_status_check
 
 
 def test_score_of_known_errors_is_exact(tmp_path):
@@ -26,7 +27,7 @@ def test_score_of_known_errors_is_exact(tmp_path):
     assert s["x_source"] == c.EE_POSE_TRUE and not s["partial"]
     assert s["metrics"]["window"] == [10.0, 20.0] and s["metrics"]["samples"] == 10001
     assert s["metrics"]["max"] == pytest.approx(err.max(), rel=1e-12)
-    assert s["metrics"]["rms"] == pytest.approx(np.sqrt(np.mean(err ** 2)), rel=1e-12)
+    assert s["metrics"]["rms"] == pytest.approx(np.sqrt(np.mean(err**2)), rel=1e-12)
     assert s["metrics"]["min"] == pytest.approx(err.min(), rel=1e-12)
     e = truth["e"][m]
     assert s["metrics"]["max_abs_x"] == pytest.approx(np.abs(e[:, 0]).max(), rel=1e-9)
@@ -49,15 +50,18 @@ def test_a_bag_read_by_several_processes_equals_one_read_by_one(tmp_path, worker
     one = load_run(tmp_path / "known", read_run_rows(tmp_path / "known", workers=1))
     many = load_run(tmp_path / "known", read_run_rows(tmp_path / "known", workers=workers))
     _runs_equal(one, many)
-    np.testing.assert_array_equal(many.x_d, truth["x_d"])     # all 5001 samples, none lost at a cut
+    np.testing.assert_array_equal(many.x_d, truth["x_d"])  # all 5001 samples, none lost at a cut
     np.testing.assert_array_equal(many.switching, truth["switching"])
     np.testing.assert_array_equal(many.theta, np.tile([0.1, 0.2], (5001, 1)))
 
 
-@pytest.mark.parametrize("joint_names, config_joints", [
-    (("joint2", "joint1"), None),                        # a driver that orders the joints its own way
-    (("wrist", "shoulder", "elbow"), ("shoulder", "elbow")),   # a real arm's names, recorded by the controller
-])
+@pytest.mark.parametrize(
+    "joint_names, config_joints",
+    [
+        (("joint2", "joint1"), None),  # a driver that orders the joints its own way
+        (("wrist", "shoulder", "elbow"), ("shoulder", "elbow")),  # a real arm's names, recorded by the controller
+    ],
+)
 def test_joint_angles_are_read_by_name(tmp_path, joint_names, config_joints):
     write_known_bag(tmp_path / "arm", duration=0.5, joint_names=joint_names, config_joints=config_joints)
     run = load_run(tmp_path / "arm")
@@ -68,7 +72,7 @@ def test_a_bag_without_the_controllers_joints_says_which_are_missing(tmp_path):
     write_known_bag(tmp_path / "arm", duration=0.2, joint_names=("shoulder", "elbow"))
     with pytest.raises(ValueError, match=r"lacks joint\(s\) \['joint1', 'joint2'\]; got names \['shoulder', 'elbow'\]"):
         load_run(tmp_path / "arm")
-    assert score_bag(tmp_path / "arm")["samples_total"] == 201    # scoring does not need the joints
+    assert score_bag(tmp_path / "arm")["samples_total"] == 201  # scoring does not need the joints
 
 
 def test_a_failed_worker_has_its_slice_read_by_the_caller(tmp_path, monkeypatch):
@@ -88,7 +92,7 @@ def test_a_failed_worker_has_its_slice_read_by_the_caller(tmp_path, monkeypatch)
 
     monkeypatch.setattr(bag_module, "_decode_slice", decode_slice)
     _runs_equal(one, load_run(tmp_path / "known", read_run_rows(tmp_path / "known", workers=2)))
-    assert len(read_here) == 2    # the caller's own slice and the failed worker's
+    assert len(read_here) == 2  # the caller's own slice and the failed worker's
 
 
 def test_score_falls_back_to_measured_pose_and_says_so(tmp_path):
@@ -104,11 +108,11 @@ def test_truncated_bag_is_scored_as_partial(tmp_path):
     data = mcap.read_bytes()
     cut = tmp_path / "cut"
     cut.mkdir()
-    (cut / "cut.mcap").write_bytes(data[: int(len(data) * 0.6)])   # the recorder was killed: no summary, no yaml
+    (cut / "cut.mcap").write_bytes(data[: int(len(data) * 0.6)])  # the recorder was killed: no summary, no yaml
     s = score_bag(cut)
     assert s["partial"] and any("cut short" in r for r in s["partial_reasons"])
     assert 0 < s["samples_total"] < 20001
-    out = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.score", str(cut)], capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-m", "tde_analysis.score", str(cut)], capture_output=True, text=True)
     assert out.returncode == 0 and "PARTIAL" in out.stdout
 
 
@@ -128,8 +132,19 @@ def test_bag_without_needed_topics_names_them(tmp_path, capsys):
 def test_several_bags_side_by_side_with_report(tmp_path, capsys):
     write_known_bag(tmp_path / "a", variant="task_ntsm")
     write_known_bag(tmp_path / "b", variant="afntsm")
-    assert score_main([str(tmp_path / "a"), str(tmp_path / "b"), "--report", str(tmp_path / "rep"),
-                       "--json", str(tmp_path / "m.json")]) == 0
+    assert (
+        score_main(
+            [
+                str(tmp_path / "a"),
+                str(tmp_path / "b"),
+                "--report",
+                str(tmp_path / "rep"),
+                "--json",
+                str(tmp_path / "m.json"),
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "MAX ratio row/column" in out and "100.0%" in out
     doc = json.loads((tmp_path / "rep" / "metrics.json").read_text())
@@ -138,16 +153,33 @@ def test_several_bags_side_by_side_with_report(tmp_path, capsys):
     assert (tmp_path / "rep" / "error_norm.png").stat().st_size > 1000
 
 
-@pytest.mark.parametrize("with_commands", [True, False])   # without: no torque command goes out
+@pytest.mark.parametrize("with_commands", [True, False])  # without: no torque command goes out
 def test_replay_republishes_exactly_the_recorded_messages(ros_env, tmp_path, with_commands):
     write_known_bag(tmp_path / "orig", duration=1.0)
     env = ros_env(189)
-    rec = start([exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'again'}"], env,
-                tmp_path / "rec.log")
+    rec = start(
+        [exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'again'}"],
+        env,
+        tmp_path / "rec.log",
+    )
     try:
-        r = subprocess.run([sys.executable, "-m", "tde_msgs_bridge.replay", str(tmp_path / "orig"), "--rate", "4",
-                            "--wait-subscribers", "1"] + (["--with-commands"] if with_commands else []),
-                           env=env, capture_output=True, text=True, timeout=120)
+        r = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "tde_analysis.replay",
+                str(tmp_path / "orig"),
+                "--rate",
+                "4",
+                "--wait-subscribers",
+                "1",
+            ]
+            + (["--with-commands"] if with_commands else []),
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert r.returncode == 0, r.stderr
         assert rec.wait(60) == 0, (tmp_path / "rec.log").read_text()
     finally:
@@ -195,8 +227,17 @@ def test_a_run_on_other_joint_names_is_loaded_and_replayed_by_name(ros_env, tmp_
     from tde_core.scenarios import Scenario
 
     joints = {"joints": ["shoulder", "elbow"]}
-    res = run_graph("afntsm", "1", 0.5, tmp_path / "bag", seed=2, env=ros_env(156), timeout=120,
-                    controller_params=joints, sim_params=joints)
+    res = run_graph(
+        "afntsm",
+        "1",
+        0.5,
+        tmp_path / "bag",
+        seed=2,
+        env=ros_env(156),
+        timeout=120,
+        controller_params=joints,
+        sim_params=joints,
+    )
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     names = {tuple(m.name) for _, m in open_bag(tmp_path / "bag", [c.JOINT_STATES]).messages[c.JOINT_STATES]}
     assert names == {("shoulder", "elbow")}
@@ -218,17 +259,19 @@ def test_bags_are_decoded_with_their_own_message_definitions(tmp_path):
     write_known_bag(tmp_path / "known", duration=0.1)
     with Reader(tmp_path / "known") as reader:
         store = bag_module.bag_typestore(reader.connections)
-        assert set(store.fielddefs) < set(get_typestore(Stores.ROS2_JAZZY).fielddefs)   # only the bag's types
+        assert set(store.fielddefs) < set(get_typestore(Stores.ROS2_JAZZY).fielddefs)  # only the bag's types
         assert {cn.msgtype for cn in reader.connections} <= set(store.fielddefs)
         jazzy = get_typestore(Stores.ROS2_JAZZY)
         for cn, _, data in reader.messages():
             assert _fields(store.deserialize_cdr(data, cn.msgtype)) == _fields(jazzy.deserialize_cdr(data, cn.msgtype))
-    none = SimpleNamespace(msgtype="std_msgs/msg/String",
-                           msgdef=SimpleNamespace(format=MessageDefinitionFormat.NONE, data=""))
+    none = SimpleNamespace(
+        msgtype="std_msgs/msg/String", msgdef=SimpleNamespace(format=MessageDefinitionFormat.NONE, data="")
+    )
     assert bag_module.bag_typestore([none]).fielddefs == get_typestore(Stores.ROS2_JAZZY).fielddefs
 
 
 # -- bags of a real arm: a tracker on its own clock, wall-clock stamps, safe commands, no simulator --
+
 
 def test_poses_stamped_before_the_reference_are_joined_to_it(tmp_path):
     """A tracker stamps /ee_pose on its own clock, 0.3 ms before the state the reference answers:
@@ -250,9 +293,12 @@ def test_joint_states_stamped_before_the_reference_are_joined_to_it(tmp_path):
 def test_poses_older_than_the_max_age_are_not_joined(tmp_path):
     write_known_bag(tmp_path / "lagging", duration=12.0, with_true=False, pose_lag_ns=300_000)
     assert score_bag(tmp_path / "lagging", max_age_s=0.0003)["samples_total"] == 12001
-    with pytest.raises(ValueError, match=r"no complete sample: no reference has a position on /ee_pose stamped "
-                                         r"at it or up to max_age_s = 0.0002 s before it \(references stamped "
-                                         r"0.000000 to 12.000000 s, positions -0.000300 to 11.999700 s\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"no complete sample: no reference has a position on /ee_pose stamped "
+        r"at it or up to max_age_s = 0.0002 s before it \(references stamped "
+        r"0.000000 to 12.000000 s, positions -0.000300 to 11.999700 s\)",
+    ):
         score_bag(tmp_path / "lagging", max_age_s=0.0002)
 
 
@@ -260,13 +306,16 @@ def test_poses_older_than_the_max_age_are_not_joined(tmp_path):
 def test_an_invalid_max_age_is_a_clear_error(tmp_path, max_age_s):
     write_known_bag(tmp_path / "known", duration=0.1)
     for score in (load_run, score_bag):
-        with pytest.raises(ValueError, match=r"max_age_s must be a finite number of seconds >= 0 \(0: exact "
-                                             r"stamps only, default 0.005\), got "):
+        with pytest.raises(
+            ValueError,
+            match=r"max_age_s must be a finite number of seconds >= 0 \(0: exact "
+            r"stamps only, default 0.005\), got ",
+        ):
             score(tmp_path / "known", max_age_s=max_age_s)
 
 
 def test_wall_clock_stamps_are_scored_from_the_first_reference(tmp_path, capsys):
-    epoch_ns = 1_700_000_000 * 10 ** 9 + 123_456_789
+    epoch_ns = 1_700_000_000 * 10**9 + 123_456_789
     write_known_bag(tmp_path / "sim", duration=20.0)
     write_known_bag(tmp_path / "wall", duration=20.0, stamp_base_ns=epoch_ns)
     sim, wall = score_bag(tmp_path / "sim"), score_bag(tmp_path / "wall")
@@ -281,11 +330,15 @@ def test_wall_clock_stamps_are_scored_from_the_first_reference(tmp_path, capsys)
 def test_the_controllers_recorded_time_origin_is_the_runs(tmp_path):
     """A controller that started a second before the bag's first reference recorded its time origin:
     t is measured from it, as the controller's x_d(t) was."""
-    epoch_ns = 1_700_000_000 * 10 ** 9
-    write_known_bag(tmp_path / "wall", duration=1.0, stamp_base_ns=epoch_ns,
-                    config_extra={"trajectory_time": "auto", "time_origin_ns": epoch_ns - 10 ** 9})
+    epoch_ns = 1_700_000_000 * 10**9
+    write_known_bag(
+        tmp_path / "wall",
+        duration=1.0,
+        stamp_base_ns=epoch_ns,
+        config_extra={"trajectory_time": "auto", "time_origin_ns": epoch_ns - 10**9},
+    )
     run = load_run(tmp_path / "wall")
-    assert run.t0_ns == epoch_ns - 10 ** 9
+    assert run.t0_ns == epoch_ns - 10**9
     np.testing.assert_allclose(run.t, 1.0 + np.arange(1001) / 1000.0, rtol=0, atol=1e-12)
 
 
@@ -309,8 +362,9 @@ def test_a_bag_without_simulator_status_is_not_partial(tmp_path, capsys):
     write_known_bag(tmp_path / "arm", with_true=False, sim_status=None)
     s = score_bag(tmp_path / "arm")
     assert not s["partial"] and s["partial_reasons"] == []
-    assert s["notes"] == ["no simulator status: the bag has no /sim/status message (no simulator), so the "
-                          "message counts are not checked"]
+    assert s["notes"] == [
+        "no simulator status: the bag has no /sim/status message (no simulator), so the message counts are not checked"
+    ]
     assert score_main([str(tmp_path / "arm")]) == 0
     out = capsys.readouterr().out
     assert "PARTIAL" not in out and "task_ntsm: no simulator status" in out
@@ -325,15 +379,24 @@ def test_a_status_topic_without_messages_is_no_simulator():
 def test_a_bag_with_simulator_status_but_no_final_one_is_partial(tmp_path):
     write_known_bag(tmp_path / "sim", sim_status="running")
     s = score_bag(tmp_path / "sim")
-    assert s["partial"] and s["partial_reasons"] == ["no final simulator status (run not finished when "
-                                                     "recording stopped)"] and s["notes"] == []
+    assert (
+        s["partial"]
+        and s["partial_reasons"] == ["no final simulator status (run not finished when recording stopped)"]
+        and s["notes"] == []
+    )
 
 
 def test_a_real_arms_bag_scores_as_the_simulated_one(tmp_path):
     """All of it at once: wall-clock stamps, a lagging tracker, safe commands, no simulator."""
     write_known_bag(tmp_path / "sim", with_true=False)
-    write_known_bag(tmp_path / "arm", with_true=False, stamp_base_ns=1_700_000_000 * 10 ** 9,
-                    pose_lag_ns=300_000, safe_command_steps=tuple(range(0, 20001, 7)), sim_status=None)
+    write_known_bag(
+        tmp_path / "arm",
+        with_true=False,
+        stamp_base_ns=1_700_000_000 * 10**9,
+        pose_lag_ns=300_000,
+        safe_command_steps=tuple(range(0, 20001, 7)),
+        sim_status=None,
+    )
     arm = score_bag(tmp_path / "arm")
     assert arm["metrics"] == score_bag(tmp_path / "sim")["metrics"] and not arm["partial"]
 
@@ -368,8 +431,12 @@ def test_only_the_runs_simulator_ends_the_run(tmp_path):
     assert other_run["partial"] and any("'r2' is not the run's ('r1'" in note for note in other_run["notes"])
     genuine = _score_with(tmp_path, "genuine", running, {"state": "finished", "run_id": "r1", "published": counts})
     assert not genuine["partial"] and genuine["notes"] == [], genuine
-    short = _score_with(tmp_path, "short", running,
-                        {"state": "finished", "run_id": "r1", "published": {**counts, c.JOINT_STATES: n - 10}})
+    short = _score_with(
+        tmp_path,
+        "short",
+        running,
+        {"state": "finished", "run_id": "r1", "published": {**counts, c.JOINT_STATES: n - 10}},
+    )
     assert short["partial"] and "/joint_states 5001/4991" in short["partial_reasons"][0]
 
 
@@ -377,27 +444,37 @@ def test_the_pose_topic_is_picked_by_what_the_bag_holds(tmp_path, capsys):
     """The recorder registers /sim/ee_pose_true also for a real arm, with no message: the scorer
     takes /ee_pose, which holds the poses (before: 'bag lacks /ee_pose'). A bag lacking what
     scoring needs lists every topic with its count."""
-    from tde_msgs_bridge.bag import bag_info
+    from tde_analysis.bag import bag_info
 
     registered = [(c.EE_POSE_TRUE, "geometry_msgs/msg/PoseStamped")]
     write_known_bag(tmp_path / "arm", with_true=False, sim_status=None, duration=2.0, registered=registered)
     assert bag_info(tmp_path / "arm")["topics"][c.EE_POSE_TRUE]["count"] == 0
     s = score_bag(tmp_path / "arm", window=(0.0, 2.0))
     assert s["x_source"] == c.EE_POSE and s["samples_total"] == 2001
-    write_bag(tmp_path / "poses_only", [r for r in __import__("synthetic_bags").known_error_records(duration=0.1)[0]
-                                         if r[0] == c.EE_POSE], registered)
+    write_bag(
+        tmp_path / "poses_only",
+        [r for r in __import__("synthetic_bags").known_error_records(duration=0.1)[0] if r[0] == c.EE_POSE],
+        registered,
+    )
     assert score_main([str(tmp_path / "poses_only")]) == 2
     err = capsys.readouterr().err
-    assert "lacks the topic(s) needed for scoring: /tde/reference; its topics (messages): /ee_pose (101), " \
-           "/sim/ee_pose_true (0)" in err, err
+    assert (
+        "lacks the topic(s) needed for scoring: /tde/reference; its topics (messages): /ee_pose (101), "
+        "/sim/ee_pose_true (0)" in err
+    ), err
 
 
 def test_torques_are_paired_by_the_states_stamp(tmp_path, capsys):
     """The recorder logged commands up to 0.28 s late, and pairing by log time gave the wrong
     torque to most samples. With /tde/command_stamped every sample gets the torque sent for its
     state, and the report says how many were paired, and how."""
-    truth = write_known_bag(tmp_path / "late", duration=3.0, stamped_commands=True, command_log_lag_ns=280_000_000,
-                            lost_command_steps=(5, 6))
+    truth = write_known_bag(
+        tmp_path / "late",
+        duration=3.0,
+        stamped_commands=True,
+        command_log_lag_ns=280_000_000,
+        lost_command_steps=(5, 6),
+    )
     s = score_bag(tmp_path / "late", window=(0.0, 3.0))
     run = s["_run"]
     assert run.tau_source == c.COMMAND_STAMPED and run.tau_paired == 3001 - 2
@@ -411,18 +488,24 @@ def test_torques_are_paired_by_the_states_stamp(tmp_path, capsys):
 def test_counterfactual_replay_is_exact_whatever_the_recorder_logged_late(ros_env, tmp_path):
     """Replay feeds the states as the controller saw them, each with the pose of its stamp: a bag
     whose poses the recorder logged 216 ms late (as once under load) replays to 0.0, not 2-7 N m."""
-    from tde_msgs_bridge.bag import open_bag as read
+    from tde_analysis.bag import open_bag as read
 
     res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(218), timeout=120)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
     contents = read(tmp_path / "bag", raw=True)
-    late = [(topic, contents.types[topic], t + (216_000_000 if topic == c.EE_POSE else 0), data)
-            for topic, entries in contents.raw.items() for t, data in entries]
+    late = [
+        (topic, contents.types[topic], t + (216_000_000 if topic == c.EE_POSE else 0), data)
+        for topic, entries in contents.raw.items()
+        for t, data in entries
+    ]
     write_bag(tmp_path / "late", sorted(late, key=lambda r: r[2]))
     for bag in ("bag", "late"):
         same = counterfactual(tmp_path / bag, "afntsm", {})
         assert same["compared"] == same["steps"] == 1001 and same["skipped"] == 0, (bag, same["compared"])
-        assert same["max_abs_diff"] == [0.0, 0.0] and same["paired_by"] == c.COMMAND_STAMPED, (bag, same["max_abs_diff"])
+        assert same["max_abs_diff"] == [0.0, 0.0] and same["paired_by"] == c.COMMAND_STAMPED, (
+            bag,
+            same["max_abs_diff"],
+        )
 
 
 def test_counterfactual_replay_of_a_real_time_run_replays_the_states_answered(ros_env, tmp_path):

@@ -39,8 +39,10 @@ def test_joint_reference_is_consistent_with_kinematics():
         np.testing.assert_allclose(ddth, (dthp - dthm) / (2 * h), atol=1e-7)
 
 
-@pytest.mark.parametrize("kwargs, field", [({"radius": -1.0}, "radius"), ({"omega": 0.0}, "omega"),
-                                          ({"centre": (1.0, float("nan"))}, "centre")])
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [({"radius": -1.0}, "radius"), ({"omega": 0.0}, "omega"), ({"centre": (1.0, float("nan"))}, "centre")],
+)
 def test_invalid_circle_rejected(kwargs, field):
     with pytest.raises(ValueError, match=field):
         circle(**kwargs)
@@ -56,7 +58,7 @@ def test_compiled_rows_match_the_numpy_sample():
     rows = reference_samples(c, t)
     x, dx, ddx = c.sample(t)
     np.testing.assert_allclose(rows, np.concatenate([x, dx, ddx], axis=1), rtol=0, atol=1e-14)
-    np.testing.assert_array_equal(reference_samples(c, [t[123]])[0], rows[123])   # one time, same numbers
+    np.testing.assert_array_equal(reference_samples(c, [t[123]])[0], rows[123])  # one time, same numbers
 
 
 def test_reference_samples_of_a_trajectory_without_rows():
@@ -92,7 +94,7 @@ def test_joint_reference_derivatives_include_a_varying_estimate_along_the_run():
     thm, dthm, _ = theta_d(t - h)
     np.testing.assert_allclose(dth, (thp - thm) / (2 * h), rtol=0, atol=1e-6)
     np.testing.assert_allclose(ddth, (dthp - dthm) / (2 * h), rtol=0, atol=1e-6)
-    assert np.abs(lengths(t)[:, 2:4]).max() > 0.6      # the estimate moves at up to 0.63 m/s
+    assert np.abs(lengths(t)[:, 2:4]).max() > 0.6  # the estimate moves at up to 0.63 m/s
 
     log = simulate("joint_ntsm", sc, 2.0)
     th, dth, _ = theta_d(log.t)
@@ -110,13 +112,16 @@ def test_length_rows_take_constant_lengths_or_rows_with_rates():
         length_rows([1.0, 2.0, 3.0])
 
 
-@pytest.mark.parametrize("kw, message", [
-    ({"radius": 1e9}, r"trajectory_radius must be > 0 and <= 100"),
-    ({"radius": 0.0}, r"trajectory_radius must be > 0"),
-    ({"centre": (1e300, 1.0)}, r"trajectory_centre must be in \[-100, 100\] element-wise"),
-    ({"omega": float("nan")}, r"trajectory_omega must be finite"),
-    ({"omega": -1e9}, r"trajectory_omega must be in \[-100.0, 100.0\]"),
-])
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        ({"radius": 1e9}, r"trajectory_radius must be > 0 and <= 100"),
+        ({"radius": 0.0}, r"trajectory_radius must be > 0"),
+        ({"centre": (1e300, 1.0)}, r"trajectory_centre must be in \[-100, 100\] element-wise"),
+        ({"omega": float("nan")}, r"trajectory_omega must be finite"),
+        ({"omega": -1e9}, r"trajectory_omega must be in \[-100.0, 100.0\]"),
+    ],
+)
 def test_a_circle_out_of_its_bounds_is_refused(kw, message):
     with pytest.raises(ValueError, match=message):
         circle(**kw)

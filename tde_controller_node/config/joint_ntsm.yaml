@@ -1,4 +1,4 @@
-# joint_ntsm: the paper's gains (section 4.1) and our documented choices; see README.
+# joint_ntsm: the paper's gains (section 4.1) and the choices where it is silent (docs/paper.md).
 # `/**` so that a later `-p name:=value` on the command line still wins.
 /**:
   ros__parameters:

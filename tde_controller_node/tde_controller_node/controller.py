@@ -9,6 +9,7 @@ reason on error); an accepted change rebuilds the law, restarting the TDE
 history from the current state with tau(t-L) = the last command (no torque
 step) and the adaptive states from their initial values.
 """
+
 from __future__ import annotations
 
 import array
@@ -21,30 +22,27 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 
 def make_node():
     """The controller node, with the parameters given to rclpy.init: for `main`, and for
-    tde_msgs_bridge.container, which runs it beside other nodes in one process."""
-    apply_ros_defaults()     # before rclpy is imported
-    from rcl_interfaces.msg import SetParametersResult
+    tde_bringup.container, which runs it beside other nodes in one process."""
+    apply_ros_defaults()  # before rclpy is imported
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import PoseStamped
+    from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
     from rclpy.node import Node
-    from rcl_interfaces.msg import ParameterDescriptor
-
-    from tde_msgs_bridge.inputs import SYNCS, InputPairing
-    from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
-    from tde_msgs_bridge.ownership import (CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem,
-                                           publisher_nodes)
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray, String
+    from std_srvs.srv import Trigger
 
     from tde_core.controller import ON_BAD_INPUT, SAFETY_DEFAULTS, TORQUE_SOURCES, TDEController, validate_safety
-    from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, as_settings, validate_plausibility
     from tde_core.laws import VARIANTS, default_params
     from tde_core.laws.layout import flat_internals
+    from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, as_settings, validate_plausibility
     from tde_core.scenarios import DEFAULT_READING, make_scenario
     from tde_core.trajectory import circle
     from tde_core.validation import require_choice, require_int, require_nonnegative, require_positive
     from tde_msgs_bridge import contract as c
-    from geometry_msgs.msg import PoseStamped
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray, String
-    from std_srvs.srv import Trigger
-    from diagnostic_msgs.msg import DiagnosticArray
+    from tde_msgs_bridge.inputs import SYNCS, InputPairing
+    from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
+    from tde_msgs_bridge.ownership import CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem, publisher_nodes
 
     class Controller(Node):
         def __init__(self):
@@ -58,66 +56,109 @@ def make_node():
             self.gains = {name: self.get_parameter(name).value for name in self.gains}
             # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
             case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
-            other = self.declare_parameters("", [
-                ("joints", list(c.JOINT_NAMES)), ("reading", DEFAULT_READING), ("cumulative", False),
-                ("sync", "exact"), ("tde_torque_source", "measured"), ("diagnostics_decimation", 1),
-                ("trajectory_centre", [1.0, 1.0]), ("trajectory_radius", 0.6), ("trajectory_omega", math.pi / 5.0),
-                ("on_bad_input", "hold"), ("effort_limit", [500.0, 500.0]), ("state_timeout_s", 0.25),
-                ("input_queue_depth", 1), ("expected_subscribers", 0), ("startup_timeout_s", 30.0),
-                ("trajectory_time", "auto"), ("pose_max_age_s", 0.1), ("max_joints", c.MAX_JOINTS),
-                *((k, float(v)) for k, v in SAFETY_DEFAULTS.items() if k != "hold_max_periods"),
-                ("hold_max_periods", SAFETY_DEFAULTS["hold_max_periods"]),
-                *PLAUSIBILITY_DEFAULTS.items(),
-            ])
+            other = self.declare_parameters(
+                "",
+                [
+                    ("joints", list(c.JOINT_NAMES)),
+                    ("reading", DEFAULT_READING),
+                    ("cumulative", False),
+                    ("sync", "exact"),
+                    ("tde_torque_source", "measured"),
+                    ("diagnostics_decimation", 1),
+                    ("trajectory_centre", [1.0, 1.0]),
+                    ("trajectory_radius", 0.6),
+                    ("trajectory_omega", math.pi / 5.0),
+                    ("on_bad_input", "hold"),
+                    ("effort_limit", [500.0, 500.0]),
+                    ("state_timeout_s", 0.25),
+                    ("input_queue_depth", 1),
+                    ("expected_subscribers", 0),
+                    ("startup_timeout_s", 30.0),
+                    ("trajectory_time", "auto"),
+                    ("pose_max_age_s", 0.1),
+                    ("max_joints", c.MAX_JOINTS),
+                    *((k, float(v)) for k, v in SAFETY_DEFAULTS.items() if k != "hold_max_periods"),
+                    ("hold_max_periods", SAFETY_DEFAULTS["hold_max_periods"]),
+                    *PLAUSIBILITY_DEFAULTS.items(),
+                ],
+            )
             o = {x.name: x.value for x in other}
             # every parameter but the law's gains is fixed at start-up
             self.fixed = {x.name for x in other} | {"variant", "case", "cpu_latency_us"}
             self.sync = require_choice("sync", o["sync"], SYNCS)
             # recorded on /tde/controller_config for offline replay: what TDEController takes
-            self.policy = {"effort_limit": list(o["effort_limit"]), "trajectory_time": o["trajectory_time"],
-                           "tde_torque_source": require_choice("tde_torque_source", o["tde_torque_source"],
-                                                               TORQUE_SOURCES),
-                           "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT),
-                           **validate_safety({k: o[k] for k in SAFETY_DEFAULTS}),
-                           **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS}))}
+            self.policy = {
+                "effort_limit": list(o["effort_limit"]),
+                "trajectory_time": o["trajectory_time"],
+                "tde_torque_source": require_choice("tde_torque_source", o["tde_torque_source"], TORQUE_SOURCES),
+                "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT),
+                **validate_safety({k: o[k] for k in SAFETY_DEFAULTS}),
+                **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS})),
+            }
             self.state_timeout = require_nonnegative("state_timeout_s", o["state_timeout_s"], 60.0)
             if 0.0 < self.state_timeout < 2.0 * float(self.gains["period"]):
-                raise ValueError(f"state_timeout_s must be 0 (no watchdog) or at least 2 periods "
-                                 f"({2.0 * float(self.gains['period'])} s), got {self.state_timeout}")
+                raise ValueError(
+                    f"state_timeout_s must be 0 (no watchdog) or at least 2 periods "
+                    f"({2.0 * float(self.gains['period'])} s), got {self.state_timeout}"
+                )
             self.input_depth = require_int("input_queue_depth", o["input_queue_depth"], 1, 1000)
             self.expected = require_int("expected_subscribers", o["expected_subscribers"], 0, 100)
             self.startup_timeout = require_nonnegative("startup_timeout_s", o["startup_timeout_s"], 3600.0)
-            self.cpu_latency = hold_cpu_latency(self)   # on a real arm, the process that is sure to run
+            self.cpu_latency = hold_cpu_latency(self)  # on a real arm, the process that is sure to run
             self.diag_every = require_int("diagnostics_decimation", o["diagnostics_decimation"], 1, 1_000_000)
             self.joints = list(c.validate_joints(o["joints"]))
             self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
             self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
-            self.trajectory_params = {k: list(o[k]) if k == "trajectory_centre" else o[k]
-                                      for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")}
-            self.core = TDEController(self.variant, self.gains,
-                                      trajectory=circle(o["trajectory_centre"], o["trajectory_radius"],
-                                                        o["trajectory_omega"]),
-                                      lengths=self.scenario.estimated_lengths(), **self.policy)
-            self.core.warm_up()      # load the compiled law before the first state arrives
+            self.trajectory_params = {
+                k: list(o[k]) if k == "trajectory_centre" else o[k]
+                for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")
+            }
+            self.core = TDEController(
+                self.variant,
+                self.gains,
+                trajectory=circle(o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]),
+                lengths=self.scenario.estimated_lengths(),
+                **self.policy,
+            )
+            self.core.warm_up()  # load the compiled law before the first state arrives
             if self.scenario.estimated_lengths() is not None:
                 self.get_logger().warn(
                     f"case {case}, reading {o['reading']}: the estimated lengths vary as "
                     f"{self.scenario.length_centre} + {self.scenario.length_amplitude} sin(2 pi t); "
-                    f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used")
+                    f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used"
+                )
             self.needs_pose = self.variant != "joint_ntsm"
             max_joints = require_int("max_joints", o["max_joints"], 2, 10_000)
-            self.inputs = InputPairing(self.joints, self.needs_pose, self.sync, self.compute, self.bad,
-                                       require_positive("pose_max_age_s", o["pose_max_age_s"], 10.0), self.unmatched,
-                                       max_joints)
-            self.counts = {"updates": 0, "bad_input": 0, "diagnostics": 0, "clamped": 0, "safe_commands": 0,
-                           "watchdog": 0, "restarts": 0, "unmatched": 0, "faults": 0, "ignored_stopped": 0, "gain_changes": 0,
-                           "torque_fallbacks": 0}
+            self.inputs = InputPairing(
+                self.joints,
+                self.needs_pose,
+                self.sync,
+                self.compute,
+                self.bad,
+                require_positive("pose_max_age_s", o["pose_max_age_s"], 10.0),
+                self.unmatched,
+                max_joints,
+            )
+            self.counts = {
+                "updates": 0,
+                "bad_input": 0,
+                "diagnostics": 0,
+                "clamped": 0,
+                "safe_commands": 0,
+                "watchdog": 0,
+                "restarts": 0,
+                "unmatched": 0,
+                "faults": 0,
+                "ignored_stopped": 0,
+                "gain_changes": 0,
+                "torque_fallbacks": 0,
+            }
             self.last_state_wall = None
-            self.stop_timer = None      # ramps the torque to zero during a protective stop
-            self.run_id = None          # the simulator's run, from its /sim/status
-            self.run_ended = False      # that run's final status came
+            self.stop_timer = None  # ramps the torque to zero during a protective stop
+            self.run_id = None  # the simulator's run, from its /sim/status
+            self.run_ended = False  # that run's final status came
             q = c.data_qos()
-            self.pub_cmd = None         # created once the command topic is claimed (ownership.py)
+            self.pub_cmd = None  # created once the command topic is claimed (ownership.py)
             self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
             self.pub_cmd_stamped = self.create_publisher(JointState, c.COMMAND_STAMPED, q)
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
@@ -144,7 +185,7 @@ def make_node():
             self.exit_code, self.claim_failed, self.ownership_fault = 0, None, None
             self.wait_timer = self.claim = None
             self.claim_timer = steady_timer(self, 0.05, self.try_claim)
-            if self.state_timeout > 0:   # a wall-clock watchdog: sim time stops when the states stop
+            if self.state_timeout > 0:  # a wall-clock watchdog: sim time stops when the states stop
                 steady_timer(self, min(0.02, self.state_timeout / 2), self.watchdog)
             # one owner per command and state topic: a second publisher is a fault (ownership.py)
             self.owned_topics = (c.COMMANDS, c.JOINT_STATES) + ((c.EE_POSE,) if self.needs_pose else ())
@@ -160,15 +201,20 @@ def make_node():
             if holders:
                 self.claim = None
                 if now - self.t_created > self.startup_timeout:
-                    self.claim_failed = (f"{c.COMMANDS} still published by {', '.join(holders)} after "
-                                         f"startup_timeout_s = {self.startup_timeout} s; this controller never commanded")
+                    self.claim_failed = (
+                        f"{c.COMMANDS} still published by {', '.join(holders)} after "
+                        f"startup_timeout_s = {self.startup_timeout} s; this controller never commanded"
+                    )
                     self.get_logger().error(self.claim_failed)
                     self.destroy_timer(self.claim_timer)
                     self.exit_code = 1
                 else:
-                    self.get_logger().warn(f"waiting to claim {c.COMMANDS}: published by {', '.join(holders)}; "
-                                           f"one owner per command topic (a killed node's publisher leaves the "
-                                           f"graph when its lease ends)", throttle_duration_sec=2.0)
+                    self.get_logger().warn(
+                        f"waiting to claim {c.COMMANDS}: published by {', '.join(holders)}; "
+                        f"one owner per command topic (a killed node's publisher leaves the "
+                        f"graph when its lease ends)",
+                        throttle_duration_sec=2.0,
+                    )
                 return
             if self.claim is None:
                 self.claim = now
@@ -191,9 +237,12 @@ def make_node():
             recorder when n >= 2), the reference and diagnostics n - 1 (the recorder): the same rule
             as the simulator's. Matched readers (DDS), not graph entries, which come first."""
             n = self.expected
-            return (self.pub_cmd.get_subscription_count() >= n and self.pub_ref.get_subscription_count() >= n - 1
-                    and self.pub_diag.get_subscription_count() >= n - 1
-                    and self.pub_cmd_stamped.get_subscription_count() >= n - 1)
+            return (
+                self.pub_cmd.get_subscription_count() >= n
+                and self.pub_ref.get_subscription_count() >= n - 1
+                and self.pub_diag.get_subscription_count() >= n - 1
+                and self.pub_cmd_stamped.get_subscription_count() >= n - 1
+            )
 
         def try_subscribe_inputs(self):
             late = time.monotonic() - self.t_created > self.startup_timeout
@@ -203,7 +252,8 @@ def make_node():
                 self.get_logger().warn(
                     f"outputs not matched to {self.expected} reader(s) within {self.startup_timeout} s (commands "
                     f"{self.pub_cmd.get_subscription_count()}, reference {self.pub_ref.get_subscription_count()}); "
-                    f"subscribing to the inputs anyway")
+                    f"subscribing to the inputs anyway"
+                )
             self.destroy_timer(self.wait_timer)
             self.wait_timer = None
             self.subscribe_inputs()
@@ -219,12 +269,23 @@ def make_node():
 
         def publish_config(self):
             params = {k: (list(v) if isinstance(v, (list, tuple, array.array)) else v) for k, v in self.gains.items()}
-            self.pub_config.publish(c.json_msg({
-                "variant": self.variant, "params": params, "case": self.case, "reading": self.reading,
-                "cumulative": self.cumulative,
-                "joints": list(self.joints), "sync": self.sync, "pose_max_age_s": self.inputs.pose_max_age_ns / 1e9,
-                **self.policy, **self.trajectory_params,
-                "time_origin_ns": self.core.time_origin_ns}))
+            self.pub_config.publish(
+                c.json_msg(
+                    {
+                        "variant": self.variant,
+                        "params": params,
+                        "case": self.case,
+                        "reading": self.reading,
+                        "cumulative": self.cumulative,
+                        "joints": list(self.joints),
+                        "sync": self.sync,
+                        "pose_max_age_s": self.inputs.pose_max_age_ns / 1e9,
+                        **self.policy,
+                        **self.trajectory_params,
+                        "time_origin_ns": self.core.time_origin_ns,
+                    }
+                )
+            )
 
         def on_set_parameters(self, params):
             new = dict(self.gains)
@@ -234,8 +295,8 @@ def make_node():
                 if prm.name in new:
                     new[prm.name] = prm.value
             if all(_plain(new[k]) == _plain(v) for k, v in self.gains.items()):
-                return SetParametersResult(successful=True)    # no law parameter changes: the law runs on
-            try:   # make_law validates every value
+                return SetParametersResult(successful=True)  # no law parameter changes: the law runs on
+            try:  # make_law validates every value
                 self.core.set_gains(new)
             except Exception as exc:  # never let a bad value take the node down
                 return SetParametersResult(successful=False, reason=str(exc))
@@ -249,8 +310,9 @@ def make_node():
             """Reject a message: count, log (throttled), answer with the safe command; past
             hold_max_periods in a row, a protective stop. Nothing is answered during a stop."""
             self.counts["bad_input"] += 1
-            self.get_logger().warn(f"rejected input ({self.counts['bad_input']} so far): {exc}",
-                                   throttle_duration_sec=1.0)
+            self.get_logger().warn(
+                f"rejected input ({self.counts['bad_input']} so far): {exc}", throttle_duration_sec=1.0
+            )
             if self.core.fault is not None:
                 return
             fault = self.core.reject(str(exc))
@@ -262,9 +324,11 @@ def make_node():
         def unmatched(self, ns):
             """A state dropped unanswered: no /ee_pose of its stamp came (sync exact)."""
             self.counts["unmatched"] += 1
-            self.get_logger().warn(f"no {c.EE_POSE} stamped like the state of {ns} ns ({self.counts['unmatched']} "
-                                   f"states so far): a tracker stamping on its own clock needs sync:=latest",
-                                   throttle_duration_sec=1.0)
+            self.get_logger().warn(
+                f"no {c.EE_POSE} stamped like the state of {ns} ns ({self.counts['unmatched']} "
+                f"states so far): a tracker stamping on its own clock needs sync:=latest",
+                throttle_duration_sec=1.0,
+            )
 
         def publish_safe(self):
             self.counts["safe_commands"] += 1
@@ -273,7 +337,7 @@ def make_node():
         def watchdog(self):
             if self.last_state_wall is None or time.monotonic() - self.last_state_wall < self.state_timeout:
                 return
-            if self.run_ended:      # the simulator said its run is over: no state is expected
+            if self.run_ended:  # the simulator said its run is over: no state is expected
                 return
             if self.core.fault is None:
                 self.counts["watchdog"] += 1
@@ -303,9 +367,11 @@ def make_node():
             if self.stop_timer is not None:
                 return
             self.counts["faults"] += 1
-            self.get_logger().error(f"protective stop: {reason}; torque ramps to zero over "
-                                    f"{self.core.safety['safe_ramp_s']} s, then no command until "
-                                    f"{self.get_fully_qualified_name()}/reset")
+            self.get_logger().error(
+                f"protective stop: {reason}; torque ramps to zero over "
+                f"{self.core.safety['safe_ramp_s']} s, then no command until "
+                f"{self.get_fully_qualified_name()}/reset"
+            )
             self.publish_health()
             self.ramp_step()
             self.stop_timer = steady_timer(self, float(self.gains["period"]), self.ramp_step)
@@ -340,8 +406,11 @@ def make_node():
         def publish_health(self):
             """/diagnostics: OK or the fault, and the counters (on each change of state, every second,
             and at the run's end, so that a bag holds them)."""
-            self.pub_health.publish(c.health_msg(self.get_fully_qualified_name(), self.core.fault,
-                                                 self.get_clock().now().to_msg(), self.counts))
+            self.pub_health.publish(
+                c.health_msg(
+                    self.get_fully_qualified_name(), self.core.fault, self.get_clock().now().to_msg(), self.counts
+                )
+            )
 
         def on_sim_status(self, msg):
             """A simulator announces each run with a run id: a new id lets the next state be stamped
@@ -373,7 +442,7 @@ def make_node():
             if step.fault:
                 self.start_protective_stop(step.fault)
                 return
-            if self.core.fault is not None:     # stopped: the state is not answered
+            if self.core.fault is not None:  # stopped: the state is not answered
                 self.counts["ignored_stopped"] += 1
                 return
             if step.restarted:
@@ -382,7 +451,7 @@ def make_node():
             if step.went_back:
                 self.inputs.forget_unmatched()
             if step.origin_changed:
-                self.publish_config()   # with the time origin, for offline replay
+                self.publish_config()  # with the time origin, for offline replay
                 if self.core.time_origin_ns:
                     self.get_logger().info(f"trajectory time from the state stamped {self.core.time_origin_ns} ns")
             if step.torque_source:
@@ -391,7 +460,7 @@ def make_node():
                     self.get_logger().warn(step.torque_source)
                 else:
                     self.get_logger().info(step.torque_source)
-            if step.rejected:           # e.g. a stamp equal to the last one
+            if step.rejected:  # e.g. a stamp equal to the last one
                 self.bad(ValueError(step.rejected))
                 return
             if step.clamped:
@@ -402,7 +471,7 @@ def make_node():
             # Reference and diagnostics before the command: the command releases the simulator, whose
             # final status ends the recording, so everything about a state is out before its command.
             ref = c.pose_msg(0, 1, self.core.reference[:2], self.msg_ref)
-            ref.header.stamp.sec, ref.header.stamp.nanosec = stamp.sec, stamp.nanosec   # values, not the object
+            ref.header.stamp.sec, ref.header.stamp.nanosec = stamp.sec, stamp.nanosec  # values, not the object
             self.pub_ref.publish(ref)
             if self.counts["updates"] % self.diag_every == 1 % self.diag_every:
                 values = self.core.internal_values(self.diag_index)

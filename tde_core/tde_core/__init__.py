@@ -7,13 +7,24 @@ closed loop. It never imports rclpy.
 The names below load their module on first use, so a tool that needs only
 `tde_core.metrics` (tde-score) does not pay for the compiled kernels' import.
 """
+
 import importlib
 
 _EXPORTS = {
     "integrator": ("DEFAULT_SUBSTEPS", "ArmState", "rk4_step"),
     "kinematics": ("forward_kinematics", "inverse_kinematics", "jacobian", "jacobian_dot"),
-    "model": ("ArmModel", "coriolis", "coriolis_vector", "forward_dynamics", "friction", "gravity",
-              "inverse_dynamics", "kinetic_energy", "mass_matrix", "potential_energy"),
+    "model": (
+        "ArmModel",
+        "coriolis",
+        "coriolis_vector",
+        "forward_dynamics",
+        "friction",
+        "gravity",
+        "inverse_dynamics",
+        "kinetic_energy",
+        "mass_matrix",
+        "potential_energy",
+    ),
     "trajectory": ("Circle", "circle", "joint_reference"),
 }
 _MODULE_OF = {name: module for module, names in _EXPORTS.items() for name in names}

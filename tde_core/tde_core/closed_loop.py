@@ -10,15 +10,15 @@ one compiled kernel runs the loop with the same `law_step` and `zoh_rk4` the
 ROS nodes call step by step (`Plant`, `TDELaw`). A batch runs B such loops
 (different seeds and gains) across the cores.
 """
+
 from __future__ import annotations
 
 import dataclasses
-from typing import Dict, Optional
 
 import numpy as np
 
-from .integrator import disturbance_samples, stage_times, zoh_rk4
 from . import jit
+from .integrator import disturbance_samples, stage_times, zoh_rk4
 from .jit import njit, prange
 from .kinematics import forward_kinematics_components
 from .laws import Measurement, make_batch_law, make_law
@@ -41,20 +41,32 @@ class Log:
     x_true: np.ndarray
     x_measured: np.ndarray
     x_d: np.ndarray
-    internals: Dict[str, np.ndarray]
+    internals: dict[str, np.ndarray]
 
     @property
     def error_norm(self) -> np.ndarray:
         return np.linalg.norm(self.x_d - self.x_true, axis=-1)
 
 
-def make_plant_and_law(variant: str, scenario: Scenario, law_params: Optional[dict] = None,
-                       model: ArmModel = ArmModel(), trajectory=None, **plant_kwargs):
+def make_plant_and_law(
+    variant: str,
+    scenario: Scenario,
+    law_params: dict | None = None,
+    model: ArmModel = ArmModel(),
+    trajectory=None,
+    **plant_kwargs,
+):
     """The plant and the law of one run, for stepping them by hand (as the ROS graph does)."""
     law_params = dict(law_params or {})
     plant = Plant(model, scenario, trajectory, period=law_params.get("period", 1e-3), **plant_kwargs)
-    law = make_law(variant, trajectory=plant.trajectory, lengths=scenario.estimated_lengths(),
-                   l1_hat=scenario.l_hat[0], l2_hat=scenario.l_hat[1], **law_params)
+    law = make_law(
+        variant,
+        trajectory=plant.trajectory,
+        lengths=scenario.estimated_lengths(),
+        l1_hat=scenario.l_hat[0],
+        l2_hat=scenario.l_hat[1],
+        **law_params,
+    )
     return plant, law
 
 
@@ -63,8 +75,29 @@ def measurement_of(out) -> Measurement:
 
 
 @njit
-def closed_loop_kernel(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat, plant_lengths, noise, dist,
-                       theta, dtheta, tau, x_true, x_meas, O, codes, steps):
+def closed_loop_kernel(
+    mp,
+    P,
+    D,
+    theta0,
+    dtheta0,
+    period,
+    substeps,
+    t,
+    ref,
+    lhat,
+    plant_lengths,
+    noise,
+    dist,
+    theta,
+    dtheta,
+    tau,
+    x_true,
+    x_meas,
+    O,
+    codes,
+    steps,
+):
     """Run B loops (the rows of P and D) over the time grid t (N+1,) and fill the logs theta,
     dtheta, tau, x_true, x_meas (N+1, B, 2) and O (N+1, B, N_OUT), or O (1, B, N_OUT) to keep only
     the last step's internals; noise is (N+1, B, 2). codes[b], steps[b] become (layout.OK, N), or
@@ -101,14 +134,56 @@ def closed_loop_kernel(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat
 
 
 @njit(parallel=True)
-def closed_loop_batch(mp, P, D, theta0, dtheta0, period, substeps, t, ref, lhat, plant_lengths, noise, dist,
-                      theta, dtheta, tau, x_true, x_meas, O, codes, steps, bounds):
+def closed_loop_batch(
+    mp,
+    P,
+    D,
+    theta0,
+    dtheta0,
+    period,
+    substeps,
+    t,
+    ref,
+    lhat,
+    plant_lengths,
+    noise,
+    dist,
+    theta,
+    dtheta,
+    tau,
+    x_true,
+    x_meas,
+    O,
+    codes,
+    steps,
+    bounds,
+):
     """closed_loop_kernel on the slices bounds[c]:bounds[c+1] of the batch, one slice per thread."""
     for c in prange(bounds.shape[0] - 1):
         a, b = bounds[c], bounds[c + 1]
-        closed_loop_kernel(mp, P[a:b], D[a:b], theta0, dtheta0, period, substeps, t, ref, lhat, plant_lengths,
-                           noise[:, a:b], dist, theta[:, a:b], dtheta[:, a:b], tau[:, a:b], x_true[:, a:b],
-                           x_meas[:, a:b], O[:, a:b], codes[a:b], steps[a:b])
+        closed_loop_kernel(
+            mp,
+            P[a:b],
+            D[a:b],
+            theta0,
+            dtheta0,
+            period,
+            substeps,
+            t,
+            ref,
+            lhat,
+            plant_lengths,
+            noise[:, a:b],
+            dist,
+            theta[:, a:b],
+            dtheta[:, a:b],
+            tau[:, a:b],
+            x_true[:, a:b],
+            x_meas[:, a:b],
+            O[:, a:b],
+            codes[a:b],
+            steps[a:b],
+        )
 
 
 def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
@@ -117,36 +192,56 @@ def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
     t = plant.time(np.arange(n + 1, dtype=np.int64))
     if scenario.estimated_lengths() is not None:
         lhat = np.broadcast_to(length_rows(law.lengths(t)), (n + 1, 6))
-    else:   # constant estimates: one row per law, and one estimate for the whole batch
+    else:  # constant estimates: one row per law, and one estimate for the whole batch
         rows = length_rows(law.lengths(0.0)).reshape(-1, 6)
         if np.any(rows != rows[0]):
             raise ValueError("l1_hat and l2_hat must be the same for every law of a batch")
         lhat = np.tile(rows[0], (n + 1, 1))
-    stages = stage_times(t[:n, None], plant.period, plant.substeps)   # (n, 2 substeps + 1)
+    stages = stage_times(t[:n, None], plant.period, plant.substeps)  # (n, 2 substeps + 1)
     return {
         "t": t,
         "ref": reference_samples(plant.trajectory, t),
         "lhat": np.ascontiguousarray(lhat),
         "plant_lengths": np.ascontiguousarray(plant.lengths(t)),
-        "noise": np.stack([np.zeros((n + 1, 2)) if nz is None else nz.sequence(t, plant.period) for nz in noises],
-                          axis=1),   # (n + 1, B, 2)
+        "noise": np.stack(
+            [np.zeros((n + 1, 2)) if nz is None else nz.sequence(t, plant.period) for nz in noises], axis=1
+        ),  # (n + 1, B, 2)
         "dist": disturbance_samples(plant.scenario.disturbance(), stages),
     }
 
 
-def simulate(variant: str, scenario: Scenario = Scenario(), duration: float = 20.0,
-             law_params: Optional[dict] = None, model: ArmModel = ArmModel(), trajectory=None,
-             **plant_kwargs) -> Log:
+def simulate(
+    variant: str,
+    scenario: Scenario = Scenario(),
+    duration: float = 20.0,
+    law_params: dict | None = None,
+    model: ArmModel = ArmModel(),
+    trajectory=None,
+    **plant_kwargs,
+) -> Log:
     """One closed loop: a batch of one (simulate_batch), with its internals, without the batch axis."""
-    log = simulate_batch(variant, [scenario], duration, [law_params], model, trajectory, internals=True,
-                         **plant_kwargs)
+    log = simulate_batch(variant, [scenario], duration, [law_params], model, trajectory, internals=True, **plant_kwargs)
     arrays = {k: getattr(log, k)[:, 0] for k in ("theta", "dtheta", "tau", "x_true", "x_measured")}
-    return Log(variant, scenario, log.t, **arrays, x_d=log.x_d[:, 0].copy(),
-               internals={k: v[:, 0] for k, v in log.internals.items()})
+    return Log(
+        variant,
+        scenario,
+        log.t,
+        **arrays,
+        x_d=log.x_d[:, 0].copy(),
+        internals={k: v[:, 0] for k, v in log.internals.items()},
+    )
 
 
-def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=None,
-                   model: ArmModel = ArmModel(), trajectory=None, internals: bool = False, **plant_kwargs) -> Log:
+def simulate_batch(
+    variant: str,
+    scenarios,
+    duration: float = 20.0,
+    law_params=None,
+    model: ArmModel = ArmModel(),
+    trajectory=None,
+    internals: bool = False,
+    **plant_kwargs,
+) -> Log:
     """B closed loops at once (arrays with a batch axis after time: theta (N+1, B, 2), ...).
 
     `scenarios`: one per loop (same case and reading, any seeds); `law_params`: one dict per loop
@@ -164,10 +259,16 @@ def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=N
     sc = scenarios[0]
     plant = Plant(model, sc, trajectory, period=params[0].get("period", 1e-3), **plant_kwargs)
     if plant.initial_theta.shape != (2,) or plant.initial_dtheta.shape != (2,):
-        raise ValueError(f"a batch starts every loop from one state: initial_theta and initial_dtheta must have "
-                         f"shape (2,), got {plant.initial_theta.shape} and {plant.initial_dtheta.shape}")
-    law = make_batch_law(variant, [{"l1_hat": sc.l_hat[0], "l2_hat": sc.l_hat[1], **p} for p in params],
-                         trajectory=plant.trajectory, lengths=sc.estimated_lengths())
+        raise ValueError(
+            f"a batch starts every loop from one state: initial_theta and initial_dtheta must have "
+            f"shape (2,), got {plant.initial_theta.shape} and {plant.initial_dtheta.shape}"
+        )
+    law = make_batch_law(
+        variant,
+        [{"l1_hat": sc.l_hat[0], "l2_hat": sc.l_hat[1], **p} for p in params],
+        trajectory=plant.trajectory,
+        lengths=sc.estimated_lengths(),
+    )
     if law.period != plant.period:
         raise ValueError(f"law period {law.period} s differs from the plant's {plant.period} s")
     n, b = int(round(duration / plant.period)), len(scenarios)
@@ -177,15 +278,40 @@ def simulate_batch(variant: str, scenarios, duration: float = 20.0, law_params=N
     codes, steps = np.zeros(b, np.int64), np.zeros(b, np.int64)
     threads = jit.numba.get_num_threads() if jit.COMPILED else 1
     bounds = np.linspace(0, b, min(threads, b) + 1).round().astype(np.int64)
-    closed_loop_batch(model.params, law.P, law.D, plant.initial_theta, plant.initial_dtheta, plant.period,
-                      plant.substeps, sig["t"], sig["ref"], sig["lhat"], sig["plant_lengths"], sig["noise"],
-                      sig["dist"], logs["theta"], logs["dtheta"], logs["tau"], logs["x_true"], logs["x_measured"],
-                      O, codes, steps, bounds)
+    closed_loop_batch(
+        model.params,
+        law.P,
+        law.D,
+        plant.initial_theta,
+        plant.initial_dtheta,
+        plant.period,
+        plant.substeps,
+        sig["t"],
+        sig["ref"],
+        sig["lhat"],
+        sig["plant_lengths"],
+        sig["noise"],
+        sig["dist"],
+        logs["theta"],
+        logs["dtheta"],
+        logs["tau"],
+        logs["x_true"],
+        logs["x_measured"],
+        O,
+        codes,
+        steps,
+        bounds,
+    )
     for i in range(b):
         _check(variant, int(codes[i]), int(steps[i]), sig)
-    return Log(variant, sc, sig["t"], **logs,
-               x_d=np.broadcast_to(sig["ref"][:, None, :2], (n + 1, b, 2)),   # one reference: a read-only view
-               internals=ly.internals_of(variant, O) if internals else {})
+    return Log(
+        variant,
+        sc,
+        sig["t"],
+        **logs,
+        x_d=np.broadcast_to(sig["ref"][:, None, :2], (n + 1, b, 2)),  # one reference: a read-only view
+        internals=ly.internals_of(variant, O) if internals else {},
+    )
 
 
 def _check(variant, code, k, sig) -> None:

@@ -1,7 +1,7 @@
 """A TDE law as a hardware-agnostic controller, in ros2_control's shape: configured once, then
 `update(stamp_ns, theta, dtheta, effort, x) -> Step` for every state (`Step.rejected` says why
 the law could not use it; then command `safe_command()`, as when the states stop). The ROS node
-(tde_controller_node) is glue around it; counterfactual replay (tde_msgs_bridge.replay) feeds it
+(tde_controller_node) is glue around it; counterfactual replay (tde_analysis.replay) feeds it
 a bag's states, so both apply the same policy:
 
 - the law's time t from the state stamps (`trajectory_time`, `time_origin_ns`);
@@ -23,11 +23,11 @@ a bag's states, so both apply the same policy:
   `stop_command(now)` ramps the torque being applied to zero over `safe_ramp_s` and then gives
   None: the node stops publishing, so the driver's own command timeout fires. `reset()` re-arms.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Optional
 
 import numpy as np
 
@@ -41,15 +41,25 @@ from .timebase import TRAJECTORY_TIMES, time_origin_ns
 from .validation import require_choice, require_in_range, require_vector
 
 TORQUE_SOURCES = ("measured", "commanded")
-EFFORT_LIMIT_MAX = 1e4      # [N m]: the largest effort_limit (a typo such as 1e308 is refused)
+EFFORT_LIMIT_MAX = 1e4  # [N m]: the largest effort_limit (a typo such as 1e308 is refused)
 ON_BAD_INPUT = ("hold", "zero")
 
-# The fault limits (README "Reliability and safety"): every run of the paper stays inside them
+# The fault limits (docs/reliability.md): every run of the paper stays inside them
 # (joint_ntsm's error reaches 0.38 m by design, torques peak at ~120 N m against 500).
-SAFETY_DEFAULTS = {"safe_ramp_s": 0.2, "hold_max_periods": 20, "max_time_step_s": 0.25,
-                   "max_tracking_error_m": 0.5, "max_saturation_s": 0.1}
-SAFETY_RANGES = {"safe_ramp_s": (0.0, 10.0), "hold_max_periods": (0, 100_000), "max_time_step_s": (1e-6, 10.0),
-                 "max_tracking_error_m": (1e-6, 100.0), "max_saturation_s": (0.0, 60.0)}
+SAFETY_DEFAULTS = {
+    "safe_ramp_s": 0.2,
+    "hold_max_periods": 20,
+    "max_time_step_s": 0.25,
+    "max_tracking_error_m": 0.5,
+    "max_saturation_s": 0.1,
+}
+SAFETY_RANGES = {
+    "safe_ramp_s": (0.0, 10.0),
+    "hold_max_periods": (0, 100_000),
+    "max_time_step_s": (1e-6, 10.0),
+    "max_tracking_error_m": (1e-6, 100.0),
+    "max_saturation_s": (0.0, 60.0),
+}
 
 
 def validate_safety(settings: dict) -> dict:
@@ -74,21 +84,31 @@ class Step:
     """What one update gave: the torque to command (None when rejected), and what happened on the
     way (also when rejected: a new run begins with its first state, usable or not)."""
 
-    tau: Optional[np.ndarray]
-    t: float                          # the law's time [s]
-    rejected: Optional[str] = None    # why the law could not use the state: command safe_command()
-    restarted: Optional[str] = None   # why the law restarted before this update, or None
-    went_back: bool = False           # the stamp was before the last one: a new run
-    origin_changed: bool = False      # time_origin_ns was (re)set by this state
-    clamped: bool = False             # the law's torque was beyond effort_limit
-    fault: Optional[str] = None       # this state started a protective stop, and why
-    torque_source: Optional[str] = None   # tau(t-L)'s source changed with this state, and how
+    tau: np.ndarray | None
+    t: float  # the law's time [s]
+    rejected: str | None = None  # why the law could not use the state: command safe_command()
+    restarted: str | None = None  # why the law restarted before this update, or None
+    went_back: bool = False  # the stamp was before the last one: a new run
+    origin_changed: bool = False  # time_origin_ns was (re)set by this state
+    clamped: bool = False  # the law's torque was beyond effort_limit
+    fault: str | None = None  # this state started a protective stop, and why
+    torque_source: str | None = None  # tau(t-L)'s source changed with this state, and how
 
 
 class TDEController:
-    def __init__(self, variant: str, gains: dict, trajectory=None, lengths=None, effort_limit=(500.0, 500.0),
-                 trajectory_time: str = "auto", tde_torque_source: str = "measured", on_bad_input: str = "hold",
-                 time_origin: Optional[int] = None, **limits):
+    def __init__(
+        self,
+        variant: str,
+        gains: dict,
+        trajectory=None,
+        lengths=None,
+        effort_limit=(500.0, 500.0),
+        trajectory_time: str = "auto",
+        tde_torque_source: str = "measured",
+        on_bad_input: str = "hold",
+        time_origin: int | None = None,
+        **limits,
+    ):
         """`gains`: make_law's parameters of `variant` (validated there); `lengths`: the estimated
         link lengths as a callable of t (case 1's estimate reading) or None; `time_origin`: a known
         time origin [stamp ns] (offline replay of a recorded run), else the first state sets it;
@@ -98,24 +118,23 @@ class TDEController:
         self.trajectory, self.lengths = trajectory, lengths
         self.effort_limit = require_vector("effort_limit", effort_limit, 2, positive=True, high=EFFORT_LIMIT_MAX)
         self.trajectory_time = require_choice("trajectory_time", trajectory_time, TRAJECTORY_TIMES)
-        self.use_measured_torque = require_choice("tde_torque_source", tde_torque_source,
-                                                  TORQUE_SOURCES) == "measured"
+        self.use_measured_torque = require_choice("tde_torque_source", tde_torque_source, TORQUE_SOURCES) == "measured"
         self.hold_on_bad = require_choice("on_bad_input", on_bad_input, ON_BAD_INPUT) == "hold"
         self.gains = dict(gains)
         self.law = self._build(self.gains)
         self.last_tau = np.zeros(2)
         self.time_origin_ns = time_origin
-        self.last_stamp_ns: Optional[int] = None
+        self.last_stamp_ns: int | None = None
         self.stale = False
         self.safety = validate_safety({k: v for k, v in limits.items() if k not in PLAUSIBILITY_DEFAULTS})
         self.plausibility = validate_plausibility({k: v for k, v in limits.items() if k in PLAUSIBILITY_DEFAULTS})
         self.input_check = InputCheck(self.plausibility)
-        self.torque_fallback = False          # tde_torque_source measured, but tau(t-L) from the command
-        self.fault: Optional[str] = None      # a protective stop, and why: no state is answered
+        self.torque_fallback = False  # tde_torque_source measured, but tau(t-L) from the command
+        self.fault: str | None = None  # a protective stop, and why: no state is answered
         self.new_run_announced = False
-        self.saturated_since_ns: Optional[int] = None
+        self.saturated_since_ns: int | None = None
         self.rejected_in_a_row = 0
-        self._ramp = None                     # (start [s], torque at the stop) once stop_command ran
+        self._ramp = None  # (start [s], torque at the stop) once stop_command ran
         self._ramp_done = False
 
     def _build(self, gains, tau_init=None):
@@ -134,13 +153,15 @@ class TDEController:
         """What to command when an input is rejected (`on_bad_input`)."""
         return self.last_tau if self.hold_on_bad else np.zeros(2)
 
-    def reject(self, reason: str) -> Optional[str]:
+    def reject(self, reason: str) -> str | None:
         """An input the law cannot use (the node answers it with safe_command()). Past
         hold_max_periods rejections in a row the controller stops: returns that fault, else None."""
         self.rejected_in_a_row += 1
         if self.fault is None and self.rejected_in_a_row > self.safety["hold_max_periods"]:
-            return self.protective_stop(f"{self.rejected_in_a_row} inputs in a row rejected (hold_max_periods = "
-                                        f"{self.safety['hold_max_periods']}); the last: {reason}")
+            return self.protective_stop(
+                f"{self.rejected_in_a_row} inputs in a row rejected (hold_max_periods = "
+                f"{self.safety['hold_max_periods']}); the last: {reason}"
+            )
         return None
 
     # -- faults -------------------------------------------------------------------
@@ -151,7 +172,7 @@ class TDEController:
             self._ramp, self._ramp_done = None, False
         return self.fault
 
-    def stop_command(self, now_s: float) -> Optional[np.ndarray]:
+    def stop_command(self, now_s: float) -> np.ndarray | None:
         """During a protective stop, the torque to command at wall time `now_s` [s]: the torque
         being applied when it stopped, ramped linearly to zero over safe_ramp_s from the first call,
         then zero once; after that None (command nothing: the driver's command timeout takes
@@ -203,25 +224,33 @@ class TDEController:
             jump = (stamp_ns - self.last_stamp_ns) / 1e9
             t = (stamp_ns - self.time_origin_ns) / 1e9
             if went_back and not self.new_run_announced:
-                return self._stop(Step(None, t), f"time went back by {-jump:.6g} s (from {self.last_stamp_ns / 1e9:.3f} s "
-                                                 f"to {stamp_ns / 1e9:.3f} s) and no new run was announced")
+                return self._stop(
+                    Step(None, t),
+                    f"time went back by {-jump:.6g} s (from {self.last_stamp_ns / 1e9:.3f} s "
+                    f"to {stamp_ns / 1e9:.3f} s) and no new run was announced",
+                )
             if jump > self.safety["max_time_step_s"]:
-                return self._stop(Step(None, t), f"time stepped forward by {jump:.6g} s (max_time_step_s = "
-                                                 f"{self.safety['max_time_step_s']} s)")
+                return self._stop(
+                    Step(None, t),
+                    f"time stepped forward by {jump:.6g} s (max_time_step_s = {self.safety['max_time_step_s']} s)",
+                )
         self.new_run_announced = False
         origin_changed = self.time_origin_ns is None or went_back
         if origin_changed:
             self.time_origin_ns = time_origin_ns(self.trajectory_time, stamp_ns)
         t = (stamp_ns - self.time_origin_ns) / 1e9
         restarted = None
-        fresh = self.stale or went_back      # the law restarts with this state
+        fresh = self.stale or went_back  # the law restarts with this state
         if fresh:
             self.input_check.forget()
         implausible = self.input_check.problem(stamp_ns, theta, dtheta, effort, x)
         measured = effort is not None and all_finite(effort) and implausible is None
         if fresh:
-            restarted = (f"time went back from {self.last_stamp_ns / 1e9:.3f} s to {stamp_ns / 1e9:.3f} s"
-                         if went_back else "fresh state again")
+            restarted = (
+                f"time went back from {self.last_stamp_ns / 1e9:.3f} s to {stamp_ns / 1e9:.3f} s"
+                if went_back
+                else "fresh state again"
+            )
             self.law = self._build(self.gains, tau_init=effort if measured else self.last_tau)
             self.stale, self.saturated_since_ns = False, None
         self.last_stamp_ns = stamp_ns
@@ -232,15 +261,18 @@ class TDEController:
         if self.use_measured_torque:
             if measured:
                 self.law.applied(effort)
-            if self.torque_fallback == measured:     # the source changes
+            if self.torque_fallback == measured:  # the source changes
                 self.torque_fallback = not measured
-                step.torque_source = (f"tde_torque_source measured: the state has no finite effort ({effort if effort is None else effort.tolist()}); "
-                                      f"tau(t-L) is the commanded torque until it has" if not measured
-                                      else "tde_torque_source measured: the state has an effort again; tau(t-L) is it")
+                step.torque_source = (
+                    "tde_torque_source measured: the state has no finite effort "
+                    f"({effort if effort is None else effort.tolist()}); tau(t-L) is the commanded torque until it has"
+                    if not measured
+                    else "tde_torque_source measured: the state has an effort again; tau(t-L) is it"
+                )
         try:
             x_time = None if x_stamp_ns is None else (int(x_stamp_ns) - self.time_origin_ns) / 1e9
             tau = self.law.update(t, Measurement(theta, dtheta, x, x_time))
-        except ValueError as exc:      # x_d out of reach of the estimated kinematics
+        except ValueError as exc:  # x_d out of reach of the estimated kinematics
             step.rejected = str(exc)
             return step
         if not all_finite(tau):
@@ -249,8 +281,10 @@ class TDEController:
             return step
         error = self.following_error(theta, x)
         if error > self.safety["max_tracking_error_m"]:
-            return self._stop(step, f"following error {error:.4g} m beyond max_tracking_error_m = "
-                                    f"{self.safety['max_tracking_error_m']} m")
+            return self._stop(
+                step,
+                f"following error {error:.4g} m beyond max_tracking_error_m = {self.safety['max_tracking_error_m']} m",
+            )
         limited = saturate(tau, self.effort_limit)
         if limited is not tau:
             step.clamped, tau = True, limited
@@ -258,8 +292,11 @@ class TDEController:
             if self.saturated_since_ns is None:
                 self.saturated_since_ns = stamp_ns
             elif (stamp_ns - self.saturated_since_ns) / 1e9 > self.safety["max_saturation_s"]:
-                return self._stop(step, f"torque at the effort limit {self.effort_limit.tolist()} N m for over "
-                                        f"max_saturation_s = {self.safety['max_saturation_s']} s")
+                return self._stop(
+                    step,
+                    f"torque at the effort limit {self.effort_limit.tolist()} N m for over "
+                    f"max_saturation_s = {self.safety['max_saturation_s']} s",
+                )
         else:
             self.saturated_since_ns = None
         self.rejected_in_a_row = 0

@@ -1,7 +1,8 @@
 """Run the paper's comparison in-process: several variants on one case, scored."""
+
 from __future__ import annotations
 
-from typing import Dict, Iterable, Optional
+from collections.abc import Iterable
 
 from .closed_loop import Log, simulate
 from .metrics import DEFAULT_WINDOW, tracking_metrics
@@ -10,12 +11,17 @@ from .scenarios import Scenario
 
 def log_as_run(log: Log) -> dict:
     """The arrays the figures and the scorer use."""
-    return {"t": log.t, "x_d": log.x_d, "x": log.x_true, "tau": log.tau,
-            "switching": log.internals.get("u_sw")}
+    return {"t": log.t, "x_d": log.x_d, "x": log.x_true, "tau": log.tau, "switching": log.internals.get("u_sw")}
 
 
-def run_comparison(scenario: Scenario, variants: Iterable[str], duration: float = 20.0,
-                   window=DEFAULT_WINDOW, law_params: Optional[Dict[str, dict]] = None, progress=None):
+def run_comparison(
+    scenario: Scenario,
+    variants: Iterable[str],
+    duration: float = 20.0,
+    window=DEFAULT_WINDOW,
+    law_params: dict[str, dict] | None = None,
+    progress=None,
+):
     """{variant: Log}, {variant: metrics}."""
     logs, metrics = {}, {}
     for v in variants:

@@ -1,4 +1,5 @@
 """tde-experiment: the paper's comparison in-process (no ROS), as a table, JSON and figures."""
+
 from __future__ import annotations
 
 import argparse
@@ -16,20 +17,26 @@ def _variants(text: str):
     out = [v.strip() for v in text.split(",") if v.strip()]
     bad = [v for v in out if v not in VARIANTS]
     if bad or not out:
-        raise argparse.ArgumentTypeError(f"unknown variant(s) {', '.join(bad) or '(none)'}; valid: {', '.join(VARIANTS)}")
+        raise argparse.ArgumentTypeError(
+            f"unknown variant(s) {', '.join(bad) or '(none)'}; valid: {', '.join(VARIANTS)}"
+        )
     return out
 
 
 def format_table(metrics, case, reading, cumulative=False) -> str:
-    lines = [f"case {case} (reading {reading}{', cumulative' if cumulative else ''}), "
-             f"window {metrics[next(iter(metrics))]['window']} s",
-             f"{'variant':<12} {'MAX [m]':>12} {'RMS [m]':>12} {'conv. [s]':>10}"]
+    lines = [
+        f"case {case} (reading {reading}{', cumulative' if cumulative else ''}), "
+        f"window {metrics[next(iter(metrics))]['window']} s",
+        f"{'variant':<12} {'MAX [m]':>12} {'RMS [m]':>12} {'conv. [s]':>10}",
+    ]
     for v, m in metrics.items():
         conv = "-" if m["convergence_time"] is None else f"{m['convergence_time']:.2f}"
         lines.append(f"{v:<12} {m['max']:12.6f} {m['rms']:12.6f} {conv:>10}")
     m = next(iter(metrics.values()))
-    lines.append(f"conv.: the time after which ||x_d - x|| stays below {m['convergence_threshold'] * 1e3:g} mm to the "
-                 f"end, for at least {m['convergence_hold_s']:g} s ('-': it does not)")
+    lines.append(
+        f"conv.: the time after which ||x_d - x|| stays below {m['convergence_threshold'] * 1e3:g} mm to the "
+        f"end, for at least {m['convergence_hold_s']:g} s ('-': it does not)"
+    )
     rows = paper_ratio_rows(metrics, case)
     if rows:
         lines.append("")
@@ -43,16 +50,29 @@ def format_table(metrics, case, reading, cumulative=False) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="tde-experiment", description=__doc__)
     ap.add_argument("--case", choices=CASES, default="1")
-    ap.add_argument("--reading", choices=READINGS, default=DEFAULT_READING,
-                    help="case 1 (and 2, 3 with --cumulative): whose link lengths vary (default: %(default)s)")
-    ap.add_argument("--cumulative", action="store_true",
-                    help="cases 2 and 3 build on the case before: case 2 adds its disturbance to case 1's "
-                         "kinematic uncertainty, case 3 its noise to that (paper 4.2.3)")
+    ap.add_argument(
+        "--reading",
+        choices=READINGS,
+        default=DEFAULT_READING,
+        help="case 1 (and 2, 3 with --cumulative): whose link lengths vary (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--cumulative",
+        action="store_true",
+        help="cases 2 and 3 build on the case before: case 2 adds its disturbance to case 1's "
+        "kinematic uncertainty, case 3 its noise to that (paper 4.2.3)",
+    )
     ap.add_argument("--variants", type=_variants, default=list(VARIANTS))
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--window", type=float, nargs=2, default=None, metavar=("T0", "T1"),
-                    help="scoring window [s] (default: the second period, 10 20)")
+    ap.add_argument(
+        "--window",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("T0", "T1"),
+        help="scoring window [s] (default: the second period, 10 20)",
+    )
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--plots", metavar="DIR")
     args = ap.parse_args(argv)
@@ -74,18 +94,32 @@ def main(argv=None) -> int:
     print(format_table(metrics, args.case, args.reading, args.cumulative))
     print(f"({time.perf_counter() - t0:.1f} s wall)", file=sys.stderr)
     if args.json:
-        doc = {"case": args.case, "reading": args.reading, "cumulative": args.cumulative, "seed": args.seed, "duration": args.duration,
-               "window": list(window), "results": metrics,
-               "ratios": {key: {"afntsm/joint_ntsm": rj, "afntsm/task_ntsm": rt, "paper": paper}
-                          for key, rj, rt, paper in paper_ratio_rows(metrics, args.case)}}
+        doc = {
+            "case": args.case,
+            "reading": args.reading,
+            "cumulative": args.cumulative,
+            "seed": args.seed,
+            "duration": args.duration,
+            "window": list(window),
+            "results": metrics,
+            "ratios": {
+                key: {"afntsm/joint_ntsm": rj, "afntsm/task_ntsm": rt, "paper": paper}
+                for key, rj, rt, paper in paper_ratio_rows(metrics, args.case)
+            },
+        }
         with open(args.json, "w") as f:
             json.dump(doc, f, indent=2)
     if args.plots:
         from .figures import scenario_text, write_figures
 
         title = scenario_text([args.case], [args.reading], [args.seed], "cumulative" if args.cumulative else "")
-        paths = write_figures({v: dict(log_as_run(l), variant=v) for v, l in logs.items()}, metrics, args.plots,
-                              title, paper_ratio_rows(metrics, args.case))
+        paths = write_figures(
+            {v: dict(log_as_run(l), variant=v) for v, l in logs.items()},
+            metrics,
+            args.plots,
+            title,
+            paper_ratio_rows(metrics, args.case),
+        )
         print(f"figures: {', '.join(sorted(paths.values()))}", file=sys.stderr)
     return 0
 

@@ -19,10 +19,11 @@ What each figure shows, and why:
   drawn beside ours;
 - legends sit outside the axes, never on the data.
 """
+
 from __future__ import annotations
 
 import os
-from typing import Dict, Iterable, Mapping, Optional, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import numpy as np
 
@@ -50,8 +51,16 @@ def _listed(values: Iterable, missing: str) -> str:
 def scenario_text(cases: Iterable, readings: Iterable, seeds: Iterable, extra: str = "") -> str:
     """'case 1 | reading b | seed 0': what the runs of a figure simulated. A seed is the
     simulator's; a run without one (a real arm) says so."""
-    return " | ".join(p for p in ("case " + _listed(cases, "unknown"), "reading " + _listed(readings, "unknown"),
-                                  "seed " + _listed(seeds, "none (no simulator)"), extra) if p)
+    return " | ".join(
+        p
+        for p in (
+            "case " + _listed(cases, "unknown"),
+            "reading " + _listed(readings, "unknown"),
+            "seed " + _listed(seeds, "none (no simulator)"),
+            extra,
+        )
+        if p
+    )
 
 
 def _windows(metrics: Mapping[str, Mapping]) -> list:
@@ -68,7 +77,7 @@ def _shade(ax, windows, label=True):
         ax.axvspan(t0, t1, color="0.85", zorder=0, lw=0, label="scoring window" if label and i == 0 else None)
 
 
-def _log_floor(runs) -> Optional[float]:
+def _log_floor(runs) -> float | None:
     """Half the 1st percentile of the positive error norms after each run's first sample."""
     values = []
     for r in runs.values():
@@ -103,8 +112,15 @@ def _per_axis(plt, selected, key, ylabels, windows, colours, scale=1.0):
 
 def _bar_labels(ax, bars, values, fmt):
     for b, v in zip(bars, values):
-        ax.annotate(fmt.format(v), (b.get_x() + b.get_width() / 2, b.get_height()), ha="center",
-                    va="bottom", fontsize=8, xytext=(0, 2), textcoords="offset points")
+        ax.annotate(
+            fmt.format(v),
+            (b.get_x() + b.get_width() / 2, b.get_height()),
+            ha="center",
+            va="bottom",
+            fontsize=8,
+            xytext=(0, 2),
+            textcoords="offset points",
+        )
 
 
 def _ratio_panel(ax, ratios):
@@ -120,21 +136,23 @@ def _ratio_panel(ax, ratios):
     _bar_labels(ax, bars, ours, "{:.1f}")
     shown = [(i, p) for i, p in enumerate(paper) if p is not None]
     if shown:
-        pbars = ax.bar([x[i] + 0.2 for i, _ in shown], [p for _, p in shown], 0.4, color="0.55",
-                       label="paper (section 4.2)")
+        pbars = ax.bar(
+            [x[i] + 0.2 for i, _ in shown], [p for _, p in shown], 0.4, color="0.55", label="paper (section 4.2)"
+        )
         _bar_labels(ax, pbars, [p for _, p in shown], "{:.1f}")
     ax.set_xticks(x, names, fontsize=8)
     ax.set_ylabel("afntsm as % of the other law [%]"), ax.grid(True, axis="y")
 
 
-def make_figures(runs: Mapping[str, Mapping], metrics: Mapping[str, Mapping], about: str = "",
-                 ratios: Sequence = ()) -> Dict[str, object]:
+def make_figures(
+    runs: Mapping[str, Mapping], metrics: Mapping[str, Mapping], about: str = "", ratios: Sequence = ()
+) -> dict[str, object]:
     """{figure name: matplotlib Figure}, each titled with its runs' names and `about`
     (scenario_text). `metrics`: {run name: tracking metrics} (MAX, RMS and the window); `ratios`:
     metrics.paper_ratio_rows of the runs, drawn beside the MAX/RMS bars."""
     plt = _pyplot()
-    figures: Dict[str, object] = {}
-    shown: Dict[str, list] = {}        # figure name: the runs it shows
+    figures: dict[str, object] = {}
+    shown: dict[str, list] = {}  # figure name: the runs it shows
     windows = _windows(metrics)
     colours = {name: f"C{i % 10}" for i, name in enumerate(dict.fromkeys([*runs, *metrics]))}
 
@@ -165,12 +183,16 @@ def make_figures(runs: Mapping[str, Mapping], metrics: Mapping[str, Mapping], ab
     figures["axis_errors"] = _per_axis(plt, errors, "e", ("e_x [mm]", "e_y [mm]"), windows, colours, scale=1e3)
     figures["torques"] = _per_axis(plt, runs, "tau", ("tau_1 [N m]", "tau_2 [N m]"), windows, colours)
     for space in ("task", "joint"):
-        with_sw = {n: r for n, r in runs.items() if r.get("switching") is not None
-                   and SPACE.get(r.get("variant") or n) == space}
+        with_sw = {
+            n: r
+            for n, r in runs.items()
+            if r.get("switching") is not None and SPACE.get(r.get("variant") or n) == space
+        }
         if with_sw:
             unit = SWITCHING_UNIT[space]
             figures[f"switching_{space}"] = _per_axis(
-                plt, with_sw, "switching", [f"switching term, {a} [{unit}]" for a in AXES[space]], windows, colours)
+                plt, with_sw, "switching", [f"switching term, {a} [{unit}]" for a in AXES[space]], windows, colours
+            )
             shown[f"switching_{space}"] = list(with_sw)
 
     names = list(metrics)
@@ -193,12 +215,13 @@ def make_figures(runs: Mapping[str, Mapping], metrics: Mapping[str, Mapping], ab
     return figures
 
 
-def write_figures(runs: Mapping[str, Mapping], metrics: Mapping[str, Mapping], out_dir: str, about: str = "",
-                  ratios: Sequence = ()) -> Dict[str, str]:
+def write_figures(
+    runs: Mapping[str, Mapping], metrics: Mapping[str, Mapping], out_dir: str, about: str = "", ratios: Sequence = ()
+) -> dict[str, str]:
     """Write make_figures' PNGs into out_dir; returns {figure name: path}."""
     plt = _pyplot()
     os.makedirs(out_dir, exist_ok=True)
-    paths: Dict[str, str] = {}
+    paths: dict[str, str] = {}
     for name, fig in make_figures(runs, metrics, about, ratios).items():
         paths[name] = os.path.join(out_dir, f"{name}.png")
         fig.savefig(paths[name], dpi=110)

@@ -16,10 +16,11 @@ One compiled kernel (`zoh_rk4`, over the formulas of
 `model.acceleration_components`) integrates a single arm (B = 1) and a batch
 (theta of shape (B, 2)), so both give the same numbers.
 """
+
 from __future__ import annotations
 
 import dataclasses
-from typing import Callable, Union
+from collections.abc import Callable
 
 import numpy as np
 
@@ -29,7 +30,7 @@ from .signals import sample_on_grid
 
 DEFAULT_SUBSTEPS = 10
 
-Disturbance = Union[None, np.ndarray, Callable[[float], np.ndarray]]
+Disturbance = None | np.ndarray | Callable[[float], np.ndarray]
 
 
 @dataclasses.dataclass
@@ -40,7 +41,7 @@ class ArmState:
     theta: np.ndarray
     dtheta: np.ndarray
 
-    def copy(self) -> "ArmState":
+    def copy(self) -> ArmState:
         return ArmState(self.t, np.array(self.theta, float), np.array(self.dtheta, float))
 
 
@@ -82,25 +83,49 @@ def zoh_rk4(mp, theta, dtheta, torque, dist, dt, substeps, scratch):
         j = 2 * i
         for b in range(theta.shape[0]):
             k1[b, 0], k1[b, 1] = acceleration_components(
-                mp, theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1],
-                torque[b, 0] - dist[j, 0], torque[b, 1] - dist[j, 1])
+                mp,
+                theta[b, 0],
+                theta[b, 1],
+                dtheta[b, 0],
+                dtheta[b, 1],
+                torque[b, 0] - dist[j, 0],
+                torque[b, 1] - dist[j, 1],
+            )
         for b in range(theta.shape[0]):
             q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
             k2[b, 0], k2[b, 1] = acceleration_components(
-                mp, q1 + 0.5 * h * v1, q2 + 0.5 * h * v2, v1 + 0.5 * h * a1, v2 + 0.5 * h * b1,
-                torque[b, 0] - dist[j + 1, 0], torque[b, 1] - dist[j + 1, 1])
+                mp,
+                q1 + 0.5 * h * v1,
+                q2 + 0.5 * h * v2,
+                v1 + 0.5 * h * a1,
+                v2 + 0.5 * h * b1,
+                torque[b, 0] - dist[j + 1, 0],
+                torque[b, 1] - dist[j + 1, 1],
+            )
         for b in range(theta.shape[0]):
             q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
             a2, b2 = k2[b, 0], k2[b, 1]
             k3[b, 0], k3[b, 1] = acceleration_components(
-                mp, q1 + 0.5 * h * (v1 + 0.5 * h * a1), q2 + 0.5 * h * (v2 + 0.5 * h * b1),
-                v1 + 0.5 * h * a2, v2 + 0.5 * h * b2, torque[b, 0] - dist[j + 1, 0], torque[b, 1] - dist[j + 1, 1])
+                mp,
+                q1 + 0.5 * h * (v1 + 0.5 * h * a1),
+                q2 + 0.5 * h * (v2 + 0.5 * h * b1),
+                v1 + 0.5 * h * a2,
+                v2 + 0.5 * h * b2,
+                torque[b, 0] - dist[j + 1, 0],
+                torque[b, 1] - dist[j + 1, 1],
+            )
         for b in range(theta.shape[0]):
             q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
             a2, b2, a3, b3 = k2[b, 0], k2[b, 1], k3[b, 0], k3[b, 1]
             a4, b4 = acceleration_components(
-                mp, q1 + h * (v1 + 0.5 * h * a2), q2 + h * (v2 + 0.5 * h * b2), v1 + h * a3, v2 + h * b3,
-                torque[b, 0] - dist[j + 2, 0], torque[b, 1] - dist[j + 2, 1])
+                mp,
+                q1 + h * (v1 + 0.5 * h * a2),
+                q2 + h * (v2 + 0.5 * h * b2),
+                v1 + h * a3,
+                v2 + h * b3,
+                torque[b, 0] - dist[j + 2, 0],
+                torque[b, 1] - dist[j + 2, 1],
+            )
             # position increments: k1q = v, k2q = v + h/2 k1v, k3q = v + h/2 k2v, k4q = v + h k3v
             dq1 = v1 + 2.0 * (v1 + 0.5 * h * a1) + 2.0 * (v1 + 0.5 * h * a2) + (v1 + h * a3)
             dq2 = v2 + 2.0 * (v2 + 0.5 * h * b1) + 2.0 * (v2 + 0.5 * h * b2) + (v2 + h * b3)
@@ -109,8 +134,14 @@ def zoh_rk4(mp, theta, dtheta, torque, dist, dt, substeps, scratch):
             dtheta[b, 1] = v2 + (h / 6.0) * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
 
 
-def rk4_step(model: ArmModel, state: ArmState, torque, dt: float,
-             substeps: int = DEFAULT_SUBSTEPS, disturbance: Disturbance = None) -> ArmState:
+def rk4_step(
+    model: ArmModel,
+    state: ArmState,
+    torque,
+    dt: float,
+    substeps: int = DEFAULT_SUBSTEPS,
+    disturbance: Disturbance = None,
+) -> ArmState:
     """Advance `state` (theta of shape (2,), or (B, 2) for a batch) by dt with `torque` held (ZOH);
     returns a new state. `disturbance`: None, a constant (2,) or a callable t -> (2,)."""
     if int(substeps) != substeps or substeps < 1:
@@ -119,14 +150,16 @@ def rk4_step(model: ArmModel, state: ArmState, torque, dt: float,
     theta = np.array(state.theta, float)
     dtheta = np.array(state.dtheta, float)
     torque = np.asarray(torque, float)
-    if disturbance is None:   # (the common case, one arm per call in the simulator node: no stage times)
+    if disturbance is None:  # (the common case, one arm per call in the simulator node: no stage times)
         dist = np.zeros((stage_count(substeps), 2))
     else:
         dist = disturbance_samples(disturbance, stage_times(state.t, dt, substeps))
     single = theta.shape == (2,)
     theta, dtheta = theta.reshape(-1, 2), dtheta.reshape(-1, 2)
-    torque = np.ascontiguousarray(torque.reshape(theta.shape) if torque.shape == np.shape(state.theta)
-                                  else np.broadcast_to(torque, theta.shape), float)
+    torque = np.ascontiguousarray(
+        torque.reshape(theta.shape) if torque.shape == np.shape(state.theta) else np.broadcast_to(torque, theta.shape),
+        float,
+    )
     zoh_rk4(model.params, theta, dtheta, torque, dist, float(dt), substeps, np.empty((3,) + theta.shape))
     if single:
         return ArmState(state.t + dt, theta[0], dtheta[0])

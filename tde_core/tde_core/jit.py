@@ -7,6 +7,7 @@ There is one implementation either way: the in-process loop, the batch loop and 
 the same functions. `python_version(f)` is the uncompiled function, which also runs element-wise
 on numpy arrays (the array API of `model` and `kinematics`, and `trajectory.Circle.sample`, use it).
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -52,15 +53,17 @@ def cache_dir() -> Path:
 
 
 if numba is not None:
-    numba.config.CACHE_DIR = str(cache_dir())   # read when each cached function is decorated
+    numba.config.CACHE_DIR = str(cache_dir())  # read when each cached function is decorated
 
 
 def njit(fn=None, *, parallel: bool = False):
     """numba.njit(cache=True) when available, else the function itself."""
+
     def wrap(f):
         if numba is None:
             return f
         return numba.njit(cache=True, parallel=parallel, error_model="numpy")(f)
+
     return wrap if fn is None else wrap(fn)
 
 

@@ -6,6 +6,7 @@ that the plant (true lengths) and a controller (estimated lengths, paper
 section 4.1: l1 = 1.2, l2 = 1.3) use the same code. Leading batch axes
 broadcast.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -35,8 +36,7 @@ def jacobian_dot_components(l1, l2, th1, th2, d1, d2):
     """(Jd11, Jd12, Jd21, Jd22): dJ/dt for constant link lengths (eq 5)."""
     t12, w12 = th1 + th2, d1 + d2
     s1, c1, s12, c12 = np.sin(th1), np.cos(th1), np.sin(t12), np.cos(t12)
-    return (-l1 * c1 * d1 - l2 * c12 * w12, -l2 * c12 * w12,
-            -l1 * s1 * d1 - l2 * s12 * w12, -l2 * s12 * w12)
+    return (-l1 * c1 * d1 - l2 * c12 * w12, -l2 * c12 * w12, -l1 * s1 * d1 - l2 * s12 * w12, -l2 * s12 * w12)
 
 
 @njit
@@ -120,6 +120,8 @@ def inverse_kinematics(lengths, x, elbow: str = "up") -> np.ndarray:
 
 
 def out_of_reach_message(l1, l2, r) -> str:
-    return (f"target out of reach: |x| = {np.array2string(np.asarray(r), precision=6)} m, "
-            f"reachable range is [|l1 - l2|, l1 + l2] = "
-            f"[{np.array2string(np.abs(l1 - l2), precision=6)}, {np.array2string(np.asarray(l1 + l2), precision=6)}] m")
+    return (
+        f"target out of reach: |x| = {np.array2string(np.asarray(r), precision=6)} m, "
+        f"reachable range is [|l1 - l2|, l1 + l2] = "
+        f"[{np.array2string(np.abs(l1 - l2), precision=6)}, {np.array2string(np.asarray(l1 + l2), precision=6)}] m"
+    )

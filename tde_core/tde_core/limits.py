@@ -1,5 +1,6 @@
 """Checks and limits on short vectors (a joint state, a torque command), for the controller and
 the simulator alike."""
+
 from __future__ import annotations
 
 import math
@@ -10,7 +11,7 @@ import numpy as np
 def all_finite(values) -> bool:
     """True when every value of a short 1-D vector is finite."""
     if isinstance(values, np.ndarray):
-        values = values.tolist()     # Python floats: math.isfinite on them costs a third
+        values = values.tolist()  # Python floats: math.isfinite on them costs a third
     return all(map(math.isfinite, values))
 
 

@@ -1,4 +1,5 @@
 """Small dense helpers for 2x2 systems (batch-friendly, no LAPACK call)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -17,8 +18,9 @@ def solve2(A, b) -> np.ndarray:
     """A^-1 b for 2x2 A over leading batch axes."""
     A = np.asarray(A, float)
     b = np.asarray(b, float)
-    x1, x2 = python_version(solve2_components)(A[..., 0, 0], A[..., 0, 1], A[..., 1, 0], A[..., 1, 1],
-                                               b[..., 0], b[..., 1])
+    x1, x2 = python_version(solve2_components)(
+        A[..., 0, 0], A[..., 0, 1], A[..., 1, 0], A[..., 1, 1], b[..., 0], b[..., 1]
+    )
     return np.stack([x1, x2], axis=-1)
 
 

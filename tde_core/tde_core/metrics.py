@@ -1,5 +1,6 @@
 """Tracking metrics as in the paper: MAX and RMS of ||x_d - x|| over the
 second period of the circle, t in [10, 20] s, plus summary statistics."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -31,10 +32,26 @@ def window_mask(t, window=DEFAULT_WINDOW) -> np.ndarray:
 # The unit of each metric (metrics.json carries this table): errors in metres, times in seconds,
 # torques in N m; the chattering index is the torque's total variation in the window, so N m,
 # and per second of the window, N m/s.
-UNITS = {"max": "m", "rms": "m", "mean": "m", "median": "m", "std": "m", "min": "m",
-         "convergence_time": "s", "convergence_threshold": "m", "convergence_hold_s": "s", "window": "s",
-         "max_abs_x": "m", "max_abs_y": "m", "rms_x": "m", "rms_y": "m",
-         "tau_rms": "N m", "tau_peak": "N m", "chattering": "N m", "chattering_per_s": "N m/s"}
+UNITS = {
+    "max": "m",
+    "rms": "m",
+    "mean": "m",
+    "median": "m",
+    "std": "m",
+    "min": "m",
+    "convergence_time": "s",
+    "convergence_threshold": "m",
+    "convergence_hold_s": "s",
+    "window": "s",
+    "max_abs_x": "m",
+    "max_abs_y": "m",
+    "rms_x": "m",
+    "rms_y": "m",
+    "tau_rms": "N m",
+    "tau_peak": "N m",
+    "chattering": "N m",
+    "chattering_per_s": "N m/s",
+}
 
 DEFAULT_HOLD_S = 1.0
 
@@ -45,7 +62,7 @@ def convergence_time(t, error_norm, threshold: float = 1e-3, hold_s: float = DEF
     stays below for `hold_s` seconds before the run ends: a run whose last few samples happen to
     dip below the threshold has not shown that it converged."""
     t = np.asarray(t, float)
-    below = np.asarray(error_norm, float) < threshold      # False for NaN
+    below = np.asarray(error_norm, float) < threshold  # False for NaN
     above = np.nonzero(~below)[0]
     if above.size == 0:
         start = 0
@@ -56,22 +73,31 @@ def convergence_time(t, error_norm, threshold: float = 1e-3, hold_s: float = DEF
     return float(t[start]) if t[-1] - t[start] >= hold_s - 1e-9 else None
 
 
-def tracking_metrics(t, error_norm, window=DEFAULT_WINDOW, threshold: float = 1e-3,
-                     hold_s: float = DEFAULT_HOLD_S) -> dict:
+def tracking_metrics(
+    t, error_norm, window=DEFAULT_WINDOW, threshold: float = 1e-3, hold_s: float = DEFAULT_HOLD_S
+) -> dict:
     """MAX, RMS, mean, median, std, min of the error norm in `window`, and the convergence time
     (convergence_time: below `threshold` [m] from then to the end, for at least `hold_s`)."""
     t = np.asarray(t, float)
     err = np.asarray(error_norm, float)
     m = window_mask(t, window)
     if not np.any(m):
-        raise ValueError(f"no samples in window [{window[0]}, {window[1]}] s (data spans "
-                         f"[{t[0] if t.size else 'nan'}, {t[-1] if t.size else 'nan'}] s)")
+        raise ValueError(
+            f"no samples in window [{window[0]}, {window[1]}] s (data spans "
+            f"[{t[0] if t.size else 'nan'}, {t[-1] if t.size else 'nan'}] s)"
+        )
     w = err[m]
     return {
-        "max": float(np.max(w)), "rms": float(np.sqrt(np.mean(w * w))), "mean": float(np.mean(w)),
-        "median": float(np.median(w)), "std": float(np.std(w)), "min": float(np.min(w)),
-        "convergence_time": convergence_time(t, err, threshold, hold_s), "convergence_threshold": threshold,
-        "convergence_hold_s": float(hold_s), "samples": int(w.size),
+        "max": float(np.max(w)),
+        "rms": float(np.sqrt(np.mean(w * w))),
+        "mean": float(np.mean(w)),
+        "median": float(np.median(w)),
+        "std": float(np.std(w)),
+        "min": float(np.min(w)),
+        "convergence_time": convergence_time(t, err, threshold, hold_s),
+        "convergence_threshold": threshold,
+        "convergence_hold_s": float(hold_s),
+        "samples": int(w.size),
         "window": [float(window[0]), float(window[1])],
     }
 
@@ -85,8 +111,14 @@ def paper_ratio_rows(metrics, case):
     rows = []
     for key in ("max", "rms"):
         a = metrics["afntsm"][key]
-        rows.append((key, a / metrics["joint_ntsm"][key], a / metrics["task_ntsm"][key],
-                     PAPER_RATIOS.get(str(case), {}).get(key)))
+        rows.append(
+            (
+                key,
+                a / metrics["joint_ntsm"][key],
+                a / metrics["task_ntsm"][key],
+                PAPER_RATIOS.get(str(case), {}).get(key),
+            )
+        )
     return rows
 
 
@@ -94,8 +126,11 @@ def axis_metrics(t, x_d, x, window=DEFAULT_WINDOW) -> dict:
     """Per task axis: MAX |e| and RMS e in the window."""
     m = window_mask(t, window)
     e = (np.asarray(x_d, float) - np.asarray(x, float))[m]
-    return {f"{key}_{axis}": float(fn(e[:, i])) for i, axis in enumerate("xy")
-            for key, fn in (("max_abs", lambda v: np.max(np.abs(v))), ("rms", lambda v: np.sqrt(np.mean(v * v))))}
+    return {
+        f"{key}_{axis}": float(fn(e[:, i]))
+        for i, axis in enumerate("xy")
+        for key, fn in (("max_abs", lambda v: np.max(np.abs(v))), ("rms", lambda v: np.sqrt(np.mean(v * v))))
+    }
 
 
 def torque_metrics(t, tau, window=DEFAULT_WINDOW) -> dict:

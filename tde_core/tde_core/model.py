@@ -12,6 +12,7 @@ dM/dt - 2C is not skew-symmetric. We use the Christoffel-symbol form
 (Slotine & Li), which gives the *same* vector C dtheta for every state, and
 makes dM/dt - 2C skew-symmetric (the passivity property).
 """
+
 from __future__ import annotations
 
 import dataclasses
@@ -62,7 +63,7 @@ class ArmModel:
             require_nonnegative(name, getattr(self, name))
         require_finite("delta_e", self.delta_e)
 
-    def replace(self, **changes) -> "ArmModel":
+    def replace(self, **changes) -> ArmModel:
         """A copy with some parameters changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
@@ -96,10 +97,21 @@ class ArmModel:
         return self.g / self.l1
 
     @functools.cached_property
-    def params(self) -> "ArmParams":
+    def params(self) -> ArmParams:
         """The numbers the dynamics kernels take."""
-        return ArmParams(self.alpha, self.beta, self.delta, self.eta, self.e1, self.e2,
-                         self.Fv1, self.Fc1, self.Fv2, self.Fc2, self.stiction_tolerance)
+        return ArmParams(
+            self.alpha,
+            self.beta,
+            self.delta,
+            self.eta,
+            self.e1,
+            self.e2,
+            self.Fv1,
+            self.Fc1,
+            self.Fv2,
+            self.Fc2,
+            self.stiction_tolerance,
+        )
 
 
 class ArmParams(NamedTuple):
@@ -121,6 +133,7 @@ class ArmParams(NamedTuple):
 
 # The formulas below are written once, over components: compiled (jit.njit) for floats in the
 # kernels, and run uncompiled element-wise on numpy arrays by the array API further down.
+
 
 @njit
 def _coupling_from_trig(mp, c2, s2):
@@ -196,12 +209,12 @@ def friction_components(mp, d1, d2):
 def acceleration_components(mp, th1, th2, d1, d2, u1, u2):
     """Joint acceleration of eq 1 for the net input u = tau - tau_d: M^-1 (u - C dtheta - G - F)."""
     c1, s1, c2, s2 = np.cos(th1), np.sin(th1), np.cos(th2), np.sin(th2)
-    m, h = _coupling_from_trig(mp, c2, s2)          # shared by M and C
+    m, h = _coupling_from_trig(mp, c2, s2)  # shared by M and C
     m11, m12, m22 = _mass_from_coupling(mp, m)
     k1, k2 = _coriolis_from_coupling(h, d1, d2)
     g1, g2 = _gravity_from_trig(mp, c1, s1, c2, s2)
     f1, f2 = friction_components(mp, d1, d2)
-    r1, r2 = u1 - k1 - g1 - f1, u2 - k2 - g2 - f2   # u - C dtheta - G - F
+    r1, r2 = u1 - k1 - g1 - f1, u2 - k2 - g2 - f2  # u - C dtheta - G - F
     inv_det = 1.0 / (m11 * m22 - m12 * m12)
     return (m22 * r1 - m12 * r2) * inv_det, (m11 * r2 - m12 * r1) * inv_det
 
@@ -253,8 +266,7 @@ def potential_energy(model: ArmModel, theta):
     th1, th2 = _split(theta)
     t12 = th1 + th2
     return model.e2 * (
-        model.delta * np.sin(t12) - model.eta * np.cos(t12)
-        + (model.alpha - model.beta + model.e1) * np.sin(th1)
+        model.delta * np.sin(t12) - model.eta * np.cos(t12) + (model.alpha - model.beta + model.e1) * np.sin(th1)
     )
 
 

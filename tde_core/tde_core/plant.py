@@ -2,10 +2,10 @@
 control period (the simulator node runs it). The in-process loop
 (closed_loop.py) runs the same kernels and signals over a whole run at once,
 so the two give the same numbers for the same seed."""
+
 from __future__ import annotations
 
 import dataclasses
-from typing import Optional
 
 import numpy as np
 
@@ -24,14 +24,21 @@ class PlantOutput:
     t: float
     theta: np.ndarray
     dtheta: np.ndarray
-    x_true: np.ndarray      # noise-free end-effector position (scoring only)
+    x_true: np.ndarray  # noise-free end-effector position (scoring only)
     x_measured: np.ndarray  # what the end-effector sensor reports
 
 
 class Plant:
-    def __init__(self, model: ArmModel = ArmModel(), scenario: Scenario = Scenario(), trajectory=None,
-                 period: float = 1e-3, substeps: int = DEFAULT_SUBSTEPS,
-                 initial_theta: Optional[np.ndarray] = None, initial_dtheta: Optional[np.ndarray] = None):
+    def __init__(
+        self,
+        model: ArmModel = ArmModel(),
+        scenario: Scenario = Scenario(),
+        trajectory=None,
+        period: float = 1e-3,
+        substeps: int = DEFAULT_SUBSTEPS,
+        initial_theta: np.ndarray | None = None,
+        initial_dtheta: np.ndarray | None = None,
+    ):
         self.model = model
         self.scenario = scenario
         self.trajectory = circle() if trajectory is None else trajectory
@@ -54,7 +61,7 @@ class Plant:
         self.state = ArmState(0.0, self.initial_theta.copy(), self.initial_dtheta.copy())
         self._noise = self.scenario.noise()
         self._disturbance = self.scenario.disturbance()
-        self._output: Optional[PlantOutput] = None
+        self._output: PlantOutput | None = None
 
     def time(self, k):
         """t_k from integer nanoseconds, exactly what a ROS stamp of step k gives (k: an int or an
@@ -65,7 +72,7 @@ class Plant:
         """Sensor readings at the current step (computed once per step)."""
         if self._output is None or self._output.k != self.k:
             t = self.time(self.k)
-            if self.state.theta.shape == (2,):   # one arm (the simulator node): eq 3, compiled
+            if self.state.theta.shape == (2,):  # one arm (the simulator node): eq 3, compiled
                 (l1, l2), (th1, th2) = self.lengths(t), self.state.theta
                 x_true = np.array(forward_kinematics_components(l1, l2, th1, th2))
             else:

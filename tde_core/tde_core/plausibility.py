@@ -18,10 +18,10 @@ far outside every run of the paper (all variants, cases and readings, 20 s: |the
 the position step within 3e-7 rad of max |dtheta| dt, the pose 0.88 mm at most from its
 prediction, |effort| <= 117 N m), so those runs are untouched, bit for bit.
 """
+
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 import numpy as np
 
@@ -29,13 +29,13 @@ from .limits import all_finite
 from .validation import require_in_range, require_vector
 
 PLAUSIBILITY_DEFAULTS = {
-    "position_min": [-2.0 * math.pi, -2.0 * math.pi],   # one turn either way: the paper's arm has no stops
+    "position_min": [-2.0 * math.pi, -2.0 * math.pi],  # one turn either way: the paper's arm has no stops
     "position_max": [2.0 * math.pi, 2.0 * math.pi],
     "position_step_margin_rad": 0.002,
-    "effort_reading_limit": [1000.0, 1000.0],           # the simulator's actuator limit
+    "effort_reading_limit": [1000.0, 1000.0],  # the simulator's actuator limit
     "pose_step_margin_m": 0.01,
 }
-POSITION_LIMIT_MAX = 1000.0     # [rad], |position_min|, |position_max|
+POSITION_LIMIT_MAX = 1000.0  # [rad], |position_min|, |position_max|
 
 
 def validate_plausibility(settings: dict) -> dict:
@@ -44,14 +44,21 @@ def validate_plausibility(settings: dict) -> dict:
     if unknown:
         raise ValueError(f"unknown plausibility setting(s) {unknown}; valid: {sorted(PLAUSIBILITY_DEFAULTS)}")
     s = {**PLAUSIBILITY_DEFAULTS, **settings}
-    out = {name: require_vector(name, s[name], 2, low=-POSITION_LIMIT_MAX, high=POSITION_LIMIT_MAX)
-           for name in ("position_min", "position_max")}
+    out = {
+        name: require_vector(name, s[name], 2, low=-POSITION_LIMIT_MAX, high=POSITION_LIMIT_MAX)
+        for name in ("position_min", "position_max")
+    }
     if not np.all(out["position_min"] < out["position_max"]):
-        raise ValueError(f"position_min must be < position_max element-wise, got {out['position_min'].tolist()}, "
-                         f"{out['position_max'].tolist()}")
-    out["position_step_margin_rad"] = require_in_range("position_step_margin_rad", s["position_step_margin_rad"], 0.0, 10.0)
-    out["effort_reading_limit"] = require_vector("effort_reading_limit", s["effort_reading_limit"], 2, positive=True,
-                                                 high=1e5)
+        raise ValueError(
+            f"position_min must be < position_max element-wise, got {out['position_min'].tolist()}, "
+            f"{out['position_max'].tolist()}"
+        )
+    out["position_step_margin_rad"] = require_in_range(
+        "position_step_margin_rad", s["position_step_margin_rad"], 0.0, 10.0
+    )
+    out["effort_reading_limit"] = require_vector(
+        "effort_reading_limit", s["effort_reading_limit"], 2, positive=True, high=1e5
+    )
     out["pose_step_margin_m"] = require_in_range("pose_step_margin_m", s["pose_step_margin_m"], 0.0, 10.0)
     return out
 
@@ -70,27 +77,31 @@ class InputCheck:
 
     def forget(self) -> None:
         """A new run or a fresh start: no motion to compare with."""
-        self.last = None          # (stamp ns, theta, dtheta)
-        self.poses = []           # up to two (stamp ns, x) of plausible states, oldest first
+        self.last = None  # (stamp ns, theta, dtheta)
+        self.poses = []  # up to two (stamp ns, x) of plausible states, oldest first
 
-    def problem(self, stamp_ns: int, theta, dtheta, effort, x) -> Optional[str]:
+    def problem(self, stamp_ns: int, theta, dtheta, effort, x) -> str | None:
         """Why the state is implausible, or None (then it is remembered as the last plausible)."""
         s = self.s
         out = (theta < s["position_min"]) | (theta > s["position_max"])
         if out.any():
-            return (f"joint position {theta.tolist()} rad outside the limits [{s['position_min'].tolist()}, "
-                    f"{s['position_max'].tolist()}] (position_min, position_max)")
+            return (
+                f"joint position {theta.tolist()} rad outside the limits [{s['position_min'].tolist()}, "
+                f"{s['position_max'].tolist()}] (position_min, position_max)"
+            )
         if effort is not None and all_finite(effort) and np.any(np.abs(effort) > s["effort_reading_limit"]):
-            return (f"effort {effort.tolist()} N m beyond effort_reading_limit {s['effort_reading_limit'].tolist()}")
+            return f"effort {effort.tolist()} N m beyond effort_reading_limit {s['effort_reading_limit'].tolist()}"
         if self.last is not None:
             t_last, theta_last, dtheta_last = self.last
             dt = (stamp_ns - t_last) / 1e9
             allowed = 2.0 * np.maximum(np.abs(dtheta), np.abs(dtheta_last)) * dt + s["position_step_margin_rad"]
             step = np.abs(theta - theta_last)
             if np.any(step > allowed):
-                return (f"joint position stepped by {step.tolist()} rad in {dt:.6g} s, more than velocity x dt "
-                        f"allows ({allowed.tolist()} rad with position_step_margin_rad = "
-                        f"{s['position_step_margin_rad']})")
+                return (
+                    f"joint position stepped by {step.tolist()} rad in {dt:.6g} s, more than velocity x dt "
+                    f"allows ({allowed.tolist()} rad with position_step_margin_rad = "
+                    f"{s['position_step_margin_rad']})"
+                )
         if x is not None and self.poses:
             predicted = self.poses[-1][1]
             if len(self.poses) == 2:
@@ -98,8 +109,10 @@ class InputCheck:
                 predicted = x1 + (x1 - x0) * ((stamp_ns - t1) / (t1 - t0))
             miss = math.hypot(x[0] - predicted[0], x[1] - predicted[1])
             if miss > s["pose_step_margin_m"]:
-                return (f"end-effector position {x.tolist()} m is {miss:.4g} m from where its recent motion "
-                        f"puts it (pose_step_margin_m = {s['pose_step_margin_m']} m)")
+                return (
+                    f"end-effector position {x.tolist()} m is {miss:.4g} m from where its recent motion "
+                    f"puts it (pose_step_margin_m = {s['pose_step_margin_m']} m)"
+                )
         self.last = (stamp_ns, theta, dtheta)
         if x is not None:
             self.poses = (self.poses + [(stamp_ns, x)])[-2:]

@@ -20,11 +20,11 @@ built on the case before (4.2.3 adds the noise "based on the above
 simulation"): case 2 adds its disturbance to case 1's kinematic uncertainty
 (in the scenario's reading), case 3 its noise to that.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Optional
 
 import numpy as np
 
@@ -41,15 +41,15 @@ class Scenario:
     case: str = "nominal"
     reading: str = DEFAULT_READING
     seed: int = 0
-    l_hat: tuple = (1.2, 1.3)              # the controllers' estimated lengths (paper 4.1)
-    length_centre: tuple = (1.2, 1.3)      # case 1: l_i = centre_i + amplitude sin(2 pi f t) (paper 4.2.1)
-    length_amplitude: float = 0.1          # case 1
-    length_frequency: float = 1.0          # case 1 [Hz]
-    noise_power: float = 4e-8              # case 3, Simulink "noise power" [m^2 s]
+    l_hat: tuple = (1.2, 1.3)  # the controllers' estimated lengths (paper 4.1)
+    length_centre: tuple = (1.2, 1.3)  # case 1: l_i = centre_i + amplitude sin(2 pi f t) (paper 4.2.1)
+    length_amplitude: float = 0.1  # case 1
+    length_frequency: float = 1.0  # case 1 [Hz]
+    noise_power: float = 4e-8  # case 3, Simulink "noise power" [m^2 s]
     # case 3 [s]: the Simulink block's default, as paper 4.2.3 says ("other parameters remain at
     # default values"); sigma = sqrt(noise_power / noise_sample_time) = 0.63 mm
     noise_sample_time: float = 0.1
-    noise_filter_cutoff: float = 50.0      # case 3, low-pass cutoff [Hz]
+    noise_filter_cutoff: float = 50.0  # case 3, low-pass cutoff [Hz]
     # cases 2, 3: each adds to the case before it (paper 4.2.3: "based on the above simulation"):
     # case 2 on case 1's kinematic uncertainty (in `reading`), case 3 on case 2's
     cumulative: bool = False
@@ -60,8 +60,11 @@ class Scenario:
         require_choice("reading", self.reading, READINGS)
         if not isinstance(self.length_centre, (tuple, list)) or len(self.length_centre) != 2:
             raise ValueError(f"length_centre must be two link lengths [m], got {self.length_centre!r}")
-        object.__setattr__(self, "length_centre", tuple(
-            require_positive(f"length_centre[{i}]", length) for i, length in enumerate(self.length_centre)))
+        object.__setattr__(
+            self,
+            "length_centre",
+            tuple(require_positive(f"length_centre[{i}]", length) for i, length in enumerate(self.length_centre)),
+        )
         require_nonnegative("length_amplitude", self.length_amplitude)
         require_positive("length_frequency", self.length_frequency)
         require_nonnegative("noise_power", self.noise_power)
@@ -117,7 +120,7 @@ class Scenario:
         """None or a callable t -> tau_d (case 2; case 3 when cumulative)."""
         return disturbance_torque if self.dynamic_uncertainty else None
 
-    def noise(self) -> Optional["MeasurementNoise"]:
+    def noise(self) -> MeasurementNoise | None:
         if self.case != "3":
             return None
         return MeasurementNoise(self.noise_power, self.noise_sample_time, self.noise_filter_cutoff, self.seed)
@@ -173,8 +176,9 @@ class MeasurementNoise:
         held = np.concatenate([self._held[None, :], fresh])[index - self._hold_index]
         self._hold_index = int(index[-1])
         self._held = held[-1].copy()
-        out = lowpass_sequence(held, lowpass_alpha(self.cutoff_hz, dt),
-                               np.full(2, np.nan) if self._filtered is None else self._filtered)
+        out = lowpass_sequence(
+            held, lowpass_alpha(self.cutoff_hz, dt), np.full(2, np.nan) if self._filtered is None else self._filtered
+        )
         self._filtered = out[-1].copy()
         return out
 
@@ -201,6 +205,7 @@ def lowpass_sequence(u, alpha, previous):
     return y
 
 
-def make_scenario(case="nominal", reading: str = DEFAULT_READING, seed: int = 0, cumulative: bool = False,
-                  **overrides) -> Scenario:
+def make_scenario(
+    case="nominal", reading: str = DEFAULT_READING, seed: int = 0, cumulative: bool = False, **overrides
+) -> Scenario:
     return Scenario(case=str(case), reading=reading, seed=seed, cumulative=cumulative, **overrides)

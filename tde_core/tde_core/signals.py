@@ -1,4 +1,5 @@
 """Sampling a signal of time (a reference, a disturbance) on a grid of times."""
+
 from __future__ import annotations
 
 import numpy as np

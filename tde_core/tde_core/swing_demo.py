@@ -1,4 +1,5 @@
 """`tde-demo-swing`: the arm swinging freely under gravity and friction (no controller)."""
+
 from __future__ import annotations
 
 import argparse
@@ -24,8 +25,10 @@ def main(argv=None) -> int:
         if k % 250 == 0:
             x = forward_kinematics(model.link_lengths, state.theta)
             e = float(kinetic_energy(model, state.theta, state.dtheta) + potential_energy(model, state.theta))
-            print(f"{state.t:6.2f} {state.theta[0]:9.4f} {state.theta[1]:9.4f} {state.dtheta[0]:9.4f} "
-                  f"{state.dtheta[1]:9.4f} {x[0]:8.4f} {x[1]:8.4f} {e:9.4f}")
+            print(
+                f"{state.t:6.2f} {state.theta[0]:9.4f} {state.theta[1]:9.4f} {state.dtheta[0]:9.4f} "
+                f"{state.dtheta[1]:9.4f} {x[0]:8.4f} {x[1]:8.4f} {e:9.4f}"
+            )
         state = rk4_step(model, state, np.zeros(2), dt)
     return 0
 

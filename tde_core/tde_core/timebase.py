@@ -1,5 +1,6 @@
 """The controller's time from the states' stamps: a simulator stamps its run's time from 0, a real
 arm's driver the wall clock."""
+
 from __future__ import annotations
 
 from .validation import require_choice

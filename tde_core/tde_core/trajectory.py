@@ -7,23 +7,31 @@ time grid: through the trajectory's `rows(times)` when it has one (Circle's is
 compiled, so a controller's one-sample call is cheap and the in-process loop's
 whole-run call gives the same numbers), else through `sample`.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import Protocol, Tuple
+from typing import Protocol
 
 import numpy as np
 
 from .jit import njit, python_version
-from .kinematics import (ELBOWS, IK_TOLERANCE, inverse_kinematics_components, jacobian_components,
-                         jacobian_dot_components, length_jacobian_components, length_jacobian_dot_components,
-                         out_of_reach_message)
+from .kinematics import (
+    ELBOWS,
+    IK_TOLERANCE,
+    inverse_kinematics_components,
+    jacobian_components,
+    jacobian_dot_components,
+    length_jacobian_components,
+    length_jacobian_dot_components,
+    out_of_reach_message,
+)
 from .linalg import solve2_components
 from .signals import sample_on_grid
 from .validation import require_in_range, require_positive, require_vector
 
-Sample = Tuple[np.ndarray, np.ndarray, np.ndarray]
+Sample = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class Trajectory(Protocol):
@@ -40,7 +48,7 @@ class Trajectory(Protocol):
 class Circle:
     """x_d = centre + radius [cos(omega t + phase), sin(omega t + phase)]."""
 
-    centre: Tuple[float, float] = (1.0, 1.0)
+    centre: tuple[float, float] = (1.0, 1.0)
     radius: float = 0.6
     omega: float = math.pi / 5.0
     phase: float = 0.0
@@ -83,7 +91,8 @@ def circle_components(cx, cy, r, w, phase, t):
 def circle_rows(cx, cy, r, w, phase, times, out):
     for i in range(times.size):
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4], out[i, 5] = circle_components(
-            cx, cy, r, w, phase, times[i])
+            cx, cy, r, w, phase, times[i]
+        )
 
 
 def reference_samples(trajectory, times) -> np.ndarray:
@@ -91,12 +100,16 @@ def reference_samples(trajectory, times) -> np.ndarray:
     rows = getattr(trajectory, "rows", None)
     if rows is not None:
         return rows(times)
-    return sample_on_grid(trajectory.sample, np.ravel(times), 6,
-                          lambda parts: np.concatenate([np.asarray(v, float) for v in parts], axis=-1))
+    return sample_on_grid(
+        trajectory.sample,
+        np.ravel(times),
+        6,
+        lambda parts: np.concatenate([np.asarray(v, float) for v in parts], axis=-1),
+    )
 
 
 # Bounds of a circle's parameters: beyond them no arm of this project's scale follows it.
-CIRCLE_MAX = {"centre": 100.0, "radius": 100.0, "omega": 100.0, "phase": 100.0}   # m, m, rad/s, rad
+CIRCLE_MAX = {"centre": 100.0, "radius": 100.0, "omega": 100.0, "phase": 100.0}  # m, m, rad/s, rad
 
 
 def circle(centre=(1.0, 1.0), radius: float = 0.6, omega: float = math.pi / 5.0, phase: float = 0.0) -> Circle:
@@ -141,8 +154,20 @@ def joint_reference(lengths, sample: Sample, elbow: str = "up") -> Sample:
     l1, l2 = rows[..., 0], rows[..., 1]
     with np.errstate(invalid="ignore"):
         *out, c2 = python_version(joint_reference_components)(
-            l1, l2, rows[..., 2], rows[..., 3], rows[..., 4], rows[..., 5],
-            x[..., 0], x[..., 1], dx[..., 0], dx[..., 1], ddx[..., 0], ddx[..., 1], elbow == "up")
+            l1,
+            l2,
+            rows[..., 2],
+            rows[..., 3],
+            rows[..., 4],
+            rows[..., 5],
+            x[..., 0],
+            x[..., 1],
+            dx[..., 0],
+            dx[..., 1],
+            ddx[..., 0],
+            ddx[..., 1],
+            elbow == "up",
+        )
     if np.any(np.abs(c2) > 1.0 + IK_TOLERANCE) or not np.all(np.isfinite(c2)):
         raise ValueError(out_of_reach_message(l1, l2, np.sqrt(x[..., 0] ** 2 + x[..., 1] ** 2)))
     th, dth, ddth = (np.stack(np.broadcast_arrays(out[i], out[i + 1]), -1) for i in (0, 2, 4))
@@ -156,6 +181,7 @@ def length_rows(lengths) -> np.ndarray:
     if lengths.shape[-1:] == (6,):
         return lengths
     if lengths.shape[-1:] != (2,):
-        raise ValueError(f"link lengths must be (l1, l2) or rows (l1, l2, dl1, dl2, ddl1, ddl2), "
-                         f"got shape {lengths.shape}")
+        raise ValueError(
+            f"link lengths must be (l1, l2) or rows (l1, l2, dl1, dl2, ddl1, ddl2), got shape {lengths.shape}"
+        )
     return np.concatenate([lengths, np.zeros(lengths.shape[:-1] + (4,))], axis=-1)

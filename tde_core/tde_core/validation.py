@@ -1,5 +1,6 @@
 """Parameter checks shared by every module: a ValueError names the field,
 the value it got and the valid range."""
+
 from __future__ import annotations
 
 import math
@@ -25,14 +26,18 @@ def require_finite(name: str, value) -> float:
 def require_positive(name: str, value, high: float = math.inf) -> float:
     x = require_finite(name, value)
     if not 0.0 < x <= high:
-        raise ValueError(f"{name} must be > 0{_upto(high)} (valid range: (0, {_num(high)}{_close(high)}), got {value!r}")
+        raise ValueError(
+            f"{name} must be > 0{_upto(high)} (valid range: (0, {_num(high)}{_close(high)}), got {value!r}"
+        )
     return x
 
 
 def require_nonnegative(name: str, value, high: float = math.inf) -> float:
     x = require_finite(name, value)
     if not 0.0 <= x <= high:
-        raise ValueError(f"{name} must be >= 0{_upto(high)} (valid range: [0, {_num(high)}{_close(high)}), got {value!r}")
+        raise ValueError(
+            f"{name} must be >= 0{_upto(high)} (valid range: [0, {_num(high)}{_close(high)}), got {value!r}"
+        )
     return x
 
 
@@ -56,8 +61,9 @@ def require_in_range(name: str, value, low: float, high: float) -> float:
     return x
 
 
-def require_vector(name: str, value, size: int, *, positive: bool = False, low: float = -math.inf,
-                   high: float = math.inf) -> np.ndarray:
+def require_vector(
+    name: str, value, size: int, *, positive: bool = False, low: float = -math.inf, high: float = math.inf
+) -> np.ndarray:
     """A finite float vector of exactly `size` entries (a scalar is broadcast), each in
     [low, high] (and > 0 when `positive`)."""
     try:
@@ -71,7 +77,9 @@ def require_vector(name: str, value, size: int, *, positive: bool = False, low: 
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite, got {a.tolist()}")
     if positive and not np.all(a > 0.0):
-        raise ValueError(f"{name} must be > 0 element-wise (valid range: (0, {_num(high)}{_close(high)}), got {a.tolist()}")
+        raise ValueError(
+            f"{name} must be > 0 element-wise (valid range: (0, {_num(high)}{_close(high)}), got {a.tolist()}"
+        )
     if not np.all((a >= low) & (a <= high)):
         lo = "(0" if positive else ("(-inf" if low == -math.inf else f"[{low:g}")
         raise ValueError(f"{name} must be in {lo}, {_num(high)}{_close(high)} element-wise, got {a.tolist()}")

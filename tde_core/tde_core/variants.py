@@ -7,6 +7,7 @@
 A plain table with no compiled code behind it, so that the tools that only read results (tde-score,
 the figures) can name a variant's space and units without importing the laws.
 """
+
 VARIANTS = ("joint_ntsm", "task_ntsm", "afntsm")
 
 # the space of the law's errors and of its switching term: the term adds to the joint

@@ -1,16 +1,18 @@
 """The topic contract shared by every node: names, types, QoS and
 message <-> numpy conversions. Standard messages only.
 
-/joint_states                sensor_msgs/JointState       joints by name; position, velocity, effort (applied torque); stamp = sim time
+/joint_states                sensor_msgs/JointState        joints by name; position, velocity, effort (applied
+                                                            torque); stamp = sim time
 /ee_pose                     geometry_msgs/PoseStamped     measured end-effector position (scenario noise)
 /sim/ee_pose_true            geometry_msgs/PoseStamped     noise-free position, for scoring (a real arm has none)
 /effort_controller/commands  std_msgs/Float64MultiArray    torques in the controller's `joints` order (ros2_control
                                                             effort_controllers/JointGroupEffortController)
 /clock                       rosgraph_msgs/Clock           from the simulator
 /tde/reference               geometry_msgs/PoseStamped     x_d
-/tde/command_stamped         sensor_msgs/JointState        the torque the controller sent (effort, by joint name), stamped
-                                                            with the state it answers: the command topic has no stamp
-                                                            (ros2_control's contract), so analysis pairs by this one
+/tde/command_stamped         sensor_msgs/JointState        the torque the controller sent (effort, by joint
+                                                            name), stamped with the state it answers: the
+                                                            command topic has no stamp (ros2_control's
+                                                            contract), so analysis pairs by this one
 /tde/diagnostics             sensor_msgs/JointState        named fields (name[i] = field, position[i] = value), so
                                                             PlotJuggler/Foxglove plot them by name
 /sim/status                  std_msgs/String               JSON: {"state": "running"|"finished"|"error", ...}; the
@@ -21,6 +23,7 @@ message <-> numpy conversions. Standard messages only.
 /diagnostics                 diagnostic_msgs/DiagnosticArray the controller's health: OK, or ERROR with the reason of
                                                             a protective stop (transient local; on each change)
 """
+
 from __future__ import annotations
 
 import array
@@ -100,11 +103,16 @@ def status_qos():
     """Transient-local so a late joiner still sees the last status."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=10,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
 
 
 # ---- time ---------------------------------------------------------------
+
 
 def stamp_of_step(k: int, period_ns: int):
     """(sec, nanosec) of step k: integer nanoseconds, no float rounding."""
@@ -130,12 +138,14 @@ def _set_names(m, names):
 
 # ---- builders -------------------------------------------------------------
 
+
 def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES, out=None):
     """The JointState of step k. `out`: a message to fill instead of a new one (a node reuses one
     per publisher: publish() serializes at once, and building a message costs more than filling)."""
     m = out
     if m is None:
         from sensor_msgs.msg import JointState
+
         m = JointState()
     _set_stamp(m.header, k, period_ns)
     _set_names(m, names)
@@ -150,6 +160,7 @@ def pose_msg(k, period_ns, xy, out=None):
     m = out
     if m is None:
         from geometry_msgs.msg import PoseStamped
+
         m = PoseStamped()
     _set_stamp(m.header, k, period_ns)
     m.pose.position.x, m.pose.position.y = float(xy[0]), float(xy[1])
@@ -161,6 +172,7 @@ def command_stamped_msg(stamp, names, tau, out=None):
     """The torque `tau` sent for the state stamped `stamp`, as a JointState (effort by name)."""
     if out is None:
         from sensor_msgs.msg import JointState
+
         out = JointState()
     _set_names(out, names)
     out.header.stamp.sec, out.header.stamp.nanosec = stamp.sec, stamp.nanosec
@@ -172,6 +184,7 @@ def command_msg(tau, out=None):
     m = out
     if m is None:
         from std_msgs.msg import Float64MultiArray
+
         m = Float64MultiArray()
     m.data = array.array("d", tau)
     return m
@@ -182,6 +195,7 @@ def diagnostics_msg(stamp, names, values, out=None):
     field, position[i] its value. `out` as in joint_state_msg: its names are set once."""
     if out is None:
         from sensor_msgs.msg import JointState
+
         out = JointState()
     if len(values) != len(names):
         raise ValueError(f"{len(values)} diagnostic values for {len(names)} names")
@@ -215,7 +229,7 @@ def json_doc(text: str) -> dict:
     return doc
 
 
-FINAL_STATES = ("finished", "error")    # a /sim/status that ends the run
+FINAL_STATES = ("finished", "error")  # a /sim/status that ends the run
 
 
 def final_status_problem(doc: dict, run_id) -> str | None:
@@ -226,13 +240,16 @@ def final_status_problem(doc: dict, run_id) -> str | None:
     if doc.get("run_id") != run_id:
         return f"its run id {doc.get('run_id')!r} is not the run's ({run_id!r}, from its first status)"
     published = doc.get("published")
-    if not (isinstance(published, dict) and JOINT_STATES in published
-            and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in published.values())):
+    if not (
+        isinstance(published, dict)
+        and JOINT_STATES in published
+        and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in published.values())
+    ):
         return f"it carries no message counts ('published' with {JOINT_STATES}), got {published!r}"
     return None
 
 
-CONTROLLER_HARDWARE_ID = "tde_controller"     # the controller's DiagnosticStatus.hardware_id
+CONTROLLER_HARDWARE_ID = "tde_controller"  # the controller's DiagnosticStatus.hardware_id
 
 
 def health_msg(name: str, fault, stamp, counts=None):
@@ -260,17 +277,22 @@ def health_counts(msg) -> dict:
 
 # ---- readers (validate; raise ValueError with what was wrong) --------------
 
+
 def validate_joints(names) -> tuple:
     """The `joints` parameter of the simulator and the controller: the arm's 2 joints, by distinct,
     non-empty names (ValueError saying what was given)."""
     shown = list(names) if isinstance(names, (list, tuple)) else names
-    if not (isinstance(names, (list, tuple)) and len(names) == 2 and all(isinstance(n, str) and n for n in names)
-            and names[0] != names[1]):
+    if not (
+        isinstance(names, (list, tuple))
+        and len(names) == 2
+        and all(isinstance(n, str) and n for n in names)
+        and names[0] != names[1]
+    ):
         raise ValueError(f"joints must name the arm's 2 joints, distinct and non-empty, got {shown!r}")
     return tuple(names)
 
 
-MAX_JOINTS = 64     # the controller's `max_joints` default: names beyond it are no arm's
+MAX_JOINTS = 64  # the controller's `max_joints` default: names beyond it are no arm's
 
 
 def name_index(got: tuple, names: tuple) -> tuple:
@@ -310,8 +332,7 @@ def joint_state_arrays(msg, names=JOINT_NAMES, max_joints: int = MAX_JOINTS):
     idx = name_index(got, tuple(names))
     pos, vel, eff = msg.position, msg.velocity, msg.effort
     if len(pos) != len(got) or len(vel) != len(got):
-        raise ValueError(f"joint state has {len(got)} names but {len(pos)} positions and "
-                         f"{len(vel)} velocities")
+        raise ValueError(f"joint state has {len(got)} names but {len(pos)} positions and {len(vel)} velocities")
     theta = np.array([pos[i] for i in idx], float)
     dtheta = np.array([vel[i] for i in idx], float)
     if not (all_finite(theta) and all_finite(dtheta)):

@@ -7,11 +7,11 @@ halting: a thread wakes without the halt's exit cost (on this project's 2-core V
 another process went from ~120 to ~35 us), at the price of idle CPUs staying busy for the host.
 Opening the device needs root or a udev rule granting write access.
 """
+
 from __future__ import annotations
 
 import os
 import struct
-from typing import Optional, Tuple
 
 DEVICE = "/dev/cpu_dma_latency"
 _INT32 = struct.Struct("=i")
@@ -33,18 +33,20 @@ class CpuLatencyRequest:
         return self.fd is not None
 
 
-def latency_setting(value: int, name: str = "cpu_latency_us") -> Optional[int]:
+def latency_setting(value: int, name: str = "cpu_latency_us") -> int | None:
     """A node parameter's or a command-line option's value: -1 means leave the CPUs' idle states to
     the system (None); an integer >= 0 is the bound to request. Anything else raises ValueError."""
     if value == -1:
         return None
     if value < -1:
-        raise ValueError(f"{name} must be -1 (leave the CPUs' idle states to the system) or an integer "
-                         f">= 0 (microseconds; 0 keeps idle CPUs polling), got {value}")
+        raise ValueError(
+            f"{name} must be -1 (leave the CPUs' idle states to the system) or an integer "
+            f">= 0 (microseconds; 0 keeps idle CPUs polling), got {value}"
+        )
     return value
 
 
-def request_cpu_latency(max_us: int, device: str = DEVICE) -> Tuple[Optional[CpuLatencyRequest], str]:
+def request_cpu_latency(max_us: int, device: str = DEVICE) -> tuple[CpuLatencyRequest | None, str]:
     """Ask for CPU wake-up latency <= `max_us` microseconds (an integer >= 0).
 
     Returns (request, message): request is None when the device cannot be opened, and the message
@@ -55,8 +57,10 @@ def request_cpu_latency(max_us: int, device: str = DEVICE) -> Tuple[Optional[Cpu
     try:
         fd = os.open(device, os.O_WRONLY)
     except OSError as e:
-        return None, (f"could not open {device} ({e.strerror}): CPUs may enter idle states, which makes wake-ups "
-                      f"slower; run as root or grant write access to {device} to hold them awake")
+        return None, (
+            f"could not open {device} ({e.strerror}): CPUs may enter idle states, which makes wake-ups "
+            f"slower; run as root or grant write access to {device} to hold them awake"
+        )
     try:
         os.write(fd, _INT32.pack(max_us))
     except OSError as e:
@@ -65,7 +69,7 @@ def request_cpu_latency(max_us: int, device: str = DEVICE) -> Tuple[Optional[Cpu
     return CpuLatencyRequest(fd, max_us, device), f"holding CPU wake-up latency <= {max_us} us ({device})"
 
 
-def current_cpu_latency(device: str = DEVICE) -> Optional[int]:
+def current_cpu_latency(device: str = DEVICE) -> int | None:
     """The system's effective latency bound in microseconds (all requests combined), or None."""
     try:
         with open(device, "rb") as f:

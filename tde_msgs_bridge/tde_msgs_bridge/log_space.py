@@ -8,16 +8,17 @@ folders and say so, on stderr and once, when it falls below LOG_MIN_FREE_MB, and
 is room; tde-graph refuses to start a run whose log folder is already full. A node goes on running
 (its log is no part of its control loop); the recorder guards its bag's disk itself (`min_free_mb`).
 """
+
 from __future__ import annotations
 
 import os
 import shutil
 import sys
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Callable, Iterable, Optional
 
 LOG_MIN_FREE_MB = 20.0
-LOG_CHECK_S = 5.0       # how often a node looks
+LOG_CHECK_S = 5.0  # how often a node looks
 
 
 def ros_log_dir(env=None) -> Path:
@@ -38,7 +39,7 @@ def free_mb(path) -> float:
     return shutil.disk_usage(p).free / 1e6
 
 
-def log_space_problem(path, min_free_mb: float = LOG_MIN_FREE_MB) -> Optional[str]:
+def log_space_problem(path, min_free_mb: float = LOG_MIN_FREE_MB) -> str | None:
     """Why log lines written under `path` may be lost (its disk has under `min_free_mb` MB free), or None."""
     try:
         free = free_mb(path)
@@ -46,8 +47,10 @@ def log_space_problem(path, min_free_mb: float = LOG_MIN_FREE_MB) -> Optional[st
         return f"the log folder {path} cannot be checked ({exc}): its log lines may be lost"
     if free >= min_free_mb:
         return None
-    return (f"the log folder {path} has {free:.1f} MB free (under {min_free_mb:g} MB): log lines written there "
-            f"from now on may be lost; free space, or point ROS_LOG_DIR (tde-graph: --log-dir) elsewhere")
+    return (
+        f"the log folder {path} has {free:.1f} MB free (under {min_free_mb:g} MB): log lines written there "
+        f"from now on may be lost; free space, or point ROS_LOG_DIR (tde-graph: --log-dir) elsewhere"
+    )
 
 
 def console(text: str, stream=None) -> None:
@@ -55,19 +58,24 @@ def console(text: str, stream=None) -> None:
     the full disk itself cannot be told, and a node must not stop over it."""
     try:
         print(text, file=stream or sys.stderr, flush=True)
-    except (OSError, ValueError):       # ENOSPC; a closed stream
+    except (OSError, ValueError):  # ENOSPC; a closed stream
         pass
 
 
 class LogSpaceWatch:
     """Says once when a folder's disk runs short of room, and once when there is room again."""
 
-    def __init__(self, paths: Iterable, say: Callable[[str], None] = None, min_free_mb: float = LOG_MIN_FREE_MB,
-                 problem=log_space_problem):
+    def __init__(
+        self,
+        paths: Iterable,
+        say: Callable[[str], None] = None,
+        min_free_mb: float = LOG_MIN_FREE_MB,
+        problem=log_space_problem,
+    ):
         self.paths = [Path(p) for p in paths]
         self.say = say or console
         self.min_free_mb, self.problem = float(min_free_mb), problem
-        self.short: dict = {}           # path: the problem said
+        self.short: dict = {}  # path: the problem said
 
     def check(self) -> list:
         """The problems now (said when new)."""

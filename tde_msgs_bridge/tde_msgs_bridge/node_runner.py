@@ -17,17 +17,18 @@
     cpu_latency                 a request of `hold_cpu_latency`, released after the node is destroyed
 Call `apply_ros_defaults()` before importing this module's users' rclpy.
 """
+
 from __future__ import annotations
 
 import signal
 import sys
 import time
-from typing import Callable, Optional
+from collections.abc import Callable
 
 
 class StopFlag:
     def __init__(self):
-        self.reason: Optional[str] = None
+        self.reason: str | None = None
 
     def set(self, reason: str) -> None:
         if self.reason is None:
@@ -68,9 +69,10 @@ def make_executor(*nodes):
 def run_nodes(builders, args=None) -> int:
     """Build the nodes of `builders`, [(label, factory)], in order, spin them on one executor until
     a signal or a node's `after_spin` sets the stop flag, then shut all down (see the hooks above).
-    Returns the exit code: 2 when ROS_DOMAIN_ID is out of range, the arguments or a parameters file are malformed, a node could
-    not be built (its label and why are printed, the nodes already built are destroyed) or a
-    parameter given is one no node declares; else the highest of the nodes' `exit_code`s."""
+    Returns the exit code: 2 when ROS_DOMAIN_ID is out of range, the arguments or a parameters file
+    are malformed, a node could not be built (its label and why are printed, the nodes already built
+    are destroyed) or a parameter given is one no node declares; else the highest of the nodes'
+    `exit_code`s."""
     import rclpy
 
     from .ros_env import domain_id_problem
@@ -81,7 +83,7 @@ def run_nodes(builders, args=None) -> int:
         return 2
     try:
         stop = init_ros(args)
-    except Exception as exc:    # rclpy's RCLError: a malformed --ros-args or parameters file
+    except Exception as exc:  # rclpy's RCLError: a malformed --ros-args or parameters file
         print(f"invalid ROS arguments or parameters file: {str(exc).strip()}", file=sys.stderr)
         rclpy.try_shutdown()
         return 2
@@ -103,7 +105,7 @@ def run_nodes(builders, args=None) -> int:
     return 2
 
 
-def unknown_overrides(nodes) -> Optional[str]:
+def unknown_overrides(nodes) -> str | None:
     """What is wrong when a parameter given to the process (-p, a parameters file) is one no node
     of it declares (a misspelt `efort_limit` would otherwise be ignored): its name and the closest
     valid ones; None when every override is used."""
@@ -127,7 +129,7 @@ def _spin(nodes, stop: StopFlag) -> int:
     from .log_space import LOG_CHECK_S, LogSpaceWatch, ros_log_dir
 
     executor = make_executor(*nodes)
-    log_watch = LogSpaceWatch([ros_log_dir()])      # a full disk must not silence the log unnoticed
+    log_watch = LogSpaceWatch([ros_log_dir()])  # a full disk must not silence the log unnoticed
     log_watch.check()
     log_timer = steady_timer(nodes[0], LOG_CHECK_S, log_watch.check)
     hooks = [_hook(node, "after_spin") for node in nodes if hasattr(node, "after_spin")]
@@ -162,8 +164,7 @@ def _release(node) -> None:
         request.release()
 
 
-def spin_until(executor, stop: StopFlag, check: Optional[Callable[[], None]] = None, node=None,
-               chunk_s: float = 0.02):
+def spin_until(executor, stop: StopFlag, check: Callable[[], None] | None = None, node=None, chunk_s: float = 0.02):
     """Spin until `stop` is set (by a signal, or by `check`) or the context is shut down.
 
     The executor runs events in its own (native) loop for chunks of `chunk_s`: a steady timer on

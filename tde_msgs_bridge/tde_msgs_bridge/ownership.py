@@ -12,13 +12,14 @@ set 5 s). The graph is read at `OWNERSHIP_CHECK_S`; a publisher that comes and g
 reads can be missed, which is why this is a guard against mistakes, not a security boundary
 (docs/reliability.md).
 """
+
 from __future__ import annotations
 
-OWNERSHIP_CHECK_S = 0.1     # how often the graph is read [s]
-CLAIM_SETTLE_S = 1.0        # a controller claims the command topic once nobody published it this long [s]
+OWNERSHIP_CHECK_S = 0.1  # how often the graph is read [s]
+CLAIM_SETTLE_S = 1.0  # a controller claims the command topic once nobody published it this long [s]
 
 
-UNKNOWN_NAME = "_NODE_NAME_UNKNOWN_"     # rmw's name for an endpoint whose node is not yet known
+UNKNOWN_NAME = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint whose node is not yet known
 UNNAMED = "an unnamed node"
 
 
@@ -41,6 +42,7 @@ def ownership_problem(node, topics) -> str | None:
     for topic in topics:
         names = publisher_nodes(node, topic)
         if len(names) > 1:
-            return (f"{len(names)} publishers on {topic} (nodes {', '.join(names)}); one owner per "
-                    f"command and state topic")
+            return (
+                f"{len(names)} publishers on {topic} (nodes {', '.join(names)}); one owner per command and state topic"
+            )
     return None

@@ -14,15 +14,16 @@ free (checked every second), or at a failed write. A reserve of RESERVE_BYTES, t
 freed then, leaves room to close the bag. Always closes the writer, so the bag has its MCAP summary
 and metadata.yaml (unless closing itself fails: then tde-bag-repair recovers what was written).
 """
+
 import os
 import shutil
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 from tde_msgs_bridge import contract
-from tde_msgs_bridge.bag import bag_writer
+from tde_msgs_bridge.bag_writer import bag_writer
 from tde_msgs_bridge.log_space import console
 from tde_msgs_bridge.node_runner import init_ros, make_executor, shutdown, spin_until
 from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
@@ -33,15 +34,15 @@ MIN_FREE_BYTES = 50 * 1024 * 1024
 def check_out(out: Path):
     """Return a reason why ``out`` cannot become a new bag directory, or None."""
     if out.exists():
-        return f'output path {out} exists already; pass a new directory as -p out:=...'
+        return f"output path {out} exists already; pass a new directory as -p out:=..."
     parent = out.parent
     while not parent.exists():
         parent = parent.parent
     if not os.access(parent, os.W_OK | os.X_OK):
-        return f'cannot create {out}: directory {parent} is not writable'
+        return f"cannot create {out}: directory {parent} is not writable"
     free = shutil.disk_usage(parent).free
     if free < MIN_FREE_BYTES:
-        return f'cannot record to {out}: only {free / 1e6:.1f} MB free on {parent} (need 50 MB)'
+        return f"cannot record to {out}: only {free / 1e6:.1f} MB free on {parent} (need 50 MB)"
     return None
 
 
@@ -52,10 +53,17 @@ def rosbags_qos(profile):
     def t(d):
         return QosTime(d.nanoseconds // 1_000_000_000, d.nanoseconds % 1_000_000_000)
 
-    return Qos(QosHistory[profile.history.name], profile.depth, QosReliability[profile.reliability.name],
-               QosDurability[profile.durability.name], t(profile.deadline), t(profile.lifespan),
-               QosLiveliness[profile.liveliness.name], t(profile.liveliness_lease_duration),
-               profile.avoid_ros_namespace_conventions)
+    return Qos(
+        QosHistory[profile.history.name],
+        profile.depth,
+        QosReliability[profile.reliability.name],
+        QosDurability[profile.durability.name],
+        t(profile.deadline),
+        t(profile.lifespan),
+        QosLiveliness[profile.liveliness.name],
+        t(profile.liveliness_lease_duration),
+        profile.avoid_ros_namespace_conventions,
+    )
 
 
 # Kept free for closing the bag on a full disk: the chunk being filled (rosbags closes a chunk at
@@ -95,75 +103,80 @@ def main(args=None):
     # SIGINT/SIGTERM set the flag: leave the spin loop, close the bag, exit 0.
     stop = init_ros(args)
 
-    node = rclpy.create_node('recorder')
+    node = rclpy.create_node("recorder")
     log = node.get_logger()
-    stamp = datetime.now(timezone.utc).strftime('%Y%m%dT%H%M%SZ')
-    out = Path(node.declare_parameter('out', f'bags/{stamp}').value).expanduser().absolute()
-    topics = list(node.declare_parameter('topics', list(contract.TOPIC_TYPES)).value)
-    stop_on_finished = node.declare_parameter('stop_on_sim_finished', True).value
-    drain_timeout_s = node.declare_parameter('drain_timeout_s', 5.0).value
-    duration_s = node.declare_parameter('duration_s', 0.0).value
-    min_free_mb = node.declare_parameter('min_free_mb', 20.0).value
-    compression = node.declare_parameter('compression', 'zstd').value
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    out = Path(node.declare_parameter("out", f"bags/{stamp}").value).expanduser().absolute()
+    topics = list(node.declare_parameter("topics", list(contract.TOPIC_TYPES)).value)
+    stop_on_finished = node.declare_parameter("stop_on_sim_finished", True).value
+    drain_timeout_s = node.declare_parameter("drain_timeout_s", 5.0).value
+    duration_s = node.declare_parameter("duration_s", 0.0).value
+    min_free_mb = node.declare_parameter("min_free_mb", 20.0).value
+    compression = node.declare_parameter("compression", "zstd").value
 
     from rcl_interfaces.msg import SetParametersResult
 
-    node.add_on_set_parameters_callback(lambda params: SetParametersResult(
-        successful=False, reason=f"{params[0].name} is fixed once recording has started"))
-    relative = [t for t in topics if not (isinstance(t, str) and t.startswith('/') and len(t) > 1)]
+    node.add_on_set_parameters_callback(
+        lambda params: SetParametersResult(
+            successful=False, reason=f"{params[0].name} is fixed once recording has started"
+        )
+    )
+    relative = [t for t in topics if not (isinstance(t, str) and t.startswith("/") and len(t) > 1)]
     repeated = sorted({t for t in topics if topics.count(t) > 1})
-    problem = (check_out(out)
-               or (relative and f'topic(s) {relative} are not absolute topic names (/name)')
-               or (repeated and f'topic(s) {repeated} given more than once in topics')
-               or (not drain_timeout_s >= 0.0 and f'drain_timeout_s must be >= 0 s, got {drain_timeout_s}')
-               or (not 0.0 <= duration_s <= 1e6 and f'duration_s must be in [0, 1e6] s (0: no limit), got {duration_s}')
-               or (not 0.0 <= min_free_mb <= 1e6 and f'min_free_mb must be in [0, 1e6], got {min_free_mb}')
-               or (compression not in ('zstd', 'none') and f"compression must be one of zstd, none; got {compression!r}"))
+    problem = (
+        check_out(out)
+        or (relative and f"topic(s) {relative} are not absolute topic names (/name)")
+        or (repeated and f"topic(s) {repeated} given more than once in topics")
+        or (not drain_timeout_s >= 0.0 and f"drain_timeout_s must be >= 0 s, got {drain_timeout_s}")
+        or (not 0.0 <= duration_s <= 1e6 and f"duration_s must be in [0, 1e6] s (0: no limit), got {duration_s}")
+        or (not 0.0 <= min_free_mb <= 1e6 and f"min_free_mb must be in [0, 1e6], got {min_free_mb}")
+        or (compression not in ("zstd", "none") and f"compression must be one of zstd, none; got {compression!r}")
+    )
     if problem:
-        log.error(f'{problem}')
+        log.error(f"{problem}")
         node.destroy_node()
         rclpy.try_shutdown()
         return 1
 
     out.parent.mkdir(parents=True, exist_ok=True)
     typestore = get_typestore(Stores.ROS2_JAZZY)
-    writer = bag_writer(out)        # each chunk with its CRC
-    if compression == 'zstd':     # each MCAP chunk zstd-compressed: rosbag2's "storage" mode
+    writer = bag_writer(out)  # each chunk with its CRC
+    if compression == "zstd":  # each MCAP chunk zstd-compressed: rosbag2's "storage" mode
         writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     writer.open()
     # Room to close the bag when the disk fills: freed before the writer is closed.
-    reserve = out.parent / f'.{out.name}.close-reserve'
+    reserve = out.parent / f".{out.name}.close-reserve"
     reserve.write_bytes(bytes(RESERVE_BYTES))
     counts = {t: 0 for t in topics}
-    drain = {'expected': None, 'deadline': None}
-    run = {}     # 'id': the run id of the first status heard
-    failure = []     # why recording stopped short (a full disk): the exit code is 1
+    drain = {"expected": None, "deadline": None}
+    run = {}  # 'id': the run id of the first status heard
+    failure = []  # why recording stopped short (a full disk): the exit code is 1
 
     def on_status(data):
-        if not stop_on_finished or drain['expected'] is not None:
+        if not stop_on_finished or drain["expected"] is not None:
             return
         try:
             status = contract.json_doc(deserialize_message(data, String).data)
         except ValueError as exc:
-            log.warning(f'unreadable /sim/status ({exc})')
+            log.warning(f"unreadable /sim/status ({exc})")
             return
-        if 'id' not in run:
-            run['id'] = status.get('run_id')
-            log.info(f'simulator run {run["id"]}')
-        if status.get('state') in contract.FINAL_STATES:
-            problem = contract.final_status_problem(status, run['id'])
+        if "id" not in run:
+            run["id"] = status.get("run_id")
+            log.info(f"simulator run {run['id']}")
+        if status.get("state") in contract.FINAL_STATES:
+            problem = contract.final_status_problem(status, run["id"])
             if problem:
-                log.warning(f'ignored a final /sim/status ({status.get("state")}): {problem}')
+                log.warning(f"ignored a final /sim/status ({status.get('state')}): {problem}")
                 return
-            published = status['published']
-            drain['expected'] = {t: int(n) for t, n in published.items() if t in counts}
-            drain['deadline'] = time.monotonic() + drain_timeout_s
-            log.info(f'sim {status["state"]}; draining until counts reach {drain["expected"]}')
+            published = status["published"]
+            drain["expected"] = {t: int(n) for t, n in published.items() if t in counts}
+            drain["deadline"] = time.monotonic() + drain_timeout_s
+            log.info(f"sim {status['state']}; draining until counts reach {drain['expected']}")
 
     def fail(reason):
         if not failure:
             failure.append(reason)
-            log.error(f'{reason}; closing the bag with what it has')
+            log.error(f"{reason}; closing the bag with what it has")
         stop.set(reason)
 
     def make_callback(topic, conn):
@@ -172,28 +185,30 @@ def main(args=None):
                 return
             try:
                 writer.write(conn, time.time_ns(), data)
-            except OSError as exc:       # ENOSPC and the like: what was written stays readable
-                fail(f'cannot write to {out}: {exc.strerror or exc}')
+            except OSError as exc:  # ENOSPC and the like: what was written stays readable
+                fail(f"cannot write to {out}: {exc.strerror or exc}")
                 return
             counts[topic] += 1
             if topic == contract.SIM_STATUS:
                 on_status(data)
+
         return on_message
 
-    pending = {}     # topic -> when it was first looked for: not a contract topic, its type from the graph
+    pending = {}  # topic -> when it was first looked for: not a contract topic, its type from the graph
 
     def subscribe(topic, msgtype):
         qos = _writable_qos(node, topic)
         try:
-            conn = writer.add_connection(topic, msgtype, typestore=typestore, serialization_format='cdr',
-                                         offered_qos_profiles=[rosbags_qos(qos)])
+            conn = writer.add_connection(
+                topic, msgtype, typestore=typestore, serialization_format="cdr", offered_qos_profiles=[rosbags_qos(qos)]
+            )
             cls = contract.msg_class(msgtype)
-        except Exception as exc:     # a type rosbags' Jazzy store or this Python does not know
-            log.error(f'cannot record {topic} ({msgtype}): {exc}')
+        except Exception as exc:  # a type rosbags' Jazzy store or this Python does not know
+            log.error(f"cannot record {topic} ({msgtype}): {exc}")
             counts.pop(topic, None)
             return
         node.create_subscription(cls, topic, make_callback(topic, conn), qos, raw=True)
-        log.info(f'recording {topic} ({msgtype})')
+        log.info(f"recording {topic} ({msgtype})")
 
     for topic in topics:
         if topic in contract.TOPIC_TYPES:
@@ -204,10 +219,12 @@ def main(args=None):
         node.create_subscription(String, contract.SIM_STATUS, on_status, contract.status_qos(), raw=True)
 
     executor = make_executor(node)
-    log.info(f'recording {len(topics)} topic(s) to {out}'
-             + (f', {len(pending)} once they appear in the graph' if pending else ''))
+    log.info(
+        f"recording {len(topics)} topic(s) to {out}"
+        + (f", {len(pending)} once they appear in the graph" if pending else "")
+    )
     t_start = time.monotonic()
-    checked = {'free': 0.0}
+    checked = {"free": 0.0}
 
     def find_pending():
         """Topics not in the contract: subscribed once a publisher shows their type in the graph."""
@@ -219,33 +236,35 @@ def main(args=None):
             if found and node.count_publishers(topic):
                 del pending[topic]
                 if len(found) > 1:
-                    log.error(f'{topic} is published with {len(found)} types {found}: not recorded')
+                    log.error(f"{topic} is published with {len(found)} types {found}: not recorded")
                     counts.pop(topic, None)
                     continue
                 subscribe(topic, found[0])
             elif time.monotonic() - pending[topic] > 5.0:
                 pending[topic] = time.monotonic()
-                log.warning(f'{topic}: no publisher in the graph yet; recording it once one appears')
+                log.warning(f"{topic}: no publisher in the graph yet; recording it once one appears")
 
     def check():
         find_pending()
         now = time.monotonic()
         if duration_s and now - t_start >= duration_s:
-            stop.set(f'duration_s = {duration_s} s reached')
-        if min_free_mb and now - checked['free'] >= 1.0:
-            checked['free'] = now
+            stop.set(f"duration_s = {duration_s} s reached")
+        if min_free_mb and now - checked["free"] >= 1.0:
+            checked["free"] = now
             free = shutil.disk_usage(out).free
             if free < min_free_mb * 1e6:
-                fail(f'only {free / 1e6:.1f} MB free on the disk of {out} (min_free_mb = {min_free_mb})')
-        if drain['expected'] is None:
+                fail(f"only {free / 1e6:.1f} MB free on the disk of {out} (min_free_mb = {min_free_mb})")
+        if drain["expected"] is None:
             return
-        short = {t: (counts[t], n) for t, n in drain['expected'].items() if counts[t] < n}
+        short = {t: (counts[t], n) for t, n in drain["expected"].items() if counts[t] < n}
         if not short:
-            stop.set('sim finished, all published messages received')
-        elif now > drain['deadline']:
-            log.warning('drain timeout; short topics (received, published): '
-                        + ', '.join(f'{t} ({got}, {n})' for t, (got, n) in short.items()))
-            stop.set('sim finished, drain timeout')
+            stop.set("sim finished, all published messages received")
+        elif now > drain["deadline"]:
+            log.warning(
+                "drain timeout; short topics (received, published): "
+                + ", ".join(f"{t} ({got}, {n})" for t, (got, n) in short.items())
+            )
+            stop.set("sim finished, drain timeout")
 
     try:
         spin_until(executor, stop, check)
@@ -254,14 +273,16 @@ def main(args=None):
         try:
             writer.close()
         except OSError as exc:
-            failure.append(f'cannot close {out}')
-            log.error(f'cannot close {out}: {exc.strerror or exc}; tde-bag-repair {out} recovers what was written')
-        log.info(f'stopped ({stop.reason or "context shut down"}); counts '
-                 + ', '.join(f'{t}={n}' for t, n in counts.items()))
-        console(f'bag: {out}', sys.stdout)      # a console on a full disk must not turn exit 0 into 1
+            failure.append(f"cannot close {out}")
+            log.error(f"cannot close {out}: {exc.strerror or exc}; tde-bag-repair {out} recovers what was written")
+        log.info(
+            f"stopped ({stop.reason or 'context shut down'}); counts "
+            + ", ".join(f"{t}={n}" for t, n in counts.items())
+        )
+        console(f"bag: {out}", sys.stdout)  # a console on a full disk must not turn exit 0 into 1
         shutdown(executor, node)
     return 1 if failure else 0
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

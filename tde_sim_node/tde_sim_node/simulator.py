@@ -9,6 +9,7 @@ over a period, it steps at once until simulated time is back on the wall clock
 (a real arm does not pause either); behind by over `max_lag_s`, it resyncs
 instead and counts an overrun (MuJoCo's `simulate` viewer does the same).
 """
+
 from __future__ import annotations
 
 import sys
@@ -50,30 +51,42 @@ class TickStats:
         if self.count < 3:
             return {}
         wall = self.last - self.first
-        return {"wall_s": wall, "rate_hz": (self.count - 1) / wall,
-                "period_us": {50: self.percentile(50), 99: self.percentile(99), 100: self.max_us}}
+        return {
+            "wall_s": wall,
+            "rate_hz": (self.count - 1) / wall,
+            "period_us": {50: self.percentile(50), 99: self.percentile(99), 100: self.max_us},
+        }
 
 
 def make_node():
     """The simulator node, with the parameters given to rclpy.init: for `main`, and for
-    tde_msgs_bridge.container, which runs it beside other nodes in one process."""
-    apply_ros_defaults()     # before rclpy is imported
+    tde_bringup.container, which runs it beside other nodes in one process."""
+    apply_ros_defaults()  # before rclpy is imported
+    from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
     from rclpy.node import Node
-    from rcl_interfaces.msg import ParameterDescriptor
-
-    from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
-    from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem
 
     from tde_core.model import ArmModel
     from tde_core.plant import Plant
     from tde_core.scenarios import DEFAULT_READING, make_scenario
-    from rcl_interfaces.msg import SetParametersResult
     from tde_core.validation import require_int, require_nonnegative, require_positive, require_vector
+    from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
+    from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem
 
     # The largest valid value of each start-up parameter: a typo is refused with its range.
-    SIM_MAX = {"duration_s": 1e6, "period_s": 0.1, "command_timeout_s": 60.0, "startup_timeout_s": 3600.0,
-               "max_lag_s": 10.0, "startup_settle_s": 60.0, "substeps": 1000, "clock_decimation": 1_000_000,
-               "expected_subscribers": 100, "seed": 2 ** 32 - 1, "effort_limit": 1e5, "initial_theta": 100.0}
+    SIM_MAX = {
+        "duration_s": 1e6,
+        "period_s": 0.1,
+        "command_timeout_s": 60.0,
+        "startup_timeout_s": 3600.0,
+        "max_lag_s": 10.0,
+        "startup_settle_s": 60.0,
+        "substeps": 1000,
+        "clock_decimation": 1_000_000,
+        "expected_subscribers": 100,
+        "seed": 2**32 - 1,
+        "effort_limit": 1e5,
+        "initial_theta": 100.0,
+    }
 
     def validate_sim_params(g):
         """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
@@ -84,41 +97,67 @@ def make_node():
         require_nonnegative("startup_settle_s", g["startup_settle_s"], SIM_MAX["startup_settle_s"])
         c.validate_joints(g["joints"])
         if float(g["command_timeout_s"]) < 2.0 * float(g["period_s"]):
-            raise ValueError(f"command_timeout_s must be at least 2 periods ({2.0 * float(g['period_s'])} s): "
-                             f"a shorter one zeroes the torque between commands; got {g['command_timeout_s']}")
-    from tde_msgs_bridge import contract as c
-    from rosgraph_msgs.msg import Clock
+            raise ValueError(
+                f"command_timeout_s must be at least 2 periods ({2.0 * float(g['period_s'])} s): "
+                f"a shorter one zeroes the torque between commands; got {g['command_timeout_s']}"
+            )
+
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from geometry_msgs.msg import PoseStamped
+    from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+    from tde_msgs_bridge import contract as c
 
     class Simulator(Node):
         def __init__(self):
             super().__init__("simulator")
             # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
             case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
-            p = self.declare_parameters("", [
-                ("reading", DEFAULT_READING), ("cumulative", False), ("seed", 0), ("duration_s", 20.0),
-                ("period_s", 0.001), ("substeps", 10), ("lockstep", True), ("initial_theta", [0.0, 0.0]),
-                ("use_default_initial_state", True), ("expected_subscribers", 1), ("command_timeout_s", 0.1),
-                ("startup_timeout_s", 30.0), ("startup_settle_s", 1.0), ("clock_decimation", 1),
-                ("effort_limit", [1000.0, 1000.0]), ("joints", list(c.JOINT_NAMES)), ("max_lag_s", 0.1),
-            ])
+            p = self.declare_parameters(
+                "",
+                [
+                    ("reading", DEFAULT_READING),
+                    ("cumulative", False),
+                    ("seed", 0),
+                    ("duration_s", 20.0),
+                    ("period_s", 0.001),
+                    ("substeps", 10),
+                    ("lockstep", True),
+                    ("initial_theta", [0.0, 0.0]),
+                    ("use_default_initial_state", True),
+                    ("expected_subscribers", 1),
+                    ("command_timeout_s", 0.1),
+                    ("startup_timeout_s", 30.0),
+                    ("startup_settle_s", 1.0),
+                    ("clock_decimation", 1),
+                    ("effort_limit", [1000.0, 1000.0]),
+                    ("joints", list(c.JOINT_NAMES)),
+                    ("max_lag_s", 0.1),
+                ],
+            )
             g = {x.name: x.value for x in p}
             validate_sim_params(g)
             scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
             g["case"] = case
-            init = None if g["use_default_initial_state"] else require_vector(
-                "initial_theta", g["initial_theta"], 2, low=-SIM_MAX["initial_theta"], high=SIM_MAX["initial_theta"])
-            self.plant = Plant(ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]),
-                               initial_theta=init)
-            self.plant.warm_up()    # load the compiled integrator before the run starts
+            init = (
+                None
+                if g["use_default_initial_state"]
+                else require_vector(
+                    "initial_theta", g["initial_theta"], 2, low=-SIM_MAX["initial_theta"], high=SIM_MAX["initial_theta"]
+                )
+            )
+            self.plant = Plant(
+                ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]), initial_theta=init
+            )
+            self.plant.warm_up()  # load the compiled integrator before the run starts
             self.g = g
             self.joints = list(g["joints"])
-            self.effort_limit = require_vector("effort_limit", g["effort_limit"], 2, positive=True,
-                                               high=SIM_MAX["effort_limit"])
-            self.cpu_latency = hold_cpu_latency(self)   # -1: leave idle states alone; 0: keep CPUs polling
+            self.effort_limit = require_vector(
+                "effort_limit", g["effort_limit"], 2, positive=True, high=SIM_MAX["effort_limit"]
+            )
+            self.cpu_latency = hold_cpu_latency(self)  # -1: leave idle states alone; 0: keep CPUs polling
             self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
             q = c.data_qos()
             self.pub_js = self.create_publisher(JointState, c.JOINT_STATES, q)
@@ -131,12 +170,22 @@ def make_node():
             self.create_subscription(DiagnosticArray, c.HEALTH, self.on_health, c.status_qos())
             # one message per topic, filled again for every step (publish() serializes at once)
             self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
-            self.tau = np.zeros(2)           # command being applied
+            self.tau = np.zeros(2)  # command being applied
             self.last_valid = np.zeros(2)
-            self.counts = {"commands": 0, "rejected": 0, "late": 0, "timeouts": 0, "overruns": 0, "caught_up": 0, "unsolicited": 0, "clamped": 0, "publish_errors": 0}
+            self.counts = {
+                "commands": 0,
+                "rejected": 0,
+                "late": 0,
+                "timeouts": 0,
+                "overruns": 0,
+                "caught_up": 0,
+                "unsolicited": 0,
+                "clamped": 0,
+                "publish_errors": 0,
+            }
             self.published = 0
             self.awaiting = False
-            self.tick_stats = TickStats()   # periods between /joint_states publishes, constant memory
+            self.tick_stats = TickStats()  # periods between /joint_states publishes, constant memory
             self.clock_published = 0
             self.clock_every = max(1, int(g["clock_decimation"]))
             self.progress_every = max(1, int(round(1.0 / self.plant.period)))  # one line per simulated second
@@ -157,8 +206,10 @@ def make_node():
             steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
             self.add_on_set_parameters_callback(
                 lambda params: SetParametersResult(
-                    successful=False, reason=f"{params[0].name} is fixed once the simulator has started; "
-                                             f"restart it with the new value"))
+                    successful=False,
+                    reason=f"{params[0].name} is fixed once the simulator has started; restart it with the new value",
+                )
+            )
 
         def check_ownership(self):
             if self.done.is_set():
@@ -186,10 +237,13 @@ def make_node():
             # controller's. Graph counts come slightly before DDS matching, hence the settle time.
             # Our own writers' counts are matched readers; the controller checks its writers the same
             # way before it subscribes to /joint_states (its expected_subscribers).
-            ready = (self.pub_js.get_subscription_count() >= n and self.count_publishers(c.COMMANDS) >= 1
-                     and self.count_subscribers(c.COMMANDS) >= n and self.count_subscribers(c.REFERENCE) >= n - 1
-                     and all(pub.get_subscription_count() >= n - 1
-                             for pub in (self.pub_true, self.pub_pose, self.pub_clock)))
+            ready = (
+                self.pub_js.get_subscription_count() >= n
+                and self.count_publishers(c.COMMANDS) >= 1
+                and self.count_subscribers(c.COMMANDS) >= n
+                and self.count_subscribers(c.REFERENCE) >= n - 1
+                and all(pub.get_subscription_count() >= n - 1 for pub in (self.pub_true, self.pub_pose, self.pub_clock))
+            )
             if ready and self.ready_since is None:
                 self.ready_since = time.monotonic()
             if not ready:
@@ -201,10 +255,13 @@ def make_node():
                 return
             self.wait_timer.cancel()
             self.started = True
-            self.get_logger().info(f"starting {self.n_steps} steps, case {self.g['case']}, "
-                                   f"{'lock-step' if self.g['lockstep'] else 'real-time'}")
-            self.pub_status.publish(c.status_msg("running", steps=self.n_steps + 1, run_id=self.run_id,
-                                                 scenario=self.scenario_doc()))
+            self.get_logger().info(
+                f"starting {self.n_steps} steps, case {self.g['case']}, "
+                f"{'lock-step' if self.g['lockstep'] else 'real-time'}"
+            )
+            self.pub_status.publish(
+                c.status_msg("running", steps=self.n_steps + 1, run_id=self.run_id, scenario=self.scenario_doc())
+            )
             if self.g["lockstep"]:
                 self.publish_state()
             # real-time: main() runs realtime_loop once started
@@ -240,12 +297,12 @@ def make_node():
         def on_command(self, msg):
             try:
                 tau = c.command_array(msg, 2)
-                limited = c.saturate(tau, self.effort_limit)   # actuator saturation
+                limited = c.saturate(tau, self.effort_limit)  # actuator saturation
                 if limited is not tau:
                     self.counts["clamped"] += 1
                     tau = limited
                 self.last_valid = tau
-                self.last_command_wall = time.monotonic()   # only a valid command holds off the timeout
+                self.last_command_wall = time.monotonic()  # only a valid command holds off the timeout
             except ValueError as exc:
                 self.counts["rejected"] += 1
                 self.get_logger().warn(f"rejected command: {exc}", throttle_duration_sec=1.0)
@@ -253,15 +310,15 @@ def make_node():
             self.counts["commands"] += 1
             if not self.started or not self.g["lockstep"] or self.done.is_set():
                 return
-            if not self.awaiting:           # lock-step: one command per published state, no more
+            if not self.awaiting:  # lock-step: one command per published state, no more
                 self.counts["unsolicited"] += 1
                 return
             self.awaiting = False
-            if self.plant.k >= self.n_steps:        # the command of the last state: not applied
+            if self.plant.k >= self.n_steps:  # the command of the last state: not applied
                 self.finish("finished")
                 return
             self.step(tau)
-            if not self.done.is_set():      # a numerical blow-up ended the run: no state after its status
+            if not self.done.is_set():  # a numerical blow-up ended the run: no state after its status
                 self.publish_state()
 
         def step(self, tau):
@@ -274,7 +331,7 @@ def make_node():
                 self.finish("error", reason="numerical blow-up", t=self.plant.time(self.plant.k))
 
         # -- real time -----------------------------------------------------------
-        CATCH_UP_EVENTS = 4     # events run before each step of a catch-up (spin_once(0) each)
+        CATCH_UP_EVENTS = 4  # events run before each step of a catch-up (spin_once(0) each)
 
         def realtime_loop(self, executor, stop):
             """Wall-clock ticks in this (the executor's) thread: commands are taken between ticks."""
@@ -295,7 +352,7 @@ def make_node():
                 next_t += period
                 while (remaining := next_t - time.monotonic()) > 0:
                     executor.spin_once(timeout_sec=remaining)
-                if -remaining > max_lag:           # too far behind: resync, the arm loses that time
+                if -remaining > max_lag:  # too far behind: resync, the arm loses that time
                     self.counts["overruns"] += 1
                     next_t = time.monotonic()
                 elif -remaining > period:
@@ -311,7 +368,8 @@ def make_node():
                 if not got:
                     self.counts["late"] += 1
                 if self.last_command_wall is None or time.monotonic() - self.last_command_wall > float(
-                        self.g["command_timeout_s"]):
+                    self.g["command_timeout_s"]
+                ):
                     self.counts["timeouts"] += 1
                     tau = np.zeros(2)
                 self.step(tau)
@@ -328,22 +386,36 @@ def make_node():
             if self.done.is_set():
                 return
             n = self.published
-            published = {c.JOINT_STATES: n, c.EE_POSE: n, c.EE_POSE_TRUE: n, c.CLOCK: self.clock_published,
-                         c.COMMANDS: self.counts["commands"]}
+            published = {
+                c.JOINT_STATES: n,
+                c.EE_POSE: n,
+                c.EE_POSE_TRUE: n,
+                c.CLOCK: self.clock_published,
+                c.COMMANDS: self.counts["commands"],
+            }
             # For the recorder's drain: our own topics exactly; the controller's (one command and one
             # reference per state) at least as many as we received.
             published[c.REFERENCE] = published[c.COMMAND_STAMPED] = self.counts["commands"]
             timing = self.tick_stats.summary()
             held = self.cpu_latency is not None and self.cpu_latency.held
-            self.pub_status.publish(c.status_msg(state, run_id=self.run_id, published=published, steps=n, timing=timing,
-                                                 cpu_latency_us=self.cpu_latency.max_us if held else None,
-                                                 **self.counts, **info))
+            self.pub_status.publish(
+                c.status_msg(
+                    state,
+                    run_id=self.run_id,
+                    published=published,
+                    steps=n,
+                    timing=timing,
+                    cpu_latency_us=self.cpu_latency.max_us if held else None,
+                    **self.counts,
+                    **info,
+                )
+            )
             self.get_logger().info(f"{state}: {n} states published, {self.counts}")
             self.result = 0 if state == "finished" else 1
             self.done.set()
 
         # -- the hooks of node_runner.run_nodes ------------------------------------
-        drain_s = 0.3     # after the stop, let the final status go out
+        drain_s = 0.3  # after the stop, let the final status go out
 
         def after_spin(self, executor, stop):
             if self.done.is_set():

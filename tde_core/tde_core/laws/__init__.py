@@ -2,6 +2,7 @@
 (joint: eq 46; task: eqs 15/22) and two switching terms (sat: eq 47;
 adaptive fuzzy: eqs 24-34), in one compiled step (`law.law_step`).
 `make_law(variant, **params)` builds one."""
+
 from .factory import VARIANTS, default_params, make_batch_law, make_law
 from .fuzzy import fuzzy_basis, fuzzy_switching, gaussian_membership
 from .law import BatchLaw, Measurement, TDELaw, law_step
@@ -10,7 +11,23 @@ from .switching import AdaptiveFuzzySwitching
 from .tde import TimeDelayEstimator
 
 __all__ = [
-    "AdaptiveFuzzySwitching", "BatchLaw", "Measurement", "TDELaw", "TimeDelayEstimator", "VARIANTS",
-    "default_params", "fractional_power", "fuzzy_basis", "fuzzy_switching", "gaussian_membership", "law_step",
-    "make_batch_law", "make_law", "ntsm_term", "rate_factor", "sat", "sliding_surface", "validate_pq",
+    "AdaptiveFuzzySwitching",
+    "BatchLaw",
+    "Measurement",
+    "TDELaw",
+    "TimeDelayEstimator",
+    "VARIANTS",
+    "default_params",
+    "fractional_power",
+    "fuzzy_basis",
+    "fuzzy_switching",
+    "gaussian_membership",
+    "law_step",
+    "make_batch_law",
+    "make_law",
+    "ntsm_term",
+    "rate_factor",
+    "sat",
+    "sliding_surface",
+    "validate_pq",
 ]

@@ -2,8 +2,9 @@
 
 Variants: the names the controller node takes as `variant` (tde_core.variants).
 
-Choices where the paper is silent are parameters too (README "Choices").
+Choices where the paper is silent are parameters too (docs/paper.md, "Choices where the paper is silent").
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -12,49 +13,85 @@ from ..kinematics import ELBOWS
 from ..trajectory import circle
 from ..validation import require_choice, require_positive, require_vector
 from ..variants import VARIANTS
-from .layout import pack_params
 from .law import BatchLaw, TDELaw
+from .layout import pack_params
 from .ntsm import validate_pq
 from .spaces import VELOCITY_SOURCES
 
 # Every parameter of every law, with its default. Vectors have one entry per
 # joint/task axis (n = 2); fuzzy vectors one entry per fuzzy set (M = 5).
 DEFAULTS = {
-    "period": 0.001,               # L = control period [s]
-    "mbar": [0.15, 0.15],          # diag(Mbar)
-    "K": [0.9, 0.9],               # diag(K), eq 11
-    "p": 5, "q": 3,                # eq 11
-    "k_sw": [10.0, 10.0],          # diag(K_sw), eqs 12/46 (sat variants)
-    "phi": [0.04, 0.04],           # boundary layer Phi, eq 47 (sat variants)
-    "a": [200.0, 200.0],           # rho = a + sigma (afntsm)
-    "eta_gamma": [10.0, 10.0],     # eq 34
-    "eta_sigma": [200.0, 200.0],   # eq 34
-    "sigma0": [0.0, 0.0],          # initial sigma (not in the paper)
-    "sigma_max": [100.0, 100.0],   # projection bound on sigma (not in the paper)
-    "gamma_max": [50.0, 50.0],     # projection bound on |gamma| (not in the paper)
-    "fuzzy_centres": [-0.04, -0.02, 0.0, 0.02, 0.04],   # NB NS ZE PS PB of s (not in the paper)
-    "fuzzy_widths": [0.02, 0.02, 0.02, 0.02, 0.02],     # eq 25 widths (not in the paper)
-    "gamma0": [-10.0, -5.0, 0.0, 5.0, 10.0],            # initial consequents (not in the paper)
-    "l1_hat": 1.2, "l2_hat": 1.3,  # estimated link lengths (paper 4.1)
-    "elbow": "up",                 # IK branch for joint_ntsm
+    "period": 0.001,  # L = control period [s]
+    "mbar": [0.15, 0.15],  # diag(Mbar)
+    "K": [0.9, 0.9],  # diag(K), eq 11
+    "p": 5,
+    "q": 3,  # eq 11
+    "k_sw": [10.0, 10.0],  # diag(K_sw), eqs 12/46 (sat variants)
+    "phi": [0.04, 0.04],  # boundary layer Phi, eq 47 (sat variants)
+    "a": [200.0, 200.0],  # rho = a + sigma (afntsm)
+    "eta_gamma": [10.0, 10.0],  # eq 34
+    "eta_sigma": [200.0, 200.0],  # eq 34
+    "sigma0": [0.0, 0.0],  # initial sigma (not in the paper)
+    "sigma_max": [100.0, 100.0],  # projection bound on sigma (not in the paper)
+    "gamma_max": [50.0, 50.0],  # projection bound on |gamma| (not in the paper)
+    "fuzzy_centres": [-0.04, -0.02, 0.0, 0.02, 0.04],  # NB NS ZE PS PB of s (not in the paper)
+    "fuzzy_widths": [0.02, 0.02, 0.02, 0.02, 0.02],  # eq 25 widths (not in the paper)
+    "gamma0": [-10.0, -5.0, 0.0, 5.0, 10.0],  # initial consequents (not in the paper)
+    "l1_hat": 1.2,
+    "l2_hat": 1.3,  # estimated link lengths (paper 4.1)
+    "elbow": "up",  # IK branch for joint_ntsm
     "velocity_source": "difference",  # how dx is obtained (task-space laws)
-    "tau_init": [0.0, 0.0],        # tau(-L) of the TDE history
+    "tau_init": [0.0, 0.0],  # tau(-L) of the TDE history
 }
 
 # The largest valid value of each numeric parameter, element-wise (of |value| for the signed ones:
 # fuzzy_centres, gamma0, tau_init). Far beyond any tuning of a 2-link arm at 1 kHz: a typo such as
 # mbar:=[1e300, ...] is refused with its range, never turned into a torque.
-UPPER = {"period": 0.1, "mbar": 1e3, "K": 1e3, "p": 99, "q": 99, "k_sw": 1e4, "phi": 10.0, "a": 1e5,
-         "eta_gamma": 1e6, "eta_sigma": 1e6, "sigma0": 1e5, "sigma_max": 1e5, "gamma_max": 1e5,
-         "fuzzy_centres": 10.0, "fuzzy_widths": 10.0, "gamma0": 1e5, "l1_hat": 100.0, "l2_hat": 100.0,
-         "tau_init": 1e4}
+UPPER = {
+    "period": 0.1,
+    "mbar": 1e3,
+    "K": 1e3,
+    "p": 99,
+    "q": 99,
+    "k_sw": 1e4,
+    "phi": 10.0,
+    "a": 1e5,
+    "eta_gamma": 1e6,
+    "eta_sigma": 1e6,
+    "sigma0": 1e5,
+    "sigma_max": 1e5,
+    "gamma_max": 1e5,
+    "fuzzy_centres": 10.0,
+    "fuzzy_widths": 10.0,
+    "gamma0": 1e5,
+    "l1_hat": 100.0,
+    "l2_hat": 100.0,
+    "tau_init": 1e4,
+}
 
 USED_BY = {
     "joint_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "elbow", "tau_init"},
-    "task_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "velocity_source",
-                  "tau_init"},
-    "afntsm": {"period", "mbar", "K", "p", "q", "a", "eta_gamma", "eta_sigma", "sigma0", "sigma_max", "gamma_max", "fuzzy_centres",
-               "fuzzy_widths", "gamma0", "l1_hat", "l2_hat", "velocity_source", "tau_init"},
+    "task_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "velocity_source", "tau_init"},
+    "afntsm": {
+        "period",
+        "mbar",
+        "K",
+        "p",
+        "q",
+        "a",
+        "eta_gamma",
+        "eta_sigma",
+        "sigma0",
+        "sigma_max",
+        "gamma_max",
+        "fuzzy_centres",
+        "fuzzy_widths",
+        "gamma0",
+        "l1_hat",
+        "l2_hat",
+        "velocity_source",
+        "tau_init",
+    },
 }
 
 
@@ -69,8 +106,10 @@ def validate_params(variant: str, params: dict) -> dict:
     require_choice("variant", variant, VARIANTS)
     unknown = set(params) - USED_BY[variant]
     if unknown:
-        raise ValueError(f"unknown parameter(s) for variant {variant}: {', '.join(sorted(unknown))}; "
-                         f"valid: {', '.join(sorted(USED_BY[variant]))}")
+        raise ValueError(
+            f"unknown parameter(s) for variant {variant}: {', '.join(sorted(unknown))}; "
+            f"valid: {', '.join(sorted(USED_BY[variant]))}"
+        )
     v = {**default_params(variant), **params}
     U = UPPER
 
@@ -99,18 +138,24 @@ def validate_params(variant: str, params: dict) -> dict:
             out[name] = vector(name)
         out["fuzzy_centres"] = vector("fuzzy_centres", 5, signed=True)
         if not np.all(np.diff(out["fuzzy_centres"]) > 0):
-            raise ValueError(f"fuzzy_centres must be strictly increasing (NB < NS < ZE < PS < PB), "
-                             f"got {out['fuzzy_centres'].tolist()}")
+            raise ValueError(
+                f"fuzzy_centres must be strictly increasing (NB < NS < ZE < PS < PB), "
+                f"got {out['fuzzy_centres'].tolist()}"
+            )
         out["fuzzy_widths"] = vector("fuzzy_widths", 5, positive=True)
         out["gamma0"] = vector("gamma0", 5, signed=True)
         # the projection keeps sigma in [0, sigma_max] and |gamma| <= gamma_max: a start outside
         # would be clamped silently after the first step
         if np.any(out["sigma0"] > out["sigma_max"]):
-            raise ValueError(f"sigma0 must be <= sigma_max element-wise, got sigma0 = {out['sigma0'].tolist()}, "
-                             f"sigma_max = {out['sigma_max'].tolist()}")
+            raise ValueError(
+                f"sigma0 must be <= sigma_max element-wise, got sigma0 = {out['sigma0'].tolist()}, "
+                f"sigma_max = {out['sigma_max'].tolist()}"
+            )
         if np.any(np.abs(out["gamma0"]).max() > out["gamma_max"]):
-            raise ValueError(f"|gamma0| must be <= gamma_max on every axis, got gamma0 = {out['gamma0'].tolist()}, "
-                             f"gamma_max = {out['gamma_max'].tolist()}")
+            raise ValueError(
+                f"|gamma0| must be <= gamma_max on every axis, got gamma0 = {out['gamma0'].tolist()}, "
+                f"gamma_max = {out['gamma_max'].tolist()}"
+            )
     return out
 
 
@@ -130,10 +175,10 @@ def make_batch_law(variant: str, params_list, trajectory=None, lengths=None) -> 
     everything but the period (simulate_batch also needs one l1_hat, l2_hat for the batch)."""
     if not params_list:
         raise ValueError("params_list must hold at least one parameter set")
-    seen: dict = {}   # a sweep repeats parameter sets: validate each distinct one once
+    seen: dict = {}  # a sweep repeats parameter sets: validate each distinct one once
     checked = []
     for p in params_list:
-        key = repr(sorted((k, np.asarray(v).tolist()) for k, v in dict(p).items()))   # exact float reprs
+        key = repr(sorted((k, np.asarray(v).tolist()) for k, v in dict(p).items()))  # exact float reprs
         if key not in seen:
             seen[key] = validate_params(variant, dict(p))
         checked.append(seen[key])

@@ -2,6 +2,7 @@
 task axis, five Gaussian sets (NB, NS, ZE, PS, PB), rule "IF s is A THEN k is
 A", product inference, singleton fuzzification, centre-average
 defuzzification."""
+
 from __future__ import annotations
 
 import numpy as np

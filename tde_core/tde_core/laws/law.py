@@ -11,10 +11,10 @@ One compiled step, `law_step(P, D, ...)`, runs every variant: P holds the
 parameters and the variant's flags, D the state (layout.py). `TDELaw` wraps it
 for one law, `BatchLaw` for B laws at once.
 """
+
 from __future__ import annotations
 
 import dataclasses
-from typing import Optional
 
 import numpy as np
 
@@ -34,8 +34,8 @@ class Measurement:
 
     theta: np.ndarray
     dtheta: np.ndarray
-    x: Optional[np.ndarray] = None
-    x_time: Optional[float] = None      # the time x was taken (its stamp); None: the state's time
+    x: np.ndarray | None = None
+    x_time: float | None = None  # the time x was taken (its stamp); None: the state's time
 
 
 @njit
@@ -45,9 +45,9 @@ def law_step(P, D, t, theta, dtheta, x, tx, ref, lhat, O):
     one; x_d out of reach of the estimated kinematics, joint space).
 
     theta, dtheta, x: (2,) measurement, x taken at time tx (t for a pose at the control rate);
-    ref: (6,) reference (x_d, dx_d, ddx_d); lhat: (6,)
-    estimated link lengths and their first two time derivatives (trajectory.length_rows). Differences and the adaptive integration use the time since the
-    previous update (the period L when samples are uniform, more when one was skipped)."""
+    ref: (6,) reference (x_d, dx_d, ddx_d); lhat: (6,) estimated link lengths and their first two
+    time derivatives (trajectory.length_rows). Differences and the adaptive integration use the
+    time since the previous update (the period L when samples are uniform, more when one was skipped)."""
     started = D[ly.STARTED] > 0.5
     if started and not t > D[ly.T_PREV]:
         return ly.TIME_NOT_INCREASING
@@ -55,35 +55,46 @@ def law_step(P, D, t, theta, dtheta, x, tx, ref, lhat, O):
     task = P[ly.TASK_SPACE] > 0.5
     if not task and not joint_space_errors(P, theta, dtheta, ref, lhat, O):
         return ly.OUT_OF_REACH
-    h_hat = O[ly.H_HAT:ly.H_HAT + 2]
-    tde_estimate(P, D, theta, t, h_hat, O[ly.TDE_ACCEL:ly.TDE_ACCEL + 2])   # eq 14
+    h_hat = O[ly.H_HAT : ly.H_HAT + 2]
+    tde_estimate(P, D, theta, t, h_hat, O[ly.TDE_ACCEL : ly.TDE_ACCEL + 2])  # eq 14
     if task:
         task_space_errors(P, D, theta, dtheta, x, tx, ref, lhat, O)
     p, q = P[ly.P_EXP], P[ly.Q_EXP]
     for i in range(ly.N_AXES):
         e, de, K = O[ly.E + i], O[ly.DE + i], P[ly.GAIN_K + i]
-        s = sliding_surface_of(e, de, K, p, q)                           # eq 11
+        s = sliding_surface_of(e, de, K, p, q)  # eq 11
         if P[ly.FUZZY] > 0.5:
             g, m = ly.GAMMA + i * ly.N_SETS, ly.PSI + i * ly.N_SETS
-            u, k, rho, sigma = adaptive_fuzzy_switching(                  # eqs 22, 26, 34
-                s, rate_factor_of(de, K, p, q), dt, D[g:g + ly.N_SETS], D[ly.SIGMA + i],
-                P[ly.CENTRES:ly.CENTRES + ly.N_SETS], P[ly.WIDTHS:ly.WIDTHS + ly.N_SETS], O[m:m + ly.N_SETS],
-                P[ly.A + i], P[ly.ETA_GAMMA + i], P[ly.ETA_SIGMA + i], P[ly.SIGMA_MAX + i], P[ly.GAMMA_MAX + i])
+            u, k, rho, sigma = adaptive_fuzzy_switching(  # eqs 22, 26, 34
+                s,
+                rate_factor_of(de, K, p, q),
+                dt,
+                D[g : g + ly.N_SETS],
+                D[ly.SIGMA + i],
+                P[ly.CENTRES : ly.CENTRES + ly.N_SETS],
+                P[ly.WIDTHS : ly.WIDTHS + ly.N_SETS],
+                O[m : m + ly.N_SETS],
+                P[ly.A + i],
+                P[ly.ETA_GAMMA + i],
+                P[ly.ETA_SIGMA + i],
+                P[ly.SIGMA_MAX + i],
+                P[ly.GAMMA_MAX + i],
+            )
             D[ly.SIGMA + i] = sigma
             O[ly.FUZZY_K + i], O[ly.RHO + i], O[ly.SIGMA_OUT + i] = k, rho, sigma
             for j in range(ly.N_SETS):
                 O[ly.GAMMA_OUT + i * ly.N_SETS + j] = D[g + j]
         else:
-            u = sat_switching(s, P[ly.K_SW + i], P[ly.PHI + i])            # eq 47
+            u = sat_switching(s, P[ly.K_SW + i], P[ly.PHI + i])  # eq 47
         O[ly.S + i], O[ly.U_SW + i] = s, u
-        O[ly.ACCEL + i] = O[ly.A_REF + i] + ntsm_term_of(de, K, p, q) + u   # brackets of eqs 15/22/46
+        O[ly.ACCEL + i] = O[ly.A_REF + i] + ntsm_term_of(de, K, p, q) + u  # brackets of eqs 15/22/46
     a1, a2 = O[ly.ACCEL], O[ly.ACCEL + 1]
     if task:
         a1, a2 = task_space_to_joint(lhat, theta, dtheta, a1, a2)
     for i, a in ((0, a1), (1, a2)):
         tau = h_hat[i] + P[ly.MBAR + i] * a
         O[ly.TAU + i] = tau
-        D[ly.TAU_1 + i] = tau           # tau(t-L) of the next step, unless `applied` says otherwise
+        D[ly.TAU_1 + i] = tau  # tau(t-L) of the next step, unless `applied` says otherwise
     D[ly.T_PREV], D[ly.STARTED] = t, 1.0
     return ly.OK
 
@@ -104,8 +115,10 @@ def raise_for(code: int, t: float, previous: float, lhat) -> None:
     if code == ly.TIME_NOT_INCREASING:
         raise ValueError(not_after_previous(t, previous))
     if code == ly.OUT_OF_REACH:
-        raise ValueError(f"target out of reach of the estimated kinematics (l1, l2) = "
-                         f"{tuple(np.asarray(lhat, float)[:2].tolist())} at t = {t} s")
+        raise ValueError(
+            f"target out of reach of the estimated kinematics (l1, l2) = "
+            f"{tuple(np.asarray(lhat, float)[:2].tolist())} at t = {t} s"
+        )
     if code != ly.OK:
         raise ValueError(f"law step failed with code {code} at t = {t} s")
 
@@ -119,7 +132,7 @@ class TDELaw:
         self.P = np.asarray(P, float)
         self.period = float(self.P[..., ly.PERIOD].flat[0])
         self.trajectory = trajectory
-        self.lengths = lengths          # callable t -> (l1_hat, l2_hat) or its (6,) row with rates
+        self.lengths = lengths  # callable t -> (l1_hat, l2_hat) or its (6,) row with rates
         self._O = np.zeros(ly.N_OUT)
         self._zero_x = np.zeros(2)
         self.reset()
@@ -129,7 +142,7 @@ class TDELaw:
         self.D = ly.initial_state(self.P)
         self._O[:] = 0.0
         self._updated = False
-        self.reference = None   # the (x_d, dx_d, ddx_d) row of the last update
+        self.reference = None  # the (x_d, dx_d, ddx_d) row of the last update
 
     def update(self, t: float, meas: Measurement) -> np.ndarray:
         """tau for the measurement at time t (a ValueError that changes nothing when t is not
@@ -139,16 +152,17 @@ class TDELaw:
         lhat = length_rows(self.lengths(t))
         x = self._zero_x if meas.x is None else np.asarray(meas.x, float)
         tx = t if meas.x_time is None else float(meas.x_time)
-        code = law_step(self.P, self.D, t, np.asarray(meas.theta, float), np.asarray(meas.dtheta, float), x, tx,
-                        ref, lhat, self._O)
+        code = law_step(
+            self.P, self.D, t, np.asarray(meas.theta, float), np.asarray(meas.dtheta, float), x, tx, ref, lhat, self._O
+        )
         if code != ly.OK:
             raise_for(code, t, float(self.D[ly.T_PREV]), lhat)
         self._updated, self.reference = True, ref
-        return self._O[..., ly.TAU:ly.TAU + 2].copy()
+        return self._O[..., ly.TAU : ly.TAU + 2].copy()
 
     def applied(self, tau) -> None:
         """Tell the law the torque actually applied (after limits) for the TDE delay line."""
-        self.D[..., ly.TAU_1:ly.TAU_1 + 2] = tau
+        self.D[..., ly.TAU_1 : ly.TAU_1 + 2] = tau
 
     def warm_up(self) -> None:
         """Load the compiled step now (numba loads a kernel on its first call, which can take a few
@@ -184,11 +198,21 @@ class BatchLaw(TDELaw):
         lhat = np.ascontiguousarray(np.broadcast_to(length_rows(self.lengths(t)), (self.P.shape[0], 6)))
         D0, O0 = self.D.copy(), self._O.copy()
         x = self._zero_x if meas.x is None else np.ascontiguousarray(meas.x, float)
-        law_step_batch(self.P, self.D, t, np.ascontiguousarray(meas.theta, float),
-                       np.ascontiguousarray(meas.dtheta, float), x, ref, lhat, self._O, self._codes)
+        law_step_batch(
+            self.P,
+            self.D,
+            t,
+            np.ascontiguousarray(meas.theta, float),
+            np.ascontiguousarray(meas.dtheta, float),
+            x,
+            ref,
+            lhat,
+            self._O,
+            self._codes,
+        )
         bad = np.flatnonzero(self._codes)
         if bad.size:
-            self.D, self._O = D0, O0     # all or nothing
+            self.D, self._O = D0, O0  # all or nothing
             raise_for(int(self._codes[bad[0]]), t, float(D0[bad[0], ly.T_PREV]), lhat[bad[0]])
         self._updated, self.reference = True, ref
-        return self._O[:, ly.TAU:ly.TAU + 2].copy()
+        return self._O[:, ly.TAU : ly.TAU + 2].copy()

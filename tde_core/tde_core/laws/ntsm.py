@@ -2,6 +2,7 @@
 
 Each formula is written once (compiled for the kernels, on floats); the public functions apply it
 element-wise to numpy arrays."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,7 +15,7 @@ def validate_pq(p, q) -> tuple[int, int]:
     for name, v in (("p", p), ("q", q)):
         try:
             odd = not isinstance(v, bool) and float(v).is_integer() and int(v) > 0 and int(v) % 2 == 1
-        except (TypeError, ValueError, OverflowError):   # None, "abc", inf
+        except (TypeError, ValueError, OverflowError):  # None, "abc", inf
             odd = False
         if not odd:
             raise ValueError(f"{name} must be a positive odd integer (with 1 < p/q < 2), got {v!r}")

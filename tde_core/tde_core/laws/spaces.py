@@ -16,6 +16,7 @@ this is the plain backward difference. "jacobian": J_hat(theta) dtheta, for a
 pose too noisy or too slow to difference. At the first step the difference has
 no history and J_hat dtheta is used.
 """
+
 from __future__ import annotations
 
 import math
@@ -44,8 +45,20 @@ def joint_space_errors(P, theta, dtheta, ref, lhat, O):
     O (E, DE, REF = theta_d, A_REF = ddtheta_d). lhat: the (6,) estimate row (l, dl/dt, d2l/dt2).
     False when x_d is out of reach (O unchanged)."""
     th1, th2, w1, w2, a1, a2, c2 = joint_reference_components(
-        lhat[0], lhat[1], lhat[2], lhat[3], lhat[4], lhat[5], ref[0], ref[1], ref[2], ref[3], ref[4], ref[5],
-        P[ly.ELBOW_UP] > 0.5)
+        lhat[0],
+        lhat[1],
+        lhat[2],
+        lhat[3],
+        lhat[4],
+        lhat[5],
+        ref[0],
+        ref[1],
+        ref[2],
+        ref[3],
+        ref[4],
+        ref[5],
+        P[ly.ELBOW_UP] > 0.5,
+    )
     if not abs(c2) <= 1.0 + IK_TOLERANCE:
         return False
     O[ly.REF], O[ly.REF + 1] = th1, th2
@@ -71,7 +84,7 @@ def task_space_errors(P, D, theta, dtheta, x, tx, ref, lhat, O):
             dx1, dx2 = (x[0] - D[ly.X_PREV]) / span, (x[1] - D[ly.X_PREV + 1]) / span
             D[ly.X_PREV], D[ly.X_PREV + 1], D[ly.X_TIME] = x[0], x[1], tx
             D[ly.DX_HELD], D[ly.DX_HELD + 1] = dx1, dx2
-        else:                               # the same pose again: its last change's dx
+        else:  # the same pose again: its last change's dx
             dx1, dx2 = D[ly.DX_HELD], D[ly.DX_HELD + 1]
     else:
         j11, j12, j21, j22 = jacobian_components(lhat[0], lhat[1], theta[0], theta[1])
@@ -90,5 +103,6 @@ def task_space_to_joint(lhat, theta, dtheta, a1, a2):
     """J_hat^-1 (a - J_hat_dot dtheta), eqs 6, 15, 22."""
     j11, j12, j21, j22 = jacobian_components(lhat[0], lhat[1], theta[0], theta[1])
     k11, k12, k21, k22 = jacobian_dot_components(lhat[0], lhat[1], theta[0], theta[1], dtheta[0], dtheta[1])
-    return solve2_components(j11, j12, j21, j22, a1 - (k11 * dtheta[0] + k12 * dtheta[1]),
-                             a2 - (k21 * dtheta[0] + k22 * dtheta[1]))
+    return solve2_components(
+        j11, j12, j21, j22, a1 - (k11 * dtheta[0] + k12 * dtheta[1]), a2 - (k21 * dtheta[0] + k22 * dtheta[1])
+    )

@@ -11,6 +11,7 @@ measurement noise it grows without bound until the loop's gain destabilises
 it; in the noise-free cases sigma stays far below the default bound, so the
 paper's behaviour is unchanged there.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -27,15 +28,16 @@ def sat_switching(s, k_sw, phi):
 
 
 @njit
-def adaptive_fuzzy_switching(s, rate, dt, gamma, sigma, centres, widths, psi, a, eta_gamma, eta_sigma,
-                             sigma_max, gamma_max):
+def adaptive_fuzzy_switching(
+    s, rate, dt, gamma, sigma, centres, widths, psi, a, eta_gamma, eta_sigma, sigma_max, gamma_max
+):
     """k + rho s of eq 22 for one axis, then eq 34 (explicit Euler over dt) with projection.
 
     `rate` is (p/q) K |de|^(p/q-1) of eq 34. The output uses gamma and sigma *before* this step's
     update; gamma (M,) is updated in place, psi (M,) is scratch. Returns (u, k, rho, new sigma)."""
     fuzzy_basis_into(s, centres, widths, psi)
-    k = fuzzy_switching_of(gamma, psi)                # eq 26
-    rho = a + sigma                                   # rho = a + sigma
+    k = fuzzy_switching_of(gamma, psi)  # eq 26
+    rho = a + sigma  # rho = a + sigma
     u = k + rho * s
     # eq 34 (gamma_tilde and sigma_tilde differ from gamma, sigma by constants)
     g = dt * (rate * eta_gamma * s)
@@ -49,12 +51,11 @@ class AdaptiveFuzzySwitching:
     """The adaptive fuzzy term with its state (gamma (n, M), sigma (n,)), for studying it alone;
     the laws run `adaptive_fuzzy_switching` inside their compiled step."""
 
-    def __init__(self, centres, widths, gamma0, a, eta_gamma, eta_sigma, sigma0, sigma_max=np.inf,
-                 gamma_max=np.inf):
-        self.centres = np.asarray(centres, float)     # (M,) fuzzy sets of s (eq 25)
-        self.widths = np.asarray(widths, float)       # (M,)
-        self.gamma0 = np.asarray(gamma0, float)       # (n, M)
-        self.a = np.asarray(a, float)                 # (n,)
+    def __init__(self, centres, widths, gamma0, a, eta_gamma, eta_sigma, sigma0, sigma_max=np.inf, gamma_max=np.inf):
+        self.centres = np.asarray(centres, float)  # (M,) fuzzy sets of s (eq 25)
+        self.widths = np.asarray(widths, float)  # (M,)
+        self.gamma0 = np.asarray(gamma0, float)  # (n, M)
+        self.a = np.asarray(a, float)  # (n,)
         self.eta_gamma = np.asarray(eta_gamma, float)
         self.eta_sigma = np.asarray(eta_sigma, float)
         self.sigma0 = np.asarray(sigma0, float)
@@ -75,7 +76,18 @@ class AdaptiveFuzzySwitching:
         psi = np.empty(self.centres.shape[-1])
         for i in range(self.a.shape[0]):
             u[i], self.k[i], self.rho[i], self.sigma[i] = adaptive_fuzzy_switching(
-                float(s[i]), float(rate[i]), float(dt), self.gamma[i], float(self.sigma[i]), self.centres,
-                self.widths, psi, float(self.a[i]), float(self.eta_gamma[i]), float(self.eta_sigma[i]),
-                float(self.sigma_max[i]), float(self.gamma_max[i]))
+                float(s[i]),
+                float(rate[i]),
+                float(dt),
+                self.gamma[i],
+                float(self.sigma[i]),
+                self.centres,
+                self.widths,
+                psi,
+                float(self.a[i]),
+                float(self.eta_gamma[i]),
+                float(self.eta_sigma[i]),
+                float(self.sigma_max[i]),
+                float(self.gamma_max[i]),
+            )
         return u

@@ -5,6 +5,7 @@ samples; when the samples are not one period apart (a skipped message) the non-u
 difference over the actual times is used. Before the first sample the arm is taken to be at
 rest, i.e. theta(-L) = theta(-2L) = theta(0), tau(-L) = tau_init, so the first estimate is tau_init.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -27,7 +28,7 @@ def tde_estimate(P, D, theta, t, h_hat, acceleration):
     for i in range(ly.N_AXES):
         th, th1, th2 = theta[i], D[ly.THETA_1 + i], D[ly.THETA_2 + i]
         if h1 == L and h2 == L:
-            acc = (th - 2.0 * th1 + th2) / L ** 2
+            acc = (th - 2.0 * th1 + th2) / L**2
         else:
             acc = 2.0 * ((th - th1) / h1 - (th1 - th2) / h2) / (h1 + h2)
         acceleration[i] = acc
@@ -42,14 +43,14 @@ class TimeDelayEstimator:
     def __init__(self, mbar, period: float, tau_init=None):
         self.P = np.zeros(ly.N_PARAMS)
         self.P[ly.PERIOD] = float(period)
-        self.P[ly.MBAR:ly.MBAR + 2] = mbar
+        self.P[ly.MBAR : ly.MBAR + 2] = mbar
         if tau_init is not None:
-            self.P[ly.TAU_INIT:ly.TAU_INIT + 2] = tau_init
+            self.P[ly.TAU_INIT : ly.TAU_INIT + 2] = tau_init
         self.reset()
 
     def reset(self) -> None:
         self.D = ly.initial_state(self.P)
-        self.acceleration = np.zeros(2)   # theta_ddot(t-L) of the last estimate
+        self.acceleration = np.zeros(2)  # theta_ddot(t-L) of the last estimate
 
     def tde_estimate(self, theta, t: float | None = None) -> np.ndarray:
         """H_hat from the current measured theta at time t; without t the samples are taken to be
@@ -63,4 +64,4 @@ class TimeDelayEstimator:
 
     def record_torque(self, tau) -> None:
         """The torque actually applied at this step becomes tau(t-L) of the next."""
-        self.D[ly.TAU_1:ly.TAU_1 + 2] = tau
+        self.D[ly.TAU_1 : ly.TAU_1 + 2] = tau

@@ -1,5 +1,6 @@
 """One progress bar for every command line tool: redrawn in place on a terminal, a line per
 quarter in a log file."""
+
 from __future__ import annotations
 
 import sys

@@ -1,4 +1,5 @@
 """Compiled loops that time one kernel alone (tde-bench's in-process profile)."""
+
 import numpy as np
 
 from tde_core.integrator import zoh_rk4

@@ -3,6 +3,7 @@
 Messages come back as rosbags dataclasses (``msg.header.stamp.sec``, ``msg.name``, ``msg.position``,
 ``msg.data``), not rclpy message objects.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -19,19 +20,21 @@ def _source(path) -> Path:
 
     Raises ValueError when ``path`` holds no bag."""
     path = Path(path)
-    if path.is_file() and path.suffix == '.mcap':
+    if path.is_file() and path.suffix == ".mcap":
         return path
     if not path.is_dir():
-        raise ValueError(f'{path} is no bag: it is neither a bag directory nor an .mcap file'
-                         + ('' if path.exists() else ' (it does not exist)'))
-    if (path / 'metadata.yaml').is_file():
+        raise ValueError(
+            f"{path} is no bag: it is neither a bag directory nor an .mcap file"
+            + ("" if path.exists() else " (it does not exist)")
+        )
+    if (path / "metadata.yaml").is_file():
         return path
-    mcaps = sorted(path.glob('*.mcap'))
+    mcaps = sorted(path.glob("*.mcap"))
     if len(mcaps) == 1:  # metadata.yaml lost (e.g. recorder killed): read the storage file itself
         return mcaps[0]
     if not mcaps:
-        raise ValueError(f'{path} is no bag: it has no metadata.yaml and no .mcap file')
-    raise ValueError(f'{path} has no metadata.yaml and {len(mcaps)} .mcap files; open one of them')
+        raise ValueError(f"{path} is no bag: it has no metadata.yaml and no .mcap file")
+    raise ValueError(f"{path} has no metadata.yaml and {len(mcaps)} .mcap files; open one of them")
 
 
 @contextlib.contextmanager
@@ -90,13 +93,13 @@ def read_bag(path, topics=None) -> dict[str, list[tuple[int, object]]]:
 
 class BagContents:
     def __init__(self, messages, partial: bool, reason: str = "", raw=None, types=None, counts=None):
-        self.messages = messages      # topic -> [(log_time_ns, message)]
+        self.messages = messages  # topic -> [(log_time_ns, message)]
         self.counts = counts if counts is not None else {t: len(v) for t, v in messages.items()}
         # ^ topic -> messages in the bag, read or not (a cut-short bag: what was recovered)
-        self.partial = partial        # True: the file was cut short, read up to its last whole chunk
+        self.partial = partial  # True: the file was cut short, read up to its last whole chunk
         self.reason = reason
-        self.raw = raw                # topic -> [(log_time_ns, cdr bytes)] when asked for
-        self.types = types or {}      # topic -> msgtype
+        self.raw = raw  # topic -> [(log_time_ns, cdr bytes)] when asked for
+        self.types = types or {}  # topic -> msgtype
 
 
 def open_bag(path, topics=None, raw: bool = False, convert=None, workers: int = 1) -> BagContents:
@@ -142,7 +145,7 @@ def _read_indexed(src, topics, raw, convert, workers) -> BagContents:
         counts: dict = {}
         for c in reader.connections:
             counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
-        wanted = _wanted(topics, {t for t, n in counts.items() if n})     # by what the bag holds
+        wanted = _wanted(topics, {t for t, n in counts.items() if n})  # by what the bag holds
         conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
         types = {c.topic: c.msgtype for c in conns}
         _check_types(types, convert)
@@ -154,8 +157,7 @@ def _read_indexed(src, topics, raw, convert, workers) -> BagContents:
     if span is not None:
         out, raws = _decode_in_parallel(src, set(types), convert, span, workers), {}
     partial = Path(src).is_file()  # a lone .mcap: metadata.yaml is missing
-    return BagContents(out, partial, "metadata.yaml missing" if partial else "", raws if raw else None, types,
-                       counts)
+    return BagContents(out, partial, "metadata.yaml missing" if partial else "", raws if raw else None, types, counts)
 
 
 def _decode(reader, store, conns, convert, raw, start=None, stop=None):
@@ -175,8 +177,9 @@ def _decode(reader, store, conns, convert, raw, start=None, stop=None):
 def _decode_slice(src, topics, convert, start, stop) -> dict:
     """One time slice [start, stop) of a bag directory, with a reader of its own."""
     with _reader(src) as (reader, store):
-        return _decode(reader, store, [c for c in reader.connections if c.topic in topics], convert, False,
-                       start, stop)[0]
+        return _decode(
+            reader, store, [c for c in reader.connections if c.topic in topics], convert, False, start, stop
+        )[0]
 
 
 def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
@@ -184,17 +187,17 @@ def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
     joined in time order. A child that fails (or cannot be forked) has its slice decoded here."""
     start, stop = span
     cuts = [start + (stop - start) * i // workers for i in range(workers + 1)]
-    pending = {}    # slice -> (pid, read end of its pipe), until read and reaped
+    pending = {}  # slice -> (pid, read end of its pipe), until read and reaped
     try:
         for i in range(1, workers):
             rfd, wfd = os.pipe()
             try:
                 pid = os.fork()
-            except OSError:    # no process to spare: this slice is decoded here
+            except OSError:  # no process to spare: this slice is decoded here
                 os.close(rfd)
                 os.close(wfd)
                 continue
-            if pid == 0:   # the child: decode, send, and leave without returning into the caller
+            if pid == 0:  # the child: decode, send, and leave without returning into the caller
                 code = 1
                 try:
                     os.close(rfd)
@@ -216,7 +219,7 @@ def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
                 del pending[i]
                 data = data if status == 0 else b""
             parts[i] = pickle.loads(data) if data else _decode_slice(src, topics, convert, cuts[i], cuts[i + 1])
-    finally:   # after an error here: no child left blocked on its pipe, none left unreaped
+    finally:  # after an error here: no child left blocked on its pipe, none left unreaped
         for pid, rfd in pending.values():
             os.close(rfd)
             os.waitpid(pid, 0)
@@ -226,13 +229,14 @@ def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
 def _check_types(types: dict, convert: dict) -> None:
     """A topic read as a contract topic (`convert` has it) must have the contract's type: a bag with
     /tde/reference as a String, say, is refused with what it holds instead of failing mid-decode."""
-    from . import contract
+    from tde_msgs_bridge import contract
 
     for topic, msgtype in types.items():
         expected = contract.TOPIC_TYPES.get(topic)
         if topic in convert and expected is not None and msgtype != expected:
-            raise BagTypeError(f"{topic} has type {msgtype} in the bag, but {expected} is what it carries "
-                               f"(contract.TOPIC_TYPES)")
+            raise BagTypeError(
+                f"{topic} has type {msgtype} in the bag, but {expected} is what it carries (contract.TOPIC_TYPES)"
+            )
 
 
 class BagTypeError(ValueError):
@@ -259,8 +263,8 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
 
     store = get_typestore(Stores.ROS2_JAZZY)
     schemas, channels, messages = {}, {}, []
-    lost, lost_span, records, written = 0, [], 0, {}    # written: channel id -> count (the summary's)
-    chunks, unchecked = 0, 0        # chunks read; of them, with no CRC to check (0: "none")
+    lost, lost_span, records, written = 0, [], 0, {}  # written: channel id -> count (the summary's)
+    chunks, unchecked = 0, 0  # chunks read; of them, with no CRC to check (0: "none")
     with open(mcap_path, "rb") as f:
         try:
             for rec in StreamReader(f, emit_chunks=True).records:
@@ -270,7 +274,7 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
                     unchecked += rec.uncompressed_crc == 0
                     try:
                         inner = breakup_chunk(rec, validate_crc=True)
-                    except Exception:       # a CRC mismatch, or data that does not decompress
+                    except Exception:  # a CRC mismatch, or data that does not decompress
                         lost += 1
                         lost_span.append((rec.message_start_time, rec.message_end_time))
                         continue
@@ -286,8 +290,10 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
                     elif isinstance(r, Message):
                         messages.append(r)
         except (McapError, EOFError, ValueError, OSError, struct.error) as exc:
-            if records == 0:    # not even the magic: no MCAP file
-                raise ValueError(f"{mcap_path} is no MCAP file: it does not begin with an MCAP header ({exc})") from None
+            if records == 0:  # not even the magic: no MCAP file
+                raise ValueError(
+                    f"{mcap_path} is no MCAP file: it does not begin with an MCAP header ({exc})"
+                ) from None
             # the cut: everything before the last complete chunk is in `messages`
     for ch in channels.values():
         _check_types({ch.topic: schemas.get(ch.schema_id)}, convert)
@@ -306,10 +312,10 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
             continue
         types[topic] = msgtype
         fn = convert.get(topic)
-        try:     # a damaged message: skipped and counted, the rest is read
+        try:  # a damaged message: skipped and counted, the rest is read
             msg = store.deserialize_cdr(rec.data, msgtype)
             value = msg if fn is None else fn(msg)
-        except Exception as exc:     # rosbags' SerdeError, and what a converter meets
+        except Exception as exc:  # rosbags' SerdeError, and what a converter meets
             undecodable += 1
             first_bad = first_bad or f"{topic} logged at {rec.log_time} ns: {exc}"
             continue
@@ -321,19 +327,29 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
         read_of = {}
         for rec in messages:
             read_of[rec.channel_id] = read_of.get(rec.channel_id, 0) + 1
-        missing = {channels[i].topic: n - read_of.get(i, 0) for i, n in written.items()
-                   if i in channels and n > read_of.get(i, 0)}
-        how_many = (f"{sum(missing.values())} messages (" + ", ".join(f"{t} {n}" for t, n in sorted(missing.items()))
-                    + ")") if missing else "messages"
-        reason = (f"damaged: {lost} chunk(s) failed their CRC and were skipped ({how_many} logged "
-                  f"{t0 / 1e9:.3f} to {t1 / 1e9:.3f} s lost); the rest was read")
+        missing = {
+            channels[i].topic: n - read_of.get(i, 0)
+            for i, n in written.items()
+            if i in channels and n > read_of.get(i, 0)
+        }
+        how_many = (
+            (f"{sum(missing.values())} messages (" + ", ".join(f"{t} {n}" for t, n in sorted(missing.items())) + ")")
+            if missing
+            else "messages"
+        )
+        reason = (
+            f"damaged: {lost} chunk(s) failed their CRC and were skipped ({how_many} logged "
+            f"{t0 / 1e9:.3f} to {t1 / 1e9:.3f} s lost); the rest was read"
+        )
     else:
         reason = f"cut short ({why}); read up to the last complete chunk"
     if undecodable:
         reason += f"; {undecodable} damaged message(s) skipped (the first: {first_bad})"
     if unchecked:
-        reason += (f"; {unchecked} of {chunks} chunk(s) carry no CRC (written by a tool that leaves it 0), "
-                   f"so damage inside them cannot be detected")
+        reason += (
+            f"; {unchecked} of {chunks} chunk(s) carry no CRC (written by a tool that leaves it 0), "
+            f"so damage inside them cannot be detected"
+        )
     counts = {t: len(v) for t, v in out.items()}
     if callable(topics):  # the wanted topics are known once every channel has been seen
         wanted = _wanted(topics, out)
@@ -345,47 +361,19 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
     return BagContents(out, True, reason, raws if raw else None, types, counts)
 
 
-def bag_writer(path):
-    """A rosbags Writer (rosbag2 v9, MCAP) whose chunks carry their CRC: rosbags writes 0, "no
-    CRC", so a flipped bit inside a chunk went unseen. Each chunk's CRC (crc32 of its uncompressed
-    records, as MCAP defines it) goes in as the chunk is written, so a recorder killed mid-run
-    leaves chunks that are checked too."""
-    import zlib
-
-    from rosbags.rosbag2 import StoragePlugin, Writer
-    from rosbags.rosbag2.storage_mcap import McapWriter
-
-    class CheckedMcapWriter(McapWriter):
-        def close_chunk(self) -> None:
-            records = self.chunk.bio.getvalue()
-            start = self.bio.tell()
-            super().close_chunk()
-            end = self.bio.tell()
-            # chunk record: opcode u8, length u64, message start u64, end u64, uncompressed size
-            # u64, then the uncompressed CRC u32
-            self.bio.seek(start + 1 + 8 + 8 + 8 + 8)
-            self.bio.write(struct.pack("<I", zlib.crc32(records)))
-            self.bio.seek(end)
-
-    class CheckedWriter(Writer):
-        STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: CheckedMcapWriter}
-
-    return CheckedWriter(Path(path), version=9, storage_plugin=StoragePlugin.MCAP)
-
-
 def bag_info(path) -> dict:
     """{'path', 'duration_ns', 'start_ns', 'message_count', 'topics': {topic: {'type', 'count'}}}."""
     with _reader(path) as (reader, _):
         topics: dict[str, dict] = {}
         for c in reader.connections:
-            entry = topics.setdefault(c.topic, {'type': c.msgtype, 'count': 0})
-            entry['count'] += c.msgcount
+            entry = topics.setdefault(c.topic, {"type": c.msgtype, "count": 0})
+            entry["count"] += c.msgcount
         return {
-            'path': str(Path(path).absolute()),
-            'duration_ns': reader.duration,
-            'start_ns': reader.start_time,
-            'message_count': reader.message_count,
-            'topics': topics,
+            "path": str(Path(path).absolute()),
+            "duration_ns": reader.duration,
+            "start_ns": reader.start_time,
+            "message_count": reader.message_count,
+            "topics": topics,
         }
 
 
@@ -399,6 +387,8 @@ def write_bag(path, records, registered=()) -> Path:
     store = get_typestore(Stores.ROS2_JAZZY)
     conns = {}
     path = Path(path)
+    from tde_msgs_bridge.bag_writer import bag_writer
+
     writer = bag_writer(path)
     writer.open()
     try:

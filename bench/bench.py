@@ -1,10 +1,14 @@
-"""tde-bench: measure speed against the project's targets and print every figure beside its target.
+"""bench/bench.py: measure speed against the project's targets and print every figure beside its target.
 
-    tde-bench [inprocess|graph|lockstep|score ...] [--json FILE] [--markdown FILE]
+    python bench/bench.py [inprocess|graph|lockstep|score ...] [--json FILE] [--markdown FILE]
+
+`make bench` runs it and writes bench/results.json and bench/results.md; docs/performance.md
+shows the table of the last run that was committed.
 
 Every number is measured on this machine when it runs; a missed target comes with a profile of
 where the time goes. Benchmarks print; they never fail a test.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -18,7 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +43,7 @@ def _profile(fn, top=8) -> str:
     pstats.Stats(pr, stream=out).sort_stats("tottime").print_stats(top)
     lines = [ln for ln in out.getvalue().splitlines() if ln.strip()]
     start = next((i for i, ln in enumerate(lines) if ln.lstrip().startswith("ncalls")), 0)
-    return "\n".join(lines[start:start + top + 1])
+    return "\n".join(lines[start : start + top + 1])
 
 
 def _timed(fn, repeats: int) -> list:
@@ -68,25 +72,50 @@ def bench_inprocess(quick=False) -> dict:
     for v in VARIANTS:
         simulate(v, Scenario("3"), 0.01)
     load = time.perf_counter() - t0
-    rows.append(_row("first runs in a process (kernel load)", "-", round(load, 2), "s", True,
-                     "numba " + ("compiled" if jit.COMPILED else "MISSING: plain Python")
-                     + "; loads cached machine code, or compiles it on a fresh checkout"))
+    rows.append(
+        _row(
+            "first runs in a process (kernel load)",
+            "-",
+            round(load, 2),
+            "s",
+            True,
+            "numba "
+            + ("compiled" if jit.COMPILED else "MISSING: plain Python")
+            + "; loads cached machine code, or compiles it on a fresh checkout",
+        )
+    )
     duration = 20.0
     for v in VARIANTS:
-        walls = _timed(lambda: simulate(v, Scenario("1"), duration), 5)
+        walls = _timed(lambda v=v: simulate(v, Scenario("1"), duration), 5)
         wall = float(np.median(walls))
-        rows.append(_row(f"one 20 s run, {v}", "<= 0.2 s (100x real time)", round(wall, 3), "s", wall <= 0.2,
-                         f"{duration / wall:.0f}x real time; {_spread(walls)}"))
+        rows.append(
+            _row(
+                f"one 20 s run, {v}",
+                "<= 0.2 s (100x real time)",
+                round(wall, 3),
+                "s",
+                wall <= 0.2,
+                f"{duration / wall:.0f}x real time; {_spread(walls)}",
+            )
+        )
     n, sim_s = (256, 0.2) if quick else (1024, 1.0)
     scen = [Scenario("3", seed=i) for i in range(n)]
     for v in VARIANTS:
-        simulate_batch(v, scen, 0.05)      # warm: same shapes, memory in the allocator
-        walls = _timed(lambda: simulate_batch(v, scen, sim_s), 3)
+        simulate_batch(v, scen, 0.05)  # warm: same shapes, memory in the allocator
+        walls = _timed(lambda v=v: simulate_batch(v, scen, sim_s), 3)
         wall = float(np.median(walls))
         steps = n * (int(round(sim_s * 1000)) + 1)
         rate = steps / wall
-        rows.append(_row(f"batched N={n}, {v}", ">= 1e6 steps/s", round(rate), "steps/s", rate >= 1e6,
-                         f"{steps} steps (case 3, seeds 0..{n - 1}); {_spread(walls)}"))
+        rows.append(
+            _row(
+                f"batched N={n}, {v}",
+                ">= 1e6 steps/s",
+                round(rate),
+                "steps/s",
+                rate >= 1e6,
+                f"{steps} steps (case 3, seeds 0..{n - 1}); {_spread(walls)}",
+            )
+        )
     if not all(r["met"] for r in rows):
         profiles["in-process kernels"] = kernel_profile()
     return {"rows": rows, "profiles": profiles}
@@ -95,40 +124,46 @@ def bench_inprocess(quick=False) -> dict:
 def kernel_profile() -> str:
     """Per-step cost of the compiled plant and law, each alone in a compiled loop, and the threads
     a batch uses (cProfile cannot see inside compiled code)."""
+    from bench_kernels import law_loop as _law_loop  # beside this file
+    from bench_kernels import plant_loop as _plant_loop
     from tde_core import ArmModel, jit
     from tde_core.integrator import DEFAULT_SUBSTEPS, stage_count
     from tde_core.laws import VARIANTS, make_law
     from tde_core.laws import layout as ly
-
-    from .bench_kernels import law_loop as _law_loop, plant_loop as _plant_loop
 
     n = 100_000
     mp, dist = ArmModel().params, np.zeros((stage_count(DEFAULT_SUBSTEPS), 2))
     lines = []
     for arms in (1, 256):
         _plant_loop(mp, dist, 10, DEFAULT_SUBSTEPS, arms)
-        ns = min(_timed(lambda: _plant_loop(mp, dist, n // arms, DEFAULT_SUBSTEPS, arms), 3)) / (n // arms * arms) * 1e9
-        lines.append(f"plant, one control period of one arm ({DEFAULT_SUBSTEPS} RK4 sub-steps, {4 * DEFAULT_SUBSTEPS} "
-                     f"evaluations of eq 1), {arms} arm(s) stepped together: {ns:.0f} ns")
+        ns = (
+            min(_timed(lambda a=arms: _plant_loop(mp, dist, n // a, DEFAULT_SUBSTEPS, a), 3)) / (n // arms * arms) * 1e9
+        )
+        lines.append(
+            f"plant, one control period of one arm ({DEFAULT_SUBSTEPS} RK4 sub-steps, {4 * DEFAULT_SUBSTEPS} "
+            f"evaluations of eq 1), {arms} arm(s) stepped together: {ns:.0f} ns"
+        )
     for v in VARIANTS:
         law = make_law(v)
         O = np.zeros(ly.N_OUT)
         _law_loop(law.P, law.D.copy(), 10, O)
-        ns = min(_timed(lambda: _law_loop(law.P, law.D.copy(), n, O), 3)) / n * 1e9
+        ns = min(_timed(lambda law=law, O=O: _law_loop(law.P, law.D.copy(), n, O), 3)) / n * 1e9
         lines.append(f"law step, {v}: {ns:.0f} ns")
     threads = jit.numba.get_num_threads() if jit.numba is not None else 1
-    lines.append(f"a batch runs its loops on {threads} threads ({os.cpu_count()} cores); on this VM one thread's "
-                 f"speed varies by up to 2x from run to run")
+    lines.append(
+        f"a batch runs its loops on {threads} threads ({os.cpu_count()} cores); on this VM one thread's "
+        f"speed varies by up to 2x from run to run"
+    )
     return "\n".join(lines)
 
 
 def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 0, composed: bool = False):
+    from tde_analysis.bag import open_bag
+    from tde_bringup.graph import run_graph
     from tde_msgs_bridge import contract as c
-    from tde_msgs_bridge.bag import open_bag
-    from tde_msgs_bridge.graph import run_graph
 
     out = Path(tempfile.mkdtemp(prefix="tde-bench-")) / "bag"
-    cpu: dict = {}     # name -> [(wall, cpu seconds)] while it runs
+    cpu: dict = {}  # name -> [(wall, cpu seconds)] while it runs
 
     def monitor(procs):
         now = time.monotonic()
@@ -137,9 +172,19 @@ def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 
             if used is not None and p.poll() is None:
                 cpu.setdefault(name, []).append((now, used))
 
-    res = run_graph("afntsm", "1", duration, out, realtime=realtime, env=env, timeout=600, monitor=monitor,
-                    cpu_latency_us=cpu_latency_us, composed=composed)
-    contents = open_bag(out, [c.SIM_STATUS])   # the other topics' counts need no decoding
+    res = run_graph(
+        "afntsm",
+        "1",
+        duration,
+        out,
+        realtime=realtime,
+        env=env,
+        timeout=600,
+        monitor=monitor,
+        cpu_latency_us=cpu_latency_us,
+        composed=composed,
+    )
+    contents = open_bag(out, [c.SIM_STATUS])  # the other topics' counts need no decoding
     final = json.loads(contents.messages[c.SIM_STATUS][-1][1].data)
     got = contents.counts
     lost = {t: n - got.get(t, 0) for t, n in final["published"].items() if got.get(t, 0) < n}
@@ -171,18 +216,20 @@ def cpu_per_step(res, rate_hz) -> str:
         return "CPU per step: not measured"
     per = {k: v / rate_hz * 1e6 for k, v in shares.items()}
     total = sum(per.values())
-    return ("CPU per step (steady state): " + ", ".join(f"{k} {v:.0f} us ({shares[k] * 100:.0f} % of a core)"
-                                                        for k, v in per.items())
-            + f"; {total:.0f} us in all, so {os.cpu_count()} cores allow at most {os.cpu_count() * 1e6 / total:.0f} "
-              f"steps/s even with no waiting")
+    return (
+        "CPU per step (steady state): "
+        + ", ".join(f"{k} {v:.0f} us ({shares[k] * 100:.0f} % of a core)" for k, v in per.items())
+        + f"; {total:.0f} us in all, so {os.cpu_count()} cores allow at most {os.cpu_count() * 1e6 / total:.0f} "
+        f"steps/s even with no waiting"
+    )
 
 
 def round_trips_us(bag) -> np.ndarray:
     """State -> command latency per answered state, from the bag: the recorder's receive time of
     /tde/reference (published with the state's stamp just before the command) minus that of the
     /joint_states with the same stamp. Commands carry no stamp, so this is the closest observable."""
+    from tde_analysis.bag import open_bag
     from tde_msgs_bridge import contract as c
-    from tde_msgs_bridge.bag import open_bag
 
     msgs = open_bag(bag, [c.JOINT_STATES, c.REFERENCE]).messages
     js = {c.stamp_to_ns(m.header.stamp): t for t, m in msgs[c.JOINT_STATES]}
@@ -191,8 +238,11 @@ def round_trips_us(bag) -> np.ndarray:
 
 def _latency_note(final) -> str:
     held = final.get("cpu_latency_us")
-    return (f"the simulator held the CPUs' wake-up latency at <= {held} us (PM QoS)" if held is not None
-            else "CPU idle states left to the system (no PM QoS request held)")
+    return (
+        f"the simulator held the CPUs' wake-up latency at <= {held} us (PM QoS)"
+        if held is not None
+        else "CPU idle states left to the system (no PM QoS request held)"
+    )
 
 
 def _realtime_rows(duration: float, cpu_latency_us: int, label: str = "", composed: bool = False):
@@ -204,21 +254,56 @@ def _realtime_rows(duration: float, cpu_latency_us: int, label: str = "", compos
     late = final["late"] / max(steps - 1, 1) * 100
     cpu = res["cpu_s"] / max(res["wall_s"], 1e-9) * 100
     rows = [
-        _row("real-time rate" + label, ">= 999 Hz", round(tm.get("rate_hz", 0.0), 1), "Hz", tm.get("rate_hz", 0) >= 999,
-             _latency_note(final)),
-        _row("period p99" + label, "<= 1.1 ms", round(tm["period_us"]["99"] / 1e3, 3), "ms", tm["period_us"]["99"] <= 1100,
-             f"p50 {tm['period_us']['50'] / 1e3:.3f} ms, max {tm['period_us']['100'] / 1e3:.1f} ms"),
-        _row("state->command RTT p50" + label, "<= 300 us", round(tm["rtt_us"][50]), "us", tm["rtt_us"][50] <= 300,
-             f"{rtt.size} of {final['steps']} states answered (the controller keeps only the newest)"),
+        _row(
+            "real-time rate" + label,
+            ">= 999 Hz",
+            round(tm.get("rate_hz", 0.0), 1),
+            "Hz",
+            tm.get("rate_hz", 0) >= 999,
+            _latency_note(final),
+        ),
+        _row(
+            "period p99" + label,
+            "<= 1.1 ms",
+            round(tm["period_us"]["99"] / 1e3, 3),
+            "ms",
+            tm["period_us"]["99"] <= 1100,
+            f"p50 {tm['period_us']['50'] / 1e3:.3f} ms, max {tm['period_us']['100'] / 1e3:.1f} ms",
+        ),
+        _row(
+            "state->command RTT p50" + label,
+            "<= 300 us",
+            round(tm["rtt_us"][50]),
+            "us",
+            tm["rtt_us"][50] <= 300,
+            f"{rtt.size} of {final['steps']} states answered (the controller keeps only the newest)",
+        ),
         _row("state->command RTT p99" + label, "<= 800 us", round(tm["rtt_us"][99]), "us", tm["rtt_us"][99] <= 800),
-        _row("late commands" + label, "<= 0.1 %", round(late, 2), "%", late <= 0.1,
-             f"{final['late']} late, {final['timeouts']} timeouts, {final.get('caught_up', 0)} steps caught up "
-             f"after a stall, {final['overruns']} overruns (resyncs) of {steps} steps"),
-        _row("messages lost publisher->bag" + label, "0", sum(lost.values()), "messages", not lost,
-             json.dumps(lost) if lost else ""),
-        _row(f"graph CPU ({len(res['returncodes'])} processes)" + label, "<= 100 % of one core", round(cpu),
-             "% of a core", cpu <= 100,
-             f"{res['cpu_s']:.1f} s CPU over {res['wall_s']:.1f} s wall incl. start-up"),
+        _row(
+            "late commands" + label,
+            "<= 0.1 %",
+            round(late, 2),
+            "%",
+            late <= 0.1,
+            f"{final['late']} late, {final['timeouts']} timeouts, {final.get('caught_up', 0)} steps caught up "
+            f"after a stall, {final['overruns']} overruns (resyncs) of {steps} steps",
+        ),
+        _row(
+            "messages lost publisher->bag" + label,
+            "0",
+            sum(lost.values()),
+            "messages",
+            not lost,
+            json.dumps(lost) if lost else "",
+        ),
+        _row(
+            f"graph CPU ({len(res['returncodes'])} processes)" + label,
+            "<= 100 % of one core",
+            round(cpu),
+            "% of a core",
+            cpu <= 100,
+            f"{res['cpu_s']:.1f} s CPU over {res['wall_s']:.1f} s wall incl. start-up",
+        ),
     ]
     return rows, cpu_per_step(res, tm.get("rate_hz"))
 
@@ -231,9 +316,15 @@ def bench_graph(duration=30.0) -> dict:
     rows_idle, per_step_idle = _realtime_rows(duration, -1, ", idle states allowed")
     rows_composed, per_step_composed = _realtime_rows(duration, 0, ", composed", composed=True)
     rows += rows_idle + rows_composed
-    return {"rows": rows, "profiles": {"graph": f"{per_step}\nidle states allowed: {per_step_idle}\n"
-                                                f"composed: {per_step_composed}\n" + graph_profile()}
-            if not all(r["met"] for r in rows) else {}}
+    return {
+        "rows": rows,
+        "profiles": {
+            "graph": f"{per_step}\nidle states allowed: {per_step_idle}\n"
+            f"composed: {per_step_composed}\n" + graph_profile()
+        }
+        if not all(r["met"] for r in rows)
+        else {},
+    }
 
 
 _SUBSCRIBER = """
@@ -269,8 +360,9 @@ def graph_profile() -> str:
 
     # The subscriber runs in another process, as in the graph (in one process Fast DDS delivers
     # in-process and a publish is ~10x cheaper).
-    sub = subprocess.Popen([sys.executable, "-c", _SUBSCRIBER], env=dict(os.environ), stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL)
+    sub = subprocess.Popen(
+        [sys.executable, "-c", _SUBSCRIBER], env=dict(os.environ), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     rclpy.init()
     try:
         node = rclpy.create_node("bench_pub")
@@ -282,7 +374,7 @@ def graph_profile() -> str:
 
         def publish_s(n):
             spent = []
-            for _ in range(n):   # at about 1 kHz, timing the publish call alone
+            for _ in range(n):  # at about 1 kHz, timing the publish call alone
                 t0 = time.perf_counter()
                 pub.publish(msg)
                 spent.append(time.perf_counter() - t0)
@@ -290,7 +382,7 @@ def graph_profile() -> str:
             return spent
 
         idle, held, why = [], [], ""
-        for _ in range(4):   # in turns, so that a slow spell of the VM does not favour either
+        for _ in range(4):  # in turns, so that a slow spell of the VM does not favour either
             idle += publish_s(300)
             request, why = request_cpu_latency(0)
             if request is not None:
@@ -316,7 +408,7 @@ def graph_profile() -> str:
         tl, tp = tl + b - a, tp + time.perf_counter() - b
     late, preempted = [], _preemptions()
     t = time.perf_counter()
-    for _ in range(10000):    # 10 s: a floor for any 1 kHz loop here
+    for _ in range(10000):  # 10 s: a floor for any 1 kHz loop here
         t += 0.001
         while time.perf_counter() < t:
             pass
@@ -324,17 +416,19 @@ def graph_profile() -> str:
     preempted = _preemptions() - preempted
     over = sum(1 for v in late if v > 1.0)
     held_text = f"{publish_held:.0f} us with CPU wake-up latency held at 0" if publish_held is not None else why
-    return (f"one rclpy publish of a JointState to a reliable subscriber in another process (median): "
-            f"{held_text}; {publish_idle:.0f} us with idle states allowed (most of it is waking threads: the "
-            f"reader's and Fast DDS's own, see fastdds_profile.xml); per step the simulator publishes 3 "
-            f"(+ /clock every 10th) and the controller 3 in lock-step, 2 in real time (+ diagnostics every 10th)\n"
-            f"one step of the law (afntsm, TDELaw.update): {tl * 1e3:.0f} us; of the plant (Plant.advance): "
-            f"{tp * 1e3:.0f} us\n"
-            f"a bare 1 kHz busy-wait loop, 10 s alone, wakes late by p50 {np.percentile(late, 50):.3f} ms, "
-            f"p99 {np.percentile(late, 99):.2f} ms, max {max(late):.1f} ms on this machine; {over} ticks "
-            f"({over / len(late) * 100:.2f} %) over 1 ms late, and Linux preempted it {preempted} times (late ticks "
-            f"beyond those were lost to interrupts or to the host not running the VM's vCPU)\n"
-            f"three Python processes (two, composed) share {os.cpu_count()} cores")
+    return (
+        f"one rclpy publish of a JointState to a reliable subscriber in another process (median): "
+        f"{held_text}; {publish_idle:.0f} us with idle states allowed (most of it is waking threads: the "
+        f"reader's and Fast DDS's own, see fastdds_profile.xml); per step the simulator publishes 3 "
+        f"(+ /clock every 10th) and the controller 3 in lock-step, 2 in real time (+ diagnostics every 10th)\n"
+        f"one step of the law (afntsm, TDELaw.update): {tl * 1e3:.0f} us; of the plant (Plant.advance): "
+        f"{tp * 1e3:.0f} us\n"
+        f"a bare 1 kHz busy-wait loop, 10 s alone, wakes late by p50 {np.percentile(late, 50):.3f} ms, "
+        f"p99 {np.percentile(late, 99):.2f} ms, max {max(late):.1f} ms on this machine; {over} ticks "
+        f"({over / len(late) * 100:.2f} %) over 1 ms late, and Linux preempted it {preempted} times (late ticks "
+        f"beyond those were lost to interrupts or to the host not running the VM's vCPU)\n"
+        f"three Python processes (two, composed) share {os.cpu_count()} cores"
+    )
 
 
 def _preemptions() -> int:
@@ -355,20 +449,32 @@ def bench_lockstep(duration=10.0) -> dict:
         res, final, lost, out = _graph_run(False, duration, composed=composed)
         rate = final.get("timing", {}).get("rate_hz", 0.0)
         label = ", composed" if composed else ""
-        rows.append(_row("lock-step steps per second" + label, ">= 3000", round(rate), "steps/s", rate >= 3000,
-                         f"{final['steps']} steps, {sum(lost.values())} messages lost; {_latency_note(final)}"))
+        rows.append(
+            _row(
+                "lock-step steps per second" + label,
+                ">= 3000",
+                round(rate),
+                "steps/s",
+                rate >= 3000,
+                f"{final['steps']} steps, {sum(lost.values())} messages lost; {_latency_note(final)}",
+            )
+        )
         per_step.append(("composed: " if composed else "") + cpu_per_step(res, rate))
         bag = bag or out
-    return {"rows": rows, "bag": str(bag),
-            "profiles": {"lockstep": "\n".join(per_step) + "\n" + graph_profile()}
-            if not all(r["met"] for r in rows) else {}}
+    return {
+        "rows": rows,
+        "bag": str(bag),
+        "profiles": {"lockstep": "\n".join(per_step) + "\n" + graph_profile()}
+        if not all(r["met"] for r in rows)
+        else {},
+    }
 
 
 def bench_score(bag=None) -> dict:
     """`tde-score BAG` end to end in a fresh process (interpreter start, imports, reading, metrics:
     what a user waits for), and `score_bag` alone in this process; medians of 3."""
-    from tde_msgs_bridge.bag_run import run_topics
-    from tde_msgs_bridge.score import default_workers, score_bag
+    from tde_analysis.bag_run import run_topics
+    from tde_analysis.score import default_workers, score_bag
 
     if bag is None:
         res = bench_lockstep(20.0)
@@ -381,20 +487,36 @@ def bench_score(bag=None) -> dict:
     cli_wall, wall = float(np.median(cli_walls)), float(np.median(walls))
     counts = s["_run"].counts
     decoded = sum(counts.get(t, 0) for t in run_topics(set(counts), switching=False, joints=False))
-    rows = [_row("score a 20 s bag (tde-score, new process)", "<= 1 s", round(cli_wall, 2), "s", cli_wall <= 1.0,
-                 f"{s['samples_total']} samples; {_spread(cli_walls)}"),
-            _row("score a 20 s bag (score_bag call)", "<= 1 s", round(wall, 2), "s", wall <= 1.0,
-                 f"decoding {decoded} of {sum(counts.values())} messages in {default_workers()} processes; "
-                 f"{_spread(walls)}")]
-    profiles = {"score": _cold_score_split(bag) + "\n" + _profile(lambda: score_bag(bag, switching=False))} \
-        if max(wall, cli_wall) > 1.0 else {}
+    rows = [
+        _row(
+            "score a 20 s bag (tde-score, new process)",
+            "<= 1 s",
+            round(cli_wall, 2),
+            "s",
+            cli_wall <= 1.0,
+            f"{s['samples_total']} samples; {_spread(cli_walls)}",
+        ),
+        _row(
+            "score a 20 s bag (score_bag call)",
+            "<= 1 s",
+            round(wall, 2),
+            "s",
+            wall <= 1.0,
+            f"decoding {decoded} of {sum(counts.values())} messages in {default_workers()} processes; {_spread(walls)}",
+        ),
+    ]
+    profiles = (
+        {"score": _cold_score_split(bag) + "\n" + _profile(lambda: score_bag(bag, switching=False))}
+        if max(wall, cli_wall) > 1.0
+        else {}
+    )
     return {"rows": rows, "profiles": profiles}
 
 
 _COLD_SCORE = """
 import sys, time
 t0 = time.perf_counter()
-from tde_msgs_bridge.score import score_bag
+from tde_analysis.score import score_bag
 from rosbags.rosbag2 import Reader
 t1 = time.perf_counter()
 from rosbags.typesys import Stores, get_typestore
@@ -413,8 +535,10 @@ def _cold_score_split(bag) -> str:
         imports, store, work = (float(v) for v in res.stdout.split())
     except ValueError:
         return f"cold split not measured: {res.stderr.strip()[-200:]}"
-    return (f"a new process: imports (numpy, rosbags) {imports:.2f} s, the Jazzy message store and its first "
-            f"decoder {store:.2f} s, reading, decoding and scoring {work:.2f} s")
+    return (
+        f"a new process: imports (numpy, rosbags) {imports:.2f} s, the Jazzy message store and its first "
+        f"decoder {store:.2f} s, reading, decoding and scoring {work:.2f} s"
+    )
 
 
 def _rss_mb(pid: int):
@@ -430,7 +554,7 @@ def _rss_mb(pid: int):
 def bench_soak(minutes=10.0) -> dict:
     """Real-time graph for `minutes`: resident memory of each process after the first minute and at
     the end (growth <= 10 MB per process)."""
-    from tde_msgs_bridge.graph import run_graph
+    from tde_bringup.graph import run_graph
 
     duration = minutes * 60.0
     samples: dict = {}
@@ -453,10 +577,25 @@ def bench_soak(minutes=10.0) -> dict:
     for name, s in sorted(samples.items()):
         if "start" in s:
             growth = s["end"] - s["start"]
-            rows.append(_row(f"soak {minutes:g} min: {name} memory growth", "<= 10 MB", round(growth, 1), "MB",
-                             growth <= 10.0, f"RSS {s['start']:.0f} -> {s['end']:.0f} MB after minute 1"))
-    rows.append(_row(f"soak {minutes:g} min: processes ended cleanly", "all 0", json.dumps(res["returncodes"]), "",
-                     all(c == 0 for c in res["returncodes"].values())))
+            rows.append(
+                _row(
+                    f"soak {minutes:g} min: {name} memory growth",
+                    "<= 10 MB",
+                    round(growth, 1),
+                    "MB",
+                    growth <= 10.0,
+                    f"RSS {s['start']:.0f} -> {s['end']:.0f} MB after minute 1",
+                )
+            )
+    rows.append(
+        _row(
+            f"soak {minutes:g} min: processes ended cleanly",
+            "all 0",
+            json.dumps(res["returncodes"]),
+            "",
+            all(c == 0 for c in res["returncodes"].values()),
+        )
+    )
     return {"rows": rows, "profiles": {}}
 
 
@@ -469,20 +608,31 @@ def _numba_version() -> str:
 
 
 def machine() -> dict:
-    return {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(),
-            "python": platform.python_version(), "numpy": np.__version__, "numba": _numba_version(),
-            "date": datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")}
+    return {
+        "cpu": platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "numba": _numba_version(),
+        "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"),
+    }
 
 
 def markdown(results) -> str:
     m = results["machine"]
-    lines = [f"Measured {m['date']} on {m['cores']} cores ({m['cpu']}), Python {m['python']}, numpy {m['numpy']}, "
-             f"numba {m.get('numba', 'not recorded')}.", "",
-             "| figure | target | measured | met | note |", "|---|---|---|---|---|"]
+    lines = [
+        f"Measured {m['date']} on {m['cores']} cores ({m['cpu']}), Python {m['python']}, numpy {m['numpy']}, "
+        f"numba {m.get('numba', 'not recorded')}.",
+        "",
+        "| figure | target | measured | met | note |",
+        "|---|---|---|---|---|",
+    ]
     for part in PARTS:
         for r in results.get(part, {}).get("rows", []):
-            lines.append(f"| {r['figure']} | {r['target']} | {r['measured']} {r['unit']} | "
-                         f"{'yes' if r['met'] else '**no**'} | {r['note']} |")
+            lines.append(
+                f"| {r['figure']} | {r['target']} | {r['measured']} {r['unit']} | "
+                f"{'yes' if r['met'] else '**no**'} | {r['note']} |"
+            )
     for part in PARTS:
         for name, prof in results.get(part, {}).get("profiles", {}).items():
             lines += ["", f"Profile, {name}:", "```", prof, "```"]
@@ -490,11 +640,10 @@ def markdown(results) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="tde-bench", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="bench/bench.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("parts", nargs="*", metavar="PART", help=f"any of {', '.join(PARTS)} (default: all)")
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--markdown", metavar="FILE")
-    ap.add_argument("--readme", metavar="FILE", help="also copy the table into FILE between its bench-table markers")
     ap.add_argument("--graph-duration", type=float, default=30.0)
     ap.add_argument("--soak-minutes", type=float, default=10.0)
     args = ap.parse_args(argv)
@@ -517,8 +666,11 @@ def main(argv=None) -> int:
         elif part == "soak":
             results[part] = bench_soak(args.soak_minutes)
         for r in results[part]["rows"]:
-            print(f"  {r['figure']:<34} target {r['target']:<24} measured {r['measured']} {r['unit']}"
-                  f"{'' if r['met'] else '   MISSED'}  {r['note']}", flush=True)
+            print(
+                f"  {r['figure']:<34} target {r['target']:<24} measured {r['measured']} {r['unit']}"
+                f"{'' if r['met'] else '   MISSED'}  {r['note']}",
+                flush=True,
+            )
     md = markdown(results)
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
@@ -526,23 +678,8 @@ def main(argv=None) -> int:
     if args.markdown:
         Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
         Path(args.markdown).write_text(md)
-    if args.readme:
-        update_readme(Path(args.readme), md.split("\n\nProfile,")[0].rstrip() + "\n")
     print(md)
     return 0
-
-
-README_MARKERS = ("<!-- bench table: copied from bench/results.md -->", "<!-- end bench table -->")
-
-
-def update_readme(path: Path, table: str) -> None:
-    """Replace what lies between the README's bench-table markers with `table`."""
-    text = path.read_text()
-    start, end = (text.find(m) for m in README_MARKERS)
-    if start < 0 or end < start:
-        print(f"tde-bench: {path} has no bench-table markers {README_MARKERS}; not updated", file=sys.stderr)
-        return
-    path.write_text(text[:start + len(README_MARKERS[0])] + "\n" + table + text[end:])
 
 
 if __name__ == "__main__":

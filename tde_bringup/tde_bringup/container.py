@@ -1,20 +1,20 @@
 """container: several of the project's nodes in one process, on one executor (composition).
 
-    ros2 run tde_msgs_bridge container controller simulator --ros-args --params-file graph.yaml
+    ros2 run tde_bringup container controller simulator --ros-args --params-file graph.yaml
 
-rclcpp_components' component_container does this for C++ nodes; this is the same for ours.
-Each node keeps its name, topics and parameters, so a params file with a `simulator:` and a
+rclcpp_components' component_container does this for C++ nodes; this is the same for the
+project's Python nodes. Each node keeps its name, topics and parameters, so a params file with a `simulator:` and a
 `controller:` section sets each its own (`-p name:=value` sets it for all). Messages between
 nodes of one process still go through the RMW (Fast DDS delivers them within the process),
-but no thread of another process has to wake for them: on this 2-core VM, with the simulator
-and the controller composed, lock-step ran 1.3x as fast as with both in their own processes,
-and the state-to-command round trip's p99 halved (README, Speed).
+but no thread of another process has to wake for them, which is most of what a message costs
+(docs/performance.md).
 
 The process ends when a node ends the run (the simulator, once its run is over) or on
 SIGINT/SIGTERM; its exit code is the highest of its nodes'. The components are those of
 COMPONENTS: each a module with a `make_node()` returning an rclpy Node (its hooks:
 tde_msgs_bridge.node_runner).
 """
+
 from __future__ import annotations
 
 import importlib

@@ -5,20 +5,21 @@ controllers on case 1 (20 s each), records three bags under bags/, scores
 them side by side, prints the MAX/RMS table with the ratios beside the
 paper's, and writes the report with figures. Exits 1 when a run fails or a bag is PARTIAL.
 """
+
 from __future__ import annotations
 
 import argparse
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
+from tde_analysis.progress import ProgressLine
+from tde_analysis.score import format_table, score_bag, write_report
 from tde_core.laws import VARIANTS
+from tde_msgs_bridge.ros_env import domain_id_problem
 
 from .graph import REPO_ROOT, run_graph, workspace_env
-from .progress import ProgressLine
-from .ros_env import domain_id_problem
-from .score import format_table, score_bag, write_report
 
 
 def main(argv=None) -> int:
@@ -30,7 +31,7 @@ def main(argv=None) -> int:
     problem = domain_id_problem(workspace_env())
     if problem:
         ap.error(problem)
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     out = Path(args.out or REPO_ROOT / "bags" / f"demo_{stamp}").absolute()
     out.mkdir(parents=True, exist_ok=False)
     t_start = time.monotonic()
@@ -45,19 +46,22 @@ def main(argv=None) -> int:
 
         show(0.0)
         try:
-            res = run_graph(variant, args.case, args.duration, out / variant, log_dir=out / "logs" / variant,
-                            progress=show)
-        except ValueError as exc:      # a full disk for the logs, before the run starts
+            res = run_graph(
+                variant, args.case, args.duration, out / variant, log_dir=out / "logs" / variant, progress=show
+            )
+        except ValueError as exc:  # a full disk for the logs, before the run starts
             bar.close()
             print(f"tde-demo: {exc}", file=sys.stderr)
             return 2
         bad = {n: c for n, c in res["returncodes"].items() if c != 0}
         if not (bad or res["interrupted"]):
-            show(1.0)       # a failed run is never shown as done
+            show(1.0)  # a failed run is never shown as done
         bar.close()
         if bad or res["interrupted"]:
-            print(f"tde-demo: {variant} run failed {bad or res['interrupted']}; logs in {out / 'logs' / variant}",
-                  file=sys.stderr)
+            print(
+                f"tde-demo: {variant} run failed {bad or res['interrupted']}; logs in {out / 'logs' / variant}",
+                file=sys.stderr,
+            )
             return 1
         bags.append(out / variant)
     print("scoring ...", file=sys.stderr, flush=True)
@@ -70,7 +74,7 @@ def main(argv=None) -> int:
     print(f"report: {out / 'report' / 'report.md'} (figures beside it)")
     print(f"({time.monotonic() - t_start:.0f} s)", file=sys.stderr)
     partial = [s["bag"] for s in scores if s["partial"]]
-    if partial:     # a demo whose bags are incomplete has not shown what it claims
+    if partial:  # a demo whose bags are incomplete has not shown what it claims
         print(f"tde-demo: PARTIAL bag(s) {', '.join(partial)}", file=sys.stderr)
         return 1
     return 0

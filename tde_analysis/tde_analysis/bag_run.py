@@ -12,15 +12,17 @@ simulator stamps them all alike, a real arm's tracker on its own clock);
 torques from the command the recorder logged after the reference and before
 the next one.
 """
+
 from __future__ import annotations
 
 import dataclasses
 import math
 
 import numpy as np
-from tde_core.timebase import is_wall_clock_stamp
 
-from . import contract as c
+from tde_core.timebase import is_wall_clock_stamp
+from tde_msgs_bridge import contract as c
+
 from .bag import BagContents, open_bag
 
 
@@ -32,10 +34,10 @@ class BagRun:
     x: np.ndarray
     x_source: str
     theta: np.ndarray | None  # None when /joint_states was not read
-    tau: np.ndarray          # the torque sent for each sample's state (NaN: none was recorded)
+    tau: np.ndarray  # the torque sent for each sample's state (NaN: none was recorded)
     switching: np.ndarray | None
     counts: dict
-    t0_ns: int = 0           # the stamp t is measured from (run_time_origin_ns)
+    t0_ns: int = 0  # the stamp t is measured from (run_time_origin_ns)
     # where tau comes from: /tde/command_stamped (paired by stamp), or for older bags the commands
     # paired with the references by log order (torque_of_reference)
     tau_source: str = c.COMMAND_STAMPED
@@ -83,8 +85,11 @@ def _switching_row(m) -> tuple:
     names = list(m.name)
     if "u_sw_0" not in names or "u_sw_1" not in names:
         return (c.stamp_to_ns(m.header.stamp),)
-    return (c.stamp_to_ns(m.header.stamp), float(m.position[names.index("u_sw_0")]),
-            float(m.position[names.index("u_sw_1")]))
+    return (
+        c.stamp_to_ns(m.header.stamp),
+        float(m.position[names.index("u_sw_0")]),
+        float(m.position[names.index("u_sw_1")]),
+    )
 
 
 # What `load_run` keeps of each message (open_bag's `convert`): a few numbers, not the message.
@@ -93,15 +98,23 @@ def command_stamped_row(m) -> tuple:
     return c.stamp_to_ns(m.header.stamp), tuple(m.name), tuple(np.asarray(m.effort, float).tolist())
 
 
-ROWS = {c.COMMAND_STAMPED: command_stamped_row, c.REFERENCE: _pose_row, c.EE_POSE_TRUE: _pose_row, c.EE_POSE: _pose_row, c.JOINT_STATES: _joint_row,
-        c.COMMANDS: lambda m: tuple(np.asarray(m.data, float).tolist()), c.DIAGNOSTICS: _switching_row,
-        c.SIM_STATUS: lambda m: m.data, c.CONTROLLER_CONFIG: lambda m: m.data, c.HEALTH: c.health_counts}
+ROWS = {
+    c.COMMAND_STAMPED: command_stamped_row,
+    c.REFERENCE: _pose_row,
+    c.EE_POSE_TRUE: _pose_row,
+    c.EE_POSE: _pose_row,
+    c.JOINT_STATES: _joint_row,
+    c.COMMANDS: lambda m: tuple(np.asarray(m.data, float).tolist()),
+    c.DIAGNOSTICS: _switching_row,
+    c.SIM_STATUS: lambda m: m.data,
+    c.CONTROLLER_CONFIG: lambda m: m.data,
+    c.HEALTH: c.health_counts,
+}
 
 
 def read_run_rows(path, switching: bool = True, joints: bool = True, workers: int = 1):
     """open_bag of what load_run needs, as ROWS; `workers` processes decode it (see open_bag)."""
-    return open_bag(path, lambda available: run_topics(available, switching, joints), convert=ROWS,
-                    workers=workers)
+    return open_bag(path, lambda available: run_topics(available, switching, joints), convert=ROWS, workers=workers)
 
 
 def json_docs(rows) -> list:
@@ -119,8 +132,9 @@ def json_docs(rows) -> list:
 def last_recorded(config_rows, key):
     """The last value of `key` the controller's /tde/controller_config recorded (rows of ROWS), or
     None: bags of earlier versions did not record every key."""
-    return next((d[key] for d in reversed(json_docs(config_rows))
-                 if isinstance(d, dict) and d.get(key) is not None), None)
+    return next(
+        (d[key] for d in reversed(json_docs(config_rows)) if isinstance(d, dict) and d.get(key) is not None), None
+    )
 
 
 def controller_joints(rows) -> tuple:
@@ -131,8 +145,9 @@ def controller_joints(rows) -> tuple:
     try:
         return c.validate_joints(joints)
     except ValueError:
-        raise ValueError(f"the recorded /tde/controller_config has joints {joints!r}: not the arm's two joint "
-                         f"names") from None
+        raise ValueError(
+            f"the recorded /tde/controller_config has joints {joints!r}: not the arm's two joint names"
+        ) from None
 
 
 def _joint_angles(path, rows, joints) -> np.ndarray:
@@ -144,8 +159,7 @@ def _joint_angles(path, rows, joints) -> np.ndarray:
         except ValueError as e:
             raise ValueError(f"{path}: /joint_states message {i}: {e}") from None
         if len(position) != len(names):
-            raise ValueError(f"{path}: /joint_states message {i} has {len(names)} names but "
-                             f"{len(position)} positions")
+            raise ValueError(f"{path}: /joint_states message {i} has {len(names)} names but {len(position)} positions")
         theta[i] = position[idx[0]], position[idx[1]]
     return theta
 
@@ -177,8 +191,10 @@ def max_age_ns(max_age_s) -> int:
     except (TypeError, ValueError):
         age = math.nan
     if isinstance(max_age_s, bool) or not (math.isfinite(age) and age >= 0):
-        raise ValueError(f"max_age_s must be a finite number of seconds >= 0 (0: exact stamps only, "
-                         f"default {DEFAULT_MAX_AGE_S}), got {max_age_s!r}")
+        raise ValueError(
+            f"max_age_s must be a finite number of seconds >= 0 (0: exact stamps only, "
+            f"default {DEFAULT_MAX_AGE_S}), got {max_age_s!r}"
+        )
     return round(age * 1e9)
 
 
@@ -202,9 +218,10 @@ def run_time_origin_ns(ref_stamps, config_rows) -> int:
     the run's second period), else 0 (simulated time)."""
     recorded = last_recorded(config_rows, "time_origin_ns")
     if recorded is not None:
-        if isinstance(recorded, bool) or not isinstance(recorded, int) or not 0 <= recorded < 2 ** 63:
-            raise ValueError(f"the recorded /tde/controller_config has time_origin_ns {recorded!r}: not a stamp "
-                             f"in nanoseconds")
+        if isinstance(recorded, bool) or not isinstance(recorded, int) or not 0 <= recorded < 2**63:
+            raise ValueError(
+                f"the recorded /tde/controller_config has time_origin_ns {recorded!r}: not a stamp in nanoseconds"
+            )
         return recorded
     first = int(ref_stamps[0]) if ref_stamps.size else 0
     return first if is_wall_clock_stamp(first) else 0
@@ -264,10 +281,11 @@ def load_run(path, contents: BagContents | None = None, max_age_s: float = DEFAU
         missing.append(f"{c.EE_POSE_TRUE} or {c.EE_POSE}")
     if missing:
         held = ", ".join(f"{t} ({n})" for t, n in sorted(counts.items())) or "no topic"
-        raise ValueError(f"{path}: bag lacks the topic(s) needed for scoring: {', '.join(missing)}; "
-                         f"its topics (messages): {held}")
+        raise ValueError(
+            f"{path}: bag lacks the topic(s) needed for scoring: {', '.join(missing)}; its topics (messages): {held}"
+        )
     refs = msgs[c.REFERENCE]
-    stamps, i_ref = np.unique(stamps_ns(refs), return_index=True)    # each stamp once: its first reference
+    stamps, i_ref = np.unique(stamps_ns(refs), return_index=True)  # each stamp once: its first reference
     t0_ns = run_time_origin_ns(stamps, msgs.get(c.CONTROLLER_CONFIG))
     i_pose = latest_at_or_before(stamps, stamps_ns(msgs[x_topic]), max_age)
     joined = i_pose >= 0
@@ -281,10 +299,12 @@ def load_run(path, contents: BagContents | None = None, max_age_s: float = DEFAU
     stamps, i_ref, i_pose = stamps[joined], i_ref[joined], i_pose[joined]
     t = (stamps - t0_ns).astype(float) / 1e9
     x_d, x = _xy(refs)[i_ref], _xy(msgs[x_topic])[i_pose]
-    if msgs.get(c.COMMAND_STAMPED):      # paired by the state's stamp
-        tau, tau_source = torque_by_stamp(stamps, msgs[c.COMMAND_STAMPED],
-                                          controller_joints(msgs.get(c.CONTROLLER_CONFIG))), c.COMMAND_STAMPED
-    else:                                # a bag from before the stamped command: by log order
+    if msgs.get(c.COMMAND_STAMPED):  # paired by the state's stamp
+        tau, tau_source = (
+            torque_by_stamp(stamps, msgs[c.COMMAND_STAMPED], controller_joints(msgs.get(c.CONTROLLER_CONFIG))),
+            c.COMMAND_STAMPED,
+        )
+    else:  # a bag from before the stamped command: by log order
         tau, tau_source = torque_of_reference(refs, msgs.get(c.COMMANDS, []))[i_ref], c.COMMANDS
     diag = {r[0]: r[1:] for _, r in msgs.get(c.DIAGNOSTICS, [])}
     switching = None

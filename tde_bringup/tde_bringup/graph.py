@@ -1,8 +1,8 @@
 """tde-graph: start recorder, controller and simulator as three processes
-(the stand-in for `ros2 launch tde_msgs_bridge tde_graph.launch.py`, which
+(the stand-in for `ros2 launch tde_bringup tde_graph.launch.py`, which
 this machine lacks), wait for the run to end, shut all down cleanly and print
 the bag path. `--composed`: the simulator and the controller in one process
-(tde_msgs_bridge's `container`), the recorder in its own. `--params-file FILE`: a
+(tde_bringup's `container`), the recorder in its own. `--params-file FILE`: a
 ROS 2 parameters file for every process (a section per node: controller, simulator,
 recorder; `/**` for all), which replaces tde-graph's own settings (`--param` and
 `--sim-param` win over it); whatever follows `--ros-args` goes to every process
@@ -11,6 +11,7 @@ recorder; `/**` for all), which replaces tde-graph's own settings (`--param` and
 Each child runs the installed executable `<prefix>/lib/<pkg>/<exe>` exactly
 as `ros2 run` would, with localhost-only discovery and one ROS_DOMAIN_ID.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -20,15 +21,15 @@ import signal
 import subprocess
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
+from tde_analysis.progress import ProgressLine
 from tde_msgs_bridge.cpu_latency import latency_setting
 from tde_msgs_bridge.log_space import LogSpaceWatch, log_space_problem, ros_log_dir
-from tde_msgs_bridge.progress import ProgressLine
 from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
 
-PACKAGES = ("tde_core", "tde_sim_node", "tde_controller_node", "tde_msgs_bridge")
+PACKAGES = ("tde_core", "tde_msgs_bridge", "tde_sim_node", "tde_controller_node", "tde_analysis", "tde_bringup")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -49,8 +50,9 @@ def executable(pkg: str, exe: str, env: dict) -> str:
         path = Path(prefix) / "lib" / pkg / exe
         if prefix and path.is_file() and os.access(path, os.X_OK):
             return str(path)
-    raise FileNotFoundError(f"no executable {exe} of package {pkg} on AMENT_PREFIX_PATH; run `make setup` "
-                            f"(colcon build in ros2_ws) first")
+    raise FileNotFoundError(
+        f"no executable {exe} of package {pkg} on AMENT_PREFIX_PATH; run `make setup` (colcon build in ros2_ws) first"
+    )
 
 
 def _ros_args(params: dict) -> list:
@@ -89,8 +91,9 @@ def params_file_sections(path) -> dict:
     except (OSError, yaml.YAMLError) as exc:
         raise ValueError(f"cannot read the parameters file {path}: {exc}") from None
     if not isinstance(doc, dict):
-        raise ValueError(f"parameters file {path}: expected sections `<node>: {{ros__parameters: ...}}`, got "
-                         f"{type(doc).__name__}")
+        raise ValueError(
+            f"parameters file {path}: expected sections `<node>: {{ros__parameters: ...}}`, got {type(doc).__name__}"
+        )
     out = {}
     for node, section in doc.items():
         params = section.get("ros__parameters") if isinstance(section, dict) else None
@@ -132,14 +135,15 @@ class Graph:
         log = open(log_dir / f"{name}.log", "w")
         self.logs[name] = log
         cmd = [executable(pkg, exe, self.env), *args, "--ros-args"]
-        if params_file is not None:      # first: of a parameter given twice, rcl takes the last
+        if params_file is not None:  # first: of a parameter given twice, rcl takes the last
             cmd += ["--params-file", str(params_file)]
         cmd += _ros_args(params)[1:]
         if ros_args:
             cmd += ["--ros-args", *ros_args]
         # Own session: a terminal Ctrl-C reaches only tde-graph, which forwards it in order.
-        self.procs[name] = subprocess.Popen(cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT,
-                                            start_new_session=True)
+        self.procs[name] = subprocess.Popen(
+            cmd, env=self.env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True
+        )
 
     def wait(self, name, timeout):
         try:
@@ -180,7 +184,7 @@ def sim_progress(log_path: Path) -> float:
     if i < 0:
         return 0.0
     try:
-        k, n = text[i + 9:].split(" ", 1)[0].split("/")
+        k, n = text[i + 9 :].split(" ", 1)[0].split("/")
         return min(1.0, int(k) / max(int(n), 1))
     except ValueError:
         return 0.0
@@ -194,10 +198,27 @@ def _children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realtime=False, cumulative=False,
-              controller_params=None, sim_params=None, env=None, timeout=None, log_dir=None,
-              progress=None, monitor=None, cpu_latency_us: int = 0, composed: bool = False,
-              params_file=None, ros_args=()) -> dict:
+def run_graph(
+    variant,
+    case,
+    duration,
+    out: Path,
+    reading="plant",
+    seed=0,
+    realtime=False,
+    cumulative=False,
+    controller_params=None,
+    sim_params=None,
+    env=None,
+    timeout=None,
+    log_dir=None,
+    progress=None,
+    monitor=None,
+    cpu_latency_us: int = 0,
+    composed: bool = False,
+    params_file=None,
+    ros_args=(),
+) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
     `progress(fraction)` and `monitor({name: Popen})` are called while it runs. The simulator holds
     the CPUs' wake-up latency at `cpu_latency_us` while it runs (-1: leaves the system's idle states
@@ -216,16 +237,20 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
         raise ValueError(problem)
     sections = params_file_sections(params_file) if params_file else {}
     if params_file and composed:
-        raise ValueError("params_file with composed: give the container's nodes their settings through "
-                         "controller_params and sim_params")
+        raise ValueError(
+            "params_file with composed: give the container's nodes their settings through "
+            "controller_params and sim_params"
+        )
     out = Path(out).absolute()
     log_dir = Path(log_dir) if log_dir else out.parent / f".{out.name}.logs"
     problem = log_space_problem(log_dir)
-    if problem:         # the processes' consoles would be lost from the first line
+    if problem:  # the processes' consoles would be lost from the first line
         raise ValueError(problem)
     log_warnings = []
-    log_watch = LogSpaceWatch([log_dir, ros_log_dir(env)], say=lambda text: (
-        log_warnings.append(text), print(f"tde-graph: {text}", file=sys.stderr, flush=True)))
+    log_watch = LogSpaceWatch(
+        [log_dir, ros_log_dir(env)],
+        say=lambda text: (log_warnings.append(text), print(f"tde-graph: {text}", file=sys.stderr, flush=True)),
+    )
     log_watch.check()
     next_log_check = time.monotonic() + 1.0
     g = Graph(env)
@@ -235,31 +260,69 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
     t_start, cpu_start = time.monotonic(), _children_cpu()
     try:
         files = {"params_file": Path(params_file).absolute() if params_file else None, "ros_args": tuple(ros_args)}
-        g.start("recorder", "tde_msgs_bridge", "recorder",
-                _without({"out": str(out), "use_sim_time": "true"}, sections, "recorder"), log_dir, **files)
+        g.start(
+            "recorder",
+            "tde_msgs_bridge",
+            "recorder",
+            _without({"out": str(out), "use_sim_time": "true"}, sections, "recorder"),
+            log_dir,
+            **files,
+        )
         # /clock at 100 Hz of sim time (its subscribers only log with it; every data message carries
-        # its stamp); diagnostics at 100 Hz in real time, to leave CPU for the 1 kHz loop (README).
+        # its stamp); diagnostics at 100 Hz in real time, to leave CPU for the 1 kHz loop (docs/performance.md).
         decimation = 10 if realtime else 1
         scenario = {"case": case, "reading": reading, "cumulative": "true" if cumulative else "false"}
-        controller = {**_without({"variant": variant, **scenario, "use_sim_time": "true",
-                                  "diagnostics_decimation": decimation, "expected_subscribers": 2,   # the simulator and the recorder
-                                  # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
-                                  # must not answer a state); real time: the watchdog guards the stream
-                                  "state_timeout_s": 0.25 if realtime else 0.0}, sections, "controller"),
-                      **(controller_params or {})}
-        simulator = {**_without({**scenario, "seed": seed, "duration_s": float(duration),
-                                 "lockstep": "false" if realtime else "true", "expected_subscribers": 2,
-                                 "clock_decimation": 10, "cpu_latency_us": int(cpu_latency_us)}, sections, "simulator"),
-                     **(sim_params or {})}
+        controller = {
+            **_without(
+                {
+                    "variant": variant,
+                    **scenario,
+                    "use_sim_time": "true",
+                    "diagnostics_decimation": decimation,
+                    "expected_subscribers": 2,  # the simulator and the recorder
+                    # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
+                    # must not answer a state); real time: the watchdog guards the stream
+                    "state_timeout_s": 0.25 if realtime else 0.0,
+                },
+                sections,
+                "controller",
+            ),
+            **(controller_params or {}),
+        }
+        simulator = {
+            **_without(
+                {
+                    **scenario,
+                    "seed": seed,
+                    "duration_s": float(duration),
+                    "lockstep": "false" if realtime else "true",
+                    "expected_subscribers": 2,
+                    "clock_decimation": 10,
+                    "cpu_latency_us": int(cpu_latency_us),
+                },
+                sections,
+                "simulator",
+            ),
+            **(sim_params or {}),
+        }
         if composed:
-            params = write_params_file(log_dir / "container_params.yaml",
-                                       {"controller": controller, "simulator": simulator})
-            g.start("container", "tde_msgs_bridge", "container", {}, log_dir, args=("controller", "simulator"),
-                    params_file=params, ros_args=files["ros_args"])
+            params = write_params_file(
+                log_dir / "container_params.yaml", {"controller": controller, "simulator": simulator}
+            )
+            g.start(
+                "container",
+                "tde_bringup",
+                "container",
+                {},
+                log_dir,
+                args=("controller", "simulator"),
+                params_file=params,
+                ros_args=files["ros_args"],
+            )
         else:
             g.start("controller", "tde_controller_node", "controller", controller, log_dir, **files)
             g.start("simulator", "tde_sim_node", "simulator", simulator, log_dir, **files)
-        host = "container" if composed else "simulator"    # the process whose end is the run's end
+        host = "container" if composed else "simulator"  # the process whose end is the run's end
         limit = time.monotonic() + (timeout if timeout else 120.0 + 20.0 * float(duration))
         while not interrupted and time.monotonic() < limit:
             if g.procs[host].poll() is not None:
@@ -275,16 +338,22 @@ def run_graph(variant, case, duration, out: Path, reading="plant", seed=0, realt
                 next_log_check = time.monotonic() + 1.0
             time.sleep(0.25)
         if not interrupted:
-            g.wait(host, 10.0)             # the simulator sends its final status, then exits
-            g.wait("recorder", 30.0)       # it drains and closes by itself after that status
+            g.wait(host, 10.0)  # the simulator sends its final status, then exits
+            g.wait("recorder", 30.0)  # it drains and closes by itself after that status
     finally:
         g.stop_all()
         signal.signal(signal.SIGINT, previous)
         signal.signal(signal.SIGTERM, previous_term)
     rc = {name: p.returncode for name, p in g.procs.items()}
-    return {"bag": str(out), "returncodes": rc, "interrupted": interrupted[0] if interrupted else None,
-            "logs": str(log_dir), "log_warnings": log_warnings, "cpu_s": _children_cpu() - cpu_start,
-            "wall_s": time.monotonic() - t_start}
+    return {
+        "bag": str(out),
+        "returncodes": rc,
+        "interrupted": interrupted[0] if interrupted else None,
+        "logs": str(log_dir),
+        "log_warnings": log_warnings,
+        "cpu_s": _children_cpu() - cpu_start,
+        "wall_s": time.monotonic() - t_start,
+    }
 
 
 def main(argv=None) -> int:
@@ -292,29 +361,44 @@ def main(argv=None) -> int:
     ap.add_argument("--variant", default="afntsm")
     ap.add_argument("--case", default="1")
     ap.add_argument("--reading", default="plant")
-    ap.add_argument("--cumulative", action="store_true",
-                    help="cases 2 and 3 build on the case before (tde-experiment --cumulative)")
+    ap.add_argument(
+        "--cumulative", action="store_true", help="cases 2 and 3 build on the case before (tde-experiment --cumulative)"
+    )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--out", help="bag directory to create (default bags/<variant>_case<case>_<UTC time>)")
     ap.add_argument("--realtime", action="store_true", help="wall-clock 1 kHz instead of lock-step")
-    ap.add_argument("--composed", action="store_true",
-                    help="the simulator and the controller in one process (tde_msgs_bridge container), the "
-                         "recorder in its own; default: three processes, as the launch file starts them")
+    ap.add_argument(
+        "--composed",
+        action="store_true",
+        help="the simulator and the controller in one process (tde_bringup container), the "
+        "recorder in its own; default: three processes, as the launch file starts them",
+    )
     ap.add_argument("--param", action="append", metavar="NAME:=VALUE", help="controller parameter (repeatable)")
     ap.add_argument("--sim-param", action="append", metavar="NAME:=VALUE", help="simulator parameter (repeatable)")
-    ap.add_argument("--cpu-latency-us", type=int, default=0, metavar="US",
-                    help="while the run lasts, ask Linux to keep CPU wake-up latency <= US microseconds "
-                         "(/dev/cpu_dma_latency, needs root; 0, the default, keeps idle CPUs polling); "
-                         "-1 leaves the system's idle states alone")
-    ap.add_argument("--log-dir", metavar="DIR",
-                    help="folder of the processes' console logs (default: .<bag name>.logs beside the bag)")
-    ap.add_argument("--params-file", metavar="FILE",
-                    help="ROS 2 parameters file for every process (sections controller, simulator, recorder, "
-                         "/**); it replaces tde-graph's own settings, --param and --sim-param win over it")
+    ap.add_argument(
+        "--cpu-latency-us",
+        type=int,
+        default=0,
+        metavar="US",
+        help="while the run lasts, ask Linux to keep CPU wake-up latency <= US microseconds "
+        "(/dev/cpu_dma_latency, needs root; 0, the default, keeps idle CPUs polling); "
+        "-1 leaves the system's idle states alone",
+    )
+    ap.add_argument(
+        "--log-dir",
+        metavar="DIR",
+        help="folder of the processes' console logs (default: .<bag name>.logs beside the bag)",
+    )
+    ap.add_argument(
+        "--params-file",
+        metavar="FILE",
+        help="ROS 2 parameters file for every process (sections controller, simulator, recorder, "
+        "/**); it replaces tde-graph's own settings, --param and --sim-param win over it",
+    )
     argv = list(sys.argv[1:] if argv is None else argv)
     cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
-    ros_args = argv[cut + 1:]       # for every process, after its own --ros-args
+    ros_args = argv[cut + 1 :]  # for every process, after its own --ros-args
     args = ap.parse_args(argv[:cut])
     problem = domain_id_problem(workspace_env())
     if problem:
@@ -327,19 +411,36 @@ def main(argv=None) -> int:
         cparams, sparams = _parse_params(args.param), _parse_params(args.sim_param)
     except argparse.ArgumentTypeError as exc:
         ap.error(str(exc))
-    stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
     out = Path(args.out or REPO_ROOT / "bags" / f"{args.variant}_case{args.case}_{stamp}")
     if out.exists():
         ap.error(f"--out {out} exists already; give a new directory")
-    print(f"tde-graph: {args.variant}, case {args.case}, {args.duration:g} s, "
-          f"{'real-time' if args.realtime else 'lock-step'}{', composed' if args.composed else ''} ...",
-          file=sys.stderr, flush=True)
+    print(
+        f"tde-graph: {args.variant}, case {args.case}, {args.duration:g} s, "
+        f"{'real-time' if args.realtime else 'lock-step'}{', composed' if args.composed else ''} ...",
+        file=sys.stderr,
+        flush=True,
+    )
     bar = ProgressLine(" ")
     try:
-        res = run_graph(args.variant, args.case, args.duration, out, args.reading, args.seed, args.realtime,
-                        args.cumulative, cparams, sparams, progress=bar.update, cpu_latency_us=args.cpu_latency_us,
-                        composed=args.composed, params_file=args.params_file, ros_args=ros_args,
-                        log_dir=args.log_dir)
+        res = run_graph(
+            args.variant,
+            args.case,
+            args.duration,
+            out,
+            args.reading,
+            args.seed,
+            args.realtime,
+            args.cumulative,
+            cparams,
+            sparams,
+            progress=bar.update,
+            cpu_latency_us=args.cpu_latency_us,
+            composed=args.composed,
+            params_file=args.params_file,
+            ros_args=ros_args,
+            log_dir=args.log_dir,
+        )
         bar.close()
     except (FileNotFoundError, ValueError) as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)

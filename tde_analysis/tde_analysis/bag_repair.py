@@ -11,6 +11,7 @@ original as it was. A cut with no recoverable message is an error that changes n
 lost when a recorder is killed: the chunk being filled (rosbags closes a chunk at 1 MiB of messages,
 about one second of this graph at 1 kHz) plus what the OS had not been handed.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,6 +20,7 @@ import sys
 from pathlib import Path
 
 from .bag import _source, open_bag, write_bag
+
 
 class RepairError(Exception):
     """The repair could not be written; nothing was changed."""
@@ -33,12 +35,16 @@ def repair(path) -> dict:
     """Repair the bag at `path` (see the module); ValueError when it is no bag, cannot be repaired,
     or the output's name is taken; RepairError when writing fails (the original untouched)."""
     path = Path(path).absolute()
-    src = _source(path)   # ValueError if it is no bag
+    src = _source(path)  # ValueError if it is no bag
     contents = open_bag(path, raw=True)
     counts = {t: len(v) for t, v in contents.raw.items()}
     if not contents.partial:
-        return {"bag": str(path), "repaired": False, "reason": "the bag is complete; nothing to repair",
-                "counts": counts}
+        return {
+            "bag": str(path),
+            "repaired": False,
+            "reason": "the bag is complete; nothing to repair",
+            "counts": counts,
+        }
     if not any(counts.values()):
         raise ValueError(f"{src}: no message is recoverable ({contents.reason}); nothing was changed")
     folder = path if path.is_dir() else src.parent
@@ -48,21 +54,29 @@ def repair(path) -> dict:
     for taken in (keep, None if in_place else target):
         if taken is not None and taken.exists():
             raise ValueError(f"{taken} exists already; move it away first (nothing was changed)")
-    records = sorted(((t, contents.types[topic], topic, data) for topic, entries in contents.raw.items()
-                      for t, data in entries), key=lambda r: r[0])
+    records = sorted(
+        ((t, contents.types[topic], topic, data) for topic, entries in contents.raw.items() for t, data in entries),
+        key=lambda r: r[0],
+    )
     tmp = target.with_name(f".{target.name}.repairing")
-    shutil.rmtree(tmp, ignore_errors=True)      # a repair that was itself killed
+    shutil.rmtree(tmp, ignore_errors=True)  # a repair that was itself killed
     try:
         write_bag(tmp, ((topic, msgtype, t, data) for t, msgtype, topic, data in records))
     except OSError as exc:
         shutil.rmtree(tmp, ignore_errors=True)
-        raise RepairError(f"cannot write the repaired bag beside {src} ({exc.strerror or exc}); "
-                          f"nothing was changed") from None
+        raise RepairError(
+            f"cannot write the repaired bag beside {src} ({exc.strerror or exc}); nothing was changed"
+        ) from None
     if in_place:
         folder.rename(keep)
     tmp.rename(target)
-    return {"bag": str(target), "repaired": True, "original": str(keep if in_place else src),
-            "reason": contents.reason, "counts": counts}
+    return {
+        "bag": str(target),
+        "repaired": True,
+        "original": str(keep if in_place else src),
+        "reason": contents.reason,
+        "counts": counts,
+    }
 
 
 def main(argv=None) -> int:
@@ -82,8 +96,10 @@ def main(argv=None) -> int:
         return 0
     total = sum(res["counts"].values())
     kept = "kept as" if res["original"].endswith(".cut") else "left as it was:"
-    print(f"repaired {res['bag']}: {total} messages recovered "
-          f"({', '.join(f'{t}={n}' for t, n in res['counts'].items())}); original {kept} {res['original']}")
+    print(
+        f"repaired {res['bag']}: {total} messages recovered "
+        f"({', '.join(f'{t}={n}' for t, n in res['counts'].items())}); original {kept} {res['original']}"
+    )
     return 0
 
 

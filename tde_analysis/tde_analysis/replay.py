@@ -11,6 +11,7 @@ received them (tau(t-L) from the recorded effort, as the node's default), and
 the computed commands are compared with the recorded ones. For bags from a
 real arm, where the loop cannot be re-run.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -22,33 +23,43 @@ import time
 
 import numpy as np
 
-from . import contract as c
+from tde_msgs_bridge import contract as c
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+
 from .bag import open_bag
 from .bag_run import command_stamped_row, json_docs, sent_torques, torque_of_reference
-from .ros_env import apply_ros_defaults
 
 
-def republish(path, rate: float = 1.0, topics=None, wait_subscribers: int = 0, wait_timeout: float = 30.0,
-              with_commands: bool = False) -> dict:
+def republish(
+    path,
+    rate: float = 1.0,
+    topics=None,
+    wait_subscribers: int = 0,
+    wait_timeout: float = 30.0,
+    with_commands: bool = False,
+) -> dict:
     """Publish the bag's messages on ROS; returns {topic: count published}. Without `topics`, all
     but the torque commands, unless `with_commands`: an arm driver listening would execute them,
     open loop (a topic asked for by name is published)."""
     if not rate > 0:
         raise ValueError(f"--rate must be > 0, got {rate}")
     if topics is None and not with_commands:
-        def topics(available):      # open_bag takes the bag's topics to a selection
+
+        def topics(available):  # open_bag takes the bag's topics to a selection
             return set(available) - {c.COMMANDS}
+
     contents = open_bag(path, topics, raw=True)
     if topics and not callable(topics):
         missing = [t for t in topics if t not in contents.raw]
         if missing:
             raise ValueError(f"{path}: no topic(s) {missing} in the bag; it has {sorted(contents.raw)}")
-    stream = sorted(((t_ns, topic, data) for topic, entries in contents.raw.items() for t_ns, data in entries),
-                    key=lambda e: e[0])
+    stream = sorted(
+        ((t_ns, topic, data) for topic, entries in contents.raw.items() for t_ns, data in entries), key=lambda e: e[0]
+    )
     apply_ros_defaults()
     import rclpy
 
-    from .node_runner import init_ros, make_executor, shutdown
+    from tde_msgs_bridge.node_runner import init_ros, make_executor, shutdown
 
     stop = init_ros()
     node = rclpy.create_node("replay")
@@ -71,9 +82,9 @@ def republish(path, rate: float = 1.0, topics=None, wait_subscribers: int = 0, w
         delay = t0_wall + (t_ns - t0_bag) / 1e9 / rate - time.monotonic()
         if delay > 0:
             time.sleep(delay)
-        pubs[topic].publish(data)   # rclpy publishes serialized bytes as they are
+        pubs[topic].publish(data)  # rclpy publishes serialized bytes as they are
         counts[topic] += 1
-    shutdown(executor, node, ack_timeout_s=30.0)   # every reliable reader has all of it
+    shutdown(executor, node, ack_timeout_s=30.0)  # every reliable reader has all of it
     return counts
 
 
@@ -88,14 +99,12 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     is answered with the safe command, as the node does; the node's watchdog, which runs on the
     wall clock, is not replayed."""
     from tde_core.controller import SAFETY_DEFAULTS, TDEController
-    from tde_core.plausibility import PLAUSIBILITY_DEFAULTS
     from tde_core.laws import default_params
+    from tde_core.plausibility import PLAUSIBILITY_DEFAULTS
     from tde_core.scenarios import make_scenario
     from tde_core.trajectory import circle
-
     from tde_core.validation import require_choice
-
-    from .inputs import SYNCS, InputPairing
+    from tde_msgs_bridge.inputs import SYNCS, InputPairing
 
     msgs = open_bag(path).messages
     if not msgs.get(c.JOINT_STATES):
@@ -104,29 +113,55 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     recorded = config[-1] if config else {}
     # The recorded gains when replaying the recorded variant, then the given overrides.
     params = {**(recorded.get("params") or {}), **params} if variant == recorded.get("variant") else dict(params)
-    setting = {k: params.pop(k, recorded.get(k, default)) for k, default in (
-        ("case", "nominal"), ("reading", "plant"), ("cumulative", False), ("joints", c.JOINT_NAMES), ("sync", "exact"), ("pose_max_age_s", 0.1),
-        ("trajectory_centre", (1.0, 1.0)), ("trajectory_radius", 0.6), ("trajectory_omega", math.pi / 5.0))}
+    setting = {
+        k: params.pop(k, recorded.get(k, default))
+        for k, default in (
+            ("case", "nominal"),
+            ("reading", "plant"),
+            ("cumulative", False),
+            ("joints", c.JOINT_NAMES),
+            ("sync", "exact"),
+            ("pose_max_age_s", 0.1),
+            ("trajectory_centre", (1.0, 1.0)),
+            ("trajectory_radius", 0.6),
+            ("trajectory_omega", math.pi / 5.0),
+        )
+    }
     # older bags recorded none of these: the controller's defaults when they were made
-    policy = {k: params.pop(k, recorded.get(k, default)) for k, default in (
-        ("effort_limit", (500.0, 500.0)), ("trajectory_time", "stamp"), ("tde_torque_source", "measured"),
-        ("on_bad_input", "hold"), *SAFETY_DEFAULTS.items(), *PLAUSIBILITY_DEFAULTS.items())}
+    policy = {
+        k: params.pop(k, recorded.get(k, default))
+        for k, default in (
+            ("effort_limit", (500.0, 500.0)),
+            ("trajectory_time", "stamp"),
+            ("tde_torque_source", "measured"),
+            ("on_bad_input", "hold"),
+            *SAFETY_DEFAULTS.items(),
+            *PLAUSIBILITY_DEFAULTS.items(),
+        )
+    }
     unknown = sorted(set(params) - set(default_params(variant)))
     if unknown:
-        raise ValueError(f"unknown parameter(s) {unknown} for {variant}; valid: its gains "
-                         f"{sorted(default_params(variant))} and the settings {sorted({**setting, **policy})}")
+        raise ValueError(
+            f"unknown parameter(s) {unknown} for {variant}; valid: its gains "
+            f"{sorted(default_params(variant))} and the settings {sorted({**setting, **policy})}"
+        )
     setting["joints"] = c.validate_joints(setting["joints"])
     require_choice("sync", setting["sync"], SYNCS)
     same_time = policy["trajectory_time"] == recorded.get("trajectory_time")
-    try:     # every recorded value is checked where it is used; a value of the wrong kind is said so
-        core = TDEController(variant, params, trajectory=circle(setting["trajectory_centre"], setting["trajectory_radius"],
-                                                                setting["trajectory_omega"]),
-                             lengths=make_scenario(str(setting["case"]), setting["reading"],
-                                                   cumulative=setting["cumulative"]).estimated_lengths(),
-                             time_origin=recorded.get("time_origin_ns") if same_time else None, **policy)
+    try:  # every recorded value is checked where it is used; a value of the wrong kind is said so
+        core = TDEController(
+            variant,
+            params,
+            trajectory=circle(setting["trajectory_centre"], setting["trajectory_radius"], setting["trajectory_omega"]),
+            lengths=make_scenario(
+                str(setting["case"]), setting["reading"], cumulative=setting["cumulative"]
+            ).estimated_lengths(),
+            time_origin=recorded.get("time_origin_ns") if same_time else None,
+            **policy,
+        )
     except TypeError as exc:
         raise ValueError(f"{path}: the recorded /tde/controller_config cannot be used ({exc})") from None
-    ours, stamps = [], []      # every command the node would have sent, and the stamp it answers
+    ours, stamps = [], []  # every command the node would have sent, and the stamp it answers
 
     def compute(stamp, theta, dtheta, effort, xy, pose_ns):
         ns = c.stamp_to_ns(stamp)
@@ -142,7 +177,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     def reject(exc):
         if core.fault is None and core.reject(str(exc)) is None:
             ours.append(core.safe_command())
-            stamps.append(None)      # a safe command answers no state
+            stamps.append(None)  # a safe command answers no state
         # during a protective stop the node answers no state (its ramp runs on the wall clock)
 
     runs = []
@@ -158,8 +193,9 @@ def counterfactual(path, variant: str, params: dict) -> dict:
                 core.announce_new_run()
             runs.append(run_id)
 
-    inputs = InputPairing(setting["joints"], variant != "joint_ntsm", setting["sync"], compute, reject,
-                          setting["pose_max_age_s"])
+    inputs = InputPairing(
+        setting["joints"], variant != "joint_ntsm", setting["sync"], compute, reject, setting["pose_max_age_s"]
+    )
     # The states as the live controller saw them: each with its pose (sync exact: the pose of its
     # stamp; latest: the newest pose stamped at or before it), not in the recorder's log order, in
     # which a pose was up to 216 ms late; and, where the bag says which (/tde/command_stamped),
@@ -177,8 +213,10 @@ def counterfactual(path, variant: str, params: dict) -> dict:
         return poses[pose_stamps[i]] if i >= 0 else None
 
     skipped = 0
-    stream = sorted([(t, 1, m) for t, m in msgs[c.JOINT_STATES]] + [(t, 0, m) for t, m in msgs.get(c.SIM_STATUS, [])],
-                    key=lambda e: e[:2])        # log order; a status logged with a state first
+    stream = sorted(
+        [(t, 1, m) for t, m in msgs[c.JOINT_STATES]] + [(t, 0, m) for t, m in msgs.get(c.SIM_STATUS, [])],
+        key=lambda e: e[:2],
+    )  # log order; a status logged with a state first
     for _, kind, m in stream:
         if kind == 0:
             on_status(m)
@@ -198,20 +236,31 @@ def counterfactual(path, variant: str, params: dict) -> dict:
         recorded_of = {s: np.array(tau) for s, tau in sent_torques(sent_rows, setting["joints"]).items()}
     else:
         refs = msgs.get(c.REFERENCE, [])
-        recorded_tau = torque_of_reference(refs, [(t, tuple(np.asarray(m.data, float).tolist()))
-                                                  for t, m in msgs.get(c.COMMANDS, [])])
+        recorded_tau = torque_of_reference(
+            refs, [(t, tuple(np.asarray(m.data, float).tolist())) for t, m in msgs.get(c.COMMANDS, [])]
+        )
         recorded_of = {c.stamp_to_ns(m.header.stamp): tau for (_, m), tau in zip(refs, recorded_tau)}
-    pairs = [(tau, recorded_of[ns]) for tau, ns in zip(ours, stamps)
-             if ns is not None and ns in recorded_of and np.all(np.isfinite(recorded_of[ns]))]
+    pairs = [
+        (tau, recorded_of[ns])
+        for tau, ns in zip(ours, stamps)
+        if ns is not None and ns in recorded_of and np.all(np.isfinite(recorded_of[ns]))
+    ]
     n = len(pairs)
     mine, theirs = (np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])) if n else (None, None)
     diff = mine - theirs if n else None
     return {
-        "bag": str(path), "variant": variant, "recorded_variant": recorded.get("variant"), "steps": len(ours),
-        "compared": n, "skipped": skipped, "paired_by": c.COMMAND_STAMPED if answered is not None else "log order", "max_abs_diff": np.abs(diff).max(axis=0).tolist() if n else None,
-        "rms_diff": np.sqrt(np.mean(diff ** 2, axis=0)).tolist() if n else None,
+        "bag": str(path),
+        "variant": variant,
+        "recorded_variant": recorded.get("variant"),
+        "steps": len(ours),
+        "compared": n,
+        "skipped": skipped,
+        "paired_by": c.COMMAND_STAMPED if answered is not None else "log order",
+        "max_abs_diff": np.abs(diff).max(axis=0).tolist() if n else None,
+        "rms_diff": np.sqrt(np.mean(diff**2, axis=0)).tolist() if n else None,
         "max_rel_diff": float(np.max(np.abs(diff) / np.maximum(np.abs(theirs), 1e-12))) if n else None,
-        "commands": np.array(ours), "stamps_ns": np.array(stamps, dtype=object),   # None: a safe command
+        "commands": np.array(ours),
+        "stamps_ns": np.array(stamps, dtype=object),  # None: a safe command
         "recorded_commands": np.array([np.asarray(m.data, float) for _, m in msgs.get(c.COMMANDS, [])]),
     }
 
@@ -235,22 +284,34 @@ def main(argv=None) -> int:
     ap.add_argument("bag")
     ap.add_argument("--rate", type=float, default=1.0, help="playback speed factor (default 1)")
     ap.add_argument("--topics", nargs="+", help="only these topics")
-    ap.add_argument("--with-commands", action="store_true",
-                    help=f"also publish {c.COMMANDS} (left out by default: an arm driver would execute them)")
-    ap.add_argument("--wait-subscribers", type=int, default=0, metavar="N",
-                    help="wait until every topic has N subscribers before playing")
+    ap.add_argument(
+        "--with-commands",
+        action="store_true",
+        help=f"also publish {c.COMMANDS} (left out by default: an arm driver would execute them)",
+    )
+    ap.add_argument(
+        "--wait-subscribers",
+        type=int,
+        default=0,
+        metavar="N",
+        help="wait until every topic has N subscribers before playing",
+    )
     ap.add_argument("--counterfactual", metavar="VARIANT")
     ap.add_argument("--param", action="append", metavar="NAME:=VALUE")
     args = ap.parse_args(argv)
     try:
         if args.counterfactual:
             res = counterfactual(args.bag, args.counterfactual, _params(args.param))
-            print(f"{res['variant']} on {res['bag']} (recorded: {res['recorded_variant']}): {res['steps']} steps, "
-                  f"{res['compared']} compared; {res['skipped']} states the live controller did not answer "
-                  f"left out (recorded torques paired by {res['paired_by']})")
+            print(
+                f"{res['variant']} on {res['bag']} (recorded: {res['recorded_variant']}): {res['steps']} steps, "
+                f"{res['compared']} compared; {res['skipped']} states the live controller did not answer "
+                f"left out (recorded torques paired by {res['paired_by']})"
+            )
             if res["compared"]:
-                print(f"  |command - recorded| max {np.round(res['max_abs_diff'], 6).tolist()} N m, "
-                      f"RMS {np.round(res['rms_diff'], 6).tolist()} N m, max relative {res['max_rel_diff']:.3g}")
+                print(
+                    f"  |command - recorded| max {np.round(res['max_abs_diff'], 6).tolist()} N m, "
+                    f"RMS {np.round(res['rms_diff'], 6).tolist()} N m, max relative {res['max_rel_diff']:.3g}"
+                )
             return 0
         counts = republish(args.bag, args.rate, args.topics, args.wait_subscribers, with_commands=args.with_commands)
         print("published " + ", ".join(f"{t}={n}" for t, n in counts.items()))
