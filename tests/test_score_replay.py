@@ -187,7 +187,12 @@ def test_replay_republishes_exactly_the_recorded_messages(ros_env, tmp_path, wit
     a = open_bag(tmp_path / "orig").messages
     if not with_commands:
         del a[c.COMMANDS]
-    b = {t: v for t, v in open_bag(tmp_path / "again").messages.items() if v}
+    b = open_bag(tmp_path / "again").messages
+    # the second recorder's own reports on /diagnostics are its, not the replay's
+    own = [(t, m) for t, m in b.get(c.HEALTH, []) if m.status[0].hardware_id == c.RECORDER_HARDWARE_ID]
+    assert own, "the recorder reports its health on /diagnostics"
+    b[c.HEALTH] = [(t, m) for t, m in b[c.HEALTH] if m.status[0].hardware_id != c.RECORDER_HARDWARE_ID]
+    b = {t: v for t, v in b.items() if v}
     log = (tmp_path / "rec.log").read_text()[-2000:]
     assert set(a) == set(b), (sorted(a), sorted(b), log)
     for topic in a:

@@ -164,6 +164,12 @@ def make_node():
             self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
             self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
             self.pub_health = self.create_publisher(DiagnosticArray, c.HEALTH, c.status_qos())
+            self.health = c.HealthReport(
+                self.get_fully_qualified_name(),
+                c.CONTROLLER_HARDWARE_ID,
+                warn_on=("bad_input", "clamped", "safe_commands", "watchdog", "unmatched", "torque_fallbacks"),
+                rate_of="updates",
+            )
             self.create_subscription(String, c.SIM_STATUS, self.on_sim_status, c.status_qos())
             self.create_service(Trigger, "~/reset", self.on_reset)
             # one message per output, filled again at every step
@@ -174,7 +180,7 @@ def make_node():
             self.diag_names = names + ("compute_time_us",)
             self.publish_config()
             self.publish_health()
-            steady_timer(self, 1.0, self.publish_health)
+            steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
             self.add_on_set_parameters_callback(self.on_set_parameters)
             # First the command topic is claimed: the command publisher is created only once no other
             # node publishes it (a second controller started by mistake waits here, and never commands).
@@ -406,9 +412,14 @@ def make_node():
         def publish_health(self):
             """/diagnostics: OK or the fault, and the counters (on each change of state, every second,
             and at the run's end, so that a bag holds them)."""
+            fault = self.core.fault
             self.pub_health.publish(
-                c.health_msg(
-                    self.get_fully_qualified_name(), self.core.fault, self.get_clock().now().to_msg(), self.counts
+                self.health.msg(
+                    self.get_clock().now().to_msg(),
+                    self.counts,
+                    fault=None if fault is None else f"protective stop: {fault}",
+                    state="run ended" if self.run_ended else "running",
+                    first={"protective_stop": "false" if fault is None else "true"},
                 )
             )
 

@@ -249,26 +249,59 @@ def final_status_problem(doc: dict, run_id) -> str | None:
     return None
 
 
-CONTROLLER_HARDWARE_ID = "tde_controller"  # the controller's DiagnosticStatus.hardware_id
+# Each node's status on /diagnostics, its DiagnosticStatus.hardware_id: which node of the graph it is
+CONTROLLER_HARDWARE_ID = "tde_controller"
+SIMULATOR_HARDWARE_ID = "tde_simulator"
+RECORDER_HARDWARE_ID = "tde_recorder"
+HEALTH_PERIOD_S = 1.0  # every node reports once a second (and the controller on each change too)
 
 
-def health_msg(name: str, fault, stamp, counts=None):
-    """A DiagnosticArray of one status named `name`: OK, or ERROR with the fault as its message;
-    `counts` (the controller's counters) as its values, after `protective_stop`."""
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+class HealthReport:
+    """One node's status on /diagnostics (diagnostic_msgs/DiagnosticArray, as ROS tools expect):
+    ERROR with the node's fault; WARN when a counter of `warn_on` grew since the last report (the
+    value `since_last_report` says which, by how much); OK otherwise. The message is the node's
+    state ("running", "protective stop: ...", ...). Values: `first` (e.g. protective_stop), the
+    counters, `rate_of`'s rate per second of the steady clock since the last report, and `extra`."""
 
-    st = DiagnosticStatus(name=name, hardware_id=CONTROLLER_HARDWARE_ID)
-    st.level = DiagnosticStatus.OK if fault is None else DiagnosticStatus.ERROR
-    st.message = "running" if fault is None else f"protective stop: {fault}"
-    st.values = [KeyValue(key="protective_stop", value="false" if fault is None else "true")]
-    st.values += [KeyValue(key=k, value=str(v)) for k, v in (counts or {}).items()]
-    m = DiagnosticArray(status=[st])
-    m.header.stamp = stamp
-    return m
+    def __init__(self, name: str, hardware_id: str, warn_on=(), rate_of=None):
+        self.name, self.hardware_id = name, hardware_id
+        self.warn_on, self.rate_of = tuple(warn_on), rate_of
+        self.last_counts: dict = {}
+        self.last_time = None
+
+    def msg(self, stamp, counts: dict, fault=None, state: str = "running", first=None, extra=None, warning=None):
+        """The DiagnosticArray of this report; `warning` (a text) makes it WARN whatever the counters."""
+        import time
+
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
+        now = time.monotonic()
+        grew = {
+            k: counts[k] - self.last_counts.get(k, 0)
+            for k in self.warn_on
+            if counts.get(k, 0) > self.last_counts.get(k, 0)
+        }
+        st = DiagnosticStatus(name=self.name, hardware_id=self.hardware_id)
+        if fault is not None:
+            st.level, st.message = DiagnosticStatus.ERROR, str(fault)
+        else:
+            st.level = DiagnosticStatus.WARN if grew or warning else DiagnosticStatus.OK
+            st.message = f"{state}: {warning}" if warning else state
+        values = list((first or {}).items()) + list(counts.items())
+        if self.rate_of is not None and self.last_time is not None and now > self.last_time:
+            rate = (counts.get(self.rate_of, 0) - self.last_counts.get(self.rate_of, 0)) / (now - self.last_time)
+            values.append((f"{self.rate_of}_per_s", f"{rate:.1f}"))
+        values.append(("since_last_report", ", ".join(f"{k} +{n}" for k, n in grew.items()) or "nothing to report"))
+        values += list((extra or {}).items())
+        st.values = [KeyValue(key=str(k), value=str(v)) for k, v in values]
+        self.last_counts, self.last_time = dict(counts), now
+        m = DiagnosticArray(status=[st])
+        m.header.stamp = stamp
+        return m
 
 
 def health_counts(msg) -> dict:
-    """The controller's counters in a /diagnostics message of health_msg (rclpy's or rosbags')."""
+    """The controller's counters in a /diagnostics message (its HealthReport; rclpy's or rosbags')."""
     for st in msg.status:
         if st.hardware_id == CONTROLLER_HARDWARE_ID:
             return {kv.key: int(kv.value) for kv in st.values if kv.value.lstrip("-").isdigit()}

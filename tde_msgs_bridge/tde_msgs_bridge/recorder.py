@@ -218,13 +218,39 @@ def main(args=None):
     if stop_on_finished and contract.SIM_STATUS not in counts:  # watch the status without recording it
         node.create_subscription(String, contract.SIM_STATUS, on_status, contract.status_qos(), raw=True)
 
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    pub_health = node.create_publisher(DiagnosticArray, contract.HEALTH, contract.status_qos())
+    health = contract.HealthReport(node.get_fully_qualified_name(), contract.RECORDER_HARDWARE_ID, rate_of="messages")
+
+    def publish_health(free_mb):
+        """/diagnostics once a second: messages written (and their rate), the disk's room, and
+        the topics still waited for; ERROR once a full disk stopped the recording."""
+        state = "draining" if drain["expected"] is not None else "recording"
+        warning = None
+        if min_free_mb and free_mb < 2 * min_free_mb:
+            warning = f"{free_mb:.0f} MB free on the bag's disk (it stops below {min_free_mb:g} MB)"
+        elif pending:
+            warning = f"no publisher yet for {sorted(pending)}"
+        extra = {"free_mb": f"{free_mb:.0f}", "bag": str(out)}
+        pub_health.publish(
+            health.msg(
+                node.get_clock().now().to_msg(),
+                {"messages": sum(counts.values())},
+                fault=failure[0] if failure else None,
+                state=state,
+                extra=extra,
+                warning=warning,
+            )
+        )
+
     executor = make_executor(node)
     log.info(
         f"recording {len(topics)} topic(s) to {out}"
         + (f", {len(pending)} once they appear in the graph" if pending else "")
     )
     t_start = time.monotonic()
-    checked = {"free": 0.0}
+    checked = {"free": 0.0, "health": 0.0}
 
     def find_pending():
         """Topics not in the contract: subscribed once a publisher shows their type in the graph."""
@@ -254,6 +280,9 @@ def main(args=None):
             free = shutil.disk_usage(out).free
             if free < min_free_mb * 1e6:
                 fail(f"only {free / 1e6:.1f} MB free on the disk of {out} (min_free_mb = {min_free_mb})")
+        if now - checked["health"] >= contract.HEALTH_PERIOD_S:
+            checked["health"] = now
+            publish_health(shutil.disk_usage(out).free / 1e6)
         if drain["expected"] is None:
             return
         short = {t: (counts[t], n) for t, n in drain["expected"].items() if counts[t] < n}
@@ -280,6 +309,7 @@ def main(args=None):
             + ", ".join(f"{t}={n}" for t, n in counts.items())
         )
         console(f"bag: {out}", sys.stdout)  # a console on a full disk must not turn exit 0 into 1
+        publish_health(shutil.disk_usage(out.parent).free / 1e6)  # the last word: ERROR if it failed
         shutdown(executor, node)
     return 1 if failure else 0
 

@@ -168,6 +168,7 @@ def make_node():
             self.create_subscription(Float64MultiArray, c.COMMANDS, self.on_command, q)
             # lock-step: a controller's protective stop (it answers no state) ends the run
             self.create_subscription(DiagnosticArray, c.HEALTH, self.on_health, c.status_qos())
+            self.pub_health = self.create_publisher(DiagnosticArray, c.HEALTH, c.status_qos())
             # one message per topic, filled again for every step (publish() serializes at once)
             self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
             self.tau = np.zeros(2)  # command being applied
@@ -184,6 +185,14 @@ def make_node():
                 "publish_errors": 0,
             }
             self.published = 0
+            self.health = c.HealthReport(
+                self.get_fully_qualified_name(),
+                c.SIMULATOR_HARDWARE_ID,
+                warn_on=("rejected", "late", "timeouts", "overruns", "unsolicited", "clamped", "publish_errors"),
+                rate_of="steps",
+            )
+            self.state, self.fault = "waiting for its subscribers", None
+            steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
             self.awaiting = False
             self.tick_stats = TickStats()  # periods between /joint_states publishes, constant memory
             self.clock_published = 0
@@ -218,6 +227,11 @@ def make_node():
             if problem:
                 self.get_logger().error(f"fault: {problem}; the run ends")
                 self.finish("error", reason=problem)
+
+        def publish_health(self):
+            """/diagnostics once a second: the run's state, steps and counters (rate: steps/s)."""
+            counts = {"steps": self.published, **self.counts}
+            self.pub_health.publish(self.health.msg(self.get_clock().now().to_msg(), counts, self.fault, self.state))
 
         def on_health(self, msg):
             """In lock-step the next step waits for a command; a controller in a protective stop
@@ -262,6 +276,8 @@ def make_node():
             self.pub_status.publish(
                 c.status_msg("running", steps=self.n_steps + 1, run_id=self.run_id, scenario=self.scenario_doc())
             )
+            self.state = "running"
+            self.publish_health()
             if self.g["lockstep"]:
                 self.publish_state()
             # real-time: main() runs realtime_loop once started
@@ -412,6 +428,10 @@ def make_node():
             )
             self.get_logger().info(f"{state}: {n} states published, {self.counts}")
             self.result = 0 if state == "finished" else 1
+            self.state = state
+            if state != "finished":
+                self.fault = f"run ended with {state}: {info.get('reason', '')}".rstrip(": ")
+            self.publish_health()
             self.done.set()
 
         # -- the hooks of node_runner.run_nodes ------------------------------------
