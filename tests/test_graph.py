@@ -256,8 +256,9 @@ def test_runtime_gain_change_is_validated(ros_env, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "p: False p must be a positive odd integer" in r.stdout
     assert "K: True" in r.stdout
-    assert "variant: False variant is fixed at start-up" in r.stdout
-    assert "cpu_latency_us: False cpu_latency_us is fixed at start-up" in r.stdout
+    # start-up parameters are read-only: rclpy refuses them, naming the parameter
+    assert "variant: False Trying to set a read-only parameter: variant." in r.stdout
+    assert "cpu_latency_us: False Trying to set a read-only parameter: cpu_latency_us." in r.stdout
     assert "K now [0.5, 0.5]" in r.stdout
     # only a law parameter that changes value rebuilds the law (and restarts its adaptive states):
     # use_sim_time, mbar at its value and K set twice to the same value rebuild it once

@@ -17,7 +17,82 @@ import math
 import sys
 import time
 
+from tde_core.controller import EFFORT_LIMIT_MAX, SAFETY_DEFAULTS, SAFETY_RANGES
+from tde_core.laws.factory import DESCRIPTIONS, default_params, parameter_range
+from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, PLAUSIBILITY_RANGES
+from tde_core.scenarios import DEFAULT_READING
+from tde_core.trajectory import CIRCLE_MAX
+from tde_msgs_bridge.contract import JOINT_NAMES, MAX_JOINTS
+from tde_msgs_bridge.parameters import Spec
 from tde_msgs_bridge.ros_env import apply_ros_defaults
+
+_SAFETY_MEANING = {
+    "safe_ramp_s": "a protective stop ramps the applied torque to zero over this time [s]",
+    "hold_max_periods": "rejected inputs in a row before a protective stop",
+    "max_time_step_s": "a state stamped more than this after the previous one is a fault [s]",
+    "max_tracking_error_m": "a following error beyond this is a fault [m]",
+    "max_saturation_s": "the torque held at the effort limit for longer than this is a fault [s]",
+}
+_PLAUSIBILITY_MEANING = {
+    "position_min": "the lowest plausible joint angle [rad], per joint",
+    "position_max": "the highest plausible joint angle [rad], per joint",
+    "position_step_margin_rad": "a position step beyond 2 max|dtheta| dt plus this is implausible [rad]",
+    "effort_reading_limit": "an effort reading beyond this is implausible [N m], per joint",
+    "pose_step_margin_m": "a pose beyond this from its constant-velocity prediction is implausible [m]",
+}
+M = CIRCLE_MAX
+
+# Every parameter of the controller but the law's gains (tde_msgs_bridge.parameters): all are fixed
+# at start-up. The range is the largest valid one: a typo is refused with it.
+PARAMETERS = {
+    "variant": Spec("afntsm", "the law: joint_ntsm (eq 46), task_ntsm (eq 15 with eq 47), afntsm (eq 22)"),
+    "case": Spec(
+        "nominal", "the scenario whose kinematic estimate the law takes: nominal, 1, 2 or 3", dynamic_typing=True
+    ),
+    "joints": Spec(list(JOINT_NAMES), "the arm's 2 joints by name, in the order of the law's axes"),
+    "reading": Spec(DEFAULT_READING, "case 1: whose link lengths vary, plant or estimate"),
+    "cumulative": Spec(False, "cases 2 and 3 build on the case before"),
+    "sync": Spec(
+        "exact", "exact: a state and its pose paired by stamp; latest: the newest pose (a tracker at another rate)"
+    ),
+    "tde_torque_source": Spec("measured", "tau(t-L) of the TDE: measured (the state's effort) or commanded"),
+    "diagnostics_decimation": Spec(1, "/tde/diagnostics every N states", (1, 1_000_000)),
+    "trajectory_centre": Spec([1.0, 1.0], "the circle's centre (eq 45) [m]", (-M["centre"], M["centre"])),
+    "trajectory_radius": Spec(0.6, "the circle's radius (eq 45) [m], > 0", (0.0, M["radius"])),
+    "trajectory_omega": Spec(math.pi / 5.0, "the circle's angular rate (eq 45) [rad/s]", (-M["omega"], M["omega"])),
+    "on_bad_input": Spec("hold", "the safe command for a rejected input: hold (the last command) or zero"),
+    "effort_limit": Spec(
+        [500.0, 500.0], "commands are clamped to this [N m], per joint (counted)", (0.0, EFFORT_LIMIT_MAX)
+    ),
+    "state_timeout_s": Spec(0.25, "the watchdog: no fresh state for this long is a fault [s]; 0: off", (0.0, 60.0)),
+    "input_queue_depth": Spec(1, "depth of the input subscriptions", (1, 1000)),
+    "expected_subscribers": Spec(0, "readers of the command topic to wait for before taking inputs", (0, 100)),
+    "startup_timeout_s": Spec(30.0, "the longest wait for those readers [s]", (0.0, 3600.0)),
+    "trajectory_time": Spec("auto", "where the law's time starts: stamp, since_first_state or auto"),
+    "pose_max_age_s": Spec(
+        0.1, "sync latest: a pose stamped further than this from its state is refused [s]", (0.0, 10.0)
+    ),
+    "max_joints": Spec(MAX_JOINTS, "a joint state with more names is rejected before any work", (2, 10_000)),
+    **{
+        k: Spec(v if k == "hold_max_periods" else float(v), _SAFETY_MEANING[k], SAFETY_RANGES[k])
+        for k, v in SAFETY_DEFAULTS.items()
+    },
+    **{k: Spec(v, _PLAUSIBILITY_MEANING[k], PLAUSIBILITY_RANGES[k]) for k, v in PLAUSIBILITY_DEFAULTS.items()},
+}
+
+
+def law_parameters(variant: str) -> dict:
+    """The gains of `variant`'s law with the paper's defaults: the parameters that may change at
+    run time (a change is validated, then rebuilds the law)."""
+    return {
+        name: Spec(
+            value,
+            DESCRIPTIONS[name],
+            None if isinstance(value, str) else parameter_range(name),
+            read_only=False,
+        )
+        for name, value in default_params(variant).items()
+    }
 
 
 def make_node():
@@ -26,65 +101,38 @@ def make_node():
     apply_ros_defaults()  # before rclpy is imported
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import PoseStamped
-    from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+    from rcl_interfaces.msg import SetParametersResult
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray, String
     from std_srvs.srv import Trigger
 
     from tde_core.controller import ON_BAD_INPUT, SAFETY_DEFAULTS, TORQUE_SOURCES, TDEController, validate_safety
-    from tde_core.laws import VARIANTS, default_params
+    from tde_core.laws import VARIANTS
     from tde_core.laws.layout import flat_internals
     from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, as_settings, validate_plausibility
-    from tde_core.scenarios import DEFAULT_READING, make_scenario
+    from tde_core.scenarios import make_scenario
     from tde_core.trajectory import circle
     from tde_core.validation import require_choice, require_int, require_nonnegative, require_positive
     from tde_msgs_bridge import contract as c
     from tde_msgs_bridge.inputs import SYNCS, InputPairing
-    from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
+    from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer
     from tde_msgs_bridge.ownership import CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem, publisher_nodes
+    from tde_msgs_bridge.parameters import declare, describe
 
     class Controller(Node):
         def __init__(self):
             super().__init__("controller")
-            self.variant = self.declare_parameter("variant", "afntsm").value
+            self.variant = declare(self, {"variant": PARAMETERS["variant"]})["variant"]
             if self.variant not in VARIANTS:
                 raise ValueError(f"unknown variant {self.variant!r}; valid variants: {', '.join(VARIANTS)}")
-            self.gains = default_params(self.variant)
-            for name, val in self.gains.items():
-                self.declare_parameter(name, val)
-            self.gains = {name: self.get_parameter(name).value for name in self.gains}
+            self.law_specs = law_parameters(self.variant)
+            self.gains = declare(self, self.law_specs)
             # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
-            case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
-            other = self.declare_parameters(
-                "",
-                [
-                    ("joints", list(c.JOINT_NAMES)),
-                    ("reading", DEFAULT_READING),
-                    ("cumulative", False),
-                    ("sync", "exact"),
-                    ("tde_torque_source", "measured"),
-                    ("diagnostics_decimation", 1),
-                    ("trajectory_centre", [1.0, 1.0]),
-                    ("trajectory_radius", 0.6),
-                    ("trajectory_omega", math.pi / 5.0),
-                    ("on_bad_input", "hold"),
-                    ("effort_limit", [500.0, 500.0]),
-                    ("state_timeout_s", 0.25),
-                    ("input_queue_depth", 1),
-                    ("expected_subscribers", 0),
-                    ("startup_timeout_s", 30.0),
-                    ("trajectory_time", "auto"),
-                    ("pose_max_age_s", 0.1),
-                    ("max_joints", c.MAX_JOINTS),
-                    *((k, float(v)) for k, v in SAFETY_DEFAULTS.items() if k != "hold_max_periods"),
-                    ("hold_max_periods", SAFETY_DEFAULTS["hold_max_periods"]),
-                    *PLAUSIBILITY_DEFAULTS.items(),
-                ],
-            )
-            o = {x.name: x.value for x in other}
-            # every parameter but the law's gains is fixed at start-up
-            self.fixed = {x.name for x in other} | {"variant", "case", "cpu_latency_us"}
+            o = declare(self, {k: v for k, v in PARAMETERS.items() if k != "variant"})
+            case = str(o["case"])
+            # every parameter but the law's gains is fixed at start-up (read-only, once checked)
+            self.fixed = set(PARAMETERS) | {"cpu_latency_us"}
             self.sync = require_choice("sync", o["sync"], SYNCS)
             # recorded on /tde/controller_config for offline replay: what TDEController takes
             self.policy = {
@@ -95,17 +143,27 @@ def make_node():
                 **validate_safety({k: o[k] for k in SAFETY_DEFAULTS}),
                 **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS})),
             }
-            self.state_timeout = require_nonnegative("state_timeout_s", o["state_timeout_s"], 60.0)
+            self.state_timeout = require_nonnegative(
+                "state_timeout_s", o["state_timeout_s"], PARAMETERS["state_timeout_s"].range[1]
+            )
             if 0.0 < self.state_timeout < 2.0 * float(self.gains["period"]):
                 raise ValueError(
                     f"state_timeout_s must be 0 (no watchdog) or at least 2 periods "
                     f"({2.0 * float(self.gains['period'])} s), got {self.state_timeout}"
                 )
-            self.input_depth = require_int("input_queue_depth", o["input_queue_depth"], 1, 1000)
-            self.expected = require_int("expected_subscribers", o["expected_subscribers"], 0, 100)
-            self.startup_timeout = require_nonnegative("startup_timeout_s", o["startup_timeout_s"], 3600.0)
+            self.input_depth = require_int(
+                "input_queue_depth", o["input_queue_depth"], 1, PARAMETERS["input_queue_depth"].range[1]
+            )
+            self.expected = require_int(
+                "expected_subscribers", o["expected_subscribers"], 0, PARAMETERS["expected_subscribers"].range[1]
+            )
+            self.startup_timeout = require_nonnegative(
+                "startup_timeout_s", o["startup_timeout_s"], PARAMETERS["startup_timeout_s"].range[1]
+            )
             self.cpu_latency = hold_cpu_latency(self)  # on a real arm, the process that is sure to run
-            self.diag_every = require_int("diagnostics_decimation", o["diagnostics_decimation"], 1, 1_000_000)
+            self.diag_every = require_int(
+                "diagnostics_decimation", o["diagnostics_decimation"], 1, PARAMETERS["diagnostics_decimation"].range[1]
+            )
             self.joints = list(c.validate_joints(o["joints"]))
             self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
             self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
@@ -128,14 +186,14 @@ def make_node():
                     f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used"
                 )
             self.needs_pose = self.variant != "joint_ntsm"
-            max_joints = require_int("max_joints", o["max_joints"], 2, 10_000)
+            max_joints = require_int("max_joints", o["max_joints"], 2, PARAMETERS["max_joints"].range[1])
             self.inputs = InputPairing(
                 self.joints,
                 self.needs_pose,
                 self.sync,
                 self.compute,
                 self.bad,
-                require_positive("pose_max_age_s", o["pose_max_age_s"], 10.0),
+                require_positive("pose_max_age_s", o["pose_max_age_s"], PARAMETERS["pose_max_age_s"].range[1]),
                 self.unmatched,
                 max_joints,
             )
@@ -181,6 +239,7 @@ def make_node():
             self.publish_config()
             self.publish_health()
             steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
+            describe(self, {**PARAMETERS, **self.law_specs, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
             self.add_on_set_parameters_callback(self.on_set_parameters)
             # First the command topic is claimed: the command publisher is created only once no other
             # node publishes it (a second controller started by mistake waits here, and never commands).

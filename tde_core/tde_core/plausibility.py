@@ -36,6 +36,14 @@ PLAUSIBILITY_DEFAULTS = {
     "pose_step_margin_m": 0.01,
 }
 POSITION_LIMIT_MAX = 1000.0  # [rad], |position_min|, |position_max|
+# each setting's valid range (of each element, for the lists)
+PLAUSIBILITY_RANGES = {
+    "position_min": (-POSITION_LIMIT_MAX, POSITION_LIMIT_MAX),
+    "position_max": (-POSITION_LIMIT_MAX, POSITION_LIMIT_MAX),
+    "position_step_margin_rad": (0.0, 10.0),
+    "effort_reading_limit": (0.0, 1e5),
+    "pose_step_margin_m": (0.0, 10.0),
+}
 
 
 def validate_plausibility(settings: dict) -> dict:
@@ -45,7 +53,7 @@ def validate_plausibility(settings: dict) -> dict:
         raise ValueError(f"unknown plausibility setting(s) {unknown}; valid: {sorted(PLAUSIBILITY_DEFAULTS)}")
     s = {**PLAUSIBILITY_DEFAULTS, **settings}
     out = {
-        name: require_vector(name, s[name], 2, low=-POSITION_LIMIT_MAX, high=POSITION_LIMIT_MAX)
+        name: require_vector(name, s[name], 2, low=PLAUSIBILITY_RANGES[name][0], high=PLAUSIBILITY_RANGES[name][1])
         for name in ("position_min", "position_max")
     }
     if not np.all(out["position_min"] < out["position_max"]):
@@ -54,12 +62,18 @@ def validate_plausibility(settings: dict) -> dict:
             f"{out['position_max'].tolist()}"
         )
     out["position_step_margin_rad"] = require_in_range(
-        "position_step_margin_rad", s["position_step_margin_rad"], 0.0, 10.0
+        "position_step_margin_rad", s["position_step_margin_rad"], *PLAUSIBILITY_RANGES["position_step_margin_rad"]
     )
     out["effort_reading_limit"] = require_vector(
-        "effort_reading_limit", s["effort_reading_limit"], 2, positive=True, high=1e5
+        "effort_reading_limit",
+        s["effort_reading_limit"],
+        2,
+        positive=True,
+        high=PLAUSIBILITY_RANGES["effort_reading_limit"][1],
     )
-    out["pose_step_margin_m"] = require_in_range("pose_step_margin_m", s["pose_step_margin_m"], 0.0, 10.0)
+    out["pose_step_margin_m"] = require_in_range(
+        "pose_step_margin_m", s["pose_step_margin_m"], *PLAUSIBILITY_RANGES["pose_step_margin_m"]
+    )
     return out
 
 

@@ -33,11 +33,16 @@ class CpuLatencyRequest:
         return self.fd is not None
 
 
+MAX_LATENCY_US = 1_000_000  # a bound beyond a second is no bound a control loop could use
+
+
 def latency_setting(value: int, name: str = "cpu_latency_us") -> int | None:
     """A node parameter's or a command-line option's value: -1 means leave the CPUs' idle states to
     the system (None); an integer >= 0 is the bound to request. Anything else raises ValueError."""
     if value == -1:
         return None
+    if value > MAX_LATENCY_US:
+        raise ValueError(f"{name} must be at most {MAX_LATENCY_US} (microseconds), got {value}")
     if value < -1:
         raise ValueError(
             f"{name} must be -1 (leave the CPUs' idle states to the system) or an integer "

@@ -195,6 +195,21 @@ def spin_until(executor, stop: StopFlag, check: Callable[[], None] | None = None
         node.destroy_timer(timer)
 
 
+def _cpu_latency_spec():
+    from .cpu_latency import MAX_LATENCY_US
+    from .parameters import Spec
+
+    return Spec(
+        -1,
+        "-1: leave the CPUs' idle states to the system; >= 0: hold their wake-up latency at most this [us] "
+        "while the process runs (a PM QoS request)",
+        (-1, MAX_LATENCY_US),
+    )
+
+
+CPU_LATENCY_SPEC = _cpu_latency_spec()  # the parameter hold_cpu_latency declares
+
+
 def hold_cpu_latency(node, name: str = "cpu_latency_us"):
     """Declare the parameter `name`: -1 (the default) leaves the CPUs' idle states to the system;
     an integer >= 0 asks for that wake-up latency bound, in microseconds, while the process runs

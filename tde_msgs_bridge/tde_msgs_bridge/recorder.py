@@ -26,6 +26,7 @@ from tde_msgs_bridge import contract
 from tde_msgs_bridge.bag_writer import bag_writer
 from tde_msgs_bridge.log_space import console
 from tde_msgs_bridge.node_runner import init_ros, make_executor, shutdown, spin_until
+from tde_msgs_bridge.parameters import Spec, declare, describe
 from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
 
 MIN_FREE_BYTES = 50 * 1024 * 1024
@@ -88,6 +89,22 @@ def _writable_qos(node, topic):
     return qos
 
 
+def parameters(stamp: str) -> dict:
+    """The recorder's parameters (tde_msgs_bridge.parameters), all fixed once it records."""
+    return {
+        "out": Spec(f"bags/{stamp}", "the bag directory to create; it must not exist"),
+        "topics": Spec(
+            list(contract.TOPIC_TYPES),
+            "absolute topic names to record, each once; one outside the contract once a publisher shows its type",
+        ),
+        "stop_on_sim_finished": Spec(True, "stop once the run's simulator finished and its messages arrived"),
+        "drain_timeout_s": Spec(5.0, "the longest wait for those messages [s]", (0.0, 3600.0)),
+        "duration_s": Spec(0.0, "stop after this long [s]; 0: no limit", (0.0, 1e6)),
+        "min_free_mb": Spec(20.0, "below this much room on the bag's disk, close the bag and exit 1 [MB]", (0.0, 1e6)),
+        "compression": Spec("zstd", "MCAP chunk compression: zstd or none"),
+    }
+
+
 def main(args=None):
     apply_ros_defaults()
     problem = domain_id_problem()
@@ -106,13 +123,12 @@ def main(args=None):
     node = rclpy.create_node("recorder")
     log = node.get_logger()
     stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
-    out = Path(node.declare_parameter("out", f"bags/{stamp}").value).expanduser().absolute()
-    topics = list(node.declare_parameter("topics", list(contract.TOPIC_TYPES)).value)
-    stop_on_finished = node.declare_parameter("stop_on_sim_finished", True).value
-    drain_timeout_s = node.declare_parameter("drain_timeout_s", 5.0).value
-    duration_s = node.declare_parameter("duration_s", 0.0).value
-    min_free_mb = node.declare_parameter("min_free_mb", 20.0).value
-    compression = node.declare_parameter("compression", "zstd").value
+    specs = parameters(stamp)
+    p = declare(node, specs)
+    out = Path(p["out"]).expanduser().absolute()
+    topics = list(p["topics"])
+    stop_on_finished, drain_timeout_s = p["stop_on_sim_finished"], p["drain_timeout_s"]
+    duration_s, min_free_mb, compression = p["duration_s"], p["min_free_mb"], p["compression"]
 
     from rcl_interfaces.msg import SetParametersResult
 
@@ -128,6 +144,7 @@ def main(args=None):
         or (relative and f"topic(s) {relative} are not absolute topic names (/name)")
         or (repeated and f"topic(s) {repeated} given more than once in topics")
         or (not drain_timeout_s >= 0.0 and f"drain_timeout_s must be >= 0 s, got {drain_timeout_s}")
+        or (drain_timeout_s > 3600.0 and f"drain_timeout_s must be at most 3600 s, got {drain_timeout_s}")
         or (not 0.0 <= duration_s <= 1e6 and f"duration_s must be in [0, 1e6] s (0: no limit), got {duration_s}")
         or (not 0.0 <= min_free_mb <= 1e6 and f"min_free_mb must be in [0, 1e6], got {min_free_mb}")
         or (compression not in ("zstd", "none") and f"compression must be one of zstd, none; got {compression!r}")
@@ -137,6 +154,7 @@ def main(args=None):
         node.destroy_node()
         rclpy.try_shutdown()
         return 1
+    describe(node, specs)  # every check passed: the ranges and read-only flags go on
 
     out.parent.mkdir(parents=True, exist_ok=True)
     typestore = get_typestore(Stores.ROS2_JAZZY)

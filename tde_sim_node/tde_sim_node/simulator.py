@@ -19,7 +19,40 @@ import uuid
 
 import numpy as np
 
+from tde_msgs_bridge.contract import JOINT_NAMES
+from tde_msgs_bridge.parameters import Spec
 from tde_msgs_bridge.ros_env import apply_ros_defaults
+
+# Every parameter of the simulator (tde_msgs_bridge.parameters): default, meaning, range. All are
+# fixed once it has started. The range is the largest valid one: a typo is refused with it.
+PARAMETERS = {
+    "case": Spec("nominal", "the paper's scenario: nominal, 1, 2 or 3 (section 4.2)", dynamic_typing=True),
+    "reading": Spec("plant", "whose link lengths vary in case 1: plant or estimate"),
+    "cumulative": Spec(False, "cases 2 and 3 build on the case before (case 2 adds its disturbance to case 1's)"),
+    "seed": Spec(0, "seed of all randomness of the scenario (case 3's noise)", (0, 2**32 - 1)),
+    "duration_s": Spec(20.0, "length of the run [s]", (0.0, 1e6)),
+    "period_s": Spec(0.001, "the control period [s]: one state per period", (0.0, 0.1)),
+    "substeps": Spec(10, "RK4 sub-steps per period", (1, 1000)),
+    "lockstep": Spec(True, "true: step k -> k+1 only once the command of state k came; false: a 1 kHz wall clock"),
+    "initial_theta": Spec(
+        [0.0, 0.0], "the joint angles at the start [rad] (use_default_initial_state false)", (-100.0, 100.0)
+    ),
+    "use_default_initial_state": Spec(True, "start at rest, elbow up, on x_d(0)"),
+    "expected_subscribers": Spec(1, "readers of its topics to wait for before the run (2 with a recorder)", (0, 100)),
+    "command_timeout_s": Spec(
+        0.1, "real time: no valid command for that long -> zero torque [s], >= 2 periods", (0.0, 60.0)
+    ),
+    "startup_timeout_s": Spec(30.0, "the longest wait for the expected readers [s]", (0.0, 3600.0)),
+    "startup_settle_s": Spec(1.0, "how long the readers must stay matched before the run starts [s]", (0.0, 60.0)),
+    "clock_decimation": Spec(1, "/clock every N steps", (1, 1_000_000)),
+    "effort_limit": Spec(
+        [1000.0, 1000.0], "the actuator limit [N m], per joint: beyond it a command saturates", (0.0, 1e5)
+    ),
+    "joints": Spec(list(JOINT_NAMES), "the arm's 2 joint names, as the controller's"),
+    "max_lag_s": Spec(
+        0.1, "real time: behind the wall clock by more than this, resync instead of catching up [s]", (0.0, 10.0)
+    ),
+}
 
 
 class TickStats:
@@ -62,39 +95,27 @@ def make_node():
     """The simulator node, with the parameters given to rclpy.init: for `main`, and for
     tde_bringup.container, which runs it beside other nodes in one process."""
     apply_ros_defaults()  # before rclpy is imported
-    from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+    from rcl_interfaces.msg import SetParametersResult
     from rclpy.node import Node
 
     from tde_core.model import ArmModel
     from tde_core.plant import Plant
-    from tde_core.scenarios import DEFAULT_READING, make_scenario
+    from tde_core.scenarios import make_scenario
     from tde_core.validation import require_int, require_nonnegative, require_positive, require_vector
-    from tde_msgs_bridge.node_runner import hold_cpu_latency, steady_timer
+    from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer
     from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem
+    from tde_msgs_bridge.parameters import declare, describe
 
-    # The largest valid value of each start-up parameter: a typo is refused with its range.
-    SIM_MAX = {
-        "duration_s": 1e6,
-        "period_s": 0.1,
-        "command_timeout_s": 60.0,
-        "startup_timeout_s": 3600.0,
-        "max_lag_s": 10.0,
-        "startup_settle_s": 60.0,
-        "substeps": 1000,
-        "clock_decimation": 1_000_000,
-        "expected_subscribers": 100,
-        "seed": 2**32 - 1,
-        "effort_limit": 1e5,
-        "initial_theta": 100.0,
-    }
+    def high(name):
+        return PARAMETERS[name].range[1]
 
     def validate_sim_params(g):
         """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
         for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s", "max_lag_s"):
-            require_positive(name, g[name], SIM_MAX[name])
+            require_positive(name, g[name], high(name))
         for name, low in (("substeps", 1), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
-            require_int(name, g[name], low, SIM_MAX[name])
-        require_nonnegative("startup_settle_s", g["startup_settle_s"], SIM_MAX["startup_settle_s"])
+            require_int(name, g[name], low, high(name))
+        require_nonnegative("startup_settle_s", g["startup_settle_s"], high("startup_settle_s"))
         c.validate_joints(g["joints"])
         if float(g["command_timeout_s"]) < 2.0 * float(g["period_s"]):
             raise ValueError(
@@ -114,38 +135,15 @@ def make_node():
         def __init__(self):
             super().__init__("simulator")
             # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
-            case = str(self.declare_parameter("case", "nominal", ParameterDescriptor(dynamic_typing=True)).value)
-            p = self.declare_parameters(
-                "",
-                [
-                    ("reading", DEFAULT_READING),
-                    ("cumulative", False),
-                    ("seed", 0),
-                    ("duration_s", 20.0),
-                    ("period_s", 0.001),
-                    ("substeps", 10),
-                    ("lockstep", True),
-                    ("initial_theta", [0.0, 0.0]),
-                    ("use_default_initial_state", True),
-                    ("expected_subscribers", 1),
-                    ("command_timeout_s", 0.1),
-                    ("startup_timeout_s", 30.0),
-                    ("startup_settle_s", 1.0),
-                    ("clock_decimation", 1),
-                    ("effort_limit", [1000.0, 1000.0]),
-                    ("joints", list(c.JOINT_NAMES)),
-                    ("max_lag_s", 0.1),
-                ],
-            )
-            g = {x.name: x.value for x in p}
+            g = declare(self, PARAMETERS)
+            case = g["case"] = str(g["case"])
             validate_sim_params(g)
             scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
-            g["case"] = case
             init = (
                 None
                 if g["use_default_initial_state"]
                 else require_vector(
-                    "initial_theta", g["initial_theta"], 2, low=-SIM_MAX["initial_theta"], high=SIM_MAX["initial_theta"]
+                    "initial_theta", g["initial_theta"], 2, low=-high("initial_theta"), high=high("initial_theta")
                 )
             )
             self.plant = Plant(
@@ -155,9 +153,10 @@ def make_node():
             self.g = g
             self.joints = list(g["joints"])
             self.effort_limit = require_vector(
-                "effort_limit", g["effort_limit"], 2, positive=True, high=SIM_MAX["effort_limit"]
+                "effort_limit", g["effort_limit"], 2, positive=True, high=high("effort_limit")
             )
             self.cpu_latency = hold_cpu_latency(self)  # -1: leave idle states alone; 0: keep CPUs polling
+            describe(self, {**PARAMETERS, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
             self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
             q = c.data_qos()
             self.pub_js = self.create_publisher(JointState, c.JOINT_STATES, q)

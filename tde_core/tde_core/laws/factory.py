@@ -69,6 +69,40 @@ UPPER = {
     "tau_init": 1e4,
 }
 
+# What each parameter is, for the controller node's parameter descriptions (`ros2 param describe`).
+DESCRIPTIONS = {
+    "period": "L, the control period [s]: the time delay of the TDE (eq 14)",
+    "mbar": "diag(Mbar), the constant inertia gain of the TDE (eq 14), per joint",
+    "K": "diag(K) of the sliding surface s = e + K de^(p/q) (eq 11), per axis",
+    "p": "p of the fractional power p/q (eq 11): a positive odd integer, 1 < p/q < 2",
+    "q": "q of the fractional power p/q (eq 11): a positive odd integer, 1 < p/q < 2",
+    "k_sw": "diag(K_sw), the switching gain (eqs 12, 46), per axis",
+    "phi": "Phi, the boundary layer of sat(s, Phi) (eq 47), per axis",
+    "a": "a of rho = a + sigma, the fixed part of the adaptive gain (eq 22), per axis",
+    "eta_gamma": "eta_gamma, the adaptation rate of the fuzzy consequents (eq 34), per axis",
+    "eta_sigma": "eta_sigma, the adaptation rate of sigma (eq 34), per axis",
+    "sigma0": "sigma at the start (not in the paper), per axis",
+    "sigma_max": "the projection bound on sigma (not in the paper), per axis",
+    "gamma_max": "the projection bound on |gamma| (not in the paper), per axis",
+    "fuzzy_centres": "centres of the fuzzy sets NB NS ZE PS PB of s (eq 25; not in the paper), increasing",
+    "fuzzy_widths": "widths of the fuzzy sets (eq 25; not in the paper)",
+    "gamma0": "the fuzzy consequents at the start, one per set (not in the paper)",
+    "l1_hat": "the estimated length of link 1 [m] (paper 4.1)",
+    "l2_hat": "the estimated length of link 2 [m] (paper 4.1)",
+    "elbow": "the inverse-kinematics branch of joint_ntsm: up or down",
+    "velocity_source": "how the task-space laws get dx: difference (of the measured pose) or jacobian (J_hat dtheta)",
+    "tau_init": "tau(-L), the TDE's torque before the first update [N m], per joint",
+}
+SIGNED = ("fuzzy_centres", "gamma0", "tau_init")  # their range is [-UPPER, UPPER]; the others' [0, UPPER]
+
+
+def parameter_range(name: str) -> tuple:
+    """The valid range of a numeric law parameter, element-wise (p and q: odd integers in it)."""
+    if name in ("p", "q"):
+        return 1, UPPER[name]
+    return (-UPPER[name] if name in SIGNED else 0.0), UPPER[name]
+
+
 USED_BY = {
     "joint_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "elbow", "tau_init"},
     "task_ntsm": {"period", "mbar", "K", "p", "q", "k_sw", "phi", "l1_hat", "l2_hat", "velocity_source", "tau_init"},
@@ -113,8 +147,9 @@ def validate_params(variant: str, params: dict) -> dict:
     v = {**default_params(variant), **params}
     U = UPPER
 
-    def vector(name, size=2, positive=False, signed=False):
-        return require_vector(name, v[name], size, positive=positive, low=-U[name] if signed else 0.0, high=U[name])
+    def vector(name, size=2, positive=False):
+        low, high = parameter_range(name)
+        return require_vector(name, v[name], size, positive=positive, low=low, high=high)
 
     out = {"period": require_positive("period", v["period"], U["period"])}
     out["p"], out["q"] = validate_pq(v["p"], v["q"])
@@ -124,7 +159,7 @@ def validate_params(variant: str, params: dict) -> dict:
     out["K"] = vector("K", positive=True)
     out["l1_hat"] = require_positive("l1_hat", v["l1_hat"], U["l1_hat"])
     out["l2_hat"] = require_positive("l2_hat", v["l2_hat"], U["l2_hat"])
-    out["tau_init"] = vector("tau_init", signed=True)
+    out["tau_init"] = vector("tau_init")
     if "k_sw" in v:
         out["k_sw"] = vector("k_sw")
         out["phi"] = vector("phi", positive=True)
@@ -136,14 +171,14 @@ def validate_params(variant: str, params: dict) -> dict:
         out["a"] = vector("a", positive=True)
         for name in ("eta_gamma", "eta_sigma", "sigma0", "sigma_max", "gamma_max"):
             out[name] = vector(name)
-        out["fuzzy_centres"] = vector("fuzzy_centres", 5, signed=True)
+        out["fuzzy_centres"] = vector("fuzzy_centres", 5)
         if not np.all(np.diff(out["fuzzy_centres"]) > 0):
             raise ValueError(
                 f"fuzzy_centres must be strictly increasing (NB < NS < ZE < PS < PB), "
                 f"got {out['fuzzy_centres'].tolist()}"
             )
         out["fuzzy_widths"] = vector("fuzzy_widths", 5, positive=True)
-        out["gamma0"] = vector("gamma0", 5, signed=True)
+        out["gamma0"] = vector("gamma0", 5)
         # the projection keeps sigma in [0, sigma_max] and |gamma| <= gamma_max: a start outside
         # would be clamped silently after the first step
         if np.any(out["sigma0"] > out["sigma_max"]):

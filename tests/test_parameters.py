@@ -1,0 +1,83 @@
+"""Parameters from one declarative table per node (issue 18, item 3): every declared parameter
+of each node has a description, numeric ones a range, start-up ones read_only, as read back
+through the node's own describe_parameters service; the launch files' gains are the law's."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from ros_helpers import exe, start, stop, wait_for_text
+from tde_core.laws import VARIANTS, default_params
+from tde_core.laws.factory import DEFAULTS, DESCRIPTIONS, USED_BY
+
+REPO = Path(__file__).resolve().parent.parent
+PROBE = Path(__file__).parent / "programs" / "describe_parameters.py"
+NUMERIC = {2, 3, 7, 8}  # ParameterType: INTEGER, DOUBLE, INTEGER_ARRAY, DOUBLE_ARRAY
+
+
+def test_every_law_parameter_has_a_description():
+    assert set(DESCRIPTIONS) == set(DEFAULTS) == set().union(*USED_BY.values())
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_the_config_files_hold_the_laws_defaults(variant):
+    doc = yaml.safe_load((REPO / "tde_controller_node" / "config" / f"{variant}.yaml").read_text())
+    params = doc["/**"]["ros__parameters"]
+    assert params.pop("variant") == variant
+    assert params == default_params(variant)
+
+
+def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tmp_path):
+    env = ros_env(229)
+    procs = [
+        start(
+            [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"],
+            env,
+            tmp_path / "controller.log",
+        ),
+        start(
+            [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "expected_subscribers:=5"],
+            env,
+            tmp_path / "simulator.log",
+        ),
+        start(
+            [exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"],
+            env,
+            tmp_path / "recorder.log",
+        ),
+    ]
+    try:
+        assert wait_for_text(tmp_path / "controller.log", "claimed", timeout=60)
+        r = subprocess.run(
+            [sys.executable, str(PROBE), "controller", "simulator", "recorder"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert r.returncode == 0, r.stderr
+        found = json.loads(r.stdout.strip().splitlines()[-1])
+    finally:
+        for p in procs:
+            stop(p)
+    gains = set(default_params("afntsm"))
+    problems = []
+    for node, params in found.items():
+        ours = {n: d for n, d in params.items() if not n.startswith("qos_overrides.")}
+        assert len(ours) >= 7, (node, sorted(ours))
+        for name, d in ours.items():
+            if not d["description"]:
+                problems.append(f"{node}.{name}: no description")
+            if d["type"] in NUMERIC and not (d["floating_point_range"] or d["integer_range"]):
+                problems.append(f"{node}.{name}: numeric, no range")
+            changeable = (node == "controller" and name in gains) or name == "use_sim_time"  # rclpy's own
+            if d["read_only"] == changeable:
+                problems.append(f"{node}.{name}: read_only {d['read_only']}")
+    assert not problems, "\n".join(problems)
+    # the ranges are the nodes' own: the controller's period is a law gain up to 0.1 s
+    assert found["controller"]["period"]["floating_point_range"] == [[0.0, 0.1]]
+    assert found["simulator"]["substeps"]["integer_range"] == [[1, 1000]]
