@@ -234,7 +234,11 @@ def test_any_topic_is_recorded_with_its_type_from_the_graph_and_duration_s_stops
         ('topics:=["/joint_states", "/joint_states"]', "topic(s) ['/joint_states'] given more than once"),
         ("drain_timeout_s:=-1.0", "drain_timeout_s must be >= 0 s, got -1.0"),
         ("drain_timeout_s:=.nan", "drain_timeout_s must be >= 0 s, got nan"),
-        ('topics:=["joint_states"]', "topic(s) ['joint_states'] are not absolute topic names"),
+        ('topics:=["joint states"]', "topic(s) ['joint states'] are not valid topic names"),
+        (
+            'topics:=["/joint_states", "joint_states"]',
+            "topic(s) ['/joint_states', 'joint_states'] given more than once",
+        ),
         ("duration_s:=-1.0", "duration_s must be in [0, 1e6] s (0: no limit), got -1.0"),
     ],
 )

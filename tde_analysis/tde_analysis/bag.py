@@ -140,49 +140,70 @@ def gc_paused():
             gc.enable()
 
 
+def bag_namespace_of(topics) -> str:
+    """The namespace of the graph a bag recorded (contract.bag_namespace); BagTypeError for a bag
+    of graphs in several namespaces."""
+    from tde_msgs_bridge import contract
+
+    try:
+        return contract.bag_namespace(topics)
+    except ValueError as exc:
+        raise BagTypeError(str(exc)) from None
+
+
+def _named(topic: str, namespace: str) -> str:
+    """A bag's topic by its contract name: a graph recorded in a namespace reads as one in the root."""
+    from tde_msgs_bridge.contract import without_namespace
+
+    return without_namespace(topic, namespace)
+
+
 def _read_indexed(src, topics, raw, convert, workers) -> BagContents:
     with _reader(src) as (reader, store):
+        ns = bag_namespace_of([c.topic for c in reader.connections])
         counts: dict = {}
         for c in reader.connections:
-            counts[c.topic] = counts.get(c.topic, 0) + c.msgcount
+            counts[_named(c.topic, ns)] = counts.get(_named(c.topic, ns), 0) + c.msgcount
         wanted = _wanted(topics, {t for t, n in counts.items() if n})  # by what the bag holds
-        conns = [c for c in reader.connections if wanted is None or c.topic in wanted]
-        types = {c.topic: c.msgtype for c in conns}
+        conns = [c for c in reader.connections if wanted is None or _named(c.topic, ns) in wanted]
+        types = {_named(c.topic, ns): c.msgtype for c in conns}
         _check_types(types, convert)
         if workers > 1 and not raw and Path(src).is_dir() and reader.message_count:
             span = (reader.start_time, reader.end_time + 1)
         else:
-            out, raws = _decode(reader, store, conns, convert, raw)
+            out, raws = _decode(reader, store, conns, convert, raw, ns)
             span = None
     if span is not None:
-        out, raws = _decode_in_parallel(src, set(types), convert, span, workers), {}
+        out, raws = _decode_in_parallel(src, set(types), convert, span, workers, ns), {}
     partial = Path(src).is_file()  # a lone .mcap: metadata.yaml is missing
     return BagContents(out, partial, "metadata.yaml missing" if partial else "", raws if raw else None, types, counts)
 
 
-def _decode(reader, store, conns, convert, raw, start=None, stop=None):
-    """({topic: [(log_time_ns, message or converted value)]}, {topic: [(log_time_ns, cdr bytes)]})."""
-    out: dict = {c.topic: [] for c in conns}
+def _decode(reader, store, conns, convert, raw, ns="", start=None, stop=None):
+    """({topic: [(log_time_ns, message or converted value)]}, {topic: [(log_time_ns, cdr bytes)]}),
+    topics by their contract names (the graph's namespace `ns` taken off)."""
+    name = {c.id: _named(c.topic, ns) for c in conns}
+    out: dict = {n: [] for n in name.values()}
     raws: dict = {}
     deserialize = store.deserialize_cdr
     for conn, t_ns, data in reader.messages(connections=conns, start=start, stop=stop):
         msg = deserialize(data, conn.msgtype)
-        fn = convert.get(conn.topic)
-        out[conn.topic].append((t_ns, msg if fn is None else fn(msg)))
+        topic = name[conn.id]
+        fn = convert.get(topic)
+        out[topic].append((t_ns, msg if fn is None else fn(msg)))
         if raw:
-            raws.setdefault(conn.topic, []).append((t_ns, bytes(data)))
+            raws.setdefault(topic, []).append((t_ns, bytes(data)))
     return out, raws
 
 
-def _decode_slice(src, topics, convert, start, stop) -> dict:
+def _decode_slice(src, topics, convert, start, stop, ns="") -> dict:
     """One time slice [start, stop) of a bag directory, with a reader of its own."""
     with _reader(src) as (reader, store):
-        return _decode(
-            reader, store, [c for c in reader.connections if c.topic in topics], convert, False, start, stop
-        )[0]
+        conns = [c for c in reader.connections if _named(c.topic, ns) in topics]
+        return _decode(reader, store, conns, convert, False, ns, start, stop)[0]
 
 
-def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
+def _decode_in_parallel(src, topics, convert, span, workers, ns="") -> dict:
     """Slice 0 here, the others in forked children that send back their pickled values; the slices
     joined in time order. A child that fails (or cannot be forked) has its slice decoded here."""
     start, stop = span
@@ -202,13 +223,13 @@ def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
                 try:
                     os.close(rfd)
                     with os.fdopen(wfd, "wb") as pipe:
-                        pickle.dump(_decode_slice(src, topics, convert, cuts[i], cuts[i + 1]), pipe, protocol=5)
+                        pickle.dump(_decode_slice(src, topics, convert, cuts[i], cuts[i + 1], ns), pipe, protocol=5)
                     code = 0
                 finally:
                     os._exit(code)
             os.close(wfd)
             pending[i] = (pid, rfd)
-        parts = {0: _decode_slice(src, topics, convert, cuts[0], cuts[1])}
+        parts = {0: _decode_slice(src, topics, convert, cuts[0], cuts[1], ns)}
         for i in range(1, workers):
             data = b""
             if i in pending:
@@ -218,7 +239,7 @@ def _decode_in_parallel(src, topics, convert, span, workers) -> dict:
                 status = os.waitpid(pid, 0)[1]
                 del pending[i]
                 data = data if status == 0 else b""
-            parts[i] = pickle.loads(data) if data else _decode_slice(src, topics, convert, cuts[i], cuts[i + 1])
+            parts[i] = pickle.loads(data) if data else _decode_slice(src, topics, convert, cuts[i], cuts[i + 1], ns)
     finally:  # after an error here: no child left blocked on its pipe, none left unreaped
         for pid, rfd in pending.values():
             os.close(rfd)
@@ -295,8 +316,9 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
                     f"{mcap_path} is no MCAP file: it does not begin with an MCAP header ({exc})"
                 ) from None
             # the cut: everything before the last complete chunk is in `messages`
+    ns = bag_namespace_of([ch.topic for ch in channels.values()])
     for ch in channels.values():
-        _check_types({ch.topic: schemas.get(ch.schema_id)}, convert)
+        _check_types({_named(ch.topic, ns): schemas.get(ch.schema_id)}, convert)
     out: dict = {}
     raws: dict = {}
     types: dict = {}
@@ -307,7 +329,7 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
             undecodable += 1
             first_bad = first_bad or f"channel {rec.channel_id} logged at {rec.log_time} ns: no channel record"
             continue
-        topic, msgtype = ch.topic, schemas.get(ch.schema_id)
+        topic, msgtype = _named(ch.topic, ns), schemas.get(ch.schema_id)
         if topics is not None and not callable(topics) and topic not in topics:
             continue
         types[topic] = msgtype
@@ -328,7 +350,7 @@ def _read_stream(mcap_path: Path, topics, raw, why: str, convert) -> BagContents
         for rec in messages:
             read_of[rec.channel_id] = read_of.get(rec.channel_id, 0) + 1
         missing = {
-            channels[i].topic: n - read_of.get(i, 0)
+            _named(channels[i].topic, ns): n - read_of.get(i, 0)
             for i, n in written.items()
             if i in channels and n > read_of.get(i, 0)
         }

@@ -66,7 +66,9 @@ def republish(
     pubs = {}
     for topic in contents.raw:
         qos = c.status_qos() if topic in c.LATCHED_TOPICS else c.lossless_qos()
-        pubs[topic] = node.create_publisher(c.msg_class(contents.types[topic]), topic, qos)
+        # a contract topic goes out relative (the replay's namespace, --ros-args -r __ns:=...); others as recorded
+        name = c.node_topic(topic) if topic in c.TOPIC_TYPES else topic
+        pubs[topic] = node.create_publisher(c.msg_class(contents.types[topic]), name, qos)
     executor = make_executor(node)
     deadline = time.monotonic() + wait_timeout
     while wait_subscribers and not stop and time.monotonic() < deadline:

@@ -28,6 +28,7 @@ def generate_launch_description():
         "lockstep": "true",
         "out": os.path.join("bags", "launch_run"),
         "cpu_latency_us": "0",  # as tde-graph: keep idle CPUs polling while it runs (root); -1 leaves them
+        "namespace": "",  # e.g. /arm1: every topic under it, /clock remapped to /arm1/clock (tde-graph --namespace)
     }
     cfg = {k: LaunchConfiguration(k) for k in args}
 
@@ -37,12 +38,14 @@ def generate_launch_description():
             [f"{value_lockstep!r} if '", cfg["lockstep"], f"'.lower() in ('true', '1') else {value_realtime!r}"]
         )
 
+    placed = {"namespace": cfg["namespace"], "remappings": [("/clock", [cfg["namespace"], "/clock"])]}
     params_file = PathJoinSubstitution([FindPackageShare("tde_controller_node"), "config", [cfg["variant"], ".yaml"]])
     simulator = Node(
         package="tde_sim_node",
         executable="simulator",
         name="simulator",
         output="screen",
+        **placed,
         parameters=[
             {
                 "case": cfg["case"],
@@ -62,6 +65,7 @@ def generate_launch_description():
         executable="recorder",
         name="recorder",
         output="screen",
+        **placed,
         parameters=[{"out": cfg["out"], "use_sim_time": True}],
     )
     return LaunchDescription(
@@ -76,6 +80,7 @@ def generate_launch_description():
                 executable="controller",
                 name="controller",
                 output="screen",
+                **placed,
                 # lock-step: the simulator is the clock, a pause is no fault, and a watchdog command must
                 # not answer a state; real time: the watchdog guards the stream, diagnostics at 100 Hz
                 parameters=[

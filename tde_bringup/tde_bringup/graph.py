@@ -109,6 +109,20 @@ def _without(defaults: dict, sections: dict, node: str) -> dict:
     return {k: v for k, v in defaults.items() if k not in given}
 
 
+def namespace_args(namespace) -> list:
+    """The --ros-args that put a process's nodes in `namespace` (None or "": the root): the
+    namespace itself and its own /clock. ValueError for a name ROS would refuse."""
+    if not namespace:
+        return []
+    parts = namespace.strip("/").split("/")
+    if not namespace.startswith("/") or not all(p and p[0].isalpha() and p.replace("_", "").isalnum() for p in parts):
+        raise ValueError(
+            f"namespace must be an absolute ROS name such as /arm1 (letters, digits, _), got {namespace!r}"
+        )
+    ns = "/" + "/".join(parts)
+    return ["-r", f"__ns:={ns}", "-r", f"/clock:={ns}/clock"]
+
+
 def _parse_params(items) -> dict:
     out = {}
     for item in items or []:
@@ -218,6 +232,7 @@ def run_graph(
     composed: bool = False,
     params_file=None,
     ros_args=(),
+    namespace=None,
 ) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
     `progress(fraction)` and `monitor({name: Popen})` are called while it runs. The simulator holds
@@ -230,8 +245,11 @@ def run_graph(
     process's command line after --ros-args (e.g. --log-level warn, a remap). Each process's console
     goes to `log_dir`/<name>.log (default: .<bag name>.logs beside the bag): a ValueError when its
     disk is full already; a warning on stderr, and in "log_warnings", when it or the ROS log
-    directory runs short of room during the run (log_space)."""
+    directory runs short of room during the run (log_space). `namespace` (e.g. /arm1): every node
+    in it, its topics under it, and /clock remapped to <namespace>/clock, so two graphs run side by
+    side on one domain without hearing each other."""
     env = workspace_env(env)
+    ros_args = namespace_args(namespace) + list(ros_args)
     problem = domain_id_problem(env)
     if problem:
         raise ValueError(problem)
@@ -386,6 +404,12 @@ def main(argv=None) -> int:
         "-1 leaves the system's idle states alone",
     )
     ap.add_argument(
+        "--namespace",
+        metavar="NS",
+        help="run the graph in namespace NS (e.g. /arm1): its topics under it, its own /clock; "
+        "two graphs in two namespaces run side by side on one domain",
+    )
+    ap.add_argument(
         "--log-dir",
         metavar="DIR",
         help="folder of the processes' console logs (default: .<bag name>.logs beside the bag)",
@@ -440,6 +464,7 @@ def main(argv=None) -> int:
             params_file=args.params_file,
             ros_args=ros_args,
             log_dir=args.log_dir,
+            namespace=args.namespace,
         )
         bar.close()
     except (FileNotFoundError, ValueError) as exc:

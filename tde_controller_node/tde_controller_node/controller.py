@@ -217,18 +217,18 @@ def make_node():
             self.run_ended = False  # that run's final status came
             q = c.data_qos()
             self.pub_cmd = None  # created once the command topic is claimed (ownership.py)
-            self.pub_ref = self.create_publisher(PoseStamped, c.REFERENCE, q)
-            self.pub_cmd_stamped = self.create_publisher(JointState, c.COMMAND_STAMPED, q)
-            self.pub_diag = self.create_publisher(JointState, c.DIAGNOSTICS, q)
-            self.pub_config = self.create_publisher(String, c.CONTROLLER_CONFIG, c.status_qos())
-            self.pub_health = self.create_publisher(DiagnosticArray, c.HEALTH, c.status_qos())
+            self.pub_ref = self.create_publisher(PoseStamped, c.node_topic(c.REFERENCE), q)
+            self.pub_cmd_stamped = self.create_publisher(JointState, c.node_topic(c.COMMAND_STAMPED), q)
+            self.pub_diag = self.create_publisher(JointState, c.node_topic(c.DIAGNOSTICS), q)
+            self.pub_config = self.create_publisher(String, c.node_topic(c.CONTROLLER_CONFIG), c.status_qos())
+            self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
             self.health = c.HealthReport(
                 self.get_fully_qualified_name(),
                 c.CONTROLLER_HARDWARE_ID,
                 warn_on=("bad_input", "clamped", "safe_commands", "watchdog", "unmatched", "torque_fallbacks"),
                 rate_of="updates",
             )
-            self.create_subscription(String, c.SIM_STATUS, self.on_sim_status, c.status_qos())
+            self.create_subscription(String, c.node_topic(c.SIM_STATUS), self.on_sim_status, c.status_qos())
             self.create_service(Trigger, "~/reset", self.on_reset)
             # one message per output, filled again at every step
             self.msg_ref, self.msg_cmd, self.msg_diag = PoseStamped(), Float64MultiArray(), JointState()
@@ -286,7 +286,7 @@ def make_node():
             if now - self.claim < CLAIM_SETTLE_S:
                 return
             self.destroy_timer(self.claim_timer)
-            self.pub_cmd = self.create_publisher(Float64MultiArray, c.COMMANDS, c.data_qos())
+            self.pub_cmd = self.create_publisher(Float64MultiArray, c.node_topic(c.COMMANDS), c.data_qos())
             self.get_logger().info(f"claimed {c.COMMANDS}")
             if self.outputs_matched():
                 self.subscribe_inputs()
@@ -327,9 +327,9 @@ def make_node():
             # Inputs keep only the newest message: a late controller answers the current state, not a
             # backlog (a queue of stale states made the round trip grow to 15 ms and afntsm diverge).
             qin = c.latest_qos(self.input_depth)
-            self.create_subscription(JointState, c.JOINT_STATES, self.inputs.on_joint_state, qin)
+            self.create_subscription(JointState, c.node_topic(c.JOINT_STATES), self.inputs.on_joint_state, qin)
             if self.needs_pose:
-                self.create_subscription(PoseStamped, c.EE_POSE, self.inputs.on_pose, qin)
+                self.create_subscription(PoseStamped, c.node_topic(c.EE_POSE), self.inputs.on_pose, qin)
             self.get_logger().info("subscribed to the inputs")
 
         def publish_config(self):

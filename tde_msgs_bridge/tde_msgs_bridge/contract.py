@@ -48,6 +48,42 @@ CONTROLLER_CONFIG = "/tde/controller_config"
 HEALTH = "/diagnostics"
 LATCHED_TOPICS = (SIM_STATUS, CONTROLLER_CONFIG, HEALTH)
 
+
+def node_topic(name: str) -> str:
+    """The name a node gives a contract topic: relative, so that the node's namespace moves it
+    (`--ros-args -r __ns:=/arm1`: /arm1/joint_states), except /clock, the one clock ROS nodes take
+    (a namespaced graph remaps it: tde-graph --namespace). Names above are the topics of a graph
+    in the root namespace, as bags and tools key them."""
+    return name if name == CLOCK else name.lstrip("/")
+
+
+def bag_namespace(topics) -> str:
+    """The namespace a bag's graph ran in: "" when the bag holds a contract topic at the root (or
+    none at all), else the one prefix under which it holds them, e.g. "/arm1" for
+    /arm1/joint_states. ValueError when they sit under several prefixes and none at the root."""
+    prefixes = set()
+    for topic in topics:
+        # the longest contract name the topic ends with: /a/tde/diagnostics is /tde/diagnostics under /a
+        names = [n for n in TOPIC_TYPES if n != CLOCK and topic.endswith(n)]
+        if names:
+            prefix = topic[: -len(max(names, key=len))]
+            if prefix == "" or prefix.startswith("/"):
+                prefixes.add(prefix)
+    if not prefixes or "" in prefixes:
+        return ""
+    if len(prefixes) > 1:
+        raise ValueError(f"the bag holds the topics of graphs in several namespaces: {sorted(prefixes)}")
+    return prefixes.pop()
+
+
+def without_namespace(topic: str, namespace: str) -> str:
+    """A bag's topic as the contract names it: the graph's namespace taken off (/arm1/joint_states
+    -> /joint_states; /arm1/clock, its remapped clock, -> /clock); others as they are."""
+    if namespace and topic.startswith(namespace + "/"):
+        return topic[len(namespace) :]
+    return topic
+
+
 FRAME_ID = "base_link"
 
 TOPIC_TYPES = {

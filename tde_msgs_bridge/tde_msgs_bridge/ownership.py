@@ -27,8 +27,10 @@ def publisher_nodes(node, topic: str) -> list:
     """The fully qualified node name of each publisher of `topic` (a node with two publishers
     appears twice), sorted. An endpoint is discovered a moment before its node's name: such a
     publisher is "an unnamed node (gid ...)"."""
+    from .contract import node_topic
+
     names = []
-    for info in node.get_publishers_info_by_topic(topic):
+    for info in node.get_publishers_info_by_topic(node.resolve_topic_name(node_topic(topic))):
         if info.node_name == UNKNOWN_NAME:
             gid = bytes(info.endpoint_gid[:16]).hex()
             names.append(f"{UNNAMED} (endpoint {gid})")

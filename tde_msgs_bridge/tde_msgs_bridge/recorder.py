@@ -1,6 +1,7 @@
 """The recorder node: write topics, serialized bytes untouched, to a rosbag2 (MCAP) bag.
 
-`topics` (default: the contract's) may name any topic: a contract topic is subscribed at once with
+`topics` (default: the contract's, relative, so they follow the recorder's namespace) may name any topic: a
+contract topic is subscribed at once with
 its contract type; another once a publisher shows its type in the graph, as `ros2 bag record`
 does, with a QoS that matches its publishers (best effort if one is). It stops on SIGINT/SIGTERM,
 after `duration_s` (0: no limit), or (stop_on_sim_finished) once /sim/status says
@@ -72,8 +73,8 @@ def rosbags_qos(profile):
 RESERVE_BYTES = 4 * 1024 * 1024
 
 
-def _writable_qos(node, topic):
-    """The QoS to record `topic` with, from its publishers as `ros2 bag record` does: reliable
+def _writable_qos(node, topic, name):
+    """The QoS to record `topic` (full name `name`) with, from its publishers as `ros2 bag record` does: reliable
     keep-all unless a publisher is best effort (a reliable reader would match none of those),
     transient local when every publisher is."""
     from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
@@ -81,7 +82,7 @@ def _writable_qos(node, topic):
     if topic in contract.LATCHED_TOPICS:
         return contract.status_qos()
     qos = contract.lossless_qos()
-    infos = node.get_publishers_info_by_topic(topic)
+    infos = node.get_publishers_info_by_topic(name)
     if any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos):
         qos.reliability = ReliabilityPolicy.BEST_EFFORT
     if infos and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos):
@@ -94,8 +95,9 @@ def parameters(stamp: str) -> dict:
     return {
         "out": Spec(f"bags/{stamp}", "the bag directory to create; it must not exist"),
         "topics": Spec(
-            list(contract.TOPIC_TYPES),
-            "absolute topic names to record, each once; one outside the contract once a publisher shows its type",
+            [contract.node_topic(t) for t in contract.TOPIC_TYPES],
+            "topics to record, each once (relative ones in the recorder's namespace); one outside the contract "
+            "once a publisher shows its type",
         ),
         "stop_on_sim_finished": Spec(True, "stop once the run's simulator finished and its messages arrived"),
         "drain_timeout_s": Spec(5.0, "the longest wait for those messages [s]", (0.0, 3600.0)),
@@ -137,11 +139,18 @@ def main(args=None):
             successful=False, reason=f"{params[0].name} is fixed once recording has started"
         )
     )
-    relative = [t for t in topics if not (isinstance(t, str) and t.startswith("/") and len(t) > 1)]
-    repeated = sorted({t for t in topics if topics.count(t) > 1})
+    resolved = {}  # each topic as given -> its full name in the graph (namespace and remaps applied)
+    for t in topics:
+        try:
+            resolved[t] = node.resolve_topic_name(t)
+        except Exception:  # rclpy's InvalidTopicNameException and the like
+            resolved[t] = None
+    invalid = [t for t in topics if resolved[t] is None]
+    full = [resolved[t] for t in topics if resolved[t] is not None]
+    repeated = sorted({t for t in topics if resolved[t] is not None and full.count(resolved[t]) > 1})
     problem = (
         check_out(out)
-        or (relative and f"topic(s) {relative} are not absolute topic names (/name)")
+        or (invalid and f"topic(s) {invalid} are not valid topic names")
         or (repeated and f"topic(s) {repeated} given more than once in topics")
         or (not drain_timeout_s >= 0.0 and f"drain_timeout_s must be >= 0 s, got {drain_timeout_s}")
         or (drain_timeout_s > 3600.0 and f"drain_timeout_s must be at most 3600 s, got {drain_timeout_s}")
@@ -165,7 +174,11 @@ def main(args=None):
     # Room to close the bag when the disk fills: freed before the writer is closed.
     reserve = out.parent / f".{out.name}.close-reserve"
     reserve.write_bytes(bytes(RESERVE_BYTES))
-    counts = {t: 0 for t in topics}
+    # Counts are kept by the contract's spelling of a topic (its name in the root namespace, as the
+    # simulator's final status counts it); the bag holds its full name.
+    key = {t: t if t.startswith("/") else "/" + t for t in topics}
+    full_name = {key[t]: resolved[t] for t in topics}
+    counts = {key[t]: 0 for t in topics}
     drain = {"expected": None, "deadline": None}
     run = {}  # 'id': the run id of the first status heard
     failure = []  # why recording stopped short (a full disk): the exit code is 1
@@ -215,30 +228,33 @@ def main(args=None):
     pending = {}  # topic -> when it was first looked for: not a contract topic, its type from the graph
 
     def subscribe(topic, msgtype):
-        qos = _writable_qos(node, topic)
+        name = full_name[topic]
+        qos = _writable_qos(node, topic, name)
         try:
             conn = writer.add_connection(
-                topic, msgtype, typestore=typestore, serialization_format="cdr", offered_qos_profiles=[rosbags_qos(qos)]
+                name, msgtype, typestore=typestore, serialization_format="cdr", offered_qos_profiles=[rosbags_qos(qos)]
             )
             cls = contract.msg_class(msgtype)
         except Exception as exc:  # a type rosbags' Jazzy store or this Python does not know
             log.error(f"cannot record {topic} ({msgtype}): {exc}")
             counts.pop(topic, None)
             return
-        node.create_subscription(cls, topic, make_callback(topic, conn), qos, raw=True)
-        log.info(f"recording {topic} ({msgtype})")
+        node.create_subscription(cls, name, make_callback(topic, conn), qos, raw=True)
+        log.info(f"recording {name} ({msgtype})")
 
-    for topic in topics:
+    for topic in counts:
         if topic in contract.TOPIC_TYPES:
             subscribe(topic, contract.TOPIC_TYPES[topic])
         else:
             pending[topic] = time.monotonic()
     if stop_on_finished and contract.SIM_STATUS not in counts:  # watch the status without recording it
-        node.create_subscription(String, contract.SIM_STATUS, on_status, contract.status_qos(), raw=True)
+        node.create_subscription(
+            String, contract.node_topic(contract.SIM_STATUS), on_status, contract.status_qos(), raw=True
+        )
 
     from diagnostic_msgs.msg import DiagnosticArray
 
-    pub_health = node.create_publisher(DiagnosticArray, contract.HEALTH, contract.status_qos())
+    pub_health = node.create_publisher(DiagnosticArray, contract.node_topic(contract.HEALTH), contract.status_qos())
     health = contract.HealthReport(node.get_fully_qualified_name(), contract.RECORDER_HARDWARE_ID, rate_of="messages")
 
     def publish_health(free_mb):
@@ -276,8 +292,8 @@ def main(args=None):
             return
         types = dict(node.get_topic_names_and_types())
         for topic in list(pending):
-            found = types.get(topic)
-            if found and node.count_publishers(topic):
+            found = types.get(full_name[topic])
+            if found and node.count_publishers(full_name[topic]):
                 del pending[topic]
                 if len(found) > 1:
                     log.error(f"{topic} is published with {len(found)} types {found}: not recorded")
@@ -286,7 +302,7 @@ def main(args=None):
                 subscribe(topic, found[0])
             elif time.monotonic() - pending[topic] > 5.0:
                 pending[topic] = time.monotonic()
-                log.warning(f"{topic}: no publisher in the graph yet; recording it once one appears")
+                log.warning(f"{full_name[topic]}: no publisher in the graph yet; recording it once one appears")
 
     def check():
         find_pending()

@@ -159,15 +159,15 @@ def make_node():
             describe(self, {**PARAMETERS, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
             self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
             q = c.data_qos()
-            self.pub_js = self.create_publisher(JointState, c.JOINT_STATES, q)
-            self.pub_pose = self.create_publisher(PoseStamped, c.EE_POSE, q)
-            self.pub_true = self.create_publisher(PoseStamped, c.EE_POSE_TRUE, q)
-            self.pub_clock = self.create_publisher(Clock, c.CLOCK, q)
-            self.pub_status = self.create_publisher(String, c.SIM_STATUS, c.status_qos())
-            self.create_subscription(Float64MultiArray, c.COMMANDS, self.on_command, q)
+            self.pub_js = self.create_publisher(JointState, c.node_topic(c.JOINT_STATES), q)
+            self.pub_pose = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE), q)
+            self.pub_true = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE_TRUE), q)
+            self.pub_clock = self.create_publisher(Clock, c.node_topic(c.CLOCK), q)
+            self.pub_status = self.create_publisher(String, c.node_topic(c.SIM_STATUS), c.status_qos())
+            self.create_subscription(Float64MultiArray, c.node_topic(c.COMMANDS), self.on_command, q)
             # lock-step: a controller's protective stop (it answers no state) ends the run
-            self.create_subscription(DiagnosticArray, c.HEALTH, self.on_health, c.status_qos())
-            self.pub_health = self.create_publisher(DiagnosticArray, c.HEALTH, c.status_qos())
+            self.create_subscription(DiagnosticArray, c.node_topic(c.HEALTH), self.on_health, c.status_qos())
+            self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
             # one message per topic, filled again for every step (publish() serializes at once)
             self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
             self.tau = np.zeros(2)  # command being applied
@@ -252,9 +252,9 @@ def make_node():
             # way before it subscribes to /joint_states (its expected_subscribers).
             ready = (
                 self.pub_js.get_subscription_count() >= n
-                and self.count_publishers(c.COMMANDS) >= 1
-                and self.count_subscribers(c.COMMANDS) >= n
-                and self.count_subscribers(c.REFERENCE) >= n - 1
+                and self.count_publishers(c.node_topic(c.COMMANDS)) >= 1
+                and self.count_subscribers(c.node_topic(c.COMMANDS)) >= n
+                and self.count_subscribers(c.node_topic(c.REFERENCE)) >= n - 1
                 and all(pub.get_subscription_count() >= n - 1 for pub in (self.pub_true, self.pub_pose, self.pub_clock))
             )
             if ready and self.ready_since is None:
