@@ -101,6 +101,7 @@ def make_node():
     from tde_core.model import ArmModel
     from tde_core.plant import Plant
     from tde_core.scenarios import make_scenario
+    from tde_core.stepping import CATCH_UP, RealTimeStepping
     from tde_core.validation import require_int, require_nonnegative, require_positive, require_vector
     from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer
     from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem
@@ -360,34 +361,21 @@ def make_node():
             if self.counts["commands"] == 0:
                 self.finish("error", reason="no first command")
                 return
-            next_t = time.monotonic()
+            policy = RealTimeStepping(period, self.g["max_lag_s"], self.g["command_timeout_s"], self.counts)
+            policy.start(time.monotonic())
             seen = 0
-            max_lag = float(self.g["max_lag_s"])
             while not self.done.is_set() and not stop and self.plant.k < self.n_steps:
-                next_t += period
-                while (remaining := next_t - time.monotonic()) > 0:
+                tick = policy.advance()
+                while (remaining := tick - time.monotonic()) > 0:
                     executor.spin_once(timeout_sec=remaining)
-                if -remaining > max_lag:  # too far behind: resync, the arm loses that time
-                    self.counts["overruns"] += 1
-                    next_t = time.monotonic()
-                elif -remaining > period:
-                    # Behind by over a period (this process was not run): step now, so simulated
-                    # time keeps up with the wall clock as a real arm's would. First run what is
-                    # ready: a controller in this process (composed) needs 2 events per step and
-                    # its command 1; starved, it would let the command time out.
-                    self.counts["caught_up"] += 1
+                if policy.at_tick(time.monotonic()) == CATCH_UP:
+                    # Behind by over a period (this process was not run): step now. First run what is
+                    # ready: a controller in this process (composed) needs 2 events per step and its
+                    # command 1; starved, it would let the command time out.
                     for _ in range(self.CATCH_UP_EVENTS):
                         executor.spin_once(timeout_sec=0.0)
                 got, seen = self.counts["commands"] > seen, self.counts["commands"]
-                tau = self.last_valid
-                if not got:
-                    self.counts["late"] += 1
-                if self.last_command_wall is None or time.monotonic() - self.last_command_wall > float(
-                    self.g["command_timeout_s"]
-                ):
-                    self.counts["timeouts"] += 1
-                    tau = np.zeros(2)
-                self.step(tau)
+                self.step(policy.command(time.monotonic(), got, self.last_command_wall, self.last_valid))
                 if not self.done.is_set():
                     self.publish_state()
             if not self.done.is_set() and not stop:
