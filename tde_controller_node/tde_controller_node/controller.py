@@ -95,466 +95,466 @@ def law_parameters(variant: str) -> dict:
     }
 
 
+apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from rcl_interfaces.msg import SetParametersResult  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray, String  # noqa: E402
+from std_srvs.srv import Trigger  # noqa: E402
+
+from tde_core.controller import ON_BAD_INPUT, SAFETY_DEFAULTS, TORQUE_SOURCES, TDEController, validate_safety  # noqa: E402
+from tde_core.laws import VARIANTS  # noqa: E402
+from tde_core.laws.layout import flat_internals  # noqa: E402
+from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, as_settings, validate_plausibility  # noqa: E402
+from tde_core.scenarios import make_scenario  # noqa: E402
+from tde_core.trajectory import circle  # noqa: E402
+from tde_core.validation import require_choice, require_int, require_nonnegative, require_positive  # noqa: E402
+from tde_msgs_bridge import contract as c  # noqa: E402
+from tde_msgs_bridge.inputs import SYNCS, InputPairing  # noqa: E402
+from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer  # noqa: E402
+from tde_msgs_bridge.ownership import CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem, publisher_nodes  # noqa: E402
+from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
+
+
+class Controller(Node):
+    def __init__(self):
+        super().__init__("controller")
+        self.variant = declare(self, {"variant": PARAMETERS["variant"]})["variant"]
+        if self.variant not in VARIANTS:
+            raise ValueError(f"unknown variant {self.variant!r}; valid variants: {', '.join(VARIANTS)}")
+        self.law_specs = law_parameters(self.variant)
+        self.gains = declare(self, self.law_specs)
+        # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
+        o = declare(self, {k: v for k, v in PARAMETERS.items() if k != "variant"})
+        case = str(o["case"])
+        # every parameter but the law's gains is fixed at start-up (read-only, once checked)
+        self.fixed = set(PARAMETERS) | {"cpu_latency_us"}
+        self.sync = require_choice("sync", o["sync"], SYNCS)
+        # recorded on /tde/controller_config for offline replay: what TDEController takes
+        self.policy = {
+            "effort_limit": list(o["effort_limit"]),
+            "trajectory_time": o["trajectory_time"],
+            "tde_torque_source": require_choice("tde_torque_source", o["tde_torque_source"], TORQUE_SOURCES),
+            "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT),
+            **validate_safety({k: o[k] for k in SAFETY_DEFAULTS}),
+            **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS})),
+        }
+        self.state_timeout = require_nonnegative(
+            "state_timeout_s", o["state_timeout_s"], PARAMETERS["state_timeout_s"].range[1]
+        )
+        if 0.0 < self.state_timeout < 2.0 * float(self.gains["period"]):
+            raise ValueError(
+                f"state_timeout_s must be 0 (no watchdog) or at least 2 periods "
+                f"({2.0 * float(self.gains['period'])} s), got {self.state_timeout}"
+            )
+        self.input_depth = require_int(
+            "input_queue_depth", o["input_queue_depth"], 1, PARAMETERS["input_queue_depth"].range[1]
+        )
+        self.expected = require_int(
+            "expected_subscribers", o["expected_subscribers"], 0, PARAMETERS["expected_subscribers"].range[1]
+        )
+        self.startup_timeout = require_nonnegative(
+            "startup_timeout_s", o["startup_timeout_s"], PARAMETERS["startup_timeout_s"].range[1]
+        )
+        self.cpu_latency = hold_cpu_latency(self)  # on a real arm, the process that is sure to run
+        self.diag_every = require_int(
+            "diagnostics_decimation", o["diagnostics_decimation"], 1, PARAMETERS["diagnostics_decimation"].range[1]
+        )
+        self.joints = list(c.validate_joints(o["joints"]))
+        self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
+        self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
+        self.trajectory_params = {
+            k: list(o[k]) if k == "trajectory_centre" else o[k]
+            for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")
+        }
+        self.core = TDEController(
+            self.variant,
+            self.gains,
+            trajectory=circle(o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]),
+            lengths=self.scenario.estimated_lengths(),
+            **self.policy,
+        )
+        self.core.warm_up()  # load the compiled law before the first state arrives
+        if self.scenario.estimated_lengths() is not None:
+            self.get_logger().warn(
+                f"case {case}, reading {o['reading']}: the estimated lengths vary as "
+                f"{self.scenario.length_centre} + {self.scenario.length_amplitude} sin(2 pi t); "
+                f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used"
+            )
+        self.needs_pose = self.variant != "joint_ntsm"
+        max_joints = require_int("max_joints", o["max_joints"], 2, PARAMETERS["max_joints"].range[1])
+        self.inputs = InputPairing(
+            self.joints,
+            self.needs_pose,
+            self.sync,
+            self.compute,
+            self.bad,
+            require_positive("pose_max_age_s", o["pose_max_age_s"], PARAMETERS["pose_max_age_s"].range[1]),
+            self.unmatched,
+            max_joints,
+        )
+        self.counts = {
+            "updates": 0,
+            "bad_input": 0,
+            "diagnostics": 0,
+            "clamped": 0,
+            "safe_commands": 0,
+            "watchdog": 0,
+            "restarts": 0,
+            "unmatched": 0,
+            "faults": 0,
+            "ignored_stopped": 0,
+            "gain_changes": 0,
+            "torque_fallbacks": 0,
+        }
+        self.last_state_wall = None
+        self.stop_timer = None  # ramps the torque to zero during a protective stop
+        self.run_id = None  # the simulator's run, from its /sim/status
+        self.run_ended = False  # that run's final status came
+        q = c.data_qos()
+        self.pub_cmd = None  # created once the command topic is claimed (ownership.py)
+        self.pub_ref = self.create_publisher(PoseStamped, c.node_topic(c.REFERENCE), q)
+        self.pub_cmd_stamped = self.create_publisher(JointState, c.node_topic(c.COMMAND_STAMPED), q)
+        self.pub_diag = self.create_publisher(JointState, c.node_topic(c.DIAGNOSTICS), q)
+        self.pub_config = self.create_publisher(String, c.node_topic(c.CONTROLLER_CONFIG), c.status_qos())
+        self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
+        self.health = c.HealthReport(
+            self.get_fully_qualified_name(),
+            c.CONTROLLER_HARDWARE_ID,
+            warn_on=("bad_input", "clamped", "safe_commands", "watchdog", "unmatched", "torque_fallbacks"),
+            rate_of="updates",
+        )
+        self.create_subscription(String, c.node_topic(c.SIM_STATUS), self.on_sim_status, c.status_qos())
+        self.create_service(Trigger, "~/reset", self.on_reset)
+        # one message per output, filled again at every step
+        self.msg_ref, self.msg_cmd, self.msg_diag = PoseStamped(), Float64MultiArray(), JointState()
+        self.msg_cmd_stamped = JointState()
+        # /tde/diagnostics: the law's internals but the reference (on /tde/reference) and gamma (n x M)
+        names, self.diag_index = flat_internals(self.variant, exclude=("gamma", "x_d", "theta_d"))
+        self.diag_names = names + ("compute_time_us",)
+        self.publish_config()
+        self.publish_health()
+        steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
+        describe(self, {**PARAMETERS, **self.law_specs, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        # First the command topic is claimed: the command publisher is created only once no other
+        # node publishes it (a second controller started by mistake waits here, and never commands).
+        # Then the inputs are subscribed to only once the outputs reach their readers
+        # (expected_subscribers), so a simulator that waits for its own readers cannot start a run
+        # before a recorder hears us.
+        self.t_created = time.monotonic()
+        self.exit_code, self.claim_failed, self.ownership_fault = 0, None, None
+        self.wait_timer = self.claim = None
+        self.claim_timer = steady_timer(self, 0.05, self.try_claim)
+        if self.state_timeout > 0:  # a wall-clock watchdog: sim time stops when the states stop
+            steady_timer(self, min(0.02, self.state_timeout / 2), self.watchdog)
+        # one owner per command and state topic: a second publisher is a fault (ownership.py)
+        self.owned_topics = (c.COMMANDS, c.JOINT_STATES) + ((c.EE_POSE,) if self.needs_pose else ())
+        steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
+        self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
+
+    def try_claim(self):
+        """Create the command publisher once no other node has published the command topic
+        for CLAIM_SETTLE_S (discovery of the graph's existing nodes takes a moment). A killed
+        controller's publisher stays in the graph until its participant's lease ends."""
+        holders = publisher_nodes(self, c.COMMANDS)
+        now = time.monotonic()
+        if holders:
+            self.claim = None
+            if now - self.t_created > self.startup_timeout:
+                self.claim_failed = (
+                    f"{c.COMMANDS} still published by {', '.join(holders)} after "
+                    f"startup_timeout_s = {self.startup_timeout} s; this controller never commanded"
+                )
+                self.get_logger().error(self.claim_failed)
+                self.destroy_timer(self.claim_timer)
+                self.exit_code = 1
+            else:
+                self.get_logger().warn(
+                    f"waiting to claim {c.COMMANDS}: published by {', '.join(holders)}; "
+                    f"one owner per command topic (a killed node's publisher leaves the "
+                    f"graph when its lease ends)",
+                    throttle_duration_sec=2.0,
+                )
+            return
+        if self.claim is None:
+            self.claim = now
+        if now - self.claim < CLAIM_SETTLE_S:
+            return
+        self.destroy_timer(self.claim_timer)
+        self.pub_cmd = self.create_publisher(Float64MultiArray, c.node_topic(c.COMMANDS), c.data_qos())
+        self.get_logger().info(f"claimed {c.COMMANDS}")
+        if self.outputs_matched():
+            self.subscribe_inputs()
+        else:
+            self.wait_timer = steady_timer(self, 0.05, self.try_subscribe_inputs)
+
+    def after_spin(self, executor, stop):
+        if self.claim_failed:
+            stop.set("command topic not claimed")
+
+    def outputs_matched(self) -> bool:
+        """n expected: /effort_controller/commands has n matched readers (the simulator, and a
+        recorder when n >= 2), the reference and diagnostics n - 1 (the recorder): the same rule
+        as the simulator's. Matched readers (DDS), not graph entries, which come first."""
+        n = self.expected
+        return (
+            self.pub_cmd.get_subscription_count() >= n
+            and self.pub_ref.get_subscription_count() >= n - 1
+            and self.pub_diag.get_subscription_count() >= n - 1
+            and self.pub_cmd_stamped.get_subscription_count() >= n - 1
+        )
+
+    def try_subscribe_inputs(self):
+        late = time.monotonic() - self.t_created > self.startup_timeout
+        if not (self.outputs_matched() or late):
+            return
+        if late:
+            self.get_logger().warn(
+                f"outputs not matched to {self.expected} reader(s) within {self.startup_timeout} s (commands "
+                f"{self.pub_cmd.get_subscription_count()}, reference {self.pub_ref.get_subscription_count()}); "
+                f"subscribing to the inputs anyway"
+            )
+        self.destroy_timer(self.wait_timer)
+        self.wait_timer = None
+        self.subscribe_inputs()
+
+    def subscribe_inputs(self):
+        # Inputs keep only the newest message: a late controller answers the current state, not a
+        # backlog (a queue of stale states made the round trip grow to 15 ms and afntsm diverge).
+        qin = c.latest_qos(self.input_depth)
+        self.create_subscription(JointState, c.node_topic(c.JOINT_STATES), self.inputs.on_joint_state, qin)
+        if self.needs_pose:
+            self.create_subscription(PoseStamped, c.node_topic(c.EE_POSE), self.inputs.on_pose, qin)
+        self.get_logger().info("subscribed to the inputs")
+
+    def publish_config(self):
+        params = {k: (list(v) if isinstance(v, (list, tuple, array.array)) else v) for k, v in self.gains.items()}
+        self.pub_config.publish(
+            c.json_msg(
+                {
+                    "variant": self.variant,
+                    "params": params,
+                    "case": self.case,
+                    "reading": self.reading,
+                    "cumulative": self.cumulative,
+                    "joints": list(self.joints),
+                    "sync": self.sync,
+                    "pose_max_age_s": self.inputs.pose_max_age_ns / 1e9,
+                    **self.policy,
+                    **self.trajectory_params,
+                    "time_origin_ns": self.core.time_origin_ns,
+                }
+            )
+        )
+
+    def on_set_parameters(self, params):
+        new = dict(self.gains)
+        for prm in params:
+            if prm.name in self.fixed:
+                return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
+            if prm.name in new:
+                new[prm.name] = prm.value
+        if all(_plain(new[k]) == _plain(v) for k, v in self.gains.items()):
+            return SetParametersResult(successful=True)  # no law parameter changes: the law runs on
+        try:  # make_law validates every value
+            self.core.set_gains(new)
+        except Exception as exc:  # never let a bad value take the node down
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.gains = new
+        self.counts["gain_changes"] += 1
+        self.get_logger().info(f"gains changed: law rebuilt ({self.counts['gain_changes']} so far)")
+        self.publish_config()
+        return SetParametersResult(successful=True)
+
+    def bad(self, exc):
+        """Reject a message: count, log (throttled), answer with the safe command; past
+        hold_max_periods in a row, a protective stop. Nothing is answered during a stop."""
+        self.counts["bad_input"] += 1
+        self.get_logger().warn(f"rejected input ({self.counts['bad_input']} so far): {exc}", throttle_duration_sec=1.0)
+        if self.core.fault is not None:
+            return
+        fault = self.core.reject(str(exc))
+        if fault is not None:
+            self.start_protective_stop(fault)
+        else:
+            self.publish_safe()
+
+    def unmatched(self, ns):
+        """A state dropped unanswered: no /ee_pose of its stamp came (sync exact)."""
+        self.counts["unmatched"] += 1
+        self.get_logger().warn(
+            f"no {c.EE_POSE} stamped like the state of {ns} ns ({self.counts['unmatched']} "
+            f"states so far): a tracker stamping on its own clock needs sync:=latest",
+            throttle_duration_sec=1.0,
+        )
+
+    def publish_safe(self):
+        self.counts["safe_commands"] += 1
+        self.pub_cmd.publish(c.command_msg(self.core.safe_command(), self.msg_cmd))
+
+    def watchdog(self):
+        if self.last_state_wall is None or time.monotonic() - self.last_state_wall < self.state_timeout:
+            return
+        if self.run_ended:  # the simulator said its run is over: no state is expected
+            return
+        if self.core.fault is None:
+            self.counts["watchdog"] += 1
+            self.start_protective_stop(f"no fresh state for {self.state_timeout} s (state_timeout_s)")
+
+    def check_ownership(self):
+        """A second command or state publisher: a protective stop at once, naming the nodes.
+        When a name was not known yet (discovery), it is logged once it is."""
+        if self.pub_cmd is None:
+            return
+        if self.core.fault is None:
+            problem = ownership_problem(self, self.owned_topics)
+            if problem:
+                self.ownership_fault = problem
+                self.start_protective_stop(problem)
+        elif self.ownership_fault and UNNAMED in self.ownership_fault:
+            problem = ownership_problem(self, self.owned_topics)
+            if problem and UNNAMED not in problem:
+                self.ownership_fault = problem
+                self.get_logger().error(f"the publishers, named: {problem}")
+
+    # -- protective stop and reset ----------------------------------------------
+    def start_protective_stop(self, reason):
+        """The torque being applied ramps to zero over safe_ramp_s at the control rate, then
+        nothing is published (the driver's command timeout fires) until ~/reset."""
+        reason = self.core.protective_stop(reason)
+        if self.stop_timer is not None:
+            return
+        self.counts["faults"] += 1
+        self.get_logger().error(
+            f"protective stop: {reason}; torque ramps to zero over "
+            f"{self.core.safety['safe_ramp_s']} s, then no command until "
+            f"{self.get_fully_qualified_name()}/reset"
+        )
+        self.publish_health()
+        self.ramp_step()
+        self.stop_timer = steady_timer(self, float(self.gains["period"]), self.ramp_step)
+
+    def ramp_step(self):
+        tau = self.core.stop_command(time.monotonic())
+        if tau is None:
+            if self.stop_timer is not None:
+                self.stop_timer.cancel()
+            return
+        self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
+
+    def on_reset(self, request, response):
+        problem = ownership_problem(self, self.owned_topics) if self.core.fault is not None else None
+        if problem:
+            response.success, response.message = False, f"not re-armed: {problem}"
+            self.get_logger().error(response.message)
+            return response
+        if self.core.reset():
+            if self.stop_timer is not None:
+                self.stop_timer.cancel()
+                self.destroy_timer(self.stop_timer)
+                self.stop_timer = None
+            self.last_state_wall = None
+            self.get_logger().warn("reset: re-armed; the next state restarts the law")
+            self.publish_health()
+            response.success, response.message = True, "re-armed"
+        else:
+            response.success, response.message = False, "not stopped: nothing to reset"
+        return response
+
+    def publish_health(self):
+        """/diagnostics: OK or the fault, and the counters (on each change of state, every second,
+        and at the run's end, so that a bag holds them)."""
+        fault = self.core.fault
+        self.pub_health.publish(
+            self.health.msg(
+                self.get_clock().now().to_msg(),
+                self.counts,
+                fault=None if fault is None else f"protective stop: {fault}",
+                state="run ended" if self.run_ended else "running",
+                first={"protective_stop": "false" if fault is None else "true"},
+            )
+        )
+
+    def on_sim_status(self, msg):
+        """A simulator announces each run with a run id: a new id lets the next state be stamped
+        before the last one (a new run) instead of faulting. The final status of that run
+        (its id and counts, contract.final_status_problem) ends it: the states stop, and the
+        watchdog takes that for no fault."""
+        try:
+            doc = c.json_doc(msg.data)
+        except ValueError:
+            return
+        run_id = doc.get("run_id")
+        if doc.get("state") in c.FINAL_STATES and self.run_id is not None:
+            if c.final_status_problem(doc, self.run_id) is None and not self.run_ended:
+                self.run_ended = True
+                self.get_logger().info(f"simulator run {run_id} {doc['state']}: no more states expected")
+                self.publish_health()
+            return
+        if doc.get("state") != "running" or not isinstance(run_id, str):
+            return
+        if self.run_id is not None and run_id != self.run_id:
+            self.core.announce_new_run()
+            self.get_logger().info(f"new simulator run {run_id}: its first state may go back in time")
+        self.run_id, self.run_ended = run_id, False
+
+    def compute(self, stamp, theta, dtheta, effort, xy, pose_ns):
+        t0 = time.perf_counter()
+        self.last_state_wall = time.monotonic()
+        step = self.core.update(c.stamp_to_ns(stamp), theta, dtheta, effort, xy, pose_ns)
+        if step.fault:
+            self.start_protective_stop(step.fault)
+            return
+        if self.core.fault is not None:  # stopped: the state is not answered
+            self.counts["ignored_stopped"] += 1
+            return
+        if step.restarted:
+            self.counts["restarts"] += 1
+            self.get_logger().info(f"{step.restarted}: law restarted")
+        if step.went_back:
+            self.inputs.forget_unmatched()
+        if step.origin_changed:
+            self.publish_config()  # with the time origin, for offline replay
+            if self.core.time_origin_ns:
+                self.get_logger().info(f"trajectory time from the state stamped {self.core.time_origin_ns} ns")
+        if step.torque_source:
+            if self.core.torque_fallback:
+                self.counts["torque_fallbacks"] += 1
+                self.get_logger().warn(step.torque_source)
+            else:
+                self.get_logger().info(step.torque_source)
+        if step.rejected:  # e.g. a stamp equal to the last one
+            self.bad(ValueError(step.rejected))
+            return
+        if step.clamped:
+            self.counts["clamped"] += 1
+        tau = step.tau
+        dt_us = (time.perf_counter() - t0) * 1e6
+        self.counts["updates"] += 1
+        # Reference and diagnostics before the command: the command releases the simulator, whose
+        # final status ends the recording, so everything about a state is out before its command.
+        ref = c.pose_msg(0, 1, self.core.reference[:2], self.msg_ref)
+        ref.header.stamp.sec, ref.header.stamp.nanosec = stamp.sec, stamp.nanosec  # values, not the object
+        self.pub_ref.publish(ref)
+        if self.counts["updates"] % self.diag_every == 1 % self.diag_every:
+            values = self.core.internal_values(self.diag_index)
+            values.append(dt_us)
+            self.pub_diag.publish(c.diagnostics_msg(stamp, self.diag_names, values, self.msg_diag))
+            self.counts["diagnostics"] += 1
+        self.pub_cmd_stamped.publish(c.command_stamped_msg(stamp, self.joints, tau, self.msg_cmd_stamped))
+        self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
+
+    # -- the hooks of node_runner.run_nodes ------------------------------------
+    def before_shutdown(self, reason):
+        self.get_logger().info(f"stopping ({reason}): {self.counts}")
+
+
 def make_node():
     """The controller node, with the parameters given to rclpy.init: for `main`, and for
     tde_bringup.container, which runs it beside other nodes in one process."""
-    apply_ros_defaults()  # before rclpy is imported
-    from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import PoseStamped
-    from rcl_interfaces.msg import SetParametersResult
-    from rclpy.node import Node
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray, String
-    from std_srvs.srv import Trigger
-
-    from tde_core.controller import ON_BAD_INPUT, SAFETY_DEFAULTS, TORQUE_SOURCES, TDEController, validate_safety
-    from tde_core.laws import VARIANTS
-    from tde_core.laws.layout import flat_internals
-    from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, as_settings, validate_plausibility
-    from tde_core.scenarios import make_scenario
-    from tde_core.trajectory import circle
-    from tde_core.validation import require_choice, require_int, require_nonnegative, require_positive
-    from tde_msgs_bridge import contract as c
-    from tde_msgs_bridge.inputs import SYNCS, InputPairing
-    from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer
-    from tde_msgs_bridge.ownership import CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem, publisher_nodes
-    from tde_msgs_bridge.parameters import declare, describe
-
-    class Controller(Node):
-        def __init__(self):
-            super().__init__("controller")
-            self.variant = declare(self, {"variant": PARAMETERS["variant"]})["variant"]
-            if self.variant not in VARIANTS:
-                raise ValueError(f"unknown variant {self.variant!r}; valid variants: {', '.join(VARIANTS)}")
-            self.law_specs = law_parameters(self.variant)
-            self.gains = declare(self, self.law_specs)
-            # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
-            o = declare(self, {k: v for k, v in PARAMETERS.items() if k != "variant"})
-            case = str(o["case"])
-            # every parameter but the law's gains is fixed at start-up (read-only, once checked)
-            self.fixed = set(PARAMETERS) | {"cpu_latency_us"}
-            self.sync = require_choice("sync", o["sync"], SYNCS)
-            # recorded on /tde/controller_config for offline replay: what TDEController takes
-            self.policy = {
-                "effort_limit": list(o["effort_limit"]),
-                "trajectory_time": o["trajectory_time"],
-                "tde_torque_source": require_choice("tde_torque_source", o["tde_torque_source"], TORQUE_SOURCES),
-                "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT),
-                **validate_safety({k: o[k] for k in SAFETY_DEFAULTS}),
-                **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS})),
-            }
-            self.state_timeout = require_nonnegative(
-                "state_timeout_s", o["state_timeout_s"], PARAMETERS["state_timeout_s"].range[1]
-            )
-            if 0.0 < self.state_timeout < 2.0 * float(self.gains["period"]):
-                raise ValueError(
-                    f"state_timeout_s must be 0 (no watchdog) or at least 2 periods "
-                    f"({2.0 * float(self.gains['period'])} s), got {self.state_timeout}"
-                )
-            self.input_depth = require_int(
-                "input_queue_depth", o["input_queue_depth"], 1, PARAMETERS["input_queue_depth"].range[1]
-            )
-            self.expected = require_int(
-                "expected_subscribers", o["expected_subscribers"], 0, PARAMETERS["expected_subscribers"].range[1]
-            )
-            self.startup_timeout = require_nonnegative(
-                "startup_timeout_s", o["startup_timeout_s"], PARAMETERS["startup_timeout_s"].range[1]
-            )
-            self.cpu_latency = hold_cpu_latency(self)  # on a real arm, the process that is sure to run
-            self.diag_every = require_int(
-                "diagnostics_decimation", o["diagnostics_decimation"], 1, PARAMETERS["diagnostics_decimation"].range[1]
-            )
-            self.joints = list(c.validate_joints(o["joints"]))
-            self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
-            self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
-            self.trajectory_params = {
-                k: list(o[k]) if k == "trajectory_centre" else o[k]
-                for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")
-            }
-            self.core = TDEController(
-                self.variant,
-                self.gains,
-                trajectory=circle(o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]),
-                lengths=self.scenario.estimated_lengths(),
-                **self.policy,
-            )
-            self.core.warm_up()  # load the compiled law before the first state arrives
-            if self.scenario.estimated_lengths() is not None:
-                self.get_logger().warn(
-                    f"case {case}, reading {o['reading']}: the estimated lengths vary as "
-                    f"{self.scenario.length_centre} + {self.scenario.length_amplitude} sin(2 pi t); "
-                    f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used"
-                )
-            self.needs_pose = self.variant != "joint_ntsm"
-            max_joints = require_int("max_joints", o["max_joints"], 2, PARAMETERS["max_joints"].range[1])
-            self.inputs = InputPairing(
-                self.joints,
-                self.needs_pose,
-                self.sync,
-                self.compute,
-                self.bad,
-                require_positive("pose_max_age_s", o["pose_max_age_s"], PARAMETERS["pose_max_age_s"].range[1]),
-                self.unmatched,
-                max_joints,
-            )
-            self.counts = {
-                "updates": 0,
-                "bad_input": 0,
-                "diagnostics": 0,
-                "clamped": 0,
-                "safe_commands": 0,
-                "watchdog": 0,
-                "restarts": 0,
-                "unmatched": 0,
-                "faults": 0,
-                "ignored_stopped": 0,
-                "gain_changes": 0,
-                "torque_fallbacks": 0,
-            }
-            self.last_state_wall = None
-            self.stop_timer = None  # ramps the torque to zero during a protective stop
-            self.run_id = None  # the simulator's run, from its /sim/status
-            self.run_ended = False  # that run's final status came
-            q = c.data_qos()
-            self.pub_cmd = None  # created once the command topic is claimed (ownership.py)
-            self.pub_ref = self.create_publisher(PoseStamped, c.node_topic(c.REFERENCE), q)
-            self.pub_cmd_stamped = self.create_publisher(JointState, c.node_topic(c.COMMAND_STAMPED), q)
-            self.pub_diag = self.create_publisher(JointState, c.node_topic(c.DIAGNOSTICS), q)
-            self.pub_config = self.create_publisher(String, c.node_topic(c.CONTROLLER_CONFIG), c.status_qos())
-            self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
-            self.health = c.HealthReport(
-                self.get_fully_qualified_name(),
-                c.CONTROLLER_HARDWARE_ID,
-                warn_on=("bad_input", "clamped", "safe_commands", "watchdog", "unmatched", "torque_fallbacks"),
-                rate_of="updates",
-            )
-            self.create_subscription(String, c.node_topic(c.SIM_STATUS), self.on_sim_status, c.status_qos())
-            self.create_service(Trigger, "~/reset", self.on_reset)
-            # one message per output, filled again at every step
-            self.msg_ref, self.msg_cmd, self.msg_diag = PoseStamped(), Float64MultiArray(), JointState()
-            self.msg_cmd_stamped = JointState()
-            # /tde/diagnostics: the law's internals but the reference (on /tde/reference) and gamma (n x M)
-            names, self.diag_index = flat_internals(self.variant, exclude=("gamma", "x_d", "theta_d"))
-            self.diag_names = names + ("compute_time_us",)
-            self.publish_config()
-            self.publish_health()
-            steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
-            describe(self, {**PARAMETERS, **self.law_specs, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
-            self.add_on_set_parameters_callback(self.on_set_parameters)
-            # First the command topic is claimed: the command publisher is created only once no other
-            # node publishes it (a second controller started by mistake waits here, and never commands).
-            # Then the inputs are subscribed to only once the outputs reach their readers
-            # (expected_subscribers), so a simulator that waits for its own readers cannot start a run
-            # before a recorder hears us.
-            self.t_created = time.monotonic()
-            self.exit_code, self.claim_failed, self.ownership_fault = 0, None, None
-            self.wait_timer = self.claim = None
-            self.claim_timer = steady_timer(self, 0.05, self.try_claim)
-            if self.state_timeout > 0:  # a wall-clock watchdog: sim time stops when the states stop
-                steady_timer(self, min(0.02, self.state_timeout / 2), self.watchdog)
-            # one owner per command and state topic: a second publisher is a fault (ownership.py)
-            self.owned_topics = (c.COMMANDS, c.JOINT_STATES) + ((c.EE_POSE,) if self.needs_pose else ())
-            steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
-            self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
-
-        def try_claim(self):
-            """Create the command publisher once no other node has published the command topic
-            for CLAIM_SETTLE_S (discovery of the graph's existing nodes takes a moment). A killed
-            controller's publisher stays in the graph until its participant's lease ends."""
-            holders = publisher_nodes(self, c.COMMANDS)
-            now = time.monotonic()
-            if holders:
-                self.claim = None
-                if now - self.t_created > self.startup_timeout:
-                    self.claim_failed = (
-                        f"{c.COMMANDS} still published by {', '.join(holders)} after "
-                        f"startup_timeout_s = {self.startup_timeout} s; this controller never commanded"
-                    )
-                    self.get_logger().error(self.claim_failed)
-                    self.destroy_timer(self.claim_timer)
-                    self.exit_code = 1
-                else:
-                    self.get_logger().warn(
-                        f"waiting to claim {c.COMMANDS}: published by {', '.join(holders)}; "
-                        f"one owner per command topic (a killed node's publisher leaves the "
-                        f"graph when its lease ends)",
-                        throttle_duration_sec=2.0,
-                    )
-                return
-            if self.claim is None:
-                self.claim = now
-            if now - self.claim < CLAIM_SETTLE_S:
-                return
-            self.destroy_timer(self.claim_timer)
-            self.pub_cmd = self.create_publisher(Float64MultiArray, c.node_topic(c.COMMANDS), c.data_qos())
-            self.get_logger().info(f"claimed {c.COMMANDS}")
-            if self.outputs_matched():
-                self.subscribe_inputs()
-            else:
-                self.wait_timer = steady_timer(self, 0.05, self.try_subscribe_inputs)
-
-        def after_spin(self, executor, stop):
-            if self.claim_failed:
-                stop.set("command topic not claimed")
-
-        def outputs_matched(self) -> bool:
-            """n expected: /effort_controller/commands has n matched readers (the simulator, and a
-            recorder when n >= 2), the reference and diagnostics n - 1 (the recorder): the same rule
-            as the simulator's. Matched readers (DDS), not graph entries, which come first."""
-            n = self.expected
-            return (
-                self.pub_cmd.get_subscription_count() >= n
-                and self.pub_ref.get_subscription_count() >= n - 1
-                and self.pub_diag.get_subscription_count() >= n - 1
-                and self.pub_cmd_stamped.get_subscription_count() >= n - 1
-            )
-
-        def try_subscribe_inputs(self):
-            late = time.monotonic() - self.t_created > self.startup_timeout
-            if not (self.outputs_matched() or late):
-                return
-            if late:
-                self.get_logger().warn(
-                    f"outputs not matched to {self.expected} reader(s) within {self.startup_timeout} s (commands "
-                    f"{self.pub_cmd.get_subscription_count()}, reference {self.pub_ref.get_subscription_count()}); "
-                    f"subscribing to the inputs anyway"
-                )
-            self.destroy_timer(self.wait_timer)
-            self.wait_timer = None
-            self.subscribe_inputs()
-
-        def subscribe_inputs(self):
-            # Inputs keep only the newest message: a late controller answers the current state, not a
-            # backlog (a queue of stale states made the round trip grow to 15 ms and afntsm diverge).
-            qin = c.latest_qos(self.input_depth)
-            self.create_subscription(JointState, c.node_topic(c.JOINT_STATES), self.inputs.on_joint_state, qin)
-            if self.needs_pose:
-                self.create_subscription(PoseStamped, c.node_topic(c.EE_POSE), self.inputs.on_pose, qin)
-            self.get_logger().info("subscribed to the inputs")
-
-        def publish_config(self):
-            params = {k: (list(v) if isinstance(v, (list, tuple, array.array)) else v) for k, v in self.gains.items()}
-            self.pub_config.publish(
-                c.json_msg(
-                    {
-                        "variant": self.variant,
-                        "params": params,
-                        "case": self.case,
-                        "reading": self.reading,
-                        "cumulative": self.cumulative,
-                        "joints": list(self.joints),
-                        "sync": self.sync,
-                        "pose_max_age_s": self.inputs.pose_max_age_ns / 1e9,
-                        **self.policy,
-                        **self.trajectory_params,
-                        "time_origin_ns": self.core.time_origin_ns,
-                    }
-                )
-            )
-
-        def on_set_parameters(self, params):
-            new = dict(self.gains)
-            for prm in params:
-                if prm.name in self.fixed:
-                    return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
-                if prm.name in new:
-                    new[prm.name] = prm.value
-            if all(_plain(new[k]) == _plain(v) for k, v in self.gains.items()):
-                return SetParametersResult(successful=True)  # no law parameter changes: the law runs on
-            try:  # make_law validates every value
-                self.core.set_gains(new)
-            except Exception as exc:  # never let a bad value take the node down
-                return SetParametersResult(successful=False, reason=str(exc))
-            self.gains = new
-            self.counts["gain_changes"] += 1
-            self.get_logger().info(f"gains changed: law rebuilt ({self.counts['gain_changes']} so far)")
-            self.publish_config()
-            return SetParametersResult(successful=True)
-
-        def bad(self, exc):
-            """Reject a message: count, log (throttled), answer with the safe command; past
-            hold_max_periods in a row, a protective stop. Nothing is answered during a stop."""
-            self.counts["bad_input"] += 1
-            self.get_logger().warn(
-                f"rejected input ({self.counts['bad_input']} so far): {exc}", throttle_duration_sec=1.0
-            )
-            if self.core.fault is not None:
-                return
-            fault = self.core.reject(str(exc))
-            if fault is not None:
-                self.start_protective_stop(fault)
-            else:
-                self.publish_safe()
-
-        def unmatched(self, ns):
-            """A state dropped unanswered: no /ee_pose of its stamp came (sync exact)."""
-            self.counts["unmatched"] += 1
-            self.get_logger().warn(
-                f"no {c.EE_POSE} stamped like the state of {ns} ns ({self.counts['unmatched']} "
-                f"states so far): a tracker stamping on its own clock needs sync:=latest",
-                throttle_duration_sec=1.0,
-            )
-
-        def publish_safe(self):
-            self.counts["safe_commands"] += 1
-            self.pub_cmd.publish(c.command_msg(self.core.safe_command(), self.msg_cmd))
-
-        def watchdog(self):
-            if self.last_state_wall is None or time.monotonic() - self.last_state_wall < self.state_timeout:
-                return
-            if self.run_ended:  # the simulator said its run is over: no state is expected
-                return
-            if self.core.fault is None:
-                self.counts["watchdog"] += 1
-                self.start_protective_stop(f"no fresh state for {self.state_timeout} s (state_timeout_s)")
-
-        def check_ownership(self):
-            """A second command or state publisher: a protective stop at once, naming the nodes.
-            When a name was not known yet (discovery), it is logged once it is."""
-            if self.pub_cmd is None:
-                return
-            if self.core.fault is None:
-                problem = ownership_problem(self, self.owned_topics)
-                if problem:
-                    self.ownership_fault = problem
-                    self.start_protective_stop(problem)
-            elif self.ownership_fault and UNNAMED in self.ownership_fault:
-                problem = ownership_problem(self, self.owned_topics)
-                if problem and UNNAMED not in problem:
-                    self.ownership_fault = problem
-                    self.get_logger().error(f"the publishers, named: {problem}")
-
-        # -- protective stop and reset ----------------------------------------------
-        def start_protective_stop(self, reason):
-            """The torque being applied ramps to zero over safe_ramp_s at the control rate, then
-            nothing is published (the driver's command timeout fires) until ~/reset."""
-            reason = self.core.protective_stop(reason)
-            if self.stop_timer is not None:
-                return
-            self.counts["faults"] += 1
-            self.get_logger().error(
-                f"protective stop: {reason}; torque ramps to zero over "
-                f"{self.core.safety['safe_ramp_s']} s, then no command until "
-                f"{self.get_fully_qualified_name()}/reset"
-            )
-            self.publish_health()
-            self.ramp_step()
-            self.stop_timer = steady_timer(self, float(self.gains["period"]), self.ramp_step)
-
-        def ramp_step(self):
-            tau = self.core.stop_command(time.monotonic())
-            if tau is None:
-                if self.stop_timer is not None:
-                    self.stop_timer.cancel()
-                return
-            self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
-
-        def on_reset(self, request, response):
-            problem = ownership_problem(self, self.owned_topics) if self.core.fault is not None else None
-            if problem:
-                response.success, response.message = False, f"not re-armed: {problem}"
-                self.get_logger().error(response.message)
-                return response
-            if self.core.reset():
-                if self.stop_timer is not None:
-                    self.stop_timer.cancel()
-                    self.destroy_timer(self.stop_timer)
-                    self.stop_timer = None
-                self.last_state_wall = None
-                self.get_logger().warn("reset: re-armed; the next state restarts the law")
-                self.publish_health()
-                response.success, response.message = True, "re-armed"
-            else:
-                response.success, response.message = False, "not stopped: nothing to reset"
-            return response
-
-        def publish_health(self):
-            """/diagnostics: OK or the fault, and the counters (on each change of state, every second,
-            and at the run's end, so that a bag holds them)."""
-            fault = self.core.fault
-            self.pub_health.publish(
-                self.health.msg(
-                    self.get_clock().now().to_msg(),
-                    self.counts,
-                    fault=None if fault is None else f"protective stop: {fault}",
-                    state="run ended" if self.run_ended else "running",
-                    first={"protective_stop": "false" if fault is None else "true"},
-                )
-            )
-
-        def on_sim_status(self, msg):
-            """A simulator announces each run with a run id: a new id lets the next state be stamped
-            before the last one (a new run) instead of faulting. The final status of that run
-            (its id and counts, contract.final_status_problem) ends it: the states stop, and the
-            watchdog takes that for no fault."""
-            try:
-                doc = c.json_doc(msg.data)
-            except ValueError:
-                return
-            run_id = doc.get("run_id")
-            if doc.get("state") in c.FINAL_STATES and self.run_id is not None:
-                if c.final_status_problem(doc, self.run_id) is None and not self.run_ended:
-                    self.run_ended = True
-                    self.get_logger().info(f"simulator run {run_id} {doc['state']}: no more states expected")
-                    self.publish_health()
-                return
-            if doc.get("state") != "running" or not isinstance(run_id, str):
-                return
-            if self.run_id is not None and run_id != self.run_id:
-                self.core.announce_new_run()
-                self.get_logger().info(f"new simulator run {run_id}: its first state may go back in time")
-            self.run_id, self.run_ended = run_id, False
-
-        def compute(self, stamp, theta, dtheta, effort, xy, pose_ns):
-            t0 = time.perf_counter()
-            self.last_state_wall = time.monotonic()
-            step = self.core.update(c.stamp_to_ns(stamp), theta, dtheta, effort, xy, pose_ns)
-            if step.fault:
-                self.start_protective_stop(step.fault)
-                return
-            if self.core.fault is not None:  # stopped: the state is not answered
-                self.counts["ignored_stopped"] += 1
-                return
-            if step.restarted:
-                self.counts["restarts"] += 1
-                self.get_logger().info(f"{step.restarted}: law restarted")
-            if step.went_back:
-                self.inputs.forget_unmatched()
-            if step.origin_changed:
-                self.publish_config()  # with the time origin, for offline replay
-                if self.core.time_origin_ns:
-                    self.get_logger().info(f"trajectory time from the state stamped {self.core.time_origin_ns} ns")
-            if step.torque_source:
-                if self.core.torque_fallback:
-                    self.counts["torque_fallbacks"] += 1
-                    self.get_logger().warn(step.torque_source)
-                else:
-                    self.get_logger().info(step.torque_source)
-            if step.rejected:  # e.g. a stamp equal to the last one
-                self.bad(ValueError(step.rejected))
-                return
-            if step.clamped:
-                self.counts["clamped"] += 1
-            tau = step.tau
-            dt_us = (time.perf_counter() - t0) * 1e6
-            self.counts["updates"] += 1
-            # Reference and diagnostics before the command: the command releases the simulator, whose
-            # final status ends the recording, so everything about a state is out before its command.
-            ref = c.pose_msg(0, 1, self.core.reference[:2], self.msg_ref)
-            ref.header.stamp.sec, ref.header.stamp.nanosec = stamp.sec, stamp.nanosec  # values, not the object
-            self.pub_ref.publish(ref)
-            if self.counts["updates"] % self.diag_every == 1 % self.diag_every:
-                values = self.core.internal_values(self.diag_index)
-                values.append(dt_us)
-                self.pub_diag.publish(c.diagnostics_msg(stamp, self.diag_names, values, self.msg_diag))
-                self.counts["diagnostics"] += 1
-            self.pub_cmd_stamped.publish(c.command_stamped_msg(stamp, self.joints, tau, self.msg_cmd_stamped))
-            self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
-
-        # -- the hooks of node_runner.run_nodes ------------------------------------
-        def before_shutdown(self, reason):
-            self.get_logger().info(f"stopping ({reason}): {self.counts}")
-
     return Controller()
 
 

@@ -91,353 +91,355 @@ class TickStats:
         }
 
 
+apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
+from geometry_msgs.msg import PoseStamped  # noqa: E402
+from rcl_interfaces.msg import SetParametersResult  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rosgraph_msgs.msg import Clock  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray, String  # noqa: E402
+
+from tde_core.model import ArmModel  # noqa: E402
+from tde_core.plant import Plant  # noqa: E402
+from tde_core.scenarios import make_scenario  # noqa: E402
+from tde_core.stepping import CATCH_UP, RealTimeStepping  # noqa: E402
+from tde_core.validation import require_int, require_nonnegative, require_positive, require_vector  # noqa: E402
+from tde_msgs_bridge import contract as c  # noqa: E402
+from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer  # noqa: E402
+from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem  # noqa: E402
+from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
+
+
+def high(name):
+    return PARAMETERS[name].range[1]
+
+
+def validate_sim_params(g):
+    """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
+    for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s", "max_lag_s"):
+        require_positive(name, g[name], high(name))
+    for name, low in (("substeps", 1), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
+        require_int(name, g[name], low, high(name))
+    require_nonnegative("startup_settle_s", g["startup_settle_s"], high("startup_settle_s"))
+    c.validate_joints(g["joints"])
+    if float(g["command_timeout_s"]) < 2.0 * float(g["period_s"]):
+        raise ValueError(
+            f"command_timeout_s must be at least 2 periods ({2.0 * float(g['period_s'])} s): "
+            f"a shorter one zeroes the torque between commands; got {g['command_timeout_s']}"
+        )
+
+
+class Simulator(Node):
+    def __init__(self):
+        super().__init__("simulator")
+        # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
+        g = declare(self, PARAMETERS)
+        case = g["case"] = str(g["case"])
+        validate_sim_params(g)
+        scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
+        init = (
+            None
+            if g["use_default_initial_state"]
+            else require_vector(
+                "initial_theta", g["initial_theta"], 2, low=-high("initial_theta"), high=high("initial_theta")
+            )
+        )
+        self.plant = Plant(
+            ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]), initial_theta=init
+        )
+        self.plant.warm_up()  # load the compiled integrator before the run starts
+        self.g = g
+        self.joints = list(g["joints"])
+        self.effort_limit = require_vector(
+            "effort_limit", g["effort_limit"], 2, positive=True, high=high("effort_limit")
+        )
+        self.cpu_latency = hold_cpu_latency(self)  # -1: leave idle states alone; 0: keep CPUs polling
+        describe(self, {**PARAMETERS, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
+        self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
+        q = c.data_qos()
+        self.pub_js = self.create_publisher(JointState, c.node_topic(c.JOINT_STATES), q)
+        self.pub_pose = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE), q)
+        self.pub_true = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE_TRUE), q)
+        self.pub_clock = self.create_publisher(Clock, c.node_topic(c.CLOCK), q)
+        self.pub_status = self.create_publisher(String, c.node_topic(c.SIM_STATUS), c.status_qos())
+        self.create_subscription(Float64MultiArray, c.node_topic(c.COMMANDS), self.on_command, q)
+        # lock-step: a controller's protective stop (it answers no state) ends the run
+        self.create_subscription(DiagnosticArray, c.node_topic(c.HEALTH), self.on_health, c.status_qos())
+        self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
+        # one message per topic, filled again for every step (publish() serializes at once)
+        self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
+        self.tau = np.zeros(2)  # command being applied
+        self.last_valid = np.zeros(2)
+        self.counts = {
+            "commands": 0,
+            "rejected": 0,
+            "late": 0,
+            "timeouts": 0,
+            "overruns": 0,
+            "caught_up": 0,
+            "unsolicited": 0,
+            "clamped": 0,
+            "publish_errors": 0,
+        }
+        self.published = 0
+        self.health = c.HealthReport(
+            self.get_fully_qualified_name(),
+            c.SIMULATOR_HARDWARE_ID,
+            warn_on=("rejected", "late", "timeouts", "overruns", "unsolicited", "clamped", "publish_errors"),
+            rate_of="steps",
+        )
+        self.state, self.fault = "waiting for its subscribers", None
+        steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
+        self.awaiting = False
+        self.tick_stats = TickStats()  # periods between /joint_states publishes, constant memory
+        self.clock_published = 0
+        self.clock_every = max(1, int(g["clock_decimation"]))
+        self.progress_every = max(1, int(round(1.0 / self.plant.period)))  # one line per simulated second
+        self.started = False
+        self.done = threading.Event()
+        self.result = 0
+        self.last_command_wall = None
+        self.t_start = time.monotonic()
+        self.ready_since = None
+        # names this run in every status: a controller takes a state stamped back in time as a
+        # new run only once a new run id was announced; the recorder and the scorer take the
+        # final status only from the run that started
+        self.run_id = uuid.uuid4().hex
+        # steady: with use_sim_time the ROS clock would wait for the /clock this node publishes
+        self.wait_timer = steady_timer(self, 0.05, self.try_start)
+        # One owner per command and state topic (ownership.py): a second publisher of either
+        # ends the run with an error naming the nodes, as a drive faults on a second master.
+        steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
+        self.add_on_set_parameters_callback(
+            lambda params: SetParametersResult(
+                successful=False,
+                reason=f"{params[0].name} is fixed once the simulator has started; restart it with the new value",
+            )
+        )
+
+    def check_ownership(self):
+        if self.done.is_set():
+            return
+        problem = ownership_problem(self, (c.COMMANDS, c.JOINT_STATES))
+        if problem:
+            self.get_logger().error(f"fault: {problem}; the run ends")
+            self.finish("error", reason=problem)
+
+    def publish_health(self):
+        """/diagnostics once a second: the run's state, steps and counters (rate: steps/s)."""
+        counts = {"steps": self.published, **self.counts}
+        self.pub_health.publish(self.health.msg(self.get_clock().now().to_msg(), counts, self.fault, self.state))
+
+    def on_health(self, msg):
+        """In lock-step the next step waits for a command; a controller in a protective stop
+        sends none until it is reset, so the run ends with an error that names its fault."""
+        if not (self.g["lockstep"] and self.started) or self.done.is_set():
+            return
+        for st in msg.status:
+            if st.hardware_id == c.CONTROLLER_HARDWARE_ID and st.level == DiagnosticStatus.ERROR:
+                self.get_logger().error(f"{st.name}: {st.message}; the lock-step run ends")
+                self.finish("error", reason=f"{st.name}: {st.message}")
+                return
+
+    # -- start-up: wait until the graph is connected ---------------------
+    def try_start(self):
+        n = int(self.g["expected_subscribers"])
+        # n subscribers: the controller (and the recorder when n >= 2) on our topics and on the
+        # controller's. Graph counts come slightly before DDS matching, hence the settle time.
+        # Our own writers' counts are matched readers; the controller checks its writers the same
+        # way before it subscribes to /joint_states (its expected_subscribers).
+        ready = (
+            self.pub_js.get_subscription_count() >= n
+            and self.count_publishers(c.node_topic(c.COMMANDS)) >= 1
+            and self.count_subscribers(c.node_topic(c.COMMANDS)) >= n
+            and self.count_subscribers(c.node_topic(c.REFERENCE)) >= n - 1
+            and all(pub.get_subscription_count() >= n - 1 for pub in (self.pub_true, self.pub_pose, self.pub_clock))
+        )
+        if ready and self.ready_since is None:
+            self.ready_since = time.monotonic()
+        if not ready:
+            self.ready_since = None
+        if not ready or time.monotonic() - self.ready_since < float(self.g["startup_settle_s"]):
+            if time.monotonic() - self.t_start > float(self.g["startup_timeout_s"]):
+                self.get_logger().error(f"no controller/recorder connected within {self.g['startup_timeout_s']} s")
+                self.finish("error", reason="start-up timeout")
+            return
+        self.wait_timer.cancel()
+        self.started = True
+        self.get_logger().info(
+            f"starting {self.n_steps} steps, case {self.g['case']}, "
+            f"{'lock-step' if self.g['lockstep'] else 'real-time'}"
+        )
+        self.pub_status.publish(
+            c.status_msg("running", steps=self.n_steps + 1, run_id=self.run_id, scenario=self.scenario_doc())
+        )
+        self.state = "running"
+        self.publish_health()
+        if self.g["lockstep"]:
+            self.publish_state()
+        # real-time: main() runs realtime_loop once started
+
+    def scenario_doc(self) -> dict:
+        """What the run simulates, for the bag (a report's title names the seed)."""
+        return {k: self.g[k] for k in ("case", "reading", "cumulative", "seed")}
+
+    def publish_state(self):
+        try:
+            self._publish_state()
+        except Exception as exc:  # rclpy.RCLError: a dead reader must not take the simulator down
+            self.counts["publish_errors"] += 1
+            self.get_logger().warn(f"publish failed: {exc}", throttle_duration_sec=1.0)
+
+    def _publish_state(self):
+        out = self.plant.output()
+        k, pns = out.k, self.plant.period_ns
+        # The controller's inputs first: they start its step; the rest goes out while it computes.
+        self.awaiting = True
+        self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured, self.msg_pose))
+        self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints, self.msg_js))
+        self.tick_stats.add(time.perf_counter())
+        self.published += 1
+        self.pub_true.publish(c.pose_msg(k, pns, out.x_true, self.msg_true))
+        if k % self.clock_every == 0:
+            clock = Clock()
+            clock.clock.sec, clock.clock.nanosec = c.stamp_of_step(k, pns)
+            self.pub_clock.publish(clock)
+            self.clock_published += 1
+
+    # -- commands ----------------------------------------------------------
+    def on_command(self, msg):
+        try:
+            tau = c.command_array(msg, 2)
+            limited = c.saturate(tau, self.effort_limit)  # actuator saturation
+            if limited is not tau:
+                self.counts["clamped"] += 1
+                tau = limited
+            self.last_valid = tau
+            self.last_command_wall = time.monotonic()  # only a valid command holds off the timeout
+        except ValueError as exc:
+            self.counts["rejected"] += 1
+            self.get_logger().warn(f"rejected command: {exc}", throttle_duration_sec=1.0)
+            tau = self.last_valid
+        self.counts["commands"] += 1
+        if not self.started or not self.g["lockstep"] or self.done.is_set():
+            return
+        if not self.awaiting:  # lock-step: one command per published state, no more
+            self.counts["unsolicited"] += 1
+            return
+        self.awaiting = False
+        if self.plant.k >= self.n_steps:  # the command of the last state: not applied
+            self.finish("finished")
+            return
+        self.step(tau)
+        if not self.done.is_set():  # a numerical blow-up ended the run: no state after its status
+            self.publish_state()
+
+    def step(self, tau):
+        self.tau = np.asarray(tau, float)
+        self.plant.advance(self.tau)
+        if self.plant.k % self.progress_every == 0:
+            self.get_logger().info(f"progress {self.plant.k}/{self.n_steps} steps")
+        if not (c.all_finite(self.plant.state.theta) and c.all_finite(self.plant.state.dtheta)):
+            self.get_logger().error(f"numerical blow-up at t = {self.plant.time(self.plant.k):.3f} s")
+            self.finish("error", reason="numerical blow-up", t=self.plant.time(self.plant.k))
+
+    # -- real time -----------------------------------------------------------
+    CATCH_UP_EVENTS = 4  # events run before each step of a catch-up (spin_once(0) each)
+
+    def realtime_loop(self, executor, stop):
+        """Wall-clock ticks in this (the executor's) thread: commands are taken between ticks."""
+        period = self.plant.period
+        self.publish_state()
+        # The wall clock starts once the controller answered state 0 (a real arm waits on its
+        # brakes until the controller is up), so start-up latency is not a free fall.
+        deadline = time.monotonic() + float(self.g["startup_timeout_s"])
+        while self.counts["commands"] == 0 and not stop and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+        if self.counts["commands"] == 0:
+            self.finish("error", reason="no first command")
+            return
+        policy = RealTimeStepping(period, self.g["max_lag_s"], self.g["command_timeout_s"], self.counts)
+        policy.start(time.monotonic())
+        seen = 0
+        while not self.done.is_set() and not stop and self.plant.k < self.n_steps:
+            tick = policy.advance()
+            while (remaining := tick - time.monotonic()) > 0:
+                executor.spin_once(timeout_sec=remaining)
+            if policy.at_tick(time.monotonic()) == CATCH_UP:
+                # Behind by over a period (this process was not run): step now. First run what is
+                # ready: a controller in this process (composed) needs 2 events per step and its
+                # command 1; starved, it would let the command time out.
+                for _ in range(self.CATCH_UP_EVENTS):
+                    executor.spin_once(timeout_sec=0.0)
+            got, seen = self.counts["commands"] > seen, self.counts["commands"]
+            self.step(policy.command(time.monotonic(), got, self.last_command_wall, self.last_valid))
+            if not self.done.is_set():
+                self.publish_state()
+        if not self.done.is_set() and not stop:
+            # the command of the last state, then finish
+            deadline = time.monotonic() + 0.1
+            while self.counts["commands"] <= seen and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.01)
+            self.finish("finished")
+
+    def finish(self, state, **info):
+        if self.done.is_set():
+            return
+        n = self.published
+        published = {
+            c.JOINT_STATES: n,
+            c.EE_POSE: n,
+            c.EE_POSE_TRUE: n,
+            c.CLOCK: self.clock_published,
+            c.COMMANDS: self.counts["commands"],
+        }
+        # For the recorder's drain: our own topics exactly; the controller's (one command and one
+        # reference per state) at least as many as we received.
+        published[c.REFERENCE] = published[c.COMMAND_STAMPED] = self.counts["commands"]
+        timing = self.tick_stats.summary()
+        held = self.cpu_latency is not None and self.cpu_latency.held
+        self.pub_status.publish(
+            c.status_msg(
+                state,
+                run_id=self.run_id,
+                published=published,
+                steps=n,
+                timing=timing,
+                cpu_latency_us=self.cpu_latency.max_us if held else None,
+                **self.counts,
+                **info,
+            )
+        )
+        self.get_logger().info(f"{state}: {n} states published, {self.counts}")
+        self.result = 0 if state == "finished" else 1
+        self.state = state
+        if state != "finished":
+            self.fault = f"run ended with {state}: {info.get('reason', '')}".rstrip(": ")
+        self.publish_health()
+        self.done.set()
+
+    # -- the hooks of node_runner.run_nodes ------------------------------------
+    drain_s = 0.3  # after the stop, let the final status go out
+
+    def after_spin(self, executor, stop):
+        if self.done.is_set():
+            stop.set("run ended")
+        elif self.started and not self.g["lockstep"]:
+            self.realtime_loop(executor, stop)
+
+    def before_shutdown(self, reason):
+        if not self.done.is_set():
+            self.finish("error", reason=f"stopped by {reason}")
+
+    @property
+    def exit_code(self) -> int:
+        return self.result
+
+
 def make_node():
     """The simulator node, with the parameters given to rclpy.init: for `main`, and for
     tde_bringup.container, which runs it beside other nodes in one process."""
-    apply_ros_defaults()  # before rclpy is imported
-    from rcl_interfaces.msg import SetParametersResult
-    from rclpy.node import Node
-
-    from tde_core.model import ArmModel
-    from tde_core.plant import Plant
-    from tde_core.scenarios import make_scenario
-    from tde_core.stepping import CATCH_UP, RealTimeStepping
-    from tde_core.validation import require_int, require_nonnegative, require_positive, require_vector
-    from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer
-    from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem
-    from tde_msgs_bridge.parameters import declare, describe
-
-    def high(name):
-        return PARAMETERS[name].range[1]
-
-    def validate_sim_params(g):
-        """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
-        for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s", "max_lag_s"):
-            require_positive(name, g[name], high(name))
-        for name, low in (("substeps", 1), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
-            require_int(name, g[name], low, high(name))
-        require_nonnegative("startup_settle_s", g["startup_settle_s"], high("startup_settle_s"))
-        c.validate_joints(g["joints"])
-        if float(g["command_timeout_s"]) < 2.0 * float(g["period_s"]):
-            raise ValueError(
-                f"command_timeout_s must be at least 2 periods ({2.0 * float(g['period_s'])} s): "
-                f"a shorter one zeroes the torque between commands; got {g['command_timeout_s']}"
-            )
-
-    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-    from geometry_msgs.msg import PoseStamped
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray, String
-
-    from tde_msgs_bridge import contract as c
-
-    class Simulator(Node):
-        def __init__(self):
-            super().__init__("simulator")
-            # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
-            g = declare(self, PARAMETERS)
-            case = g["case"] = str(g["case"])
-            validate_sim_params(g)
-            scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
-            init = (
-                None
-                if g["use_default_initial_state"]
-                else require_vector(
-                    "initial_theta", g["initial_theta"], 2, low=-high("initial_theta"), high=high("initial_theta")
-                )
-            )
-            self.plant = Plant(
-                ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]), initial_theta=init
-            )
-            self.plant.warm_up()  # load the compiled integrator before the run starts
-            self.g = g
-            self.joints = list(g["joints"])
-            self.effort_limit = require_vector(
-                "effort_limit", g["effort_limit"], 2, positive=True, high=high("effort_limit")
-            )
-            self.cpu_latency = hold_cpu_latency(self)  # -1: leave idle states alone; 0: keep CPUs polling
-            describe(self, {**PARAMETERS, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
-            self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
-            q = c.data_qos()
-            self.pub_js = self.create_publisher(JointState, c.node_topic(c.JOINT_STATES), q)
-            self.pub_pose = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE), q)
-            self.pub_true = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE_TRUE), q)
-            self.pub_clock = self.create_publisher(Clock, c.node_topic(c.CLOCK), q)
-            self.pub_status = self.create_publisher(String, c.node_topic(c.SIM_STATUS), c.status_qos())
-            self.create_subscription(Float64MultiArray, c.node_topic(c.COMMANDS), self.on_command, q)
-            # lock-step: a controller's protective stop (it answers no state) ends the run
-            self.create_subscription(DiagnosticArray, c.node_topic(c.HEALTH), self.on_health, c.status_qos())
-            self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
-            # one message per topic, filled again for every step (publish() serializes at once)
-            self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
-            self.tau = np.zeros(2)  # command being applied
-            self.last_valid = np.zeros(2)
-            self.counts = {
-                "commands": 0,
-                "rejected": 0,
-                "late": 0,
-                "timeouts": 0,
-                "overruns": 0,
-                "caught_up": 0,
-                "unsolicited": 0,
-                "clamped": 0,
-                "publish_errors": 0,
-            }
-            self.published = 0
-            self.health = c.HealthReport(
-                self.get_fully_qualified_name(),
-                c.SIMULATOR_HARDWARE_ID,
-                warn_on=("rejected", "late", "timeouts", "overruns", "unsolicited", "clamped", "publish_errors"),
-                rate_of="steps",
-            )
-            self.state, self.fault = "waiting for its subscribers", None
-            steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
-            self.awaiting = False
-            self.tick_stats = TickStats()  # periods between /joint_states publishes, constant memory
-            self.clock_published = 0
-            self.clock_every = max(1, int(g["clock_decimation"]))
-            self.progress_every = max(1, int(round(1.0 / self.plant.period)))  # one line per simulated second
-            self.started = False
-            self.done = threading.Event()
-            self.result = 0
-            self.last_command_wall = None
-            self.t_start = time.monotonic()
-            self.ready_since = None
-            # names this run in every status: a controller takes a state stamped back in time as a
-            # new run only once a new run id was announced; the recorder and the scorer take the
-            # final status only from the run that started
-            self.run_id = uuid.uuid4().hex
-            # steady: with use_sim_time the ROS clock would wait for the /clock this node publishes
-            self.wait_timer = steady_timer(self, 0.05, self.try_start)
-            # One owner per command and state topic (ownership.py): a second publisher of either
-            # ends the run with an error naming the nodes, as a drive faults on a second master.
-            steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
-            self.add_on_set_parameters_callback(
-                lambda params: SetParametersResult(
-                    successful=False,
-                    reason=f"{params[0].name} is fixed once the simulator has started; restart it with the new value",
-                )
-            )
-
-        def check_ownership(self):
-            if self.done.is_set():
-                return
-            problem = ownership_problem(self, (c.COMMANDS, c.JOINT_STATES))
-            if problem:
-                self.get_logger().error(f"fault: {problem}; the run ends")
-                self.finish("error", reason=problem)
-
-        def publish_health(self):
-            """/diagnostics once a second: the run's state, steps and counters (rate: steps/s)."""
-            counts = {"steps": self.published, **self.counts}
-            self.pub_health.publish(self.health.msg(self.get_clock().now().to_msg(), counts, self.fault, self.state))
-
-        def on_health(self, msg):
-            """In lock-step the next step waits for a command; a controller in a protective stop
-            sends none until it is reset, so the run ends with an error that names its fault."""
-            if not (self.g["lockstep"] and self.started) or self.done.is_set():
-                return
-            for st in msg.status:
-                if st.hardware_id == c.CONTROLLER_HARDWARE_ID and st.level == DiagnosticStatus.ERROR:
-                    self.get_logger().error(f"{st.name}: {st.message}; the lock-step run ends")
-                    self.finish("error", reason=f"{st.name}: {st.message}")
-                    return
-
-        # -- start-up: wait until the graph is connected ---------------------
-        def try_start(self):
-            n = int(self.g["expected_subscribers"])
-            # n subscribers: the controller (and the recorder when n >= 2) on our topics and on the
-            # controller's. Graph counts come slightly before DDS matching, hence the settle time.
-            # Our own writers' counts are matched readers; the controller checks its writers the same
-            # way before it subscribes to /joint_states (its expected_subscribers).
-            ready = (
-                self.pub_js.get_subscription_count() >= n
-                and self.count_publishers(c.node_topic(c.COMMANDS)) >= 1
-                and self.count_subscribers(c.node_topic(c.COMMANDS)) >= n
-                and self.count_subscribers(c.node_topic(c.REFERENCE)) >= n - 1
-                and all(pub.get_subscription_count() >= n - 1 for pub in (self.pub_true, self.pub_pose, self.pub_clock))
-            )
-            if ready and self.ready_since is None:
-                self.ready_since = time.monotonic()
-            if not ready:
-                self.ready_since = None
-            if not ready or time.monotonic() - self.ready_since < float(self.g["startup_settle_s"]):
-                if time.monotonic() - self.t_start > float(self.g["startup_timeout_s"]):
-                    self.get_logger().error(f"no controller/recorder connected within {self.g['startup_timeout_s']} s")
-                    self.finish("error", reason="start-up timeout")
-                return
-            self.wait_timer.cancel()
-            self.started = True
-            self.get_logger().info(
-                f"starting {self.n_steps} steps, case {self.g['case']}, "
-                f"{'lock-step' if self.g['lockstep'] else 'real-time'}"
-            )
-            self.pub_status.publish(
-                c.status_msg("running", steps=self.n_steps + 1, run_id=self.run_id, scenario=self.scenario_doc())
-            )
-            self.state = "running"
-            self.publish_health()
-            if self.g["lockstep"]:
-                self.publish_state()
-            # real-time: main() runs realtime_loop once started
-
-        def scenario_doc(self) -> dict:
-            """What the run simulates, for the bag (a report's title names the seed)."""
-            return {k: self.g[k] for k in ("case", "reading", "cumulative", "seed")}
-
-        def publish_state(self):
-            try:
-                self._publish_state()
-            except Exception as exc:  # rclpy.RCLError: a dead reader must not take the simulator down
-                self.counts["publish_errors"] += 1
-                self.get_logger().warn(f"publish failed: {exc}", throttle_duration_sec=1.0)
-
-        def _publish_state(self):
-            out = self.plant.output()
-            k, pns = out.k, self.plant.period_ns
-            # The controller's inputs first: they start its step; the rest goes out while it computes.
-            self.awaiting = True
-            self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured, self.msg_pose))
-            self.pub_js.publish(c.joint_state_msg(k, pns, out.theta, out.dtheta, self.tau, self.joints, self.msg_js))
-            self.tick_stats.add(time.perf_counter())
-            self.published += 1
-            self.pub_true.publish(c.pose_msg(k, pns, out.x_true, self.msg_true))
-            if k % self.clock_every == 0:
-                clock = Clock()
-                clock.clock.sec, clock.clock.nanosec = c.stamp_of_step(k, pns)
-                self.pub_clock.publish(clock)
-                self.clock_published += 1
-
-        # -- commands ----------------------------------------------------------
-        def on_command(self, msg):
-            try:
-                tau = c.command_array(msg, 2)
-                limited = c.saturate(tau, self.effort_limit)  # actuator saturation
-                if limited is not tau:
-                    self.counts["clamped"] += 1
-                    tau = limited
-                self.last_valid = tau
-                self.last_command_wall = time.monotonic()  # only a valid command holds off the timeout
-            except ValueError as exc:
-                self.counts["rejected"] += 1
-                self.get_logger().warn(f"rejected command: {exc}", throttle_duration_sec=1.0)
-                tau = self.last_valid
-            self.counts["commands"] += 1
-            if not self.started or not self.g["lockstep"] or self.done.is_set():
-                return
-            if not self.awaiting:  # lock-step: one command per published state, no more
-                self.counts["unsolicited"] += 1
-                return
-            self.awaiting = False
-            if self.plant.k >= self.n_steps:  # the command of the last state: not applied
-                self.finish("finished")
-                return
-            self.step(tau)
-            if not self.done.is_set():  # a numerical blow-up ended the run: no state after its status
-                self.publish_state()
-
-        def step(self, tau):
-            self.tau = np.asarray(tau, float)
-            self.plant.advance(self.tau)
-            if self.plant.k % self.progress_every == 0:
-                self.get_logger().info(f"progress {self.plant.k}/{self.n_steps} steps")
-            if not (c.all_finite(self.plant.state.theta) and c.all_finite(self.plant.state.dtheta)):
-                self.get_logger().error(f"numerical blow-up at t = {self.plant.time(self.plant.k):.3f} s")
-                self.finish("error", reason="numerical blow-up", t=self.plant.time(self.plant.k))
-
-        # -- real time -----------------------------------------------------------
-        CATCH_UP_EVENTS = 4  # events run before each step of a catch-up (spin_once(0) each)
-
-        def realtime_loop(self, executor, stop):
-            """Wall-clock ticks in this (the executor's) thread: commands are taken between ticks."""
-            period = self.plant.period
-            self.publish_state()
-            # The wall clock starts once the controller answered state 0 (a real arm waits on its
-            # brakes until the controller is up), so start-up latency is not a free fall.
-            deadline = time.monotonic() + float(self.g["startup_timeout_s"])
-            while self.counts["commands"] == 0 and not stop and time.monotonic() < deadline:
-                executor.spin_once(timeout_sec=0.01)
-            if self.counts["commands"] == 0:
-                self.finish("error", reason="no first command")
-                return
-            policy = RealTimeStepping(period, self.g["max_lag_s"], self.g["command_timeout_s"], self.counts)
-            policy.start(time.monotonic())
-            seen = 0
-            while not self.done.is_set() and not stop and self.plant.k < self.n_steps:
-                tick = policy.advance()
-                while (remaining := tick - time.monotonic()) > 0:
-                    executor.spin_once(timeout_sec=remaining)
-                if policy.at_tick(time.monotonic()) == CATCH_UP:
-                    # Behind by over a period (this process was not run): step now. First run what is
-                    # ready: a controller in this process (composed) needs 2 events per step and its
-                    # command 1; starved, it would let the command time out.
-                    for _ in range(self.CATCH_UP_EVENTS):
-                        executor.spin_once(timeout_sec=0.0)
-                got, seen = self.counts["commands"] > seen, self.counts["commands"]
-                self.step(policy.command(time.monotonic(), got, self.last_command_wall, self.last_valid))
-                if not self.done.is_set():
-                    self.publish_state()
-            if not self.done.is_set() and not stop:
-                # the command of the last state, then finish
-                deadline = time.monotonic() + 0.1
-                while self.counts["commands"] <= seen and time.monotonic() < deadline:
-                    executor.spin_once(timeout_sec=0.01)
-                self.finish("finished")
-
-        def finish(self, state, **info):
-            if self.done.is_set():
-                return
-            n = self.published
-            published = {
-                c.JOINT_STATES: n,
-                c.EE_POSE: n,
-                c.EE_POSE_TRUE: n,
-                c.CLOCK: self.clock_published,
-                c.COMMANDS: self.counts["commands"],
-            }
-            # For the recorder's drain: our own topics exactly; the controller's (one command and one
-            # reference per state) at least as many as we received.
-            published[c.REFERENCE] = published[c.COMMAND_STAMPED] = self.counts["commands"]
-            timing = self.tick_stats.summary()
-            held = self.cpu_latency is not None and self.cpu_latency.held
-            self.pub_status.publish(
-                c.status_msg(
-                    state,
-                    run_id=self.run_id,
-                    published=published,
-                    steps=n,
-                    timing=timing,
-                    cpu_latency_us=self.cpu_latency.max_us if held else None,
-                    **self.counts,
-                    **info,
-                )
-            )
-            self.get_logger().info(f"{state}: {n} states published, {self.counts}")
-            self.result = 0 if state == "finished" else 1
-            self.state = state
-            if state != "finished":
-                self.fault = f"run ended with {state}: {info.get('reason', '')}".rstrip(": ")
-            self.publish_health()
-            self.done.set()
-
-        # -- the hooks of node_runner.run_nodes ------------------------------------
-        drain_s = 0.3  # after the stop, let the final status go out
-
-        def after_spin(self, executor, stop):
-            if self.done.is_set():
-                stop.set("run ended")
-            elif self.started and not self.g["lockstep"]:
-                self.realtime_loop(executor, stop)
-
-        def before_shutdown(self, reason):
-            if not self.done.is_set():
-                self.finish("error", reason=f"stopped by {reason}")
-
-        @property
-        def exit_code(self) -> int:
-            return self.result
-
     return Simulator()
 
 
