@@ -14,6 +14,7 @@ import pytest
 from ros_helpers import exe, start, wait_for_text
 from tde_analysis.bag import read_bag
 from tde_analysis.bag_run import load_run
+from tde_analysis.score import score_bag
 from tde_bringup.graph import run_graph, write_params_file
 from tde_core.closed_loop import simulate
 from tde_core.scenarios import Scenario
@@ -123,3 +124,26 @@ def test_composed_realtime_run_closes_the_loop(ros_env, tmp_path):
     assert len(msgs[c.COMMANDS]) >= final["published"][c.COMMANDS] > 0.5 * 3001
     commands = np.array([m.data for _, m in msgs[c.COMMANDS]])
     assert np.all(np.isfinite(commands)) and np.all(np.abs(commands) < 1e4)
+
+
+def test_the_recorder_composes_with_the_other_two(ros_env, tmp_path):
+    """All three nodes in one process: the recorder is a Node like the others (issue 18, item 2)."""
+    params = write_params_file(
+        tmp_path / "p.yaml",
+        {
+            "controller": {"variant": "afntsm", "expected_subscribers": 2, "state_timeout_s": 0.0},
+            "simulator": {"duration_s": 1.0, "expected_subscribers": 2},
+            "recorder": {"out": str(tmp_path / "bag")},
+        },
+    )
+    r = subprocess.run(
+        [CONTAINER, "recorder", "controller", "simulator", "--ros-args", "--params-file", str(params)],
+        env=ros_env(232),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    counts = {t: len(v) for t, v in read_bag(tmp_path / "bag").items()}
+    assert counts[c.JOINT_STATES] == counts[c.COMMANDS] == 1001, counts
+    assert not score_bag(tmp_path / "bag", window=(0.0, 1.0))["partial"]

@@ -22,7 +22,11 @@ import sys
 
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 
-COMPONENTS = {"simulator": "tde_sim_node.simulator", "controller": "tde_controller_node.controller"}
+COMPONENTS = {
+    "simulator": "tde_sim_node.simulator",
+    "controller": "tde_controller_node.controller",
+    "recorder": "tde_msgs_bridge.recorder",
+}
 
 
 def resolve(names) -> list:

@@ -23,12 +23,22 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
-from tde_msgs_bridge import contract
-from tde_msgs_bridge.bag_writer import bag_writer
-from tde_msgs_bridge.log_space import console
-from tde_msgs_bridge.node_runner import init_ros, make_executor, shutdown, spin_until
-from tde_msgs_bridge.parameters import Spec, declare, describe
-from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+
+apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rcl_interfaces.msg import SetParametersResult  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.serialization import deserialize_message  # noqa: E402
+from rosbags.rosbag2.enums import CompressionFormat, CompressionMode  # noqa: E402
+from rosbags.typesys import Stores, get_typestore  # noqa: E402
+from std_msgs.msg import String  # noqa: E402
+
+from tde_msgs_bridge import contract  # noqa: E402
+from tde_msgs_bridge.bag_writer import bag_writer  # noqa: E402
+from tde_msgs_bridge.log_space import console  # noqa: E402
+from tde_msgs_bridge.node_runner import StopFlag, run_nodes  # noqa: E402
+from tde_msgs_bridge.parameters import Spec, declare, describe  # noqa: E402
 
 MIN_FREE_BYTES = 50 * 1024 * 1024
 
@@ -107,245 +117,258 @@ def parameters(stamp: str) -> dict:
     }
 
 
-def main(args=None):
-    apply_ros_defaults()
-    problem = domain_id_problem()
-    if problem:
-        print(problem, file=sys.stderr)
-        return 2
-    import rclpy
-    from rclpy.serialization import deserialize_message
-    from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
-    from rosbags.typesys import Stores, get_typestore
-    from std_msgs.msg import String
+class Recorder(Node):
+    """The recorder as an rclpy Node (composable in tde_bringup's container): the bag opens when
+    it is built, a node_runner hook checks it every 20 ms (duration, disk, drain), and it closes
+    when the run stops (SIGINT/SIGTERM, duration_s, the simulator's final status, a full disk)."""
 
-    # SIGINT/SIGTERM set the flag: leave the spin loop, close the bag, exit 0.
-    stop = init_ros(args)
+    drain_s = 0.0  # closed at the stop: nothing arrives for it after that
 
-    node = rclpy.create_node("recorder")
-    log = node.get_logger()
-    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
-    specs = parameters(stamp)
-    p = declare(node, specs)
-    out = Path(p["out"]).expanduser().absolute()
-    topics = list(p["topics"])
-    stop_on_finished, drain_timeout_s = p["stop_on_sim_finished"], p["drain_timeout_s"]
-    duration_s, min_free_mb, compression = p["duration_s"], p["min_free_mb"], p["compression"]
+    def __init__(self):
+        super().__init__("recorder")
+        node, log = self, self.get_logger()
+        stop = StopFlag()  # set by the recorder's own reasons; after_spin passes it on
+        self.stop_request = stop
+        stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+        specs = parameters(stamp)
+        p = declare(node, specs)
+        out = Path(p["out"]).expanduser().absolute()
+        topics = list(p["topics"])
+        stop_on_finished, drain_timeout_s = p["stop_on_sim_finished"], p["drain_timeout_s"]
+        duration_s, min_free_mb, compression = p["duration_s"], p["min_free_mb"], p["compression"]
 
-    from rcl_interfaces.msg import SetParametersResult
-
-    node.add_on_set_parameters_callback(
-        lambda params: SetParametersResult(
-            successful=False, reason=f"{params[0].name} is fixed once recording has started"
+        node.add_on_set_parameters_callback(
+            lambda params: SetParametersResult(
+                successful=False, reason=f"{params[0].name} is fixed once recording has started"
+            )
         )
-    )
-    resolved = {}  # each topic as given -> its full name in the graph (namespace and remaps applied)
-    for t in topics:
-        try:
-            resolved[t] = node.resolve_topic_name(t)
-        except Exception:  # rclpy's InvalidTopicNameException and the like
-            resolved[t] = None
-    invalid = [t for t in topics if resolved[t] is None]
-    full = [resolved[t] for t in topics if resolved[t] is not None]
-    repeated = sorted({t for t in topics if resolved[t] is not None and full.count(resolved[t]) > 1})
-    problem = (
-        check_out(out)
-        or (invalid and f"topic(s) {invalid} are not valid topic names")
-        or (repeated and f"topic(s) {repeated} given more than once in topics")
-        or (not drain_timeout_s >= 0.0 and f"drain_timeout_s must be >= 0 s, got {drain_timeout_s}")
-        or (drain_timeout_s > 3600.0 and f"drain_timeout_s must be at most 3600 s, got {drain_timeout_s}")
-        or (not 0.0 <= duration_s <= 1e6 and f"duration_s must be in [0, 1e6] s (0: no limit), got {duration_s}")
-        or (not 0.0 <= min_free_mb <= 1e6 and f"min_free_mb must be in [0, 1e6], got {min_free_mb}")
-        or (compression not in ("zstd", "none") and f"compression must be one of zstd, none; got {compression!r}")
-    )
-    if problem:
-        log.error(f"{problem}")
-        node.destroy_node()
-        rclpy.try_shutdown()
-        return 1
-    describe(node, specs)  # every check passed: the ranges and read-only flags go on
+        resolved = {}  # each topic as given -> its full name in the graph (namespace and remaps applied)
+        for t in topics:
+            try:
+                resolved[t] = node.resolve_topic_name(t)
+            except Exception:  # rclpy's InvalidTopicNameException and the like
+                resolved[t] = None
+        invalid = [t for t in topics if resolved[t] is None]
+        full = [resolved[t] for t in topics if resolved[t] is not None]
+        repeated = sorted({t for t in topics if resolved[t] is not None and full.count(resolved[t]) > 1})
+        problem = (
+            check_out(out)
+            or (invalid and f"topic(s) {invalid} are not valid topic names")
+            or (repeated and f"topic(s) {repeated} given more than once in topics")
+            or (not drain_timeout_s >= 0.0 and f"drain_timeout_s must be >= 0 s, got {drain_timeout_s}")
+            or (drain_timeout_s > 3600.0 and f"drain_timeout_s must be at most 3600 s, got {drain_timeout_s}")
+            or (not 0.0 <= duration_s <= 1e6 and f"duration_s must be in [0, 1e6] s (0: no limit), got {duration_s}")
+            or (not 0.0 <= min_free_mb <= 1e6 and f"min_free_mb must be in [0, 1e6], got {min_free_mb}")
+            or (compression not in ("zstd", "none") and f"compression must be one of zstd, none; got {compression!r}")
+        )
+        if problem:
+            raise ValueError(problem)
+        describe(node, specs)  # every check passed: the ranges and read-only flags go on
 
-    out.parent.mkdir(parents=True, exist_ok=True)
-    typestore = get_typestore(Stores.ROS2_JAZZY)
-    writer = bag_writer(out)  # each chunk with its CRC
-    if compression == "zstd":  # each MCAP chunk zstd-compressed: rosbag2's "storage" mode
-        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-    writer.open()
-    # Room to close the bag when the disk fills: freed before the writer is closed.
-    reserve = out.parent / f".{out.name}.close-reserve"
-    reserve.write_bytes(bytes(RESERVE_BYTES))
-    # Counts are kept by the contract's spelling of a topic (its name in the root namespace, as the
-    # simulator's final status counts it); the bag holds its full name.
-    key = {t: t if t.startswith("/") else "/" + t for t in topics}
-    full_name = {key[t]: resolved[t] for t in topics}
-    counts = {key[t]: 0 for t in topics}
-    drain = {"expected": None, "deadline": None}
-    run = {}  # 'id': the run id of the first status heard
-    failure = []  # why recording stopped short (a full disk): the exit code is 1
+        out.parent.mkdir(parents=True, exist_ok=True)
+        typestore = get_typestore(Stores.ROS2_JAZZY)
+        writer = bag_writer(out)  # each chunk with its CRC
+        if compression == "zstd":  # each MCAP chunk zstd-compressed: rosbag2's "storage" mode
+            writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        writer.open()
+        # Room to close the bag when the disk fills: freed before the writer is closed.
+        reserve = out.parent / f".{out.name}.close-reserve"
+        reserve.write_bytes(bytes(RESERVE_BYTES))
+        # Counts are kept by the contract's spelling of a topic (its name in the root namespace, as the
+        # simulator's final status counts it); the bag holds its full name.
+        key = {t: t if t.startswith("/") else "/" + t for t in topics}
+        full_name = {key[t]: resolved[t] for t in topics}
+        counts = {key[t]: 0 for t in topics}
+        drain = {"expected": None, "deadline": None}
+        run = {}  # 'id': the run id of the first status heard
+        failure = []  # why recording stopped short (a full disk): the exit code is 1
+        closed = []  # the bag is closed: what still arrives is not written
 
-    def on_status(data):
-        if not stop_on_finished or drain["expected"] is not None:
-            return
-        try:
-            status = contract.json_doc(deserialize_message(data, String).data)
-        except ValueError as exc:
-            log.warning(f"unreadable /sim/status ({exc})")
-            return
-        if "id" not in run:
-            run["id"] = status.get("run_id")
-            log.info(f"simulator run {run['id']}")
-        if status.get("state") in contract.FINAL_STATES:
-            problem = contract.final_status_problem(status, run["id"])
-            if problem:
-                log.warning(f"ignored a final /sim/status ({status.get('state')}): {problem}")
-                return
-            published = status["published"]
-            drain["expected"] = {t: int(n) for t, n in published.items() if t in counts}
-            drain["deadline"] = time.monotonic() + drain_timeout_s
-            log.info(f"sim {status['state']}; draining until counts reach {drain['expected']}")
-
-    def fail(reason):
-        if not failure:
-            failure.append(reason)
-            log.error(f"{reason}; closing the bag with what it has")
-        stop.set(reason)
-
-    def make_callback(topic, conn):
-        def on_message(data):
-            if failure:
+        def on_status(data):
+            if not stop_on_finished or drain["expected"] is not None:
                 return
             try:
-                writer.write(conn, time.time_ns(), data)
-            except OSError as exc:  # ENOSPC and the like: what was written stays readable
-                fail(f"cannot write to {out}: {exc.strerror or exc}")
+                status = contract.json_doc(deserialize_message(data, String).data)
+            except ValueError as exc:
+                log.warning(f"unreadable /sim/status ({exc})")
                 return
-            counts[topic] += 1
-            if topic == contract.SIM_STATUS:
-                on_status(data)
+            if "id" not in run:
+                run["id"] = status.get("run_id")
+                log.info(f"simulator run {run['id']}")
+            if status.get("state") in contract.FINAL_STATES:
+                problem = contract.final_status_problem(status, run["id"])
+                if problem:
+                    log.warning(f"ignored a final /sim/status ({status.get('state')}): {problem}")
+                    return
+                published = status["published"]
+                drain["expected"] = {t: int(n) for t, n in published.items() if t in counts}
+                drain["deadline"] = time.monotonic() + drain_timeout_s
+                log.info(f"sim {status['state']}; draining until counts reach {drain['expected']}")
 
-        return on_message
+        def fail(reason):
+            if not failure:
+                failure.append(reason)
+                log.error(f"{reason}; closing the bag with what it has")
+            stop.set(reason)  # the node_runner's flag, through after_spin
 
-    pending = {}  # topic -> when it was first looked for: not a contract topic, its type from the graph
+        def make_callback(topic, conn):
+            def on_message(data):
+                if failure or closed:
+                    return
+                try:
+                    writer.write(conn, time.time_ns(), data)
+                except OSError as exc:  # ENOSPC and the like: what was written stays readable
+                    fail(f"cannot write to {out}: {exc.strerror or exc}")
+                    return
+                counts[topic] += 1
+                if topic == contract.SIM_STATUS:
+                    on_status(data)
 
-    def subscribe(topic, msgtype):
-        name = full_name[topic]
-        qos = _writable_qos(node, topic, name)
-        try:
-            conn = writer.add_connection(
-                name, msgtype, typestore=typestore, serialization_format="cdr", offered_qos_profiles=[rosbags_qos(qos)]
-            )
-            cls = contract.msg_class(msgtype)
-        except Exception as exc:  # a type rosbags' Jazzy store or this Python does not know
-            log.error(f"cannot record {topic} ({msgtype}): {exc}")
-            counts.pop(topic, None)
-            return
-        node.create_subscription(cls, name, make_callback(topic, conn), qos, raw=True)
-        log.info(f"recording {name} ({msgtype})")
+            return on_message
 
-    for topic in counts:
-        if topic in contract.TOPIC_TYPES:
-            subscribe(topic, contract.TOPIC_TYPES[topic])
-        else:
-            pending[topic] = time.monotonic()
-    if stop_on_finished and contract.SIM_STATUS not in counts:  # watch the status without recording it
-        node.create_subscription(
-            String, contract.node_topic(contract.SIM_STATUS), on_status, contract.status_qos(), raw=True
-        )
+        pending = {}  # topic -> when it was first looked for: not a contract topic, its type from the graph
 
-    from diagnostic_msgs.msg import DiagnosticArray
+        def subscribe(topic, msgtype):
+            name = full_name[topic]
+            qos = _writable_qos(node, topic, name)
+            try:
+                conn = writer.add_connection(
+                    name,
+                    msgtype,
+                    typestore=typestore,
+                    serialization_format="cdr",
+                    offered_qos_profiles=[rosbags_qos(qos)],
+                )
+                cls = contract.msg_class(msgtype)
+            except Exception as exc:  # a type rosbags' Jazzy store or this Python does not know
+                log.error(f"cannot record {topic} ({msgtype}): {exc}")
+                counts.pop(topic, None)
+                return
+            node.create_subscription(cls, name, make_callback(topic, conn), qos, raw=True)
+            log.info(f"recording {name} ({msgtype})")
 
-    pub_health = node.create_publisher(DiagnosticArray, contract.node_topic(contract.HEALTH), contract.status_qos())
-    health = contract.HealthReport(node.get_fully_qualified_name(), contract.RECORDER_HARDWARE_ID, rate_of="messages")
-
-    def publish_health(free_mb):
-        """/diagnostics once a second: messages written (and their rate), the disk's room, and
-        the topics still waited for; ERROR once a full disk stopped the recording."""
-        state = "draining" if drain["expected"] is not None else "recording"
-        warning = None
-        if min_free_mb and free_mb < 2 * min_free_mb:
-            warning = f"{free_mb:.0f} MB free on the bag's disk (it stops below {min_free_mb:g} MB)"
-        elif pending:
-            warning = f"no publisher yet for {sorted(pending)}"
-        extra = {"free_mb": f"{free_mb:.0f}", "bag": str(out)}
-        pub_health.publish(
-            health.msg(
-                node.get_clock().now().to_msg(),
-                {"messages": sum(counts.values())},
-                fault=failure[0] if failure else None,
-                state=state,
-                extra=extra,
-                warning=warning,
-            )
-        )
-
-    executor = make_executor(node)
-    log.info(
-        f"recording {len(topics)} topic(s) to {out}"
-        + (f", {len(pending)} once they appear in the graph" if pending else "")
-    )
-    t_start = time.monotonic()
-    checked = {"free": 0.0, "health": 0.0}
-
-    def find_pending():
-        """Topics not in the contract: subscribed once a publisher shows their type in the graph."""
-        if not pending:
-            return
-        types = dict(node.get_topic_names_and_types())
-        for topic in list(pending):
-            found = types.get(full_name[topic])
-            if found and node.count_publishers(full_name[topic]):
-                del pending[topic]
-                if len(found) > 1:
-                    log.error(f"{topic} is published with {len(found)} types {found}: not recorded")
-                    counts.pop(topic, None)
-                    continue
-                subscribe(topic, found[0])
-            elif time.monotonic() - pending[topic] > 5.0:
+        for topic in counts:
+            if topic in contract.TOPIC_TYPES:
+                subscribe(topic, contract.TOPIC_TYPES[topic])
+            else:
                 pending[topic] = time.monotonic()
-                log.warning(f"{full_name[topic]}: no publisher in the graph yet; recording it once one appears")
-
-    def check():
-        find_pending()
-        now = time.monotonic()
-        if duration_s and now - t_start >= duration_s:
-            stop.set(f"duration_s = {duration_s} s reached")
-        if min_free_mb and now - checked["free"] >= 1.0:
-            checked["free"] = now
-            free = shutil.disk_usage(out).free
-            if free < min_free_mb * 1e6:
-                fail(f"only {free / 1e6:.1f} MB free on the disk of {out} (min_free_mb = {min_free_mb})")
-        if now - checked["health"] >= contract.HEALTH_PERIOD_S:
-            checked["health"] = now
-            publish_health(shutil.disk_usage(out).free / 1e6)
-        if drain["expected"] is None:
-            return
-        short = {t: (counts[t], n) for t, n in drain["expected"].items() if counts[t] < n}
-        if not short:
-            stop.set("sim finished, all published messages received")
-        elif now > drain["deadline"]:
-            log.warning(
-                "drain timeout; short topics (received, published): "
-                + ", ".join(f"{t} ({got}, {n})" for t, (got, n) in short.items())
+        if stop_on_finished and contract.SIM_STATUS not in counts:  # watch the status without recording it
+            node.create_subscription(
+                String, contract.node_topic(contract.SIM_STATUS), on_status, contract.status_qos(), raw=True
             )
-            stop.set("sim finished, drain timeout")
 
-    try:
-        spin_until(executor, stop, check)
-    finally:
-        reserve.unlink(missing_ok=True)
-        try:
-            writer.close()
-        except OSError as exc:
-            failure.append(f"cannot close {out}")
-            log.error(f"cannot close {out}: {exc.strerror or exc}; tde-bag-repair {out} recovers what was written")
-        log.info(
-            f"stopped ({stop.reason or 'context shut down'}); counts "
-            + ", ".join(f"{t}={n}" for t, n in counts.items())
+        pub_health = node.create_publisher(DiagnosticArray, contract.node_topic(contract.HEALTH), contract.status_qos())
+        health = contract.HealthReport(
+            node.get_fully_qualified_name(), contract.RECORDER_HARDWARE_ID, rate_of="messages"
         )
-        console(f"bag: {out}", sys.stdout)  # a console on a full disk must not turn exit 0 into 1
-        publish_health(shutil.disk_usage(out.parent).free / 1e6)  # the last word: ERROR if it failed
-        shutdown(executor, node)
-    return 1 if failure else 0
+
+        def publish_health(free_mb):
+            """/diagnostics once a second: messages written (and their rate), the disk's room, and
+            the topics still waited for; ERROR once a full disk stopped the recording."""
+            state = "draining" if drain["expected"] is not None else "recording"
+            warning = None
+            if min_free_mb and free_mb < 2 * min_free_mb:
+                warning = f"{free_mb:.0f} MB free on the bag's disk (it stops below {min_free_mb:g} MB)"
+            elif pending:
+                warning = f"no publisher yet for {sorted(pending)}"
+            extra = {"free_mb": f"{free_mb:.0f}", "bag": str(out)}
+            pub_health.publish(
+                health.msg(
+                    node.get_clock().now().to_msg(),
+                    {"messages": sum(counts.values())},
+                    fault=failure[0] if failure else None,
+                    state=state,
+                    extra=extra,
+                    warning=warning,
+                )
+            )
+
+        log.info(
+            f"recording {len(topics)} topic(s) to {out}"
+            + (f", {len(pending)} once they appear in the graph" if pending else "")
+        )
+        t_start = time.monotonic()
+        checked = {"free": 0.0, "health": 0.0}
+
+        def find_pending():
+            """Topics not in the contract: subscribed once a publisher shows their type in the graph."""
+            if not pending:
+                return
+            types = dict(node.get_topic_names_and_types())
+            for topic in list(pending):
+                found = types.get(full_name[topic])
+                if found and node.count_publishers(full_name[topic]):
+                    del pending[topic]
+                    if len(found) > 1:
+                        log.error(f"{topic} is published with {len(found)} types {found}: not recorded")
+                        counts.pop(topic, None)
+                        continue
+                    subscribe(topic, found[0])
+                elif time.monotonic() - pending[topic] > 5.0:
+                    pending[topic] = time.monotonic()
+                    log.warning(f"{full_name[topic]}: no publisher in the graph yet; recording it once one appears")
+
+        def check():
+            find_pending()
+            now = time.monotonic()
+            if duration_s and now - t_start >= duration_s:
+                stop.set(f"duration_s = {duration_s} s reached")
+            if min_free_mb and now - checked["free"] >= 1.0:
+                checked["free"] = now
+                free = shutil.disk_usage(out).free
+                if free < min_free_mb * 1e6:
+                    fail(f"only {free / 1e6:.1f} MB free on the disk of {out} (min_free_mb = {min_free_mb})")
+            if now - checked["health"] >= contract.HEALTH_PERIOD_S:
+                checked["health"] = now
+                publish_health(shutil.disk_usage(out).free / 1e6)
+            if drain["expected"] is None:
+                return
+            short = {t: (counts[t], n) for t, n in drain["expected"].items() if counts[t] < n}
+            if not short:
+                stop.set("sim finished, all published messages received")
+            elif now > drain["deadline"]:
+                log.warning(
+                    "drain timeout; short topics (received, published): "
+                    + ", ".join(f"{t} ({got}, {n})" for t, (got, n) in short.items())
+                )
+                stop.set("sim finished, drain timeout")
+
+        def close(reason):
+            """The end: the bag closed with its metadata, the counts logged, the last health said."""
+            closed.append(reason)
+            reserve.unlink(missing_ok=True)
+            try:
+                writer.close()
+            except OSError as exc:
+                failure.append(f"cannot close {out}")
+                log.error(f"cannot close {out}: {exc.strerror or exc}; tde-bag-repair {out} recovers what was written")
+            log.info(f"stopped ({reason}); counts " + ", ".join(f"{t}={n}" for t, n in counts.items()))
+            console(f"bag: {out}", sys.stdout)  # a console on a full disk must not turn exit 0 into 1
+            publish_health(shutil.disk_usage(out.parent).free / 1e6)  # the last word: ERROR if it failed
+
+        self.check, self.close, self.failure = check, close, failure
+
+    def after_spin(self, executor, stop):
+        self.check()
+        if self.stop_request:
+            stop.set(self.stop_request.reason)
+
+    def before_shutdown(self, reason):
+        self.close(self.stop_request.reason or reason)
+
+    @property
+    def exit_code(self):
+        return 1 if self.failure else 0
+
+
+def make_node():
+    """The recorder node, with the parameters given to rclpy.init: for `main`, and for
+    tde_bringup.container."""
+    return Recorder()
+
+
+def main(args=None):
+    return run_nodes([("recorder", make_node)], args)
 
 
 if __name__ == "__main__":
