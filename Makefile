@@ -37,7 +37,7 @@ WS_PYTHONPATH = $(foreach p,$(PKGS),$(CURDIR)/$(WS)/build/$(p)) \
 RUN_ENV = AMENT_PREFIX_PATH="$(call pathjoin,$(WS_PREFIXES) $(CURDIR)/$(VENV))$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}" \
 	PYTHONPATH="$(call pathjoin,$(WS_PYTHONPATH))$${PYTHONPATH:+:$$PYTHONPATH}"
 
-.PHONY: setup test lint demo bench clean distclean env lock
+.PHONY: setup test test-unit lint demo bench clean distclean env lock
 
 setup: $(STAMPS)/editable $(WS_STAMP)
 
@@ -67,6 +67,10 @@ lint: $(STAMPS)/requirements
 
 test: setup
 	$(RUN_ENV) $(PY) -m pytest tests -q
+
+# the tests that start no ROS process (a quick loop; `make test` runs them too)
+test-unit: setup
+	$(RUN_ENV) $(PY) -m pytest tests -q -m unit
 
 demo: setup
 	$(RUN_ENV) $(VENV)/bin/tde-demo

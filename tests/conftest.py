@@ -43,6 +43,19 @@ def pytest_configure(config):
     problem = domain_id_problem(os.environ)
     if problem:
         raise pytest.UsageError(problem)
+    config.addinivalue_line("markers", "graph: starts ROS processes (DDS, a domain of its own) or mounts a disk")
+    config.addinivalue_line("markers", "unit: in this process, no ROS graph")
+
+
+GRAPH_FIXTURES = {"ros_env", "tmpfs_disk"}  # a test that takes one of these starts processes or mounts
+
+
+def pytest_collection_modifyitems(config, items):
+    """Mark each test `graph` or `unit` by what it uses, so `-m unit` is the quick loop and
+    `make test` runs both."""
+    for item in items:
+        uses_graph = GRAPH_FIXTURES & set(getattr(item, "fixturenames", ()))
+        item.add_marker(pytest.mark.graph if uses_graph else pytest.mark.unit)
 
 
 @pytest.fixture(scope="session")
