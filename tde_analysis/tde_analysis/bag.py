@@ -109,8 +109,8 @@ def open_bag(path, topics=None, raw: bool = False, convert=None, workers: int = 
     ``convert``, {topic: function(message) -> value}, keeps that value instead of the message (a
     few numbers, say; a topic not in it keeps its messages). With it, ``workers`` > 1 processes
     (forked, so they start at once) decode equal slices of the bag's time span at the same time:
-    values cross back cheaply where messages would not (pickling 30 000 decoded messages took 0.33 s). The
-    result is the same as with one; a cut-short bag is read by one."""
+    values cross back cheaply where decoded messages, slow to pickle, would not. The result is the
+    same as with one; a cut-short bag is read by one."""
     src = _source(path)
     try:
         with gc_paused():
@@ -128,9 +128,9 @@ def open_bag(path, topics=None, raw: bool = False, convert=None, workers: int = 
 @contextlib.contextmanager
 def gc_paused():
     """Decoding builds ~10^5 small objects and no cycles; with the cyclic GC on, its repeated scans
-    of the growing heap took two thirds of the read time (measured: 1.5 s -> 0.55 s for 60 000
-    messages). Hold it over the use of the messages too, and drop them before it ends: a full
-    collection with them alive costs another ~0.2 s. Refcounting still frees everything."""
+    of the growing heap take most of the read time (docs/performance.md). Hold it over the use of
+    the messages too, and drop them before it ends: a full collection with them alive costs as
+    much again. Refcounting still frees everything."""
     was_enabled = gc.isenabled()
     gc.disable()
     try:

@@ -2,8 +2,8 @@
 
 - rclpy.init with our own SIGINT/SIGTERM handlers that only set a flag, so a
   node always leaves its loop and cleans up (closes its bag, logs its counts).
-- EventsExecutor driven in chunks (spin_until): here its spin() busy-loops at
-  100 % CPU and does not return on shutdown (measured with the PyPI wheels).
+- EventsExecutor driven in chunks (spin_until): with the PyPI wheels its spin()
+  busy-loops at 100 % CPU and does not return on shutdown.
 - The free space of the ROS log directory is watched (log_space): a full disk is said on stderr.
 - `run_nodes`: one or more nodes in one process on one executor, the way each
   node's own executable runs it and the way the `container` executable runs
@@ -170,9 +170,9 @@ def spin_until(executor, stop: StopFlag, check: Callable[[], None] | None = None
     The executor runs events in its own (native) loop for chunks of `chunk_s`: a steady timer on
     `node` (default: the executor's first node) ends each chunk. Between chunks, `check` is called
     and the context asked whether it is still up, so either is noticed within `chunk_s`. Calling
-    spin_once per event instead cost ~7 us more CPU per event (a self-feeding topic, measured here:
-    24 vs 17 us), 10-15 % of a lock-step step; and the executor's own timeout does not end a chunk
-    while events keep coming, hence the timer."""
+    spin_once per event instead costs more CPU per event, a tenth of a lock-step step
+    (docs/performance.md); and the executor's own timeout does not end a chunk while events keep
+    coming, hence the timer."""
     import rclpy
     from rclpy.task import Future
 
