@@ -147,3 +147,19 @@ def test_the_recorder_composes_with_the_other_two(ros_env, tmp_path):
     counts = {t: len(v) for t, v in read_bag(tmp_path / "bag").items()}
     assert counts[c.JOINT_STATES] == counts[c.COMMANDS] == 1001, counts
     assert not score_bag(tmp_path / "bag", window=(0.0, 1.0))["partial"]
+
+
+def test_a_recorder_whose_neighbour_fails_to_start_closes_its_bag(ros_env, tmp_path):
+    params = write_params_file(
+        tmp_path / "p.yaml", {"controller": {"variant": "pid"}, "recorder": {"out": str(tmp_path / "bag")}}
+    )
+    r = subprocess.run(
+        [CONTAINER, "recorder", "controller", "--ros-args", "--params-file", str(params)],
+        env=ros_env(151),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2 and "unknown variant 'pid'" in r.stderr, r.stderr
+    assert (tmp_path / "bag" / "metadata.yaml").is_file()  # closed, not left cut
+    assert not list(tmp_path.glob(".bag.close-reserve"))

@@ -149,8 +149,15 @@ class Recorder(Node):
             except Exception:  # rclpy's InvalidTopicNameException and the like
                 resolved[t] = None
         invalid = [t for t in topics if resolved[t] is None]
+        # Counts are kept by the contract's spelling of a topic (its name in the root namespace, as
+        # the simulator's final status counts it); the bag holds its full name. Two entries for one
+        # topic, or for one count, are refused.
+        key = {t: t if t.startswith("/") else "/" + t for t in topics}
         full = [resolved[t] for t in topics if resolved[t] is not None]
-        repeated = sorted({t for t in topics if resolved[t] is not None and full.count(resolved[t]) > 1})
+        keys = [key[t] for t in topics]
+        repeated = sorted(
+            {t for t in topics if resolved[t] is not None and (full.count(resolved[t]) > 1 or keys.count(key[t]) > 1)}
+        )
         problem = (
             check_out(out)
             or (invalid and f"topic(s) {invalid} are not valid topic names")
@@ -174,9 +181,6 @@ class Recorder(Node):
         # Room to close the bag when the disk fills: freed before the writer is closed.
         reserve = out.parent / f".{out.name}.close-reserve"
         reserve.write_bytes(bytes(RESERVE_BYTES))
-        # Counts are kept by the contract's spelling of a topic (its name in the root namespace, as the
-        # simulator's final status counts it); the bag holds its full name.
-        key = {t: t if t.startswith("/") else "/" + t for t in topics}
         full_name = {key[t]: resolved[t] for t in topics}
         counts = {key[t]: 0 for t in topics}
         drain = {"expected": None, "deadline": None}
@@ -346,7 +350,7 @@ class Recorder(Node):
             console(f"bag: {out}", sys.stdout)  # a console on a full disk must not turn exit 0 into 1
             publish_health(shutil.disk_usage(out.parent).free / 1e6)  # the last word: ERROR if it failed
 
-        self.check, self.close, self.failure = check, close, failure
+        self.check, self.close, self.failure, self.closed = check, close, failure, closed
 
     def after_spin(self, executor, stop):
         self.check()
@@ -355,6 +359,13 @@ class Recorder(Node):
 
     def before_shutdown(self, reason):
         self.close(self.stop_request.reason or reason)
+
+    def destroy_node(self):
+        """A recorder destroyed unstopped (another node of its process failed to start) still
+        closes its bag."""
+        if hasattr(self, "closed") and not self.closed:
+            self.close("destroyed before the run")
+        super().destroy_node()
 
     @property
     def exit_code(self):
