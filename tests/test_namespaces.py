@@ -77,3 +77,27 @@ def test_two_lockstep_graphs_in_two_namespaces_at_once(ros_env, tmp_path):
         score = score_bag(tmp_path / ns)
         assert not score["partial"] and score["variant"] == variant, score["partial_reasons"]
     assert len(run_ids) == 2
+
+
+def test_a_composed_graph_in_a_namespace_takes_its_settings(ros_env, tmp_path):
+    """The container's parameters file names its nodes fully (/c/simulator): a section keyed
+    `simulator` does not reach a node in a namespace, whose run then took the default 20 s."""
+    r = subprocess.run(
+        [
+            exe("tde_bringup", "tde-graph"),
+            "--composed",
+            "--namespace",
+            "/c",
+            "--duration",
+            "1",
+            "--out",
+            str(tmp_path / "c"),
+        ],
+        env=ros_env(231),
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    counts = {t: len(v) for t, v in read_bag(tmp_path / "c").items()}
+    assert counts[c.JOINT_STATES] == counts[c.COMMANDS] == 1001, counts

@@ -109,18 +109,24 @@ def _without(defaults: dict, sections: dict, node: str) -> dict:
     return {k: v for k, v in defaults.items() if k not in given}
 
 
-def namespace_args(namespace) -> list:
-    """The --ros-args that put a process's nodes in `namespace` (None or "": the root): the
-    namespace itself and its own /clock. ValueError for a name ROS would refuse."""
+def namespace_of(namespace) -> str:
+    """`namespace` as ROS writes it ("/arm1"; "" for None or the root). ValueError for a name ROS
+    would refuse."""
     if not namespace:
-        return []
+        return ""
     parts = namespace.strip("/").split("/")
     if not namespace.startswith("/") or not all(p and p[0].isalpha() and p.replace("_", "").isalnum() for p in parts):
         raise ValueError(
             f"namespace must be an absolute ROS name such as /arm1 (letters, digits, _), got {namespace!r}"
         )
-    ns = "/" + "/".join(parts)
-    return ["-r", f"__ns:={ns}", "-r", f"/clock:={ns}/clock"]
+    return "/" + "/".join(parts)
+
+
+def namespace_args(namespace) -> list:
+    """The --ros-args that put a process's nodes in `namespace` (None or "": the root): the
+    namespace itself and its own /clock."""
+    ns = namespace_of(namespace)
+    return ["-r", f"__ns:={ns}", "-r", f"/clock:={ns}/clock"] if ns else []
 
 
 def _parse_params(items) -> dict:
@@ -249,11 +255,15 @@ def run_graph(
     in it, its topics under it, and /clock remapped to <namespace>/clock, so two graphs run side by
     side on one domain without hearing each other."""
     env = workspace_env(env)
-    ros_args = namespace_args(namespace) + list(ros_args)
+    ns = namespace_of(namespace)
+    ros_args = namespace_args(ns) + list(ros_args)
     problem = domain_id_problem(env)
     if problem:
         raise ValueError(problem)
     sections = params_file_sections(params_file) if params_file else {}
+    if ns:  # a section for a node in the namespace, "/arm1/controller:", is that node's
+        inside = ns.strip("/") + "/"
+        sections = {k[len(inside) :] if k.startswith(inside) else k: v for k, v in sections.items()}
     if params_file and composed:
         raise ValueError(
             "params_file with composed: give the container's nodes their settings through "
@@ -325,7 +335,12 @@ def run_graph(
         }
         if composed:
             params = write_params_file(
-                log_dir / "container_params.yaml", {"controller": controller, "simulator": simulator}
+                # a params file names nodes fully: in a namespace, "/arm1/controller"
+                log_dir / "container_params.yaml",
+                {
+                    f"{ns}/controller" if ns else "controller": controller,
+                    f"{ns}/simulator" if ns else "simulator": simulator,
+                },
             )
             g.start(
                 "container",
