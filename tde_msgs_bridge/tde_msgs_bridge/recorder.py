@@ -41,6 +41,7 @@ from tde_msgs_bridge.node_runner import StopFlag, run_nodes  # noqa: E402
 from tde_msgs_bridge.parameters import Spec, declare, describe  # noqa: E402
 
 MIN_FREE_BYTES = 50 * 1024 * 1024
+DRAIN_LINGER_S = 0.2  # after the run's counted messages, for the uncounted last words
 
 
 def check_out(out: Path):
@@ -329,7 +330,11 @@ class Recorder(Node):
                 return
             short = {t: (counts[t], n) for t, n in drain["expected"].items() if counts[t] < n}
             if not short:
-                stop.set("sim finished, all published messages received")
+                # the counted messages are in; what the nodes said last on other topics (their final
+                # /diagnostics reports) gets DRAIN_LINGER_S to arrive
+                drain.setdefault("complete", now)
+                if now - drain["complete"] >= DRAIN_LINGER_S:
+                    stop.set("sim finished, all published messages received")
             elif now > drain["deadline"]:
                 log.warning(
                     "drain timeout; short topics (received, published): "

@@ -399,6 +399,12 @@ class Simulator(Node):
         published[c.REFERENCE] = published[c.COMMAND_STAMPED] = self.counts["commands"]
         timing = self.tick_stats.summary()
         held = self.cpu_latency is not None and self.cpu_latency.held
+        # the last health report goes out before the final status: the recorder stops once that
+        # status and the messages it counts have come
+        self.state = state
+        if state != "finished":
+            self.fault = f"run ended with {state}: {info.get('reason', '')}".rstrip(": ")
+        self.publish_health()
         self.pub_status.publish(
             c.status_msg(
                 state,
@@ -413,10 +419,6 @@ class Simulator(Node):
         )
         self.get_logger().info(f"{state}: {n} states published, {self.counts}")
         self.result = 0 if state == "finished" else 1
-        self.state = state
-        if state != "finished":
-            self.fault = f"run ended with {state}: {info.get('reason', '')}".rstrip(": ")
-        self.publish_health()
         self.done.set()
 
     # -- the hooks of node_runner.run_nodes ------------------------------------
