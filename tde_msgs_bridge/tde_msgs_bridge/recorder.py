@@ -42,6 +42,7 @@ from tde_msgs_bridge.parameters import Spec, declare, describe  # noqa: E402
 
 MIN_FREE_BYTES = 50 * 1024 * 1024
 DRAIN_LINGER_S = 0.2  # after the run's counted messages, for the uncounted last words
+NEIGHBOUR_DRAIN_S = 1.0  # composed: recording on after another node of the process ended the run
 
 
 def check_out(out: Path):
@@ -363,13 +364,19 @@ class Recorder(Node):
             stop.set(self.stop_request.reason)
 
     def before_shutdown(self, reason):
-        self.close(self.stop_request.reason or reason)
+        """Close at once for its own reasons or a signal. Stopped by another node of its process
+        (a composed simulator whose run ended), it records NEIGHBOUR_DRAIN_S longer, the node
+        runner's drain, so that the run's last messages reach the bag, and closes when destroyed."""
+        if self.stop_request or reason in ("SIGINT", "SIGTERM"):
+            self.close(self.stop_request.reason or reason)
+        else:
+            self.drain_s, self.stopped_by = NEIGHBOUR_DRAIN_S, reason
 
     def destroy_node(self):
-        """A recorder destroyed unstopped (another node of its process failed to start) still
-        closes its bag."""
+        """A recorder not closed yet (stopped by a neighbour, or one that failed to start) closes
+        its bag here."""
         if hasattr(self, "closed") and not self.closed:
-            self.close("destroyed before the run")
+            self.close(getattr(self, "stopped_by", "destroyed before the run"))
         super().destroy_node()
 
     @property
