@@ -129,8 +129,6 @@ class Controller(Node):
         # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
         o = declare(self, {k: v for k, v in PARAMETERS.items() if k != "variant"})
         case = str(o["case"])
-        # every parameter but the law's gains is fixed at start-up (read-only, once checked)
-        self.fixed = set(PARAMETERS) | {"cpu_latency_us"}
         self.sync = require_choice("sync", o["sync"], SYNCS)
         # recorded on /tde/controller_config for offline replay: what TDEController takes
         self.policy = {
@@ -353,8 +351,6 @@ class Controller(Node):
     def on_set_parameters(self, params):
         new = dict(self.gains)
         for prm in params:
-            if prm.name in self.fixed:
-                return SetParametersResult(successful=False, reason=f"{prm.name} is fixed at start-up")
             if prm.name in new:
                 new[prm.name] = prm.value
         if all(_plain(new[k]) == _plain(v) for k, v in self.gains.items()):
