@@ -211,6 +211,7 @@ class Controller(Node):
         self.stop_timer = None  # ramps the torque to zero during a protective stop
         self.run_id = None  # the simulator's run, from its /sim/status
         self.run_ended = False  # that run's final status came
+        self.stopped_by = None  # the signal or event that is shutting the node down
         q = c.data_qos()
         self.pub_cmd = None  # created once the command topic is claimed (ownership.py)
         self.pub_ref = self.create_publisher(PoseStamped, c.node_topic(c.REFERENCE), q)
@@ -469,10 +470,15 @@ class Controller(Node):
                 self.get_clock().now().to_msg(),
                 self.counts,
                 fault=None if fault is None else f"protective stop: {fault}",
-                state="run ended" if self.run_ended else "running",
+                state=self._state(),
                 first={"protective_stop": "false" if fault is None else "true"},
             )
         )
+
+    def _state(self) -> str:
+        if self.stopped_by is not None:
+            return f"stopped ({self.stopped_by})"
+        return "run ended" if self.run_ended else "running"
 
     def on_sim_status(self, msg):
         """A simulator announces each run with a run id: a new id lets the next state be stamped
@@ -544,7 +550,12 @@ class Controller(Node):
         self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
 
     # -- the hooks of node_runner.run_nodes ------------------------------------
+    drain_s = 0.2  # after the stop, let the last report go out
+
     def before_shutdown(self, reason):
+        """The last /diagnostics report carries the final counters, for a reader of the topic."""
+        self.stopped_by = reason
+        self.publish_health()
         self.get_logger().info(f"stopping ({reason}): {self.counts}")
 
 
