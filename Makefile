@@ -37,7 +37,7 @@ WS_PYTHONPATH = $(foreach p,$(PKGS),$(CURDIR)/$(WS)/build/$(p)) \
 RUN_ENV = AMENT_PREFIX_PATH="$(call pathjoin,$(WS_PREFIXES) $(CURDIR)/$(VENV))$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}" \
 	PYTHONPATH="$(call pathjoin,$(WS_PYTHONPATH))$${PYTHONPATH:+:$$PYTHONPATH}"
 
-.PHONY: setup test test-unit lint demo bench clean distclean env lock
+.PHONY: setup test test-unit lint docs demo bench clean distclean env lock
 
 setup: $(STAMPS)/editable $(WS_STAMP)
 
@@ -74,6 +74,10 @@ test-unit: setup
 
 demo: setup
 	$(RUN_ENV) $(VENV)/bin/tde-demo
+
+# docs/nodes.md's parameter tables, from the nodes' own parameter tables
+docs: setup
+	$(RUN_ENV) $(PY) docs/parameter_tables.py
 
 bench: setup
 	$(RUN_ENV) $(PY) bench/bench.py --json bench/results.json --markdown bench/results.md

@@ -81,3 +81,23 @@ def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tm
     # the ranges are the nodes' own: the controller's period is a law gain up to 0.1 s
     assert found["controller"]["period"]["floating_point_range"] == [[0.0, 0.1]]
     assert found["simulator"]["substeps"]["integer_range"] == [[1, 1000]]
+
+
+def test_the_parameter_tables_of_the_docs_are_the_nodes_own(repo_root, monkeypatch):
+    """docs/nodes.md shows each node's parameters as its spec table declares them (`make docs`)."""
+    import dataclasses
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("parameter_tables", repo_root / "docs" / "parameter_tables.py")
+    tables = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tables)
+    text = tables.NODES_MD.read_text()
+    made = tables.tables()
+    assert set(made) == {m.group(2) for m in tables.MARKED.finditer(text)}, "every table has its marker"
+    assert tables.render(text, made) == text, "docs/nodes.md is out of date: run `make docs`"
+    # a description changed in a node's table shows up as a stale document
+    from tde_sim_node import simulator
+
+    changed = dataclasses.replace(simulator.PARAMETERS["seed"], description="another meaning")
+    monkeypatch.setitem(simulator.PARAMETERS, "seed", changed)
+    assert tables.render(text, tables.tables()) != text

@@ -21,13 +21,14 @@ import signal
 import subprocess
 import sys
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 
 from tde_analysis.progress import ProgressLine
 from tde_msgs_bridge.cpu_latency import latency_setting
 from tde_msgs_bridge.log_space import LogSpaceWatch, log_space_problem, ros_log_dir
 from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
+
+from .wiring import ARGUMENTS, default_bag_dir, graph_nodes, namespace_of
 
 PACKAGES = ("tde_core", "tde_msgs_bridge", "tde_sim_node", "tde_controller_node", "tde_analysis", "tde_bringup")
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -107,19 +108,6 @@ def _without(defaults: dict, sections: dict, node: str) -> dict:
     """tde-graph's settings for `node` but those the parameters file sets (for it, or for `**`)."""
     given = set(sections.get(node, {})) | set(sections.get("**", {}))
     return {k: v for k, v in defaults.items() if k not in given}
-
-
-def namespace_of(namespace) -> str:
-    """`namespace` as ROS writes it ("/arm1"; "" for None or the root). ValueError for a name ROS
-    would refuse."""
-    if not namespace:
-        return ""
-    parts = namespace.strip("/").split("/")
-    if not namespace.startswith("/") or not all(p and p[0].isalpha() and p.replace("_", "").isalnum() for p in parts):
-        raise ValueError(
-            f"namespace must be an absolute ROS name such as /arm1 (letters, digits, _), got {namespace!r}"
-        )
-    return "/" + "/".join(parts)
 
 
 def namespace_args(namespace) -> list:
@@ -288,59 +276,31 @@ def run_graph(
     t_start, cpu_start = time.monotonic(), _children_cpu()
     try:
         files = {"params_file": Path(params_file).absolute() if params_file else None, "ros_args": tuple(ros_args)}
-        g.start(
-            "recorder",
-            "tde_msgs_bridge",
-            "recorder",
-            _without({"out": str(out), "use_sim_time": "true"}, sections, "recorder"),
-            log_dir,
-            **files,
-        )
-        # /clock at 100 Hz of sim time (its subscribers only log with it; every data message carries
-        # its stamp); diagnostics at 100 Hz in real time, to leave CPU for the 1 kHz loop (docs/performance.md).
-        decimation = 10 if realtime else 1
-        scenario = {"case": case, "reading": reading, "cumulative": "true" if cumulative else "false"}
-        controller = {
-            **_without(
+        nodes = {
+            n.name: n
+            for n in graph_nodes(
                 {
                     "variant": variant,
-                    **scenario,
-                    "use_sim_time": "true",
-                    "diagnostics_decimation": decimation,
-                    "expected_subscribers": 2,  # the simulator and the recorder
-                    # lock-step: the simulator is the clock, a pause is no fault (and a watchdog command
-                    # must not answer a state); real time: the watchdog guards the stream
-                    "state_timeout_s": 0.25 if realtime else 0.0,
-                },
-                sections,
-                "controller",
-            ),
-            **(controller_params or {}),
-        }
-        simulator = {
-            **_without(
-                {
-                    **scenario,
-                    "seed": seed,
+                    "case": str(case),
+                    "reading": reading,
+                    "cumulative": bool(cumulative),
+                    "seed": int(seed),
                     "duration_s": float(duration),
-                    "lockstep": "false" if realtime else "true",
-                    "expected_subscribers": 2,
-                    "clock_decimation": 10,
+                    "lockstep": not realtime,
                     "cpu_latency_us": int(cpu_latency_us),
                 },
-                sections,
-                "simulator",
-            ),
-            **(sim_params or {}),
+                str(out),
+            )
         }
+        extra = {"controller": controller_params or {}, "simulator": sim_params or {}}
+        params = {name: {**_without(n.parameters, sections, name), **extra.get(name, {})} for name, n in nodes.items()}
+        recorder = nodes["recorder"]
+        g.start("recorder", recorder.package, recorder.executable, params["recorder"], log_dir, **files)
         if composed:
             params = write_params_file(
                 # a params file names nodes fully: in a namespace, "/arm1/controller"
                 log_dir / "container_params.yaml",
-                {
-                    f"{ns}/controller" if ns else "controller": controller,
-                    f"{ns}/simulator" if ns else "simulator": simulator,
-                },
+                {f"{ns}/{name}" if ns else name: params[name] for name in ("controller", "simulator")},
             )
             g.start(
                 "container",
@@ -353,8 +313,9 @@ def run_graph(
                 ros_args=files["ros_args"],
             )
         else:
-            g.start("controller", "tde_controller_node", "controller", controller, log_dir, **files)
-            g.start("simulator", "tde_sim_node", "simulator", simulator, log_dir, **files)
+            for name in ("controller", "simulator"):
+                n = nodes[name]
+                g.start(name, n.package, n.executable, params[name], log_dir, **files)
         host = "container" if composed else "simulator"  # the process whose end is the run's end
         limit = time.monotonic() + (timeout if timeout else 120.0 + 20.0 * float(duration))
         while not interrupted and time.monotonic() < limit:
@@ -391,15 +352,14 @@ def run_graph(
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="tde-graph", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--variant", default="afntsm")
-    ap.add_argument("--case", default="1")
-    ap.add_argument("--reading", default="plant")
-    ap.add_argument(
-        "--cumulative", action="store_true", help="cases 2 and 3 build on the case before (tde-experiment --cumulative)"
-    )
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--duration", type=float, default=20.0)
-    ap.add_argument("--out", help="bag directory to create (default bags/<variant>_case<case>_<UTC time>)")
+    arg = ARGUMENTS  # the defaults and meanings the launch file shares (tde_bringup.wiring)
+    ap.add_argument("--variant", default=arg["variant"].default, help=arg["variant"].description)
+    ap.add_argument("--case", default=arg["case"].default, help=arg["case"].description)
+    ap.add_argument("--reading", default=arg["reading"].default, help=arg["reading"].description)
+    ap.add_argument("--cumulative", action="store_true", help=arg["cumulative"].description)
+    ap.add_argument("--seed", type=int, default=arg["seed"].default, help=arg["seed"].description)
+    ap.add_argument("--duration", type=float, default=arg["duration_s"].default, help=arg["duration_s"].description)
+    ap.add_argument("--out", help=arg["out"].description)
     ap.add_argument("--realtime", action="store_true", help="wall-clock 1 kHz instead of lock-step")
     ap.add_argument(
         "--composed",
@@ -412,18 +372,11 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--cpu-latency-us",
         type=int,
-        default=0,
+        default=arg["cpu_latency_us"].default,
         metavar="US",
-        help="while the run lasts, ask Linux to keep CPU wake-up latency <= US microseconds "
-        "(/dev/cpu_dma_latency, needs root; 0, the default, keeps idle CPUs polling); "
-        "-1 leaves the system's idle states alone",
+        help=f"{arg['cpu_latency_us'].description} (/dev/cpu_dma_latency)",
     )
-    ap.add_argument(
-        "--namespace",
-        metavar="NS",
-        help="run the graph in namespace NS (e.g. /arm1): its topics under it, its own /clock; "
-        "two graphs in two namespaces run side by side on one domain",
-    )
+    ap.add_argument("--namespace", metavar="NS", help=arg["namespace"].description)
     ap.add_argument(
         "--log-dir",
         metavar="DIR",
@@ -432,8 +385,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--params-file",
         metavar="FILE",
-        help="ROS 2 parameters file for every process (sections controller, simulator, recorder, "
-        "/**); it replaces tde-graph's own settings, --param and --sim-param win over it",
+        help=f"{arg['params_file'].description}: it replaces tde-graph's own settings, --param and --sim-param win",
     )
     argv = list(sys.argv[1:] if argv is None else argv)
     cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
@@ -450,8 +402,7 @@ def main(argv=None) -> int:
         cparams, sparams = _parse_params(args.param), _parse_params(args.sim_param)
     except argparse.ArgumentTypeError as exc:
         ap.error(str(exc))
-    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
-    out = Path(args.out or REPO_ROOT / "bags" / f"{args.variant}_case{args.case}_{stamp}")
+    out = Path(args.out or default_bag_dir(REPO_ROOT / "bags", args.variant, args.case))
     if out.exists():
         ap.error(f"--out {out} exists already; give a new directory")
     print(

@@ -68,3 +68,35 @@ def describe(node, specs: dict) -> None:
     """Give each parameter of `specs`, and use_sim_time, its full descriptor (after the node's checks)."""
     for name, spec in {**specs, "use_sim_time": USE_SIM_TIME}.items():
         node.set_descriptor(name, descriptor(name, spec, node.describe_parameter(name).type))
+
+
+def value_text(value) -> str:
+    """A value as the parameter tables show it: lists in brackets, numbers in their shortest form."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(value_text(v) for v in value) + "]"
+    return str(value)
+
+
+def code(value) -> str:
+    """A value as code in a Markdown cell; none (an empty text) as a dash."""
+    return "–" if value == "" else f"`{value_text(value)}`"
+
+
+def markdown_cell(text: str) -> str:
+    """`text` safe in a Markdown table cell: its bars and angle brackets escaped."""
+    return text.replace("|", "\\|").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def markdown_table(specs: dict) -> str:
+    """The Markdown table of `specs` ({name: Spec}): default, range, fixed or changeable, meaning;
+    what docs/nodes.md shows, made from the table the node declares so that it cannot drift."""
+    rows = ["| parameter | default | range | at run time | meaning |", "|---|---|---|---|---|"]
+    for name, spec in specs.items():
+        span = "–" if spec.range is None else f"[{value_text(spec.range[0])}, {value_text(spec.range[1])}]"
+        when = "fixed" if spec.read_only else "changeable"
+        rows.append(f"| `{name}` | {code(spec.default)} | {span} | {when} | {markdown_cell(spec.description)} |")
+    return "\n".join(rows) + "\n"
