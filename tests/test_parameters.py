@@ -16,6 +16,7 @@ from tde_core.laws.factory import DEFAULTS, DESCRIPTIONS, USED_BY
 
 REPO = Path(__file__).resolve().parent.parent
 PROBE = Path(__file__).parent / "programs" / "describe_parameters.py"
+SETTER = Path(__file__).parent / "programs" / "set_parameters.py"
 NUMERIC = {2, 3, 7, 8}  # ParameterType: INTEGER, DOUBLE, INTEGER_ARRAY, DOUBLE_ARRAY
 
 
@@ -61,6 +62,13 @@ def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tm
         )
         assert r.returncode == 0, r.stderr
         found = json.loads(r.stdout.strip().splitlines()[-1])
+        changes = ["controller", "use_sim_time:=true", "simulator", "use_sim_time:=true", "recorder"]
+        changes += ["use_sim_time:=true", "simulator", "seed:=4", "recorder", "min_free_mb:=1.0"]
+        r = subprocess.run(
+            [sys.executable, str(SETTER), *changes], env=env, capture_output=True, text=True, timeout=120
+        )
+        assert r.returncode == 0, r.stderr
+        set_results = json.loads(r.stdout.strip().splitlines()[-1])
     finally:
         for p in procs:
             stop(p)
@@ -78,6 +86,11 @@ def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tm
             if d["read_only"] == changeable:
                 problems.append(f"{node}.{name}: read_only {d['read_only']}")
     assert not problems, "\n".join(problems)
+    # use_sim_time is rclpy's own and changeable in every node; a fixed one is refused, naming it
+    for node in ("controller", "simulator", "recorder"):
+        assert set_results[f"{node}.use_sim_time"] == [True, ""], set_results
+    assert set_results["simulator.seed"] == [False, "Trying to set a read-only parameter: seed."], set_results
+    assert set_results["recorder.min_free_mb"] == [False, "Trying to set a read-only parameter: min_free_mb."]
     # the ranges are the nodes' own: the controller's period is a law gain up to 0.1 s
     assert found["controller"]["period"]["floating_point_range"] == [[0.0, 0.1]]
     assert found["simulator"]["substeps"]["integer_range"] == [[1, 1000]]

@@ -140,7 +140,7 @@ class Controller(Node):
             **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS})),
         }
         self.state_timeout = require_nonnegative(
-            "state_timeout_s", o["state_timeout_s"], PARAMETERS["state_timeout_s"].range[1]
+            "state_timeout_s", o["state_timeout_s"], PARAMETERS["state_timeout_s"].high
         )
         if 0.0 < self.state_timeout < 2.0 * float(self.gains["period"]):
             raise ValueError(
@@ -148,17 +148,17 @@ class Controller(Node):
                 f"({2.0 * float(self.gains['period'])} s), got {self.state_timeout}"
             )
         self.input_depth = require_int(
-            "input_queue_depth", o["input_queue_depth"], 1, PARAMETERS["input_queue_depth"].range[1]
+            "input_queue_depth", o["input_queue_depth"], 1, PARAMETERS["input_queue_depth"].high
         )
         self.expected = require_int(
-            "expected_subscribers", o["expected_subscribers"], 0, PARAMETERS["expected_subscribers"].range[1]
+            "expected_subscribers", o["expected_subscribers"], 0, PARAMETERS["expected_subscribers"].high
         )
         self.startup_timeout = require_nonnegative(
-            "startup_timeout_s", o["startup_timeout_s"], PARAMETERS["startup_timeout_s"].range[1]
+            "startup_timeout_s", o["startup_timeout_s"], PARAMETERS["startup_timeout_s"].high
         )
         self.cpu_latency = hold_cpu_latency(self)  # on a real arm, the process that is sure to run
         self.diag_every = require_int(
-            "diagnostics_decimation", o["diagnostics_decimation"], 1, PARAMETERS["diagnostics_decimation"].range[1]
+            "diagnostics_decimation", o["diagnostics_decimation"], 1, PARAMETERS["diagnostics_decimation"].high
         )
         self.joints = list(c.validate_joints(o["joints"]))
         self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
@@ -182,14 +182,14 @@ class Controller(Node):
                 f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used"
             )
         self.needs_pose = self.variant != "joint_ntsm"
-        max_joints = require_int("max_joints", o["max_joints"], 2, PARAMETERS["max_joints"].range[1])
+        max_joints = require_int("max_joints", o["max_joints"], 2, PARAMETERS["max_joints"].high)
         self.inputs = InputPairing(
             self.joints,
             self.needs_pose,
             self.sync,
             self.compute,
             self.bad,
-            require_positive("pose_max_age_s", o["pose_max_age_s"], PARAMETERS["pose_max_age_s"].range[1]),
+            require_positive("pose_max_age_s", o["pose_max_age_s"], PARAMETERS["pose_max_age_s"].high),
             self.unmatched,
             max_joints,
         )

@@ -26,6 +26,11 @@ class Spec:
     read_only: bool = True
     dynamic_typing: bool = False
 
+    @property
+    def high(self):
+        """The top of the range: the largest valid value (None: not a number)."""
+        return None if self.range is None else self.range[1]
+
 
 # rclpy declares use_sim_time itself and may switch the clock at run time, as in every ROS node
 USE_SIM_TIME = Spec(False, "take the time from /clock (the simulator's) instead of the system clock", read_only=False)

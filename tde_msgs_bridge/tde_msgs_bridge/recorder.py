@@ -27,7 +27,6 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 
 apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
-from rcl_interfaces.msg import SetParametersResult  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode  # noqa: E402
@@ -139,11 +138,6 @@ class Recorder(Node):
         stop_on_finished, drain_timeout_s = p["stop_on_sim_finished"], p["drain_timeout_s"]
         duration_s, min_free_mb, compression = p["duration_s"], p["min_free_mb"], p["compression"]
 
-        node.add_on_set_parameters_callback(
-            lambda params: SetParametersResult(
-                successful=False, reason=f"{params[0].name} is fixed once recording has started"
-            )
-        )
         resolved = {}  # each topic as given -> its full name in the graph (namespace and remaps applied)
         for t in topics:
             try:

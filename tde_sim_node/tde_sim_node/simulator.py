@@ -94,7 +94,6 @@ class TickStats:
 apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
-from rcl_interfaces.msg import SetParametersResult  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
@@ -111,17 +110,13 @@ from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem  # no
 from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
 
 
-def high(name):
-    return PARAMETERS[name].range[1]
-
-
 def validate_sim_params(g):
     """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
     for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s", "max_lag_s"):
-        require_positive(name, g[name], high(name))
+        require_positive(name, g[name], PARAMETERS[name].high)
     for name, low in (("substeps", 1), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
-        require_int(name, g[name], low, high(name))
-    require_nonnegative("startup_settle_s", g["startup_settle_s"], high("startup_settle_s"))
+        require_int(name, g[name], low, PARAMETERS[name].high)
+    require_nonnegative("startup_settle_s", g["startup_settle_s"], PARAMETERS["startup_settle_s"].high)
     c.validate_joints(g["joints"])
     if float(g["command_timeout_s"]) < 2.0 * float(g["period_s"]):
         raise ValueError(
@@ -142,7 +137,11 @@ class Simulator(Node):
             None
             if g["use_default_initial_state"]
             else require_vector(
-                "initial_theta", g["initial_theta"], 2, low=-high("initial_theta"), high=high("initial_theta")
+                "initial_theta",
+                g["initial_theta"],
+                2,
+                low=-PARAMETERS["initial_theta"].high,
+                high=PARAMETERS["initial_theta"].high,
             )
         )
         self.plant = Plant(
@@ -152,7 +151,7 @@ class Simulator(Node):
         self.g = g
         self.joints = list(g["joints"])
         self.effort_limit = require_vector(
-            "effort_limit", g["effort_limit"], 2, positive=True, high=high("effort_limit")
+            "effort_limit", g["effort_limit"], 2, positive=True, high=PARAMETERS["effort_limit"].high
         )
         self.cpu_latency = hold_cpu_latency(self)  # -1: leave idle states alone; 0: keep CPUs polling
         describe(self, {**PARAMETERS, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
@@ -211,12 +210,6 @@ class Simulator(Node):
         # One owner per command and state topic (ownership.py): a second publisher of either
         # ends the run with an error naming the nodes, as a drive faults on a second master.
         steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
-        self.add_on_set_parameters_callback(
-            lambda params: SetParametersResult(
-                successful=False,
-                reason=f"{params[0].name} is fixed once the simulator has started; restart it with the new value",
-            )
-        )
 
     def check_ownership(self):
         if self.done.is_set():
