@@ -2,6 +2,7 @@
 
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -24,6 +25,8 @@ def _prepend(paths, current):
 
 
 DEFAULT_BASE_DOMAIN = 37  # the Makefile's ROS_DOMAIN_ID
+DOMAINS = 233  # Fast DDS's domains, 0..232 (tde_msgs_bridge.ros_env.MAX_DOMAIN_ID)
+DOMAIN_LOCKS = Path(tempfile.gettempdir()) / "tde-test-domains"  # shared by the sessions of this host
 
 
 def base_domain() -> int:
@@ -32,9 +35,91 @@ def base_domain() -> int:
     return int(os.environ.get("ROS_DOMAIN_ID", DEFAULT_BASE_DOMAIN))
 
 
-def domain_of(number: int) -> int:
-    """The domain of a test's own `number`: (base + number) mod 233, distinct for distinct numbers."""
-    return (base_domain() + int(number)) % 233
+class DomainPool:
+    """The session's ROS domains, each handed out once: (base + k) mod 233 for k = 1, 2, ..., 232;
+    the base itself is left to what runs outside the tests' own domains (a tool the test process
+    runs with its own environment, a node started by hand).
+
+    While a test runs, its domain is held with an exclusive flock on ``lock_dir/<domain>.lock``; a
+    domain another session of this host holds (a second `make test` on the same base) is passed
+    over and tried again at the next request, so two sessions never share a domain at one time.
+    A session that needs more than 232 domains fails, saying how many it used, instead of
+    handing a domain out twice. ``lock_dir`` None: no locks (this session's bookkeeping only)."""
+
+    def __init__(self, base: int, lock_dir=None):
+        self.base, self.lock_dir = int(base), lock_dir
+        self.used = []  # in the order handed out
+        self.passed_over = []  # held by another session when their turn came
+        self.k = 0  # the last offset tried
+        self.locks = {}  # domain -> its open lock file
+
+    def take(self) -> int:
+        for domain in list(self.passed_over):
+            if self._lock(domain):
+                self.passed_over.remove(domain)
+                return self._use(domain)
+        while self.k < DOMAINS - 1:
+            self.k += 1
+            domain = (self.base + self.k) % DOMAINS
+            if self._lock(domain):
+                return self._use(domain)
+            self.passed_over.append(domain)
+        held = (
+            f"; {len(self.passed_over)} more are held by other test sessions on this host" if self.passed_over else ""
+        )
+        pytest.fail(
+            f"no ROS domain left for this test: the session has used {len(self.used)} of the {DOMAINS - 1} "
+            f"domains ROS_DOMAIN_ID {self.base} + 1 .. + {DOMAINS - 1} (mod {DOMAINS}){held}; "
+            "a domain is never handed to two tests",
+            pytrace=False,
+        )
+
+    def release(self, domain: int) -> None:
+        """The test of `domain` has ended: another session may take it (this one never again)."""
+        lock = self.locks.pop(domain, None)
+        if lock is not None:
+            lock.close()
+
+    def _use(self, domain: int) -> int:
+        self.used.append(domain)
+        return domain
+
+    def _lock(self, domain: int) -> bool:
+        if self.lock_dir is None:
+            return True
+        import fcntl
+
+        try:
+            Path(self.lock_dir).mkdir(parents=True, exist_ok=True)
+            lock = open(Path(self.lock_dir) / f"{domain}.lock", "w")
+        except OSError:  # no lock to be had here: this session's own bookkeeping still holds
+            return True
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            lock.close()
+            return False
+        self.locks[domain] = lock
+        return True
+
+
+def ros_environment(domain: int) -> dict:
+    """An environment for running ROS executables on `domain`: localhost-only discovery;
+    AMENT_PREFIX_PATH lists the colcon workspace's package prefixes, then the venv (whose
+    share/ament_index holds the ROS wheels' packages); PYTHONPATH has what ``install/setup.sh``
+    would add: ros2_ws/build/<pkg> (where --symlink-install puts the egg-info the installed
+    entry-point scripts look up) and install/<pkg>/lib/pythonX.Y/site-packages."""
+    install = REPO_ROOT / "ros2_ws" / "install"
+    build = REPO_ROOT / "ros2_ws" / "build"
+    site = Path("lib") / f"python{sys.version_info[0]}.{sys.version_info[1]}" / "site-packages"
+    prefixes = [install / p for p in WS_PACKAGES] + [Path(sys.prefix)]
+    pythonpath = [build / p for p in WS_PACKAGES] + [install / p / site for p in WS_PACKAGES]
+    env = dict(os.environ)
+    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env["AMENT_PREFIX_PATH"] = _prepend(prefixes, env.get("AMENT_PREFIX_PATH"))
+    env["PYTHONPATH"] = _prepend(pythonpath, env.get("PYTHONPATH"))
+    return env
 
 
 def pytest_configure(config):
@@ -47,7 +132,7 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "unit: in this process, no ROS graph")
 
 
-GRAPH_FIXTURES = {"ros_env", "tmpfs_disk"}  # a test that takes one of these starts processes or mounts
+GRAPH_FIXTURES = {"ros_env", "tmpfs_disk"}  # a test that takes one of these (or a fixture that does) starts processes
 
 
 def pytest_collection_modifyitems(config, items):
@@ -59,32 +144,56 @@ def pytest_collection_modifyitems(config, items):
 
 
 @pytest.fixture(scope="session")
-def ros_env():
-    """Return ``make(number) -> dict``: an environment for running ROS executables.
+def ros_domains():
+    """The session's DomainPool, counted from ROS_DOMAIN_ID; its locks under DOMAIN_LOCKS
+    (TDE_TEST_DOMAIN_LOCKS names another folder: tests/test_network.py runs a session of its own)."""
+    return DomainPool(base_domain(), Path(os.environ.get("TDE_TEST_DOMAIN_LOCKS", DOMAIN_LOCKS)))
 
-    Localhost-only discovery on the test's own domain, domain_of(number); AMENT_PREFIX_PATH lists
-    the colcon workspace's package prefixes, then the venv (whose share/ament_index holds the ROS wheels' packages);
-    PYTHONPATH has what ``install/setup.sh`` would add: ros2_ws/build/<pkg> (where
-    --symlink-install puts the egg-info the installed entry-point scripts look up) and
-    install/<pkg>/lib/pythonX.Y/site-packages.
-    """
-    install = REPO_ROOT / "ros2_ws" / "install"
-    build = REPO_ROOT / "ros2_ws" / "build"
-    site = Path("lib") / f"python{sys.version_info[0]}.{sys.version_info[1]}" / "site-packages"
-    prefixes = [install / p for p in WS_PACKAGES] + [Path(sys.prefix)]
-    pythonpath = [build / p for p in WS_PACKAGES] + [install / p / site for p in WS_PACKAGES]
 
-    def make(number):
-        if not 0 <= int(number) <= 232:
-            raise ValueError(f"a test domain number must be in 0..232, got {number}")
-        env = dict(os.environ)
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-        env["ROS_DOMAIN_ID"] = str(domain_of(number))
-        env["AMENT_PREFIX_PATH"] = _prepend(prefixes, env.get("AMENT_PREFIX_PATH"))
-        env["PYTHONPATH"] = _prepend(pythonpath, env.get("PYTHONPATH"))
-        return env
+class RosEnv:
+    """What the `ros_env` fixture hands a test: ``ros_env()`` is an environment (a new dict each
+    call, for the caller to change) on the test's own domain, ``ros_env.domain``, which no other
+    test of the session gets; ``ros_env.other()`` one on a further domain of its own, for a second
+    graph that must not hear the first."""
 
-    return make
+    def __init__(self, pool: DomainPool):
+        self.pool = pool
+        self.domains = [pool.take()]
+
+    @property
+    def domain(self) -> int:
+        return self.domains[0]
+
+    def __call__(self) -> dict:
+        return ros_environment(self.domain)
+
+    def other(self) -> dict:
+        self.domains.append(self.pool.take())
+        return ros_environment(self.domains[-1])
+
+    def release(self) -> None:
+        for domain in self.domains:
+            self.pool.release(domain)
+
+
+@pytest.fixture
+def ros_env(ros_domains):
+    """A RosEnv: environments on domains of this test's own (see there)."""
+    envs = RosEnv(ros_domains)
+    yield envs
+    envs.release()
+
+
+@pytest.fixture
+def controller_counts(ros_env, tmp_path):
+    """Return ``counts() -> dict``: the counters of the last /diagnostics report of the controller on
+    the test's domain (ros_helpers.ControllerCounts), from a listener that runs from before the test
+    starts the controller; call it once the controller has stopped."""
+    from ros_helpers import ControllerCounts
+
+    listener = ControllerCounts(ros_env(), tmp_path / "controller_counts.log")
+    yield listener
+    listener.close()
 
 
 SHM = Path("/dev/shm")

@@ -1,16 +1,24 @@
 """Helpers for tests that start the installed ROS executables."""
 
+import json
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
 INSTALL = REPO / "ros2_ws" / "install"
+PROGRAMS = Path(__file__).resolve().parent / "programs"
 
 
 def exe(pkg, name):
     return str(INSTALL / pkg / "lib" / pkg / name)
+
+
+def program(name, *args) -> list:
+    """The command line that runs tests/programs/<name>.py with this interpreter, `args` as strings."""
+    return [sys.executable, str(PROGRAMS / f"{name}.py"), *map(str, args)]
 
 
 def start(cmd, env, log_path):
@@ -48,13 +56,32 @@ def start_controller(env, log_path, variant, *params):
     return proc
 
 
-def controller_counts(log_path) -> dict:
-    """The counters the controller logs when it stops."""
-    import json
-    import re
+class ControllerCounts:
+    """A listener (programs/controller_counts.py) of the controller's /diagnostics reports on
+    `env`'s domain, subscribed when made: make it before the controller starts. Called once the
+    controller has stopped, it stops the listener and returns the counters of the last report,
+    the one the controller sends as it stops (state "stopped (SIGINT)", or its fault), which
+    carries every counter its log line "stopping (SIGINT): {...}" shows."""
 
-    text = Path(log_path).read_text()
-    return json.loads(re.search(r"stopping \(SIGINT\): (\{.*\})", text).group(1).replace("'", '"'))
+    def __init__(self, env, log_path):
+        self.log_path = Path(log_path)
+        self.proc = start(program("controller_counts"), env, self.log_path)
+        self.doc = None
+        assert wait_for_text(self.log_path, "listening", timeout=30), self.log_path.read_text()
+
+    def __call__(self) -> dict:
+        if self.doc is None:
+            assert stop(self.proc) == 0, self.log_path.read_text()[-2000:]
+            self.doc = json.loads(self.log_path.read_text().strip().splitlines()[-1])
+        doc = self.doc
+        assert doc["reports"] > 0, f"no /diagnostics report of the controller: {doc}"
+        # a stopped controller says so, unless its fault is what its reports say
+        final = doc["message"].startswith("stopped (") or doc["protective_stop"] == "true"
+        assert final, f"the controller's last report is not the one it sends as it stops: {doc}"
+        return doc["counts"]
+
+    def close(self):
+        stop(self.proc)
 
 
 def udp_sockets(pid) -> list:

@@ -2,37 +2,12 @@
 nothing the controller keeps grows with what a publisher sends."""
 
 import subprocess
-import sys
 import time
 
 import pytest
 
-from ros_helpers import controller_counts, start_controller, stop
+from ros_helpers import program, start_controller, stop
 from tde_msgs_bridge import contract as c
-
-FLOOD = r"""
-import json, sys, time
-import rclpy
-from tde_msgs_bridge import contract as c
-from sensor_msgs.msg import JointState
-rclpy.init()
-node = rclpy.create_node("flood")
-pjs = node.create_publisher(JointState, c.JOINT_STATES, c.data_qos())
-while pjs.get_subscription_count() < 1:
-    rclpy.spin_once(node, timeout_sec=0.05)
-time.sleep(0.5)
-n, count = int(sys.argv[1]), int(sys.argv[2])
-for k in range(count):
-    m = JointState()
-    m.header.stamp.sec, m.header.stamp.nanosec = c.stamp_of_step(k, 1_000_000)
-    m.name = [f"j{k}_{i}" for i in range(n)]       # new names every message: no cache may keep them
-    m.position = m.velocity = [0.0] * n
-    pjs.publish(m)
-    time.sleep(0.15)
-time.sleep(1.0)
-print("sent", flush=True)
-rclpy.shutdown()
-"""
 
 
 def _rss_mb(pid) -> float:
@@ -42,8 +17,8 @@ def _rss_mb(pid) -> float:
     raise AssertionError("no VmRSS")
 
 
-def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp_path):
-    env = ros_env(171)
+def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, controller_counts, tmp_path):
+    env = ros_env()
     log = tmp_path / "controller.log"
     ctl = start_controller(
         env, log, "joint_ntsm", "state_timeout_s:=0.0", "input_queue_depth:=100", "hold_max_periods:=1000"
@@ -53,12 +28,12 @@ def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp
         # the controller's 1 Hz /diagnostics timer between messages it takes up to 20; after it the
         # resident size stays flat, within 0.1 MB over 60 more)
         warm = subprocess.run(
-            [sys.executable, "-c", FLOOD, "300000", "25"], env=env, capture_output=True, text=True, timeout=120
+            program("flood_joint_names", 300000, 25), env=env, capture_output=True, text=True, timeout=120
         )
         assert warm.returncode == 0, warm.stderr
         before = _rss_mb(ctl.pid)
         r = subprocess.run(
-            [sys.executable, "-c", FLOOD, "300000", "40"], env=env, capture_output=True, text=True, timeout=300
+            program("flood_joint_names", 300000, 40), env=env, capture_output=True, text=True, timeout=300
         )
         assert r.returncode == 0, r.stderr
         time.sleep(0.5)
@@ -66,7 +41,7 @@ def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, tmp
     finally:
         assert stop(ctl) == 0
     assert after - before < 20.0, (before, after)
-    counts = controller_counts(log)
+    counts = controller_counts()
     assert counts["bad_input"] == 25 + 40 and counts["updates"] == 0, counts
     assert "joint state has 300000 names, more than max_joints = 64" in log.read_text()
 

@@ -9,21 +9,12 @@ import sys
 import numpy as np
 import pytest
 
+from ros_helpers import program
 from tde_core import jit
 from tde_core.closed_loop import simulate
 from tde_core.scenarios import Scenario
 
-RUN = """
-import json, sys
-from tde_core import jit
-from tde_core.closed_loop import simulate
-from tde_core.scenarios import Scenario
-out = {"compiled": jit.COMPILED}
-for variant, case in (("joint_ntsm", "2"), ("task_ntsm", "1"), ("afntsm", "3")):
-    log = simulate(variant, Scenario(case, seed=3), 0.2)
-    out[variant] = {"tau": log.tau.tolist(), "theta": log.theta.tolist(), "s": log.internals["s"].tolist()}
-json.dump(out, sys.stdout)
-"""
+RUNS = (("joint_ntsm", "2"), ("task_ntsm", "1"), ("afntsm", "3"))
 
 
 def test_numba_is_compiling_here():
@@ -33,11 +24,13 @@ def test_numba_is_compiling_here():
 @pytest.mark.skipif(not jit.COMPILED, reason="needs numba")
 def test_uncompiled_source_gives_the_compiled_numbers():
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    res = subprocess.run([sys.executable, "-c", RUN], env=env, capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        program("law_numbers", *(f"{v}:{c}" for v, c in RUNS)), env=env, capture_output=True, text=True, timeout=300
+    )
     assert res.returncode == 0, res.stderr
     plain = json.loads(res.stdout)
     assert plain["compiled"] is False
-    for variant, case in (("joint_ntsm", "2"), ("task_ntsm", "1"), ("afntsm", "3")):
+    for variant, case in RUNS:
         log = simulate(variant, Scenario(case, seed=3), 0.2)
         for key, ours in (("tau", log.tau), ("theta", log.theta), ("s", log.internals["s"])):
             np.testing.assert_allclose(

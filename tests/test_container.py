@@ -5,13 +5,12 @@ processes and as the in-process loop."""
 import json
 import signal
 import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
 
-from ros_helpers import exe, start, wait_for_text
+from ros_helpers import exe, program, start, wait_for_text
 from tde_analysis.bag import read_bag
 from tde_analysis.bag_run import load_run
 from tde_analysis.score import score_bag
@@ -33,7 +32,7 @@ CONTAINER = exe("tde_bringup", "container")
 )
 def test_container_rejects_bad_component_lists(ros_env, names, message):
     r = subprocess.run(
-        [CONTAINER, *names, "--ros-args", "-p", "case:=1"], env=ros_env(150), capture_output=True, text=True, timeout=60
+        [CONTAINER, *names, "--ros-args", "-p", "case:=1"], env=ros_env(), capture_output=True, text=True, timeout=60
     )
     assert r.returncode == 2 and f"container: {message}" in r.stderr, r.stderr
 
@@ -44,7 +43,7 @@ def test_a_bad_parameter_of_one_node_stops_the_container_with_its_reason(ros_env
     )
     r = subprocess.run(
         [CONTAINER, "simulator", "controller", "--ros-args", "--params-file", str(params)],
-        env=ros_env(151),
+        env=ros_env(),
         capture_output=True,
         text=True,
         timeout=60,
@@ -71,23 +70,20 @@ def test_each_node_takes_its_own_section_of_the_params_file(ros_env, tmp_path):
         },
     )
     log = tmp_path / "container.log"
-    proc = start([CONTAINER, "controller", "simulator", "--ros-args", "--params-file", str(params)], ros_env(152), log)
+    env = ros_env()
+    proc = start([CONTAINER, "controller", "simulator", "--ros-args", "--params-file", str(params)], env, log)
     try:
         assert wait_for_text(log, "subscribed to the inputs", 30.0), log.read_text()
-        code = (
-            "import rclpy, sys\n"
-            "from rcl_interfaces.srv import GetParameters\n"
-            "rclpy.init(); n = rclpy.create_node('probe')\n"
-            "for node in ('controller', 'simulator'):\n"
-            "    cli = n.create_client(GetParameters, f'/{node}/get_parameters')\n"
-            "    assert cli.wait_for_service(timeout_sec=20.0), node\n"
-            "    f = cli.call_async(GetParameters.Request(names=['effort_limit']))\n"
-            "    rclpy.spin_until_future_complete(n, f, timeout_sec=20.0)\n"
-            "    print(node, list(f.result().values[0].double_array_value))\n"
-        )
-        r = subprocess.run([sys.executable, "-c", code], env=ros_env(152), capture_output=True, text=True, timeout=90)
-        assert r.returncode == 0, r.stderr
-        assert "controller [123.0, 45.0]" in r.stdout and "simulator [7.0, 8.0]" in r.stdout, r.stdout
+        for node, value in (("controller", [123.0, 45.0]), ("simulator", [7.0, 8.0])):
+            r = subprocess.run(
+                program("parameters", node, "--get", "effort_limit"),
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=90,
+            )
+            assert r.returncode == 0, r.stderr
+            assert f"effort_limit now {value}" in r.stdout, (node, r.stdout)
     finally:
         proc.send_signal(signal.SIGINT)
         rc = proc.wait(20)
@@ -98,7 +94,7 @@ def test_each_node_takes_its_own_section_of_the_params_file(ros_env, tmp_path):
 
 
 def test_composed_lockstep_run_matches_in_process_loop(ros_env, tmp_path):
-    res = run_graph("afntsm", "1", 2.0, tmp_path / "bag", seed=3, env=ros_env(153), timeout=120, composed=True)
+    res = run_graph("afntsm", "1", 2.0, tmp_path / "bag", seed=3, env=ros_env(), timeout=120, composed=True)
     assert res["returncodes"] == {"recorder": 0, "container": 0}, res
     counts = {t: len(v) for t, v in read_bag(tmp_path / "bag").items()}
     assert counts[c.JOINT_STATES] == counts[c.COMMANDS] == counts[c.REFERENCE] == 2001, counts
@@ -112,7 +108,7 @@ def test_composed_lockstep_run_matches_in_process_loop(ros_env, tmp_path):
 def test_composed_realtime_run_closes_the_loop(ros_env, tmp_path):
     t0 = time.monotonic()
     res = run_graph(
-        "task_ntsm", "nominal", 3.0, tmp_path / "bag", realtime=True, env=ros_env(154), timeout=120, composed=True
+        "task_ntsm", "nominal", 3.0, tmp_path / "bag", realtime=True, env=ros_env(), timeout=120, composed=True
     )
     assert res["returncodes"] == {"recorder": 0, "container": 0}, res
     assert time.monotonic() - t0 < 60
@@ -138,7 +134,7 @@ def test_the_recorder_composes_with_the_other_two(ros_env, tmp_path):
     )
     r = subprocess.run(
         [CONTAINER, "recorder", "controller", "simulator", "--ros-args", "--params-file", str(params)],
-        env=ros_env(232),
+        env=ros_env(),
         capture_output=True,
         text=True,
         timeout=120,
@@ -155,7 +151,7 @@ def test_a_recorder_whose_neighbour_fails_to_start_closes_its_bag(ros_env, tmp_p
     )
     r = subprocess.run(
         [CONTAINER, "recorder", "controller", "--ros-args", "--params-file", str(params)],
-        env=ros_env(151),
+        env=ros_env(),
         capture_output=True,
         text=True,
         timeout=60,

@@ -85,8 +85,6 @@ def test_the_profile_sets_only_the_default_writer_nack_suppression_and_the_lease
 @pytest.mark.parametrize("name", ["FASTDDS_PROFILE", "FASTDDS_LOOPBACK_PROFILE"])
 def test_the_built_workspace_ships_the_profile(ros_env, name):
     code = f"from tde_msgs_bridge.ros_env import {name} as p; print(p.is_file(), p)"
-    r = subprocess.run(
-        [sys.executable, "-c", code], env=ros_env(198), capture_output=True, text=True, timeout=60, cwd="/"
-    )
+    r = subprocess.run([sys.executable, "-c", code], env=ros_env(), capture_output=True, text=True, timeout=60, cwd="/")
     assert r.returncode == 0 and r.stdout.startswith("True "), r.stdout + r.stderr
     assert "ros2_ws" in r.stdout  # the workspace's copy, not the source tree's through the venv

@@ -38,7 +38,7 @@ def test_a_report_is_ok_warn_or_error_by_what_happened_since_the_last():
 
 
 def test_every_node_reports_once_a_second_in_a_lockstep_bag(ros_env, tmp_path):
-    env = dict(ros_env(227))
+    env = dict(ros_env())
     res = run_graph("afntsm", "1", 6.0, tmp_path / "bag", env=env, timeout=120)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     by_node = {}

@@ -51,7 +51,7 @@ def _nodes(env, tmp_path, realtime, duration, variant="task_ntsm"):
 
 
 def test_sigkill_recorder_then_score_partial_and_repair(ros_env, tmp_path):
-    rec, ctl, sim = _nodes(ros_env(193), tmp_path, realtime=False, duration=20.0)
+    rec, ctl, sim = _nodes(ros_env(), tmp_path, realtime=False, duration=20.0)
     try:
         assert wait_for_text(tmp_path / "simulator.log", "progress 2000/", timeout=60)
         rec.send_signal(signal.SIGKILL)
@@ -73,7 +73,7 @@ def test_sigkill_recorder_then_score_partial_and_repair(ros_env, tmp_path):
 
 
 def test_controller_killed_and_restarted(ros_env, tmp_path):
-    env = ros_env(194)
+    env = ros_env()
     rec, ctl, sim = _nodes(env, tmp_path, realtime=True, duration=14.0)
     ctl2 = None
 
@@ -136,15 +136,14 @@ def test_controller_killed_and_restarted(ros_env, tmp_path):
     assert err[i_gap:].min() < 0.2 * peak, (err[i_gap:].min(), peak)
 
 
-def test_simulator_restarted_under_a_running_controller(ros_env, tmp_path):
+def test_simulator_restarted_under_a_running_controller(ros_env, controller_counts, tmp_path):
     """A new simulator under a controller that runs on (to change a simulator parameter, say):
     time goes back, and the controller restarts its law instead of rejecting every state from then
     on; the second run equals the in-process loop bit for bit."""
-    from ros_helpers import controller_counts
     from tde_core.closed_loop import simulate
     from tde_core.scenarios import Scenario
 
-    env = ros_env(158)
+    env = ros_env()
     ctl = start(
         [
             exe("tde_controller_node", "controller"),
@@ -189,7 +188,7 @@ def test_simulator_restarted_under_a_running_controller(ros_env, tmp_path):
     finally:
         for p in reversed(procs):
             stop(p)
-    counts = controller_counts(tmp_path / "controller.log")
+    counts = controller_counts()
     assert counts["restarts"] == 1 and counts["bad_input"] == 0 and counts["updates"] == 2 * 501, counts
     assert "time went back from 0.500 s to 0.000 s: law restarted" in (tmp_path / "controller.log").read_text()
     run, log = load_run(tmp_path / "bag2"), simulate("task_ntsm", Scenario(), 0.5)

@@ -4,90 +4,15 @@ message is counted, no non-finite torque is ever published."""
 import json
 import re
 import subprocess
-import sys
 
-from ros_helpers import controller_counts, exe, start, start_controller, stop
-
-FUZZER = r"""
-import json, math, sys, time
-import numpy as np
-import rclpy
-from rclpy.qos import QoSProfile, HistoryPolicy, ReliabilityPolicy
-from sensor_msgs.msg import JointState
-from geometry_msgs.msg import PoseStamped
-from std_msgs.msg import Float64MultiArray
-target, seconds, clamped_every = sys.argv[1], float(sys.argv[2]), int(sys.argv[3])
-rclpy.init()
-node = rclpy.create_node("fuzzer")
-q = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
-rng = np.random.default_rng(7)
-bad = {"joint_states": 0, "ee_pose": 0, "commands": 0}
-nonfinite_seen = [0]
-commands_seen = [0]
-def on_cmd(m):
-    commands_seen[0] += 1
-    if not all(math.isfinite(v) for v in m.data):
-        nonfinite_seen[0] += 1
-if target == "controller":
-    pjs = node.create_publisher(JointState, "/joint_states", q)
-    pps = node.create_publisher(PoseStamped, "/ee_pose", q)
-    node.create_subscription(Float64MultiArray, "/effort_controller/commands", on_cmd, q)
-    while pjs.get_subscription_count() < 1:
-        rclpy.spin_once(node, timeout_sec=0.05)
-else:
-    pcmd = node.create_publisher(Float64MultiArray, "/effort_controller/commands", q)
-    node.create_subscription(JointState, "/joint_states", lambda m: None, q)
-    node.create_subscription(PoseStamped, "/ee_pose", lambda m: None, q)
-    node.create_subscription(PoseStamped, "/sim/ee_pose_true", lambda m: None, q)
-    while pcmd.get_subscription_count() < 1:
-        rclpy.spin_once(node, timeout_sec=0.05)
-time.sleep(1.5)
-GARBAGE = [float("nan"), float("inf"), -float("inf"), 1e308, -1e308, 0.0, 1.0]
-t_end = time.monotonic() + seconds
-k = 0
-while time.monotonic() < t_end:
-    k += 1
-    n = int(rng.integers(0, 5))
-    vals = [float(rng.choice(GARBAGE)) if rng.random() < 0.5 else float(rng.normal()) for _ in range(n)]
-    if target == "controller":
-        m = JointState()
-        m.header.stamp.sec, m.header.stamp.nanosec = k // 1000, (k % 1000) * 1_000_000
-        kind = k % 4
-        if kind == 0:
-            m.name, m.position, m.velocity = ["joint1", "wrist"], [0.1, 0.2], [0.0, 0.0]          # wrong name
-        elif kind == 1:
-            m.name, m.position, m.velocity = ["joint1", "joint2"], vals[:1], [0.0, 0.0]            # wrong length
-        else:
-            m.name, m.position, m.velocity = ["joint2", "joint1"], [float("nan"), 1.0], [0.0, float("inf")]
-        pjs.publish(m)
-        bad["joint_states"] += 1
-        p = PoseStamped()
-        p.pose.position.x, p.pose.position.y = float("nan"), 1e308
-        pps.publish(p)
-        bad["ee_pose"] += 1
-    else:
-        c = Float64MultiArray()
-        c.data = vals if n != 2 else [vals[0], float("nan")]
-        pcmd.publish(c)
-        bad["commands"] += 1
-        if clamped_every and k % clamped_every == 0:
-            c2 = Float64MultiArray(); c2.data = [1e9, -1e9]   # finite but beyond the limit: clamped
-            pcmd.publish(c2)
-    rclpy.spin_once(node, timeout_sec=0.0)
-    time.sleep(0.004)
-t_drain = time.monotonic() + 1.0
-while time.monotonic() < t_drain:
-    rclpy.spin_once(node, timeout_sec=0.05)
-print(json.dumps({"bad": bad, "commands_seen": commands_seen[0], "nonfinite_seen": nonfinite_seen[0]}), flush=True)
-rclpy.shutdown()
-"""
+from ros_helpers import exe, program, start, start_controller, stop
 
 
 def _fuzz(env, target, seconds=10.0, clamped_every=10):
     """Garbage for `seconds`; to the simulator, every `clamped_every`-th step also a valid command
     beyond the effort limit (0: none)."""
     r = subprocess.run(
-        [sys.executable, "-c", FUZZER, target, str(seconds), str(clamped_every)],
+        program("fuzzer", target, seconds, clamped_every),
         env=env,
         capture_output=True,
         text=True,
@@ -97,8 +22,8 @@ def _fuzz(env, target, seconds=10.0, clamped_every=10):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-def test_fuzzing_the_controller(ros_env, tmp_path):
-    env = ros_env(191)
+def test_fuzzing_the_controller(ros_env, controller_counts, tmp_path):
+    env = ros_env()
     log = tmp_path / "controller.log"
     # input_queue_depth 1000: with the default 1 DDS may drop a message before the controller sees
     # it (newest-state semantics), and a dropped message cannot be counted.
@@ -109,7 +34,7 @@ def test_fuzzing_the_controller(ros_env, tmp_path):
     finally:
         rc = stop(ctl)
     assert rc == 0
-    counts = controller_counts(log)
+    counts = controller_counts()
     sent = res["bad"]["joint_states"] + res["bad"]["ee_pose"]
     assert counts["bad_input"] == sent, (counts, res)  # every bad message counted
     assert counts["updates"] == 0
@@ -127,7 +52,7 @@ def _final_counts(log):
 
 
 def test_fuzzing_the_simulator(ros_env, tmp_path):
-    env = ros_env(192)
+    env = ros_env()
     log = tmp_path / "simulator.log"
     sim = start(
         [
@@ -158,7 +83,7 @@ def test_fuzzing_the_simulator(ros_env, tmp_path):
 def test_rejected_commands_do_not_hold_off_the_command_timeout(ros_env, tmp_path):
     """Only garbage from the 'controller': the simulator holds no torque from it, and with no valid
     command for command_timeout_s it applies zero torque, step after step, counted as timeouts."""
-    env = ros_env(157)
+    env = ros_env()
     log = tmp_path / "simulator.log"
     sim = start(
         [

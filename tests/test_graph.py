@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 
-from ros_helpers import exe, start, stop, wait_for_text
+from ros_helpers import exe, program, start, stop, wait_for_text
 from tde_analysis.bag import read_bag
 from tde_analysis.bag_run import load_run
 from tde_analysis.score import score_bag
@@ -27,15 +27,15 @@ from tde_msgs_bridge.cpu_latency import DEVICE
 CONTROLLER = exe("tde_controller_node", "controller")
 
 
-def _env(ros_env, domain):
-    env = ros_env(domain)
+def _env(ros_env):
+    env = ros_env()
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
     return env
 
 
 def test_installed_controller_reports_its_variant(ros_env, tmp_path):
     log = tmp_path / "c.log"
-    p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm"], _env(ros_env, 181), log)
+    p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm"], _env(ros_env), log)
     try:
         assert wait_for_text(log, "variant task_ntsm"), log.read_text()
     finally:
@@ -46,7 +46,7 @@ def test_installed_controller_reports_its_variant(ros_env, tmp_path):
 def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
     r = subprocess.run(
         [CONTROLLER, "--ros-args", "-p", "variant:=pid"],
-        env=_env(ros_env, 182),
+        env=_env(ros_env),
         capture_output=True,
         text=True,
         timeout=30,
@@ -97,7 +97,7 @@ def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
 def test_invalid_startup_parameter_exits_with_reason(ros_env, arg, message):
     r = subprocess.run(
         [CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", arg],
-        env=_env(ros_env, 183),
+        env=_env(ros_env),
         capture_output=True,
         text=True,
         timeout=30,
@@ -110,7 +110,7 @@ def test_malformed_parameters_file_exits_2_with_the_reason(ros_env, tmp_path):
     bad.write_text("controller:\n  ros__parameters:\n    variant: [afntsm\n")
     r = subprocess.run(
         [CONTROLLER, "--ros-args", "--params-file", str(bad)],
-        env=_env(ros_env, 183),
+        env=_env(ros_env),
         capture_output=True,
         text=True,
         timeout=30,
@@ -122,7 +122,7 @@ def test_malformed_parameters_file_exits_2_with_the_reason(ros_env, tmp_path):
 def test_parameter_file_loads_and_command_line_wins(ros_env, tmp_path, repo_root):
     cfg = repo_root / "ros2_ws/install/tde_controller_node/share/tde_controller_node/config/afntsm.yaml"
     log = tmp_path / "c.log"
-    p = start([CONTROLLER, "--ros-args", "--params-file", str(cfg), "-p", "a:=[150.0, 150.0]"], _env(ros_env, 184), log)
+    p = start([CONTROLLER, "--ros-args", "--params-file", str(cfg), "-p", "a:=[150.0, 150.0]"], _env(ros_env), log)
     try:
         assert wait_for_text(log, "variant afntsm"), log.read_text()
     finally:
@@ -146,7 +146,7 @@ def test_estimate_reading_says_the_constant_estimate_is_not_used(ros_env, tmp_pa
             "-p",
             "l1_hat:=1.0",
         ],
-        _env(ros_env, 184),
+        _env(ros_env),
         log,
     )
     try:
@@ -159,38 +159,15 @@ def test_estimate_reading_says_the_constant_estimate_is_not_used(ros_env, tmp_pa
     )
 
 
-GATE_PROBE = r"""
-import time, rclpy
-from std_msgs.msg import Float64MultiArray
-rclpy.init()
-node = rclpy.create_node("gate_probe")
-
-def wait(condition, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
-        if condition():
-            return True
-    return False
-
-inputs = lambda: node.count_subscribers("/joint_states") >= 1
-print("controller up:", wait(lambda: node.count_publishers("/effort_controller/commands") >= 1, 30.0), flush=True)
-print("inputs before a command reader:", wait(inputs, 2.0), flush=True)
-node.create_subscription(Float64MultiArray, "/effort_controller/commands", lambda m: None, 10)
-print("inputs after a command reader:", wait(inputs, 10.0), flush=True)
-rclpy.shutdown()
-"""
-
-
 def test_controller_subscribes_once_its_outputs_are_matched(ros_env, tmp_path):
     """With expected_subscribers n, the controller takes no state before its commands reach n
     readers, so a simulator waiting for its own readers cannot start before a recorder hears the
     controller (a fresh-clone run lost the first 1079 commands to that race)."""
-    env = _env(ros_env, 196)
+    env = _env(ros_env)
     log = tmp_path / "c.log"
     p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm", "-p", "expected_subscribers:=1"], env, log)
     try:
-        r = subprocess.run([sys.executable, "-c", GATE_PROBE], env=env, capture_output=True, text=True, timeout=90)
+        r = subprocess.run(program("gate_probe"), env=env, capture_output=True, text=True, timeout=90)
     finally:
         stop(p)
     assert r.returncode == 0, r.stderr
@@ -213,7 +190,7 @@ def test_controller_subscribes_anyway_after_the_startup_timeout(ros_env, tmp_pat
             "-p",
             "startup_timeout_s:=1.0",
         ],
-        _env(ros_env, 197),
+        _env(ros_env),
         log,
     )
     try:
@@ -223,34 +200,31 @@ def test_controller_subscribes_anyway_after_the_startup_timeout(ros_env, tmp_pat
     assert "outputs not matched to 3 reader(s) within 1.0 s" in log.read_text()
 
 
-SET_PARAMS = r"""
-import os, sys, rclpy
-from rclpy.parameter import Parameter
-from rclpy.parameter_client import AsyncParameterClient
-rclpy.init()
-node = rclpy.create_node("param_client")
-client = AsyncParameterClient(node, "controller")
-assert client.wait_for_services(timeout_sec=20.0)
-for name, value in [("p", 4), ("use_sim_time", False), ("mbar", [0.15, 0.15]), ("K", [0.5, 0.5]), ("K", [0.5, 0.5]),
-                    ("variant", "joint_ntsm"), ("cpu_latency_us", 0)]:
-    fut = client.set_parameters([Parameter(name, value=value)])
-    rclpy.spin_until_future_complete(node, fut, timeout_sec=10.0)
-    r = fut.result().results[0]
-    print(f"{name}: {r.successful} {r.reason}", flush=True)
-fut = client.get_parameters(["K"])
-rclpy.spin_until_future_complete(node, fut, timeout_sec=10.0)
-print("K now", list(fut.result().values[0].double_array_value), flush=True)
-rclpy.shutdown()
-"""
+# one at a time, in this order: a bad gain, use_sim_time, mbar at its value, K twice, two start-up parameters
+SETTINGS = (
+    "p:=4",
+    "use_sim_time:=false",
+    "mbar:=[0.15, 0.15]",
+    "K:=[0.5, 0.5]",
+    "K:=[0.5, 0.5]",
+    "variant:=joint_ntsm",
+    "cpu_latency_us:=0",
+)
 
 
 def test_runtime_gain_change_is_validated(ros_env, tmp_path):
-    env = _env(ros_env, 185)
+    env = _env(ros_env)
     log = tmp_path / "c.log"
     p = start([CONTROLLER, "--ros-args", "-p", "variant:=task_ntsm"], env, log)
     try:
         assert wait_for_text(log, "variant task_ntsm")
-        r = subprocess.run([sys.executable, "-c", SET_PARAMS], env=env, capture_output=True, text=True, timeout=60)
+        r = subprocess.run(
+            program("parameters", "controller", *SETTINGS, "--get", "K"),
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     finally:
         stop(p)
     assert r.returncode == 0, r.stderr
@@ -266,20 +240,20 @@ def test_runtime_gain_change_is_validated(ros_env, tmp_path):
 
 
 @pytest.mark.parametrize(
-    "variant, case, reading, cumulative, domain",
+    "variant, case, reading, cumulative",
     [
-        ("afntsm", "1", "plant", False, 186),
-        ("task_ntsm", "3", "plant", False, 187),
+        ("afntsm", "1", "plant", False),
+        ("task_ntsm", "3", "plant", False),
         # both nodes take the cumulative reading: the simulator's disturbance and noise, the controller's
         # varying estimate (with its rates) of case 1 under them
-        ("joint_ntsm", "3", "estimate", True, 199),
+        ("joint_ntsm", "3", "estimate", True),
     ],
 )
-def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case, reading, cumulative, domain):
+def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case, reading, cumulative):
     """Three processes over DDS; the bag has exactly one state and one command per step, and its
     torques, angles, positions, references and metrics equal the in-process run's with the same
     seed, bit for bit."""
-    env = _env(ros_env, domain)
+    env = _env(ros_env)
     res = run_graph(
         variant, case, 2.0, tmp_path / "bag", reading=reading, seed=3, cumulative=cumulative, env=env, timeout=120
     )
@@ -315,7 +289,7 @@ def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case, 
 
 
 def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path):
-    env = _env(ros_env, 188)
+    env = _env(ros_env)
     res = run_graph("task_ntsm", "nominal", 3.0, tmp_path / "bag", realtime=True, env=env, timeout=120)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     msgs = read_bag(tmp_path / "bag")
@@ -343,7 +317,7 @@ def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path
 def test_realtime_simulator_keeps_up_with_the_wall_clock_after_a_stall(ros_env, tmp_path):
     """Stopped for 40 ms (SIGSTOP), the simulator steps the missed periods at once (caught_up);
     stopped for 400 ms, beyond max_lag_s (0.1), it resyncs and counts an overrun."""
-    env = _env(ros_env, 155)
+    env = _env(ros_env)
     log_dir, done = tmp_path / "logs", []
 
     def stall(procs):
@@ -399,7 +373,7 @@ def test_graph_takes_a_parameters_file_and_ros_args_for_every_process(ros_env, t
         "    k_sw: [7.0, 7.0]\n"
         "simulator:\n  ros__parameters:\n    duration_s: 0.3\n"
     )
-    env = _env(ros_env, 217)
+    env = _env(ros_env)
     r = subprocess.run(
         [
             sys.executable,

@@ -36,7 +36,7 @@ def test_the_watch_says_once_when_short_and_once_when_there_is_room_again(tmp_pa
 def test_a_node_whose_log_folder_is_full_says_so_and_runs_on(ros_env, tmp_path, tmpfs_disk):
     full = tmpfs_disk("1m", fill=True)
     assert "MB free" in log_space_problem(full / "log")
-    env = dict(ros_env(224), ROS_LOG_DIR=str(full / "log"))
+    env = dict(ros_env(), ROS_LOG_DIR=str(full / "log"))
     ctl = start(
         [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"],
         env,
@@ -63,8 +63,8 @@ def test_a_node_whose_log_folder_is_full_says_so_and_runs_on(ros_env, tmp_path, 
 def test_tde_graph_refuses_a_run_whose_log_folder_is_full(ros_env, tmp_path, tmpfs_disk, capsys, monkeypatch):
     full = tmpfs_disk("1m", fill=True)
     with pytest.raises(ValueError, match=r"has 0\.0 MB free .*log lines written there from now on may be lost"):
-        run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(225), log_dir=full / "logs")
-    for key, value in ros_env(225).items():
+        run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(), log_dir=full / "logs")
+    for key, value in ros_env().items():
         monkeypatch.setenv(key, value)
     assert graph_main(["--duration", "1", "--out", str(tmp_path / "bag2"), "--log-dir", str(full / "logs")]) == 2
     err = capsys.readouterr().err
@@ -87,6 +87,6 @@ def test_tde_graph_warns_when_the_log_disk_fills_during_the_run(ros_env, tmp_pat
                     pass
 
     started = time.monotonic()
-    res = run_graph("afntsm", "1", 8.0, tmp_path / "bag", env=ros_env(226), log_dir=disk / "logs", monitor=monitor)
+    res = run_graph("afntsm", "1", 8.0, tmp_path / "bag", env=ros_env(), log_dir=disk / "logs", monitor=monitor)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     assert any(f"the log folder {disk / 'logs'} has" in w for w in res["log_warnings"]), res["log_warnings"]

@@ -34,7 +34,7 @@ def test_the_namespace_of_a_bag_is_found_and_taken_off():
 
 
 def test_two_lockstep_graphs_in_two_namespaces_at_once(ros_env, tmp_path):
-    env = ros_env(230)
+    env = ros_env()
     variants = {"a": "afntsm", "b": "task_ntsm"}
     procs = {
         ns: subprocess.Popen(
@@ -93,7 +93,7 @@ def test_a_composed_graph_in_a_namespace_takes_its_settings(ros_env, tmp_path):
             "--out",
             str(tmp_path / "c"),
         ],
-        env=ros_env(231),
+        env=ros_env(),
         capture_output=True,
         text=True,
         timeout=180,

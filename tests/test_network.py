@@ -2,6 +2,7 @@
 loopback interface (ros_env's translation to the loopback Fast DDS profile)."""
 
 import ipaddress
+import re
 import subprocess
 import sys
 import time
@@ -10,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from ros_helpers import exe, start, stop, udp_sockets, wait_for_text
+from ros_helpers import exe, program, start, stop, udp_sockets, wait_for_text
 from tde_msgs_bridge.ros_env import FASTDDS_LOOPBACK_PROFILE, FASTDDS_PROFILE, apply_ros_defaults, loopback_only
 
 LOOPBACK = ipaddress.ip_network("127.0.0.0/8")
@@ -55,10 +56,7 @@ def test_both_profiles_set_the_same_writer_timing_and_lease(element):
 
 def _probe(env, seconds=1.5):
     """A node that publishes to itself, then prints its UDP sockets: whether DDS traffic flows."""
-    probe = Path(__file__).parent / "programs" / "udp_probe.py"
-    out = subprocess.run(
-        [sys.executable, str(probe), str(seconds)], env=env, capture_output=True, text=True, timeout=60
-    )
+    out = subprocess.run(program("udp_probe", seconds), env=env, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     count, sockets = out.stdout.strip().splitlines()[-1].split(" ", 1)
     return int(count), eval(sockets)
@@ -67,20 +65,20 @@ def _probe(env, seconds=1.5):
 def test_plain_rmw_localhost_binds_every_interface_the_profile_only_loopback(ros_env, tmp_path):
     """The check can fail: rmw_fastrtps's own LOCALHOST (a profile of the user's switches the
     translation off) binds on 0.0.0.0; the project's default binds only on 127.0.0.1."""
-    plain = ros_env(200)
+    plain = ros_env()
     mine = tmp_path / "my_profile.xml"
     mine.write_bytes(FASTDDS_PROFILE.read_bytes())
     plain["FASTRTPS_DEFAULT_PROFILES_FILE"] = str(mine)
     count, sockets = _probe(plain)
     assert count > 0
     assert [a for a, _ in sockets if a == "0.0.0.0"], sockets
-    count, sockets = _probe(ros_env(200))
+    count, sockets = _probe(ros_env())
     assert count > 0, "no message through the loopback profile"
     assert sockets and not outside_loopback([(ipaddress.ip_address(a), p) for a, p in sockets]), sockets
 
 
 def test_a_running_graph_binds_no_socket_outside_loopback(ros_env, tmp_path):
-    env = ros_env(201)
+    env = ros_env()
     sim = start(
         [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=30.0", "-p", "startup_settle_s:=0.2"],
         env,
@@ -120,57 +118,68 @@ def test_a_domain_id_fast_dds_cannot_use_is_refused_before_anything_runs(tmp_pat
 
 
 def test_a_node_refuses_a_domain_id_out_of_range(ros_env):
-    env = {**ros_env(213), "ROS_DOMAIN_ID": "300"}
+    env = {**ros_env(), "ROS_DOMAIN_ID": "300"}
     r = subprocess.run([exe("tde_controller_node", "controller")], env=env, capture_output=True, text=True, timeout=60)
     assert (
         r.returncode == 2 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stderr and "Traceback" not in r.stderr
     )
 
 
-def test_the_tests_count_their_domains_from_the_environments(ros_env):
-    """`make test ROS_DOMAIN_ID=42`: every test domain moves with the base (mod 233)."""
+def test_the_domain_pool_counts_from_its_base_and_never_hands_a_domain_out_twice(tmp_path):
+    """(base + k) mod 233 for k = 1..232, the base itself never; a domain another session holds
+    is passed over and taken at the next request once free; the 233rd request fails, saying how
+    many domains the session used."""
+    import fcntl
+
+    from conftest import DomainPool
+
+    pool = DomainPool(230, lock_dir=tmp_path)
+    assert [pool.take(), pool.take(), pool.take()] == [231, 232, 0]  # mod 233
+    with open(tmp_path / "1.lock", "w") as held:  # another session's test on domain 1
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        assert pool.take() == 2 and pool.passed_over == [1]
+    assert pool.take() == 1 and pool.passed_over == []  # free again, and never used here
+    pool.release(1)
+    taken = [pool.take() for _ in range(232 - 5)]
+    assert len(set(pool.used)) == len(pool.used) == 232 and 230 not in pool.used and taken[-1] == 229
+    with pytest.raises(pytest.fail.Exception, match="the session has used 232 of the 232 domains ROS_DOMAIN_ID 230"):
+        pool.take()
+
+
+@pytest.mark.parametrize("which", ["first", "second"])
+def test_each_test_and_each_other_call_has_a_domain_of_its_own(ros_env, which):
+    """ros_env() is the test's domain however often it is called; ros_env.other() another one.
+    Printed for the session that test_the_tests_count_their_domains_from_the_environments runs."""
+    mine = {ros_env()["ROS_DOMAIN_ID"], ros_env()["ROS_DOMAIN_ID"]}
+    other = ros_env.other()
+    assert mine == {str(ros_env.domain)} and other["ROS_DOMAIN_ID"] != str(ros_env.domain)
+    assert other["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+    print(f"domains of the {which} test: {ros_env.domain} {other['ROS_DOMAIN_ID']}")
+
+
+def test_the_tests_count_their_domains_from_the_environments(tmp_path):
+    """`make test ROS_DOMAIN_ID=42`: the tests' domains are 43, 44, ...; two tests and a second
+    domain of a test all distinct. A ROS_DOMAIN_ID out of range stops the session before any test."""
     import os
 
-    from conftest import base_domain
-
-    assert ros_env(150)["ROS_DOMAIN_ID"] == str((base_domain() + 150) % 233)
-    if os.environ.get("TDE_BASE_DOMAIN_PROBE"):
-        return
-    env = {**os.environ, "ROS_DOMAIN_ID": "42", "TDE_BASE_DOMAIN_PROBE": "1"}
     here = Path(__file__)
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pytest",
-            "-q",
-            "-p",
-            "no:cacheprovider",
-            f"{here}::test_the_tests_count_their_domains_from_the_environments",
-        ],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=here.parent.parent,
-    )
-    assert r.returncode == 0 and "1 passed" in r.stdout, r.stdout + r.stderr
-    r = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pytest",
-            "-q",
-            "-p",
-            "no:cacheprovider",
-            f"{here}::test_localhost_becomes_the_loopback_profile",
-        ],
-        env={**env, "ROS_DOMAIN_ID": "300"},
-        capture_output=True,
-        text=True,
-        timeout=120,
-        cwd=here.parent.parent,
-    )
+
+    def session(test, domain):
+        env = {**os.environ, "ROS_DOMAIN_ID": domain, "TDE_TEST_DOMAIN_LOCKS": str(tmp_path)}  # locks of its own
+        return subprocess.run(
+            [sys.executable, "-m", "pytest", "-q", "-s", "-p", "no:cacheprovider", f"{here}::{test}"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            cwd=here.parent.parent,
+        )
+
+    r = session("test_each_test_and_each_other_call_has_a_domain_of_its_own", "42")
+    assert r.returncode == 0 and "2 passed" in r.stdout, r.stdout + r.stderr
+    said = re.findall(r"domains of the (\w+) test: (\d+) (\d+)", r.stdout)
+    assert said == [("first", "43", "44"), ("second", "45", "46")], r.stdout
+    r = session("test_localhost_becomes_the_loopback_profile", "300")
     assert r.returncode == 4 and "ROS_DOMAIN_ID must be an integer in 0..232" in r.stdout + r.stderr, (
         r.stdout + r.stderr
     )

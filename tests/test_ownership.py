@@ -3,34 +3,10 @@ is a fault in the controller and the simulator, naming the nodes; a second contr
 by mistake never commands."""
 
 import subprocess
-import sys
 import time
 from pathlib import Path
 
-from ros_helpers import exe, start, stop, wait_for_text
-
-# argv: topic. A node named "rogue" publishing [400, -400] N m on the command topic, or a joint
-# state, at ~1 kHz until killed.
-ROGUE = r"""
-import sys, time
-from tde_msgs_bridge.ros_env import apply_ros_defaults
-apply_ros_defaults()
-import rclpy
-from tde_msgs_bridge import contract as c
-topic = sys.argv[1]
-rclpy.init()
-node = rclpy.create_node('rogue')
-pub = node.create_publisher(c.msg_class(c.TOPIC_TYPES[topic]), topic, c.data_qos())
-print('publishing', flush=True)
-k = 0
-while True:
-    k += 1
-    if topic == c.COMMANDS:
-        pub.publish(c.command_msg([400.0, -400.0]))
-    else:
-        pub.publish(c.joint_state_msg(10 ** 6 + k, 1_000_000, [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]))
-    time.sleep(0.001)
-"""
+from ros_helpers import exe, program, start, stop, wait_for_text
 
 
 def _graph(env, tmp_path, duration=30.0, *controller_params):
@@ -65,7 +41,7 @@ def _graph(env, tmp_path, duration=30.0, *controller_params):
 
 def _rogue(env, topic, log):
     proc = subprocess.Popen(
-        [sys.executable, "-c", ROGUE, topic],
+        program("rogue_publisher", topic),
         env=env,
         stdout=open(log, "w"),
         stderr=subprocess.STDOUT,
@@ -90,7 +66,7 @@ def _named_fault(tmp_path, fault, names):
 
 
 def test_a_rogue_command_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
-    env = ros_env(206)
+    env = ros_env()
     sim, ctl = _graph(env, tmp_path)
     rogue = _rogue(env, "/effort_controller/commands", tmp_path / "rogue.log")
     try:
@@ -104,7 +80,7 @@ def test_a_rogue_command_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
 
 
 def test_a_rogue_state_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
-    env = ros_env(207)
+    env = ros_env()
     sim, ctl = _graph(env, tmp_path)
     rogue = _rogue(env, "/joint_states", tmp_path / "rogue.log")
     try:
@@ -117,7 +93,7 @@ def test_a_rogue_state_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
 
 def test_a_controller_does_not_claim_a_command_topic_another_node_publishes(ros_env, tmp_path):
     """It waits, never creates its command publisher, and gives up after startup_timeout_s, exit 1."""
-    env = ros_env(208)
+    env = ros_env()
     rogue = _rogue(env, "/effort_controller/commands", tmp_path / "rogue.log")
     ctl = None
     try:
@@ -149,7 +125,7 @@ def test_a_second_controller_started_by_mistake_is_noticed(ros_env, tmp_path):
     """Beside a running one: it waits to claim the command topic and gives up (exit 1) while the run
     goes on undisturbed, or, when it discovered the first too late to wait, both see two command
     publishers and the run ends in a protective stop. Never a second source of commands unnoticed."""
-    env = ros_env(209)
+    env = ros_env()
     sim, ctl = _graph(env, tmp_path, 8.0)
     second = None
     try:

@@ -4,18 +4,16 @@ through the node's own describe_parameters service; the launch files' gains are 
 
 import json
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
 
-from ros_helpers import exe, start, stop, wait_for_text
+from ros_helpers import exe, program, start, stop, wait_for_text
 from tde_core.laws import VARIANTS, default_params
 from tde_core.laws.factory import DEFAULTS, DESCRIPTIONS, USED_BY
 
 REPO = Path(__file__).resolve().parent.parent
-PROBE = Path(__file__).parent / "programs" / "describe_parameters.py"
 NUMERIC = {2, 3, 7, 8}  # ParameterType: INTEGER, DOUBLE, INTEGER_ARRAY, DOUBLE_ARRAY
 
 
@@ -32,7 +30,7 @@ def test_the_config_files_hold_the_laws_defaults(variant):
 
 
 def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tmp_path):
-    env = ros_env(229)
+    env = ros_env()
     procs = [
         start(
             [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm"],
@@ -53,7 +51,7 @@ def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tm
     try:
         assert wait_for_text(tmp_path / "controller.log", "claimed", timeout=60)
         r = subprocess.run(
-            [sys.executable, str(PROBE), "controller", "simulator", "recorder"],
+            program("describe_parameters", "controller", "simulator", "recorder"),
             env=env,
             capture_output=True,
             text=True,

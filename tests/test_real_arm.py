@@ -2,53 +2,14 @@
 
 import json
 import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-from ros_helpers import exe, start, start_controller, stop, wait_for_text
+from ros_helpers import exe, program, start, start_controller, stop, wait_for_text
 from tde_core.closed_loop import simulate
 from tde_core.scenarios import Scenario
 from tde_core.timebase import time_origin_ns
-
-# A driver stand-in: sends the states of an in-process run one by one, each stamped `offset` + k ms,
-# waits for the command that answers it, and prints the commands.
-DRIVER = r"""
-import json, sys, time
-import numpy as np
-import rclpy
-from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
-from tde_msgs_bridge import contract as c
-run, offset_ns, readers = json.loads(sys.stdin.read()), int(sys.argv[1]), int(sys.argv[2])
-rclpy.init()
-node = rclpy.create_node("driver")
-pjs = node.create_publisher(JointState, c.JOINT_STATES, c.data_qos())
-pps = node.create_publisher(PoseStamped, c.EE_POSE, c.data_qos())
-commands = []
-node.create_subscription(Float64MultiArray, c.COMMANDS, lambda m: commands.append(list(m.data)), c.data_qos())
-while (pjs.get_subscription_count() < readers or pps.get_subscription_count() < readers
-       or node.count_publishers(c.COMMANDS) < 1):
-    rclpy.spin_once(node, timeout_sec=0.05)
-time.sleep(1.0)
-for k, (theta, dtheta, x) in enumerate(zip(run["theta"], run["dtheta"], run["x"])):
-    ns = offset_ns + k * 1_000_000
-    js, pose = JointState(), PoseStamped()
-    for m in (js, pose):
-        m.header.stamp.sec, m.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-    js.name, js.position, js.velocity = ["joint1", "joint2"], theta, dtheta
-    js.effort = run["tau"][k - 1] if k else [0.0, 0.0]    # the torque applied over the last period
-    pose.pose.position.x, pose.pose.position.y = x
-    pps.publish(pose)
-    pjs.publish(js)
-    deadline = time.monotonic() + 10.0
-    while len(commands) <= k and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.05)
-print(json.dumps(commands), flush=True)
-rclpy.shutdown()
-"""
 
 WALL_CLOCK_NS = 1_765_000_000 * 1_000_000_000  # December 2025
 
@@ -56,7 +17,7 @@ WALL_CLOCK_NS = 1_765_000_000 * 1_000_000_000  # December 2025
 def _drive(env, log, offset_ns, readers=1):
     """The commands answering `log`'s states, sent once `readers` subscribers listen to them."""
     r = subprocess.run(
-        [sys.executable, "-c", DRIVER, str(offset_ns), str(readers)],
+        program("replay_driver", offset_ns, readers),
         input=json.dumps(
             {
                 "theta": log.theta.tolist(),
@@ -87,7 +48,7 @@ def test_the_controller_on_wall_clock_stamps(ros_env, tmp_path, offset_ns, traje
     """Fed the states of an in-process run, the controller answers with that run's torques, bit for
     bit, whatever the stamps' origin, when its time starts at the first state."""
     log = simulate("task_ntsm", Scenario(), 0.2)
-    env = ros_env(159)
+    env = ros_env()
     ctl = start_controller(
         env, tmp_path / "controller.log", "task_ntsm", "state_timeout_s:=0.0", f"trajectory_time:={trajectory_time}"
     )
@@ -105,7 +66,7 @@ def test_counterfactual_replay_of_a_wall_clock_bag(ros_env, tmp_path):
     from tde_analysis.replay import counterfactual
 
     log = simulate("task_ntsm", Scenario(), 0.2)
-    env = ros_env(159)
+    env = ros_env()
     rec = start(
         [exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"],
         env,
@@ -135,68 +96,13 @@ def test_time_origin_rule():
         time_origin_ns("wall", 0)
 
 
-# A real arm's driver, as a graph test meets one: the plant stepped here on the commands it gets
-# back, states stamped with wall-clock time under its own joint names (in its own order), the pose
-# from a 200 Hz tracker (every 5th state).
-ARM = r"""
-import sys, time
-import numpy as np
-from tde_msgs_bridge.ros_env import apply_ros_defaults
-apply_ros_defaults()
-import rclpy
-from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
-from tde_core.model import ArmModel
-from tde_core.plant import Plant
-from tde_core.scenarios import Scenario
-from tde_msgs_bridge import contract as c
-steps, offset = int(sys.argv[1]), int(sys.argv[2])
-plant = Plant(ArmModel(), Scenario())
-plant.warm_up()
-rclpy.init()
-node = rclpy.create_node("arm_driver")
-pjs = node.create_publisher(JointState, c.JOINT_STATES, c.data_qos())
-pps = node.create_publisher(PoseStamped, c.EE_POSE, c.data_qos())
-commands = []
-node.create_subscription(Float64MultiArray, c.COMMANDS, lambda m: commands.append(np.array(m.data)), c.data_qos())
-while pjs.get_subscription_count() < 2 or pps.get_subscription_count() < 2 or node.count_publishers(c.COMMANDS) < 1:
-    rclpy.spin_once(node, timeout_sec=0.05)
-time.sleep(1.0)
-tau = np.zeros(2)
-for k in range(steps):
-    out = plant.output()
-    ns = offset + k * 1_000_000
-    if k % 5 == 0:
-        pose = PoseStamped()
-        pose.header.stamp.sec, pose.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-        pose.pose.position.x, pose.pose.position.y = out.x_measured
-        pps.publish(pose)
-    js = JointState()
-    js.header.stamp.sec, js.header.stamp.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
-    js.name = ["elbow", "shoulder"]
-    js.position, js.velocity = [out.theta[1], out.theta[0]], [out.dtheta[1], out.dtheta[0]]
-    js.effort = [tau[1], tau[0]]          # the torque applied over the last period
-    pjs.publish(js)
-    deadline = time.monotonic() + 5.0
-    while len(commands) <= k and time.monotonic() < deadline:
-        rclpy.spin_once(node, timeout_sec=0.01)
-    if len(commands) <= k:
-        sys.exit(f"no command for state {k}")
-    tau = commands[k]                     # in the controller's joints order: shoulder, elbow
-    plant.advance(tau)
-print("done", flush=True)
-rclpy.shutdown()
-"""
-
-
 def test_a_real_arm_style_run_is_recorded_with_the_defaults_and_scored(ros_env, tmp_path):
     """Wall-clock stamps, other joint names in another order, a 200 Hz tracker (sync:=latest), the
     recorder with its defaults: the bag scores from /ee_pose (its /sim/ee_pose_true is registered
     and empty), every torque paired by stamp, and tracks as the in-process loop does."""
     from tde_analysis.score import score_bag
 
-    env = ros_env(223)
+    env = ros_env()
     rec = start(
         [exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'bag'}"],
         env,
@@ -205,7 +111,7 @@ def test_a_real_arm_style_run_is_recorded_with_the_defaults_and_scored(ros_env, 
     ctl = start_controller(env, tmp_path / "controller.log", "afntsm", "joints:=[shoulder, elbow]", "sync:=latest")
     try:
         r = subprocess.run(
-            [sys.executable, "-c", ARM, "3000", str(WALL_CLOCK_NS)],
+            program("arm_driver", 3000, WALL_CLOCK_NS),
             env=env,
             capture_output=True,
             text=True,

@@ -2,60 +2,17 @@
 
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
 import yaml
 
+from ros_helpers import program
 from tde_analysis.bag import bag_info, read_bag
 from tde_msgs_bridge import contract
 
 RECORDER = ("ros2_ws", "install", "tde_msgs_bridge", "lib", "tde_msgs_bridge", "recorder")
 N = 2000
-
-# argv: count, then "status" to send /sim/status finished at the end ("spoof": with a run id, first
-# "running", and half-way a final status without counts from another node). Waits until the recorder
-# subscribed, prints "publishing", publishes at ~1 kHz, then stays until the recorder has left.
-PUBLISHER = r"""
-import sys, time
-from tde_msgs_bridge.ros_env import apply_ros_defaults
-apply_ros_defaults()
-import rclpy
-from tde_msgs_bridge import contract as c
-n, send_status, spoof = int(sys.argv[1]), 'status' in sys.argv[2:], 'spoof' in sys.argv[2:]
-run = {'run_id': 'run-1'} if spoof else {}
-rclpy.init()
-node = rclpy.create_node('test_publisher')
-rogue = rclpy.create_node('spoofer')
-fake = rogue.create_publisher(c.msg_class(c.TOPIC_TYPES[c.SIM_STATUS]), c.SIM_STATUS, c.status_qos())
-js = node.create_publisher(c.msg_class(c.TOPIC_TYPES[c.JOINT_STATES]), c.JOINT_STATES, c.data_qos())
-cmd = node.create_publisher(c.msg_class(c.TOPIC_TYPES[c.COMMANDS]), c.COMMANDS, c.data_qos())
-st = node.create_publisher(c.msg_class(c.TOPIC_TYPES[c.SIM_STATUS]), c.SIM_STATUS, c.status_qos())
-deadline = time.monotonic() + 20
-while min(p.get_subscription_count() for p in (js, cmd, st)) < 1:
-    assert time.monotonic() < deadline, 'recorder never subscribed'
-    time.sleep(0.01)
-print('publishing', flush=True)
-if spoof:
-    st.publish(c.status_msg('running', steps=n, **run))
-t0 = time.monotonic()
-for k in range(n):
-    time.sleep(max(0.0, t0 + k * 1e-3 - time.monotonic()))
-    if spoof and k == n // 2:
-        fake.publish(c.status_msg('finished', published={}))
-        fake.publish(c.status_msg('finished', run_id='run-2', published={c.JOINT_STATES: k}))
-    js.publish(c.joint_state_msg(k, 1_000_000, [k, -k], [0.5 * k, 0.0], [0.0, 1.0]))
-    cmd.publish(c.command_msg([k, k + 0.25]))
-print(f'rate {n / (time.monotonic() - t0):.0f} Hz', flush=True)
-if send_status:
-    st.publish(c.status_msg('finished', published={c.JOINT_STATES: n, c.COMMANDS: n}, **run))
-deadline = time.monotonic() + 30
-while st.get_subscription_count() > 0 and time.monotonic() < deadline:
-    time.sleep(0.05)
-node.destroy_node()
-rclpy.shutdown()
-"""
 
 
 def _start(repo_root, env, tmp_path, *params):
@@ -67,7 +24,7 @@ def _start(repo_root, env, tmp_path, *params):
 
 def _publisher(env, n, *flags):
     return subprocess.Popen(
-        [sys.executable, "-c", PUBLISHER, str(n), *flags],
+        program("contract_publisher", n, *flags),
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
@@ -96,7 +53,7 @@ def _check_content(msgs, n_expected=None):
 
 
 def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_path):
-    env = ros_env(171)
+    env = ros_env()
     out = tmp_path / "run1"
     t0 = time.monotonic()
     rec = _start(repo_root, env, tmp_path, f"out:={out}")
@@ -143,9 +100,9 @@ def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_pa
     assert info["topics"][contract.CLOCK]["count"] == 0
 
 
-@pytest.mark.parametrize("sig, domain", [(signal.SIGINT, 172), (signal.SIGTERM, 173)])
-def test_signal_while_recording_still_closes_the_bag(repo_root, ros_env, tmp_path, sig, domain):
-    env = ros_env(domain)
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_while_recording_still_closes_the_bag(repo_root, ros_env, tmp_path, sig):
+    env = ros_env()
     out = tmp_path / "interrupted"
     rec = _start(repo_root, env, tmp_path, f"out:={out}", f'topics:=["{contract.JOINT_STATES}", "{contract.COMMANDS}"]')
     pub = _publisher(env, 3000)
@@ -169,7 +126,7 @@ def test_signal_while_recording_still_closes_the_bag(repo_root, ros_env, tmp_pat
 def test_existing_out_is_refused(repo_root, ros_env, tmp_path):
     out = tmp_path / "taken"
     out.mkdir()
-    rec = _start(repo_root, ros_env(174), tmp_path, f"out:={out}")
+    rec = _start(repo_root, ros_env(), tmp_path, f"out:={out}")
     rec_out, rec_err = rec.communicate(timeout=20)
     assert rec.returncode != 0
     assert f"{out} exists already" in rec_err
@@ -177,31 +134,10 @@ def test_existing_out_is_refused(repo_root, ros_env, tmp_path):
     assert list(out.iterdir()) == []
 
 
-# A driver's and a tracker's topics that are not in the contract: a joint state under another name
-# (reliable) and a temperature (best effort, as sensor drivers publish), at ~200 Hz for 3 s.
-OTHER_TOPICS = r"""
-import time
-from tde_msgs_bridge.ros_env import apply_ros_defaults
-apply_ros_defaults()
-import rclpy
-from rclpy.qos import qos_profile_sensor_data
-from sensor_msgs.msg import JointState, Temperature
-rclpy.init()
-node = rclpy.create_node('arm_driver')
-js = node.create_publisher(JointState, '/arm/joint_states', 10)
-temp = node.create_publisher(Temperature, '/arm/motor_temperature', qos_profile_sensor_data)
-end = time.monotonic() + 3.0
-while time.monotonic() < end:
-    js.publish(JointState(name=['shoulder', 'elbow'], position=[0.1, 0.2]))
-    temp.publish(Temperature(temperature=41.5))
-    time.sleep(0.005)
-"""
-
-
 def test_any_topic_is_recorded_with_its_type_from_the_graph_and_duration_s_stops(repo_root, ros_env, tmp_path):
     """A real arm: topics outside the contract, typed from the graph (a best-effort one too), no
     simulator status: duration_s ends the recording (before: 'unknown topic(s)', exit 1)."""
-    env = ros_env(214)
+    env = ros_env()
     out = tmp_path / "arm"
     rec = _start(
         repo_root,
@@ -211,7 +147,7 @@ def test_any_topic_is_recorded_with_its_type_from_the_graph_and_duration_s_stops
         "duration_s:=2.5",
         'topics:=["/arm/joint_states", "/arm/motor_temperature", "/joint_states"]',
     )
-    pub = subprocess.Popen([sys.executable, "-c", OTHER_TOPICS], env=env)
+    pub = subprocess.Popen(program("other_topics"), env=env)
     try:
         _, rec_err = rec.communicate(timeout=30)
         pub.wait(30)
@@ -243,7 +179,7 @@ def test_any_topic_is_recorded_with_its_type_from_the_graph_and_duration_s_stops
     ],
 )
 def test_bad_recorder_parameters_are_refused_before_a_bag_exists(repo_root, ros_env, tmp_path, param, message):
-    rec = _start(repo_root, ros_env(175), tmp_path, f"out:={tmp_path / 'x'}", param)
+    rec = _start(repo_root, ros_env(), tmp_path, f"out:={tmp_path / 'x'}", param)
     _, rec_err = rec.communicate(timeout=20)
     assert rec.returncode != 0 and message in rec_err, rec_err
     assert not (tmp_path / "x").exists()
@@ -261,7 +197,7 @@ def test_read_bag_on_non_bag_folder(tmp_path):
 def test_a_final_status_not_from_the_runs_simulator_is_ignored(repo_root, ros_env, tmp_path):
     """A spoofed final status (no counts; another run id) half-way neither ends the recording nor
     makes the bag score as complete; the simulator's own final status still ends it."""
-    env = ros_env(204)
+    env = ros_env()
     out = tmp_path / "spoofed"
     rec = _start(repo_root, env, tmp_path, f"out:={out}")
     pub = _publisher(env, N, "status", "spoof")
@@ -275,22 +211,6 @@ def test_a_final_status_not_from_the_runs_simulator_is_ignored(repo_root, ros_en
     msgs = read_bag(out)
     _check_content(msgs, N)  # nothing lost after the spoof
     assert len(msgs[contract.SIM_STATUS]) == 4
-
-
-# ~80 kB commands at 100 Hz until killed: a chunk (1 MiB) every ~0.13 s
-BULK = r"""
-import time
-from tde_msgs_bridge.ros_env import apply_ros_defaults
-apply_ros_defaults()
-import rclpy
-from tde_msgs_bridge import contract as c
-rclpy.init()
-node = rclpy.create_node('bulk')
-cmd = node.create_publisher(c.msg_class(c.TOPIC_TYPES[c.COMMANDS]), c.COMMANDS, c.data_qos())
-while True:
-    cmd.publish(c.command_msg([0.5] * 10_000))
-    time.sleep(0.01)
-"""
 
 
 @pytest.fixture
@@ -325,7 +245,7 @@ def test_a_full_disk_ends_the_recording_with_a_closed_bag_and_exit_1(
     repo_root, ros_env, tmp_path, small_disk, min_free_mb, leave_bytes, reason
 ):
     """Before: a chained ENOSPC traceback and no metadata.yaml."""
-    env = ros_env(215 if leave_bytes else 216)
+    env = ros_env()
     out = small_disk / "bag"
     rec = _start(
         repo_root,
@@ -335,7 +255,7 @@ def test_a_full_disk_ends_the_recording_with_a_closed_bag_and_exit_1(
         f"min_free_mb:={min_free_mb}",
         'topics:=["/effort_controller/commands"]',
     )
-    bulk = subprocess.Popen([sys.executable, "-c", BULK], env=env)
+    bulk = subprocess.Popen(program("bulk_commands"), env=env)
     try:
         time.sleep(3.0)  # recording: some chunks written
         _fill(small_disk, leave_bytes)

@@ -156,7 +156,7 @@ def test_several_bags_side_by_side_with_report(tmp_path, capsys):
 @pytest.mark.parametrize("with_commands", [True, False])  # without: no torque command goes out
 def test_replay_republishes_exactly_the_recorded_messages(ros_env, tmp_path, with_commands):
     write_known_bag(tmp_path / "orig", duration=1.0)
-    env = ros_env(189)
+    env = ros_env()
     rec = start(
         [exe("tde_msgs_bridge", "recorder"), "--ros-args", "-p", f"out:={tmp_path / 'again'}"],
         env,
@@ -213,7 +213,7 @@ def _fields(msg):
 
 
 def test_counterfactual_with_its_own_variant_reproduces_the_commands(ros_env, tmp_path):
-    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(190), timeout=120)
+    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(), timeout=120)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
     same = counterfactual(tmp_path / "bag", "afntsm", {})
     assert same["compared"] == same["steps"] == 1001
@@ -238,7 +238,7 @@ def test_a_run_on_other_joint_names_is_loaded_and_replayed_by_name(ros_env, tmp_
         0.5,
         tmp_path / "bag",
         seed=2,
-        env=ros_env(156),
+        env=ros_env(),
         timeout=120,
         controller_params=joints,
         sim_params=joints,
@@ -495,7 +495,7 @@ def test_counterfactual_replay_is_exact_whatever_the_recorder_logged_late(ros_en
     whose poses the recorder logged 216 ms late (as once under load) replays to 0.0, not 2-7 N m."""
     from tde_analysis.bag import open_bag as read
 
-    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(218), timeout=120)
+    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(), timeout=120)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
     contents = read(tmp_path / "bag", raw=True)
     late = [
@@ -516,7 +516,7 @@ def test_counterfactual_replay_is_exact_whatever_the_recorder_logged_late(ros_en
 def test_counterfactual_replay_of_a_real_time_run_replays_the_states_answered(ros_env, tmp_path):
     """In real time the controller skips states it was too late for: replay feeds the ones it
     answered (from /tde/command_stamped), says how many it left out, and gives its torques again."""
-    res = run_graph("task_ntsm", "nominal", 2.0, tmp_path / "bag", realtime=True, env=ros_env(219), timeout=120)
+    res = run_graph("task_ntsm", "nominal", 2.0, tmp_path / "bag", realtime=True, env=ros_env(), timeout=120)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
     msgs = open_bag(tmp_path / "bag", [c.JOINT_STATES, c.COMMAND_STAMPED]).messages
     states, answered = len(msgs[c.JOINT_STATES]), len(msgs[c.COMMAND_STAMPED])

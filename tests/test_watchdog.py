@@ -5,71 +5,14 @@ restarts with no torque spike."""
 
 import json
 import subprocess
-import sys
 
 import numpy as np
 
-from ros_helpers import controller_counts, start_controller, stop
-
-DRIVER = r"""
-import json, sys, time
-import numpy as np
-import rclpy
-from tde_core.kinematics import forward_kinematics, inverse_kinematics
-from tde_msgs_bridge import contract as c
-from sensor_msgs.msg import JointState
-from geometry_msgs.msg import PoseStamped
-from std_msgs.msg import Float64MultiArray
-from std_srvs.srv import Trigger
-rclpy.init()
-node = rclpy.create_node("driver")
-q = c.data_qos()
-pjs = node.create_publisher(JointState, c.JOINT_STATES, q)
-pps = node.create_publisher(PoseStamped, c.EE_POSE, q)
-reset = node.create_client(Trigger, "/controller/reset")
-got, health = [], []
-node.create_subscription(Float64MultiArray, c.COMMANDS, lambda m: got.append((time.monotonic(), list(m.data))), q)
-node.create_subscription(__import__("diagnostic_msgs.msg").msg.DiagnosticArray, c.HEALTH,
-                         lambda m: health.append(m.status[0].message), c.status_qos())
-while pjs.get_subscription_count() < 1 or not reset.service_is_ready():
-    rclpy.spin_once(node, timeout_sec=0.05)
-time.sleep(1.0)
-theta = inverse_kinematics([1.0, 1.2], [1.6, 1.0])
-marks = {}
-k = 0
-def send(seconds):
-    global k
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        effort = got[-1][1] if got else [0.0, 0.0]
-        pps.publish(c.pose_msg(k, 5_000_000, forward_kinematics([1.0, 1.2], theta)))
-        pjs.publish(c.joint_state_msg(k, 5_000_000, theta, [0.0, 0.0], effort))
-        k += 1
-        t_next = time.monotonic() + 0.005
-        while time.monotonic() < t_next:
-            rclpy.spin_once(node, timeout_sec=0.001)
-def idle(seconds):
-    end = time.monotonic() + seconds
-    while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.01)
-send(1.0)
-marks["pause"] = time.monotonic()
-idle(1.5)
-marks["resume"] = time.monotonic()
-send(0.5)                    # states again, but stopped: nothing is answered
-marks["reset"] = time.monotonic()
-future = reset.call_async(Trigger.Request())
-rclpy.spin_until_future_complete(node, future, timeout_sec=5.0)
-marks["reset_answer"] = [future.result().success, future.result().message]
-send(0.5)
-idle(0.3)
-print(json.dumps({"got": got, "marks": marks, "health": health}), flush=True)
-rclpy.shutdown()
-"""
+from ros_helpers import program, start_controller, stop
 
 
-def test_watchdog_ramps_to_zero_stops_and_needs_a_reset(ros_env, tmp_path):
-    env = ros_env(195)
+def test_watchdog_ramps_to_zero_stops_and_needs_a_reset(ros_env, controller_counts, tmp_path):
+    env = ros_env()
     log = tmp_path / "controller.log"
     ctl = start_controller(
         env,
@@ -82,7 +25,7 @@ def test_watchdog_ramps_to_zero_stops_and_needs_a_reset(ros_env, tmp_path):
         "max_tracking_error_m:=5.0",
     )
     try:
-        r = subprocess.run([sys.executable, "-c", DRIVER], env=env, capture_output=True, text=True, timeout=60)
+        r = subprocess.run(program("watchdog_driver"), env=env, capture_output=True, text=True, timeout=60)
         assert r.returncode == 0, r.stderr
     finally:
         assert stop(ctl) == 0
@@ -107,7 +50,7 @@ def test_watchdog_ramps_to_zero_stops_and_needs_a_reset(ros_env, tmp_path):
     assert marks["reset_answer"] == [True, "re-armed"]
     # no spike: the first commands after the reset stay near the measured (last applied, zero) torque
     assert np.max(np.abs(after[:5])) < 0.5 * np.max(np.abs(before[-1])) + 1.0
-    counts = controller_counts(log)
+    counts = controller_counts()
     # the pause (and, when the controller is stopped over 0.2 s after the driver, its end): each a
     # fault of the watchdog
     assert counts["watchdog"] == counts["faults"] >= 1 and counts["restarts"] == 1, counts
@@ -119,12 +62,12 @@ def test_watchdog_ramps_to_zero_stops_and_needs_a_reset(ros_env, tmp_path):
     assert health[first + 1] == "running", health  # the reset
 
 
-def test_the_end_of_a_real_time_run_is_no_fault(ros_env, tmp_path):
+def test_the_end_of_a_real_time_run_is_no_fault(ros_env, controller_counts, tmp_path):
     """The simulator's final status ends its run: the states stop, and the watchdog takes that for
     no fault (before, every real-time run ended in a stale-state stop)."""
     from ros_helpers import exe, start, wait_for_text
 
-    env = ros_env(211)
+    env = ros_env()
     ctl = start_controller(env, tmp_path / "ctl.log", "task_ntsm")
     sim = start(
         [
@@ -150,7 +93,7 @@ def test_the_end_of_a_real_time_run_is_no_fault(ros_env, tmp_path):
         stop(ctl)
     log = (tmp_path / "ctl.log").read_text()
     assert "protective stop" not in log, log[-2000:]
-    assert controller_counts(tmp_path / "ctl.log")["watchdog"] == 0
+    assert controller_counts()["watchdog"] == 0
 
 
 def test_a_controller_fault_ends_a_lock_step_run(ros_env, tmp_path):
@@ -158,7 +101,7 @@ def test_a_controller_fault_ends_a_lock_step_run(ros_env, tmp_path):
     the simulator ends the run with an error naming the controller's fault instead of waiting."""
     from ros_helpers import exe, start
 
-    env = ros_env(212)
+    env = ros_env()
     ctl = start_controller(
         env,
         tmp_path / "ctl.log",

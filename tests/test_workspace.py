@@ -31,7 +31,7 @@ def test_executable_installed(repo_root, pkg, exe):
 @pytest.mark.parametrize("sim_time", ["false", "true"])  # true: its start-up wait must not wait on /clock
 def test_simulator_without_controller_gives_up_with_a_reason(repo_root, ros_env, sim_time):
     exe = repo_root / "ros2_ws" / "install" / "tde_sim_node" / "lib" / "tde_sim_node" / "simulator"
-    env = ros_env(100 + os.getpid() % 50)
+    env = ros_env()
     proc = subprocess.run(
         [
             str(exe),
@@ -83,7 +83,7 @@ def test_simulator_rejects_each_invalid_parameter(repo_root, ros_env, arg, messa
     extra = ["-p", "initial_theta:=[0.1]"] if "initial_state" in arg else []
     proc = subprocess.run(
         [str(exe), "--ros-args", "-p", arg] + extra,
-        env=ros_env(100 + os.getpid() % 50 + 60),
+        env=ros_env(),
         capture_output=True,
         text=True,
         timeout=60,
