@@ -3,12 +3,14 @@
 <package format="3">
   <name>tde_bringup</name>
   <version>0.1.0</version>
-  <description>Bring-up of the TDE graph: the launch file, tde-graph, the component container and the demo.</description>
+  <description>Bring-up of the TDE graph: the launch file, tde-graph, the component container, the demo and tde-lifecycle.</description>
   <maintainer email="maintainers@example.com">TDE maintainers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
+  <exec_depend>lifecycle_msgs</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>tde_core</exec_depend>
   <exec_depend>tde_msgs_bridge</exec_depend>
   <exec_depend>tde_sim_node</exec_depend>

@@ -20,6 +20,7 @@ setup(
             "container = tde_bringup.container:main",
             "tde-graph = tde_bringup.graph:main",
             "tde-demo = tde_bringup.demo:main",
+            "tde-lifecycle = tde_bringup.lifecycle:main",
         ],
     },
 )

@@ -14,6 +14,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>tde_core</exec_depend>
   <exec_depend>tde_msgs_bridge</exec_depend>
   <test_depend>python3-pytest</test_depend>

@@ -95,7 +95,9 @@ def test_controller_killed_and_restarted(ros_env, tmp_path):
         # restarted as it was started (and as tde-graph and the launch file start it): it answers only
         # once the recorder hears it, so the bag has the error of the fall from the first answer on
         # max_tracking_error_m:=10: it starts on an arm that fell ~2 m, which by default (0.5 m) is a
-        # protective stop; here it is to bring the arm back
+        # protective stop; here it is to bring the arm back. approach:=false: the law takes the
+        # circle at once, so the error shows the fall (by default the reference would start where
+        # the arm lies, by an approach: tests/test_safe_start.py)
         ctl2 = start(
             [
                 exe("tde_controller_node", "controller"),
@@ -106,6 +108,8 @@ def test_controller_killed_and_restarted(ros_env, tmp_path):
                 "expected_subscribers:=2",
                 "-p",
                 "max_tracking_error_m:=10.0",
+                "-p",
+                "approach:=false",
             ],
             env,
             tmp_path / "controller2.log",

@@ -77,7 +77,7 @@ def test_unknown_variant_exits_non_zero_listing_valid_ones(ros_env):
         # misspelt or foreign names were ignored silently
         (
             "efort_limit:=[1.0, 1.0]",
-            "unknown parameter 'efort_limit'; did you mean effort_limit or effort_reading_limit?",
+            "unknown parameter 'efort_limit'; did you mean effort_limit or effort_rate_limit or effort_reading_limit?",
         ),
         ("a:=[1.0, 1.0]", "unknown parameter 'a'"),  # afntsm's gain given to task_ntsm
         ("max_time_step_s:=0.0", "max_time_step_s must be in [1e-06, 10.0], got 0.0"),

@@ -35,6 +35,7 @@ MODULE_KEYS = {
     "std_srvs": "std_srvs",
     "builtin_interfaces": "builtin_interfaces",
     "lifecycle_msgs": "lifecycle_msgs",
+    "trajectory_msgs": "trajectory_msgs",
 }
 
 

@@ -61,9 +61,7 @@ def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tm
         found = json.loads(r.stdout.strip().splitlines()[-1])
         changes = ["controller", "use_sim_time:=true", "simulator", "use_sim_time:=true", "recorder"]
         changes += ["use_sim_time:=true", "simulator", "seed:=4", "recorder", "min_free_mb:=1.0"]
-        r = subprocess.run(
-            program("set_parameters", *changes), env=env, capture_output=True, text=True, timeout=120
-        )
+        r = subprocess.run(program("set_parameters", *changes), env=env, capture_output=True, text=True, timeout=120)
         assert r.returncode == 0, r.stderr
         set_results = json.loads(r.stdout.strip().splitlines()[-1])
     finally:

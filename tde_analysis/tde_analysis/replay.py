@@ -100,11 +100,11 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     recorded settings and gains (of the recorded variant), then `params` over them. A rejected input
     is answered with the safe command, as the node does; the node's watchdog, which runs on the
     wall clock, is not replayed."""
-    from tde_core.controller import SAFETY_DEFAULTS, TDEController
+    from tde_core.controller import SAFETY_DEFAULTS, START_DEFAULTS, TDEController
     from tde_core.laws import default_params
     from tde_core.plausibility import PLAUSIBILITY_DEFAULTS
+    from tde_core.references import reference_of
     from tde_core.scenarios import make_scenario
-    from tde_core.trajectory import circle
     from tde_core.validation import require_choice
     from tde_msgs_bridge.inputs import SYNCS, InputPairing
 
@@ -124,6 +124,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
             ("joints", c.JOINT_NAMES),
             ("sync", "exact"),
             ("pose_max_age_s", 0.1),
+            ("reference", "circle"),
             ("trajectory_centre", (1.0, 1.0)),
             ("trajectory_radius", 0.6),
             ("trajectory_omega", math.pi / 5.0),
@@ -138,6 +139,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
             ("tde_torque_source", "measured"),
             ("on_bad_input", "hold"),
             *SAFETY_DEFAULTS.items(),
+            *START_DEFAULTS.items(),
             *PLAUSIBILITY_DEFAULTS.items(),
         )
     }
@@ -154,7 +156,13 @@ def counterfactual(path, variant: str, params: dict) -> dict:
         core = TDEController(
             variant,
             params,
-            trajectory=circle(setting["trajectory_centre"], setting["trajectory_radius"], setting["trajectory_omega"]),
+            trajectory=reference_of(
+                setting["reference"],
+                setting["trajectory_centre"],
+                setting["trajectory_radius"],
+                setting["trajectory_omega"],
+            ),
+            hold_at_start=setting["reference"] in ("hold", "topic"),
             lengths=make_scenario(
                 str(setting["case"]), setting["reading"], cumulative=setting["cumulative"]
             ).estimated_lengths(),

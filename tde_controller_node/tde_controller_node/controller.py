@@ -17,7 +17,7 @@ import math
 import sys
 import time
 
-from tde_core.controller import EFFORT_LIMIT_MAX, SAFETY_DEFAULTS, SAFETY_RANGES
+from tde_core.controller import EFFORT_LIMIT_MAX, SAFETY_DEFAULTS, SAFETY_RANGES, START_DEFAULTS, START_RANGES
 from tde_core.laws.factory import DESCRIPTIONS, default_params, parameter_range
 from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, PLAUSIBILITY_RANGES
 from tde_core.scenarios import DEFAULT_READING
@@ -32,6 +32,14 @@ _SAFETY_MEANING = {
     "max_time_step_s": "a state stamped more than this after the previous one is a fault [s]",
     "max_tracking_error_m": "a following error beyond this is a fault [m]",
     "max_saturation_s": "the torque held at the effort limit for longer than this is a fault [s]",
+    "effort_rate_limit": "the command moves at most this fast [N m/s], per joint (counted as rate_limited)",
+}
+_START_MEANING = {
+    "approach": "tracking that starts off the reference's start first follows a minimum-jerk approach to it",
+    "approach_time_s": "the shortest approach [s] (longer when max_speed or max_accel need it)",
+    "approach_min_distance_m": "a start closer than this to the reference's start needs no approach [m]",
+    "max_speed": "the peak speed of an approach and of a path to a target [m/s]",
+    "max_accel": "the peak acceleration of an approach and of a path to a target [m/s^2]",
 }
 _PLAUSIBILITY_MEANING = {
     "position_min": "the lowest plausible joint angle [rad], per joint",
@@ -46,6 +54,9 @@ M = CIRCLE_MAX
 # at start-up. The range is the largest valid one: a typo is refused with it.
 PARAMETERS = {
     "variant": Spec("afntsm", "the law: joint_ntsm (eq 46), task_ntsm (eq 15 with eq 47), afntsm (eq 22)"),
+    "autostart": Spec(
+        True, "configure and activate at start (as ros2_control's spawner does); false: wait for a lifecycle manager"
+    ),
     "case": Spec(
         "nominal", "the scenario whose kinematic estimate the law takes: nominal, 1, 2 or 3", dynamic_typing=True
     ),
@@ -69,6 +80,15 @@ PARAMETERS = {
     "expected_subscribers": Spec(0, "readers of the command topic to wait for before taking inputs", (0, 100)),
     "startup_timeout_s": Spec(30.0, "the longest wait for those readers [s]", (0.0, 3600.0)),
     "trajectory_time": Spec("auto", "where the law's time starts: stamp, since_first_state or auto"),
+    "reference": Spec(
+        "circle",
+        "what to track: circle (eq 45), figure_eight, line (through the circle's centre, along x), hold (the "
+        "pose at activation) or topic (hold, then ~/target and ~/trajectory)",
+    ),
+    "workspace_margin_m": Spec(
+        0.05, "reference=topic: a target or point must lie this far inside the estimated workspace [m]", (0.0, 10.0)
+    ),
+    **{k: Spec(v, _START_MEANING[k], START_RANGES.get(k)) for k, v in START_DEFAULTS.items()},
     "pose_max_age_s": Spec(
         0.1, "sync latest: a pose stamped further than this from its state is refused [s]", (0.0, 10.0)
     ),
@@ -79,6 +99,37 @@ PARAMETERS = {
     },
     **{k: Spec(v, _PLAUSIBILITY_MEANING[k], PLAUSIBILITY_RANGES[k]) for k, v in PLAUSIBILITY_DEFAULTS.items()},
 }
+
+
+def trajectory_arrays(msg, origin_ns: int, now_s: float):
+    """(times [s, the controller's], points, velocities or None, accelerations or None) of a
+    MultiDOFJointTrajectory: the first transform of each point; the header stamp is when
+    time_from_start counts from (zero: now). ValueError naming what is wrong."""
+    if not msg.points:
+        raise ValueError("the trajectory has no points")
+    start_ns = c.stamp_to_ns(msg.header.stamp)
+    start = now_s if start_ns == 0 else (start_ns - origin_ns) / 1e9
+    times, points, velocities, accelerations = [], [], [], []
+    for i, point in enumerate(msg.points):
+        if len(point.transforms) < 1:
+            raise ValueError(f"point {i} has no transform")
+        times.append(start + point.time_from_start.sec + point.time_from_start.nanosec * 1e-9)
+        points.append([point.transforms[0].translation.x, point.transforms[0].translation.y])
+        velocities.append([point.velocities[0].linear.x, point.velocities[0].linear.y] if point.velocities else None)
+        accelerations.append(
+            [point.accelerations[0].linear.x, point.accelerations[0].linear.y] if point.accelerations else None
+        )
+    if times[0] <= now_s:
+        raise ValueError(f"its first point, at t = {times[0]:.6g} s, is not after the current time {now_s:.6g} s")
+
+    def all_or_none(rows, what):
+        if all(r is None for r in rows):
+            return None
+        if any(r is None for r in rows):
+            raise ValueError(f"{what} are given for some points only: give them for all or for none")
+        return rows
+
+    return times, points, all_or_none(velocities, "velocities"), all_or_none(accelerations, "accelerations")
 
 
 def law_parameters(variant: str) -> dict:
@@ -99,17 +150,26 @@ apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
 from rcl_interfaces.msg import SetParametersResult  # noqa: E402
-from rclpy.node import Node  # noqa: E402
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy  # noqa: E402
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
+from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
-from tde_core.controller import ON_BAD_INPUT, SAFETY_DEFAULTS, TORQUE_SOURCES, TDEController, validate_safety  # noqa: E402
+from tde_core.controller import (  # noqa: E402
+    ON_BAD_INPUT,
+    SAFETY_DEFAULTS,
+    TORQUE_SOURCES,
+    TDEController,
+    validate_safety,
+    validate_start,
+)
 from tde_core.laws import VARIANTS  # noqa: E402
 from tde_core.laws.layout import flat_internals  # noqa: E402
 from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, as_settings, validate_plausibility  # noqa: E402
+from tde_core.references import REFERENCES, reference_of, trajectory_problem, workspace_problem  # noqa: E402
 from tde_core.scenarios import make_scenario  # noqa: E402
-from tde_core.trajectory import circle  # noqa: E402
 from tde_core.validation import require_choice, require_int, require_nonnegative, require_positive  # noqa: E402
 from tde_msgs_bridge import contract as c  # noqa: E402
 from tde_msgs_bridge.inputs import SYNCS, InputPairing  # noqa: E402
@@ -118,7 +178,13 @@ from tde_msgs_bridge.ownership import CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED
 from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
 
 
-class Controller(Node):
+class Controller(LifecycleNode):
+    """A managed node (ROS 2 lifecycle), as a ros2_control controller is: built, it declares its
+    parameters; `configure` validates them, builds the law and its topics and claims the command
+    topic; `inactive`, it takes states and commands nothing; `activate` starts tracking from the
+    measured state; `deactivate` ramps the torque to zero, then commands nothing; `cleanup` and
+    `shutdown` release everything. `autostart` (default) configures and activates it at once."""
+
     def __init__(self):
         super().__init__("controller")
         self.variant = declare(self, {"variant": PARAMETERS["variant"]})["variant"]
@@ -127,9 +193,149 @@ class Controller(Node):
         self.law_specs = law_parameters(self.variant)
         self.gains = declare(self, self.law_specs)
         # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
-        o = declare(self, {k: v for k, v in PARAMETERS.items() if k != "variant"})
+        declare(self, {k: v for k, v in PARAMETERS.items() if k != "variant"})
+        self.cpu_latency = hold_cpu_latency(self)  # on a real arm, the process that is sure to run
+        self.counts = {
+            "updates": 0,
+            "bad_input": 0,
+            "diagnostics": 0,
+            "clamped": 0,
+            "rate_limited": 0,
+            "safe_commands": 0,
+            "watchdog": 0,
+            "restarts": 0,
+            "unmatched": 0,
+            "faults": 0,
+            "ignored_stopped": 0,
+            "ignored_inactive": 0,
+            "gain_changes": 0,
+            "torque_fallbacks": 0,
+            "activations": 0,
+            "targets": 0,
+            "trajectories": 0,
+            "rejected_references": 0,
+        }
+        self.core = None  # the law and its limits: built by configure
+        self.active = False  # commands only while active
+        self.owned = []  # what configure made, released by cleanup
+        self.described = False  # descriptors (read-only) go on at the first configure, for good
+        self.stop_timer = None  # ramps the torque to zero (a protective stop, a deactivation)
+        self.fault_reported = False  # the protective stop was counted and logged
+        self.run_id = None  # the simulator's run, from its /sim/status
+        self.run_ended = False  # that run's final status came
+        self.stopped_by = None  # the signal or event that is shutting the node down
+        self.exit_code, self.claim_failed, self.ownership_fault = 0, None, None
+        self.pub_cmd = None  # created once the command topic is claimed (ownership.py)
+        self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
+        self.health = c.HealthReport(
+            self.get_fully_qualified_name(),
+            c.CONTROLLER_HARDWARE_ID,
+            warn_on=(
+                "bad_input",
+                "clamped",
+                "rate_limited",
+                "safe_commands",
+                "watchdog",
+                "unmatched",
+                "torque_fallbacks",
+            ),
+            rate_of="updates",
+        )
+        steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        if self.get_parameter("autostart").value:
+            self.configure_from_parameters()  # a bad value: ValueError, the process exits 2
+            self.trigger_configure()
+            self.trigger_activate()
+        else:
+            self.get_logger().info(
+                f"variant {self.variant}, unconfigured (autostart false): waiting for configure, then activate"
+            )
+            self.publish_health()
+
+    # -- the lifecycle ---------------------------------------------------------------
+    def on_configure(self, state):
+        if self.core is not None:  # autostart configured it already
+            return TransitionCallbackReturn.SUCCESS
+        try:
+            self.configure_from_parameters()
+        except ValueError as exc:
+            self.get_logger().error(f"configure failed: {exc}")
+            self.release()
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state):
+        if self.core.fault is not None:
+            reset = f"{self.get_fully_qualified_name()}/reset"
+            self.get_logger().error(f"not activated: protective stop ({self.core.fault}); call {reset} first")
+            return TransitionCallbackReturn.FAILURE
+        self.cancel_ramp()
+        self.core.activate()
+        self.active = True
+        self.counts["activations"] += 1
+        self.last_state_wall = None
+        self.get_logger().info("active: the next state starts tracking from the measured state")
+        self.publish_health()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state):
+        self.active = False
+        if self.core.fault is None and self.pub_cmd is not None:
+            self.core.ramp_down()
+            self.start_ramp()
+        self.get_logger().info(
+            f"inactive: the torque ramps to zero over {self.core.safety['safe_ramp_s']} s, then no command"
+        )
+        self.publish_health()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state):
+        self.release()
+        self.get_logger().info("unconfigured: law, topics and the command topic's claim released")
+        self.publish_health()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state):
+        self.release()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _LifecycleNodeMixin__on_change_state(self, req, resp):  # noqa: N802 - rclpy's (private) name
+        """The change_state service. rclpy raises out of the executor on a transition the current
+        state does not offer (activate when unconfigured), which would end the process; it is
+        refused here instead, the state unchanged, as rclcpp's lifecycle nodes do."""
+        try:
+            return super()._LifecycleNodeMixin__on_change_state(req, resp)
+        except _rclpy.RCLError as exc:
+            self.get_logger().error(f"transition {req.transition.id} {req.transition.label!r} refused: {exc}")
+            resp.success = False
+            return resp
+
+    def own(self, entity):
+        """Keep what configure makes (a publisher, subscription, timer or service) for release."""
+        self.owned.append(entity)
+        return entity
+
+    def release(self):
+        """Undo configure: destroy what it made; the law goes; the command topic is free again."""
+        self.active = False
+        self.cancel_ramp()
+        destroyers = (self.destroy_timer, self.destroy_subscription, self.destroy_publisher, self.destroy_service)
+        for entity in reversed(self.owned):
+            any(destroy(entity) for destroy in destroyers)  # each destroys only its own kind
+        self.owned, self.core, self.pub_cmd = [], None, None
+
+    def configure_from_parameters(self):
+        """Validate every parameter (ValueError naming what is wrong and what is valid), build the
+        law and the topics, and start claiming the command topic."""
+        self.gains = {k: self.get_parameter(k).value for k in self.law_specs}
+        o = {k: self.get_parameter(k).value for k in PARAMETERS if k != "variant"}
         case = str(o["case"])
         self.sync = require_choice("sync", o["sync"], SYNCS)
+        self.reference_kind = require_choice("reference", o["reference"], REFERENCES)
+        self.workspace_margin = require_nonnegative(
+            "workspace_margin_m", o["workspace_margin_m"], PARAMETERS["workspace_margin_m"].high
+        )
         # recorded on /tde/controller_config for offline replay: what TDEController takes
         self.policy = {
             "effort_limit": list(o["effort_limit"]),
@@ -137,6 +343,7 @@ class Controller(Node):
             "tde_torque_source": require_choice("tde_torque_source", o["tde_torque_source"], TORQUE_SOURCES),
             "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT),
             **validate_safety({k: o[k] for k in SAFETY_DEFAULTS}),
+            **validate_start({k: o[k] for k in START_DEFAULTS}),
             **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS})),
         }
         self.state_timeout = require_nonnegative(
@@ -156,7 +363,6 @@ class Controller(Node):
         self.startup_timeout = require_nonnegative(
             "startup_timeout_s", o["startup_timeout_s"], PARAMETERS["startup_timeout_s"].high
         )
-        self.cpu_latency = hold_cpu_latency(self)  # on a real arm, the process that is sure to run
         self.diag_every = require_int(
             "diagnostics_decimation", o["diagnostics_decimation"], 1, PARAMETERS["diagnostics_decimation"].high
         )
@@ -164,14 +370,20 @@ class Controller(Node):
         self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
         self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
         self.trajectory_params = {
-            k: list(o[k]) if k == "trajectory_centre" else o[k]
-            for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")
+            "reference": self.reference_kind,
+            **{
+                k: list(o[k]) if k == "trajectory_centre" else o[k]
+                for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")
+            },
         }
         self.core = TDEController(
             self.variant,
             self.gains,
-            trajectory=circle(o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]),
+            trajectory=reference_of(
+                self.reference_kind, o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]
+            ),
             lengths=self.scenario.estimated_lengths(),
+            hold_at_start=self.reference_kind in ("hold", "topic"),
             **self.policy,
         )
         self.core.warm_up()  # load the compiled law before the first state arrives
@@ -193,40 +405,18 @@ class Controller(Node):
             self.unmatched,
             max_joints,
         )
-        self.counts = {
-            "updates": 0,
-            "bad_input": 0,
-            "diagnostics": 0,
-            "clamped": 0,
-            "safe_commands": 0,
-            "watchdog": 0,
-            "restarts": 0,
-            "unmatched": 0,
-            "faults": 0,
-            "ignored_stopped": 0,
-            "gain_changes": 0,
-            "torque_fallbacks": 0,
-        }
         self.last_state_wall = None
-        self.stop_timer = None  # ramps the torque to zero during a protective stop
-        self.run_id = None  # the simulator's run, from its /sim/status
-        self.run_ended = False  # that run's final status came
-        self.stopped_by = None  # the signal or event that is shutting the node down
         q = c.data_qos()
-        self.pub_cmd = None  # created once the command topic is claimed (ownership.py)
-        self.pub_ref = self.create_publisher(PoseStamped, c.node_topic(c.REFERENCE), q)
-        self.pub_cmd_stamped = self.create_publisher(JointState, c.node_topic(c.COMMAND_STAMPED), q)
-        self.pub_diag = self.create_publisher(JointState, c.node_topic(c.DIAGNOSTICS), q)
-        self.pub_config = self.create_publisher(String, c.node_topic(c.CONTROLLER_CONFIG), c.status_qos())
-        self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
-        self.health = c.HealthReport(
-            self.get_fully_qualified_name(),
-            c.CONTROLLER_HARDWARE_ID,
-            warn_on=("bad_input", "clamped", "safe_commands", "watchdog", "unmatched", "torque_fallbacks"),
-            rate_of="updates",
-        )
-        self.create_subscription(String, c.node_topic(c.SIM_STATUS), self.on_sim_status, c.status_qos())
-        self.create_service(Trigger, "~/reset", self.on_reset)
+        own = self.own
+        self.pub_ref = own(self.create_publisher(PoseStamped, c.node_topic(c.REFERENCE), q))
+        self.pub_cmd_stamped = own(self.create_publisher(JointState, c.node_topic(c.COMMAND_STAMPED), q))
+        self.pub_diag = own(self.create_publisher(JointState, c.node_topic(c.DIAGNOSTICS), q))
+        self.pub_config = own(self.create_publisher(String, c.node_topic(c.CONTROLLER_CONFIG), c.status_qos()))
+        own(self.create_subscription(String, c.node_topic(c.SIM_STATUS), self.on_sim_status, c.status_qos()))
+        own(self.create_service(Trigger, "~/reset", self.on_reset))
+        if self.reference_kind == "topic":
+            own(self.create_subscription(PoseStamped, "~/target", self.on_target, c.latest_qos(10)))
+            own(self.create_subscription(MultiDOFJointTrajectory, "~/trajectory", self.on_trajectory, c.latest_qos(10)))
         # one message per output, filled again at every step
         self.msg_ref, self.msg_cmd, self.msg_diag = PoseStamped(), Float64MultiArray(), JointState()
         self.msg_cmd_stamped = JointState()
@@ -234,25 +424,25 @@ class Controller(Node):
         names, self.diag_index = flat_internals(self.variant, exclude=("gamma", "x_d", "theta_d"))
         self.diag_names = names + ("compute_time_us",)
         self.publish_config()
-        self.publish_health()
-        steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
-        describe(self, {**PARAMETERS, **self.law_specs, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
-        self.add_on_set_parameters_callback(self.on_set_parameters)
+        if not self.described:  # every check passed: the start-up parameters are fixed from now on
+            describe(self, {**PARAMETERS, **self.law_specs, "cpu_latency_us": CPU_LATENCY_SPEC})
+            self.described = True
         # First the command topic is claimed: the command publisher is created only once no other
         # node publishes it (a second controller started by mistake waits here, and never commands).
         # Then the inputs are subscribed to only once the outputs reach their readers
         # (expected_subscribers), so a simulator that waits for its own readers cannot start a run
         # before a recorder hears us.
         self.t_created = time.monotonic()
-        self.exit_code, self.claim_failed, self.ownership_fault = 0, None, None
+        self.claim_failed = self.ownership_fault = None
         self.wait_timer = self.claim = None
-        self.claim_timer = steady_timer(self, 0.05, self.try_claim)
+        self.claim_timer = own(steady_timer(self, 0.05, self.try_claim))
         if self.state_timeout > 0:  # a wall-clock watchdog: sim time stops when the states stop
-            steady_timer(self, min(0.02, self.state_timeout / 2), self.watchdog)
+            own(steady_timer(self, min(0.02, self.state_timeout / 2), self.watchdog))
         # one owner per command and state topic: a second publisher is a fault (ownership.py)
         self.owned_topics = (c.COMMANDS, c.JOINT_STATES) + ((c.EE_POSE,) if self.needs_pose else ())
-        steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership)
+        own(steady_timer(self, OWNERSHIP_CHECK_S, self.check_ownership))
         self.get_logger().info(f"variant {self.variant} ({', '.join(f'{k}={v}' for k, v in self.gains.items())})")
+        self.publish_health()
 
     def try_claim(self):
         """Create the command publisher once no other node has published the command topic
@@ -283,12 +473,12 @@ class Controller(Node):
         if now - self.claim < CLAIM_SETTLE_S:
             return
         self.destroy_timer(self.claim_timer)
-        self.pub_cmd = self.create_publisher(Float64MultiArray, c.node_topic(c.COMMANDS), c.data_qos())
+        self.pub_cmd = self.own(self.create_publisher(Float64MultiArray, c.node_topic(c.COMMANDS), c.data_qos()))
         self.get_logger().info(f"claimed {c.COMMANDS}")
         if self.outputs_matched():
             self.subscribe_inputs()
         else:
-            self.wait_timer = steady_timer(self, 0.05, self.try_subscribe_inputs)
+            self.wait_timer = self.own(steady_timer(self, 0.05, self.try_subscribe_inputs))
 
     def after_spin(self, executor, stop):
         if self.claim_failed:
@@ -324,9 +514,9 @@ class Controller(Node):
         # Inputs keep only the newest message: a late controller answers the current state, not a
         # backlog (a queue of stale states made the round trip grow to 15 ms and afntsm diverge).
         qin = c.latest_qos(self.input_depth)
-        self.create_subscription(JointState, c.node_topic(c.JOINT_STATES), self.inputs.on_joint_state, qin)
+        self.own(self.create_subscription(JointState, c.node_topic(c.JOINT_STATES), self.inputs.on_joint_state, qin))
         if self.needs_pose:
-            self.create_subscription(PoseStamped, c.node_topic(c.EE_POSE), self.inputs.on_pose, qin)
+            self.own(self.create_subscription(PoseStamped, c.node_topic(c.EE_POSE), self.inputs.on_pose, qin))
         self.get_logger().info("subscribed to the inputs")
 
     def publish_config(self):
@@ -350,6 +540,8 @@ class Controller(Node):
         )
 
     def on_set_parameters(self, params):
+        if self.core is None:  # unconfigured: configure validates what is there
+            return SetParametersResult(successful=True)
         new = dict(self.gains)
         for prm in params:
             if prm.name in new:
@@ -365,6 +557,64 @@ class Controller(Node):
         self.get_logger().info(f"gains changed: law rebuilt ({self.counts['gain_changes']} so far)")
         self.publish_config()
         return SetParametersResult(successful=True)
+
+    # -- references from topics (reference:=topic) ----------------------------------
+    def refuse_reference(self, what: str, reason: str) -> None:
+        self.counts["rejected_references"] += 1
+        self.get_logger().warn(f"{what} rejected ({self.counts['rejected_references']} so far): {reason}; holding")
+
+    def reference_problem(self, msg_frame: str) -> str | None:
+        """Why no reference can be taken now, or None."""
+        if not self.active or self.core.last_t is None:
+            return "the controller is not tracking (activate it, and let a state arrive)"
+        if msg_frame not in ("", c.FRAME_ID):
+            return f"frame {msg_frame!r} is unknown; targets are in {c.FRAME_ID!r} (or '')"
+        if self.core.fault is not None:
+            return f"protective stop ({self.core.fault})"
+        return None
+
+    def on_target(self, msg: PoseStamped) -> None:
+        """~/target: a set point, reached by a minimum-jerk path from the current reference within
+        max_speed and max_accel."""
+        x1 = [msg.pose.position.x, msg.pose.position.y]
+        problem = self.reference_problem(msg.header.frame_id)
+        if problem is None and not all(map(math.isfinite, x1)):
+            problem = f"the target {x1} is not finite"
+        if problem is None:
+            problem = workspace_problem(x1, self.core.lhat_now()[:2], self.workspace_margin)
+        if problem is None:
+            try:
+                duration = self.core.follow_target(x1)
+            except ValueError as exc:
+                problem = str(exc)
+        if problem:
+            self.refuse_reference("target", problem)
+            return
+        self.counts["targets"] += 1
+        self.get_logger().info(f"target {x1} m: reached in {duration:.3f} s")
+
+    def on_trajectory(self, msg: MultiDOFJointTrajectory) -> None:
+        """~/trajectory: time-stamped points (the first transform of each; velocities and
+        accelerations when given), interpolated by quintic splines from the current reference. The
+        header stamp is when time_from_start counts from (zero: now)."""
+        problem = self.reference_problem(msg.header.frame_id)
+        if problem is None:
+            try:
+                times, points, velocities, accelerations = trajectory_arrays(
+                    msg, self.core.time_origin_ns, self.core.last_t
+                )
+                problem = trajectory_problem(
+                    times, points, self.core.lhat_now()[:2], self.workspace_margin, velocities, accelerations
+                )
+                if problem is None:
+                    end = self.core.follow_trajectory(times, points, velocities, accelerations)
+            except ValueError as exc:
+                problem = str(exc)
+        if problem:
+            self.refuse_reference("trajectory", problem)
+            return
+        self.counts["trajectories"] += 1
+        self.get_logger().info(f"trajectory of {len(msg.points)} points, to t = {end:.3f} s")
 
     def bad(self, exc):
         """Reject a message: count, log (throttled), answer with the safe command; past
@@ -393,7 +643,9 @@ class Controller(Node):
         self.pub_cmd.publish(c.command_msg(self.core.safe_command(), self.msg_cmd))
 
     def watchdog(self):
-        if self.last_state_wall is None or time.monotonic() - self.last_state_wall < self.state_timeout:
+        if not self.active or self.last_state_wall is None:
+            return
+        if time.monotonic() - self.last_state_wall < self.state_timeout:
             return
         if self.run_ended:  # the simulator said its run is over: no state is expected
             return
@@ -422,8 +674,9 @@ class Controller(Node):
         """The torque being applied ramps to zero over safe_ramp_s at the control rate, then
         nothing is published (the driver's command timeout fires) until ~/reset."""
         reason = self.core.protective_stop(reason)
-        if self.stop_timer is not None:
+        if self.fault_reported:
             return
+        self.fault_reported = True
         self.counts["faults"] += 1
         self.get_logger().error(
             f"protective stop: {reason}; torque ramps to zero over "
@@ -431,11 +684,21 @@ class Controller(Node):
             f"{self.get_fully_qualified_name()}/reset"
         )
         self.publish_health()
-        self.ramp_step()
-        self.stop_timer = steady_timer(self, float(self.gains["period"]), self.ramp_step)
+        self.start_ramp()
+
+    def start_ramp(self):
+        """Command core.stop_command() at the control rate: the torque ramps to zero, then stops."""
+        if self.stop_timer is None:
+            self.ramp_step()
+            self.stop_timer = steady_timer(self, float(self.gains["period"]), self.ramp_step)
+
+    def cancel_ramp(self):
+        if self.stop_timer is not None:
+            self.destroy_timer(self.stop_timer)
+            self.stop_timer = None
 
     def ramp_step(self):
-        tau = self.core.stop_command(time.monotonic())
+        tau = None if self.pub_cmd is None else self.core.stop_command(time.monotonic())
         if tau is None:
             if self.stop_timer is not None:
                 self.stop_timer.cancel()
@@ -449,10 +712,8 @@ class Controller(Node):
             self.get_logger().error(response.message)
             return response
         if self.core.reset():
-            if self.stop_timer is not None:
-                self.stop_timer.cancel()
-                self.destroy_timer(self.stop_timer)
-                self.stop_timer = None
+            self.cancel_ramp()
+            self.fault_reported = False
             self.last_state_wall = None
             self.get_logger().warn("reset: re-armed; the next state restarts the law")
             self.publish_health()
@@ -464,7 +725,7 @@ class Controller(Node):
     def publish_health(self):
         """/diagnostics: OK or the fault, and the counters (on each change of state, every second,
         and at the run's end, so that a bag holds them)."""
-        fault = self.core.fault
+        fault = None if self.core is None else self.core.fault
         self.pub_health.publish(
             self.health.msg(
                 self.get_clock().now().to_msg(),
@@ -478,6 +739,10 @@ class Controller(Node):
     def _state(self) -> str:
         if self.stopped_by is not None:
             return f"stopped ({self.stopped_by})"
+        if self.core is None:
+            return "unconfigured"
+        if not self.active:
+            return "inactive"
         return "run ended" if self.run_ended else "running"
 
     def on_sim_status(self, msg):
@@ -506,6 +771,9 @@ class Controller(Node):
     def compute(self, stamp, theta, dtheta, effort, xy, pose_ns):
         t0 = time.perf_counter()
         self.last_state_wall = time.monotonic()
+        if not self.active:  # inactive: states come, no command goes
+            self.counts["ignored_inactive"] += 1
+            return
         step = self.core.update(c.stamp_to_ns(stamp), theta, dtheta, effort, xy, pose_ns)
         if step.fault:
             self.start_protective_stop(step.fault)
@@ -513,6 +781,10 @@ class Controller(Node):
         if self.core.fault is not None:  # stopped: the state is not answered
             self.counts["ignored_stopped"] += 1
             return
+        if step.approach_s:
+            self.get_logger().info(
+                f"tracking starts {step.t:.3f} s off its reference's start: a {step.approach_s:.3f} s approach first"
+            )
         if step.restarted:
             self.counts["restarts"] += 1
             self.get_logger().info(f"{step.restarted}: law restarted")
@@ -533,6 +805,8 @@ class Controller(Node):
             return
         if step.clamped:
             self.counts["clamped"] += 1
+        if step.rate_limited:
+            self.counts["rate_limited"] += 1
         tau = step.tau
         dt_us = (time.perf_counter() - t0) * 1e6
         self.counts["updates"] += 1

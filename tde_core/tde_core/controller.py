@@ -30,14 +30,17 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from .kinematics import forward_kinematics
+from .kinematics import forward_kinematics, jacobian
 from .laws import Measurement, make_law
 from .laws import layout as ly
 from .laws.law import not_after_previous
-from .limits import all_finite, saturate
+from .limits import all_finite, rate_limit, saturate
 from .plausibility import PLAUSIBILITY_DEFAULTS, InputCheck, validate_plausibility
+from .references import Shifted, approach, approach_duration, hold, plan_to_target, quintic_spline
 from .timebase import TRAJECTORY_TIMES, time_origin_ns
+from .trajectory import Trajectory
 from .validation import require_choice, require_in_range, require_vector
 
 TORQUE_SOURCES = ("measured", "commanded")
@@ -52,6 +55,9 @@ SAFETY_DEFAULTS = {
     "max_time_step_s": 0.25,
     "max_tracking_error_m": 0.5,
     "max_saturation_s": 0.1,
+    # [N m/s] above every run of the paper (afntsm peaks near 3e4 N m/s, docs/reliability.md), so
+    # that it stops a step of the command (a start off the reference) and leaves those runs alone
+    "effort_rate_limit": 5e4,
 }
 SAFETY_RANGES = {
     "safe_ramp_s": (0.0, 10.0),
@@ -59,7 +65,40 @@ SAFETY_RANGES = {
     "max_time_step_s": (1e-6, 10.0),
     "max_tracking_error_m": (1e-6, 100.0),
     "max_saturation_s": (0.0, 60.0),
+    "effort_rate_limit": (1.0, 1e7),
 }
+
+# The safe start (docs/real_arm.md): tracking that starts away from the reference's start first
+# follows a minimum-jerk approach from the measured x to it (tde_core.references.approach). The
+# paper's runs start on x_d(0), within approach_min_distance_m, and are left as they are.
+START_DEFAULTS = {
+    "approach": True,
+    "approach_time_s": 2.0,
+    "approach_min_distance_m": 0.005,
+    "max_speed": 0.5,
+    "max_accel": 2.0,
+}
+START_RANGES = {
+    "approach_time_s": (0.0, 600.0),
+    "approach_min_distance_m": (0.0, 10.0),
+    "max_speed": (1e-6, 100.0),
+    "max_accel": (1e-6, 1000.0),
+}
+
+APPROACH_MIN_SPEED = 1e-3  # [m/s]: an arm moving faster than this at the start is taken by an approach
+
+
+def validate_start(settings: dict) -> dict:
+    """The safe start's settings over START_DEFAULTS, each checked (ValueError names it)."""
+    unknown = sorted(set(settings) - set(START_DEFAULTS))
+    if unknown:
+        raise ValueError(f"unknown start setting(s) {unknown}; valid: {sorted(START_DEFAULTS)}")
+    out = {**START_DEFAULTS, **settings}
+    if not isinstance(out["approach"], bool):
+        raise ValueError(f"approach must be true or false, got {out['approach']!r}")
+    for name, (low, high) in START_RANGES.items():
+        out[name] = require_in_range(name, out[name], low, high)
+    return out
 
 
 def validate_safety(settings: dict) -> dict:
@@ -91,7 +130,9 @@ class Step:
     went_back: bool = False  # the stamp was before the last one: a new run
     origin_changed: bool = False  # time_origin_ns was (re)set by this state
     clamped: bool = False  # the law's torque was beyond effort_limit
+    rate_limited: bool = False  # the torque moved faster than effort_rate_limit from the last one
     fault: str | None = None  # this state started a protective stop, and why
+    approach_s: float | None = None  # tracking started with this state, by an approach this long [s]
     torque_source: str | None = None  # tau(t-L)'s source changed with this state, and how
 
 
@@ -107,13 +148,15 @@ class TDEController:
         tde_torque_source: str = "measured",
         on_bad_input: str = "hold",
         time_origin: int | None = None,
+        hold_at_start: bool = False,
         **limits,
     ):
         """`gains`: make_law's parameters of `variant` (validated there); `lengths`: the estimated
         link lengths as a callable of t (case 1's estimate reading) or None; `time_origin`: a known
         time origin [stamp ns] (offline replay of a recorded run), else the first state sets it;
-        `limits`: the fault limits (SAFETY_DEFAULTS) and the plausibility settings
-        (plausibility.PLAUSIBILITY_DEFAULTS)."""
+        `limits`: the fault limits (SAFETY_DEFAULTS), the safe start's settings (START_DEFAULTS)
+        and the plausibility settings (plausibility.PLAUSIBILITY_DEFAULTS). `hold_at_start`: the
+        reference is the pose where tracking starts, held (`trajectory` is not used)."""
         self.variant = variant
         self.trajectory, self.lengths = trajectory, lengths
         self.effort_limit = require_vector("effort_limit", effort_limit, 2, positive=True, high=EFFORT_LIMIT_MAX)
@@ -126,7 +169,15 @@ class TDEController:
         self.time_origin_ns = time_origin
         self.last_stamp_ns: int | None = None
         self.stale = False
-        self.safety = validate_safety({k: v for k, v in limits.items() if k not in PLAUSIBILITY_DEFAULTS})
+        self.safety = validate_safety(
+            {k: v for k, v in limits.items() if k not in PLAUSIBILITY_DEFAULTS and k not in START_DEFAULTS}
+        )
+        self.start = validate_start({k: v for k, v in limits.items() if k in START_DEFAULTS})
+        self.hold_at_start = bool(hold_at_start)
+        self.base_reference = self.law.trajectory  # what to track once started (trajectory, or the circle)
+        self._start_pending = True  # the next usable state starts tracking (begin_tracking)
+        self.started_once = False  # tracking started before (a start now is a restart)
+        self.last_t: float | None = None  # the law's time of the last update
         self.plausibility = validate_plausibility({k: v for k, v in limits.items() if k in PLAUSIBILITY_DEFAULTS})
         self.input_check = InputCheck(self.plausibility)
         self.torque_fallback = False  # tde_torque_source measured, but tau(t-L) from the command
@@ -136,6 +187,7 @@ class TDEController:
         self.rejected_in_a_row = 0
         self._ramp = None  # (start [s], torque at the stop) once stop_command ran
         self._ramp_done = False
+        self._ramping_down = False  # deactivated: the ramp to zero, no fault
 
     def _build(self, gains, tau_init=None):
         g = dict(gains)
@@ -177,7 +229,7 @@ class TDEController:
         being applied when it stopped, ramped linearly to zero over safe_ramp_s from the first call,
         then zero once; after that None (command nothing: the driver's command timeout takes
         over). None also when there is no protective stop."""
-        if self.fault is None or self._ramp_done:
+        if (self.fault is None and not self._ramping_down) or self._ramp_done:
             return None
         if self._ramp is None:
             self._ramp = (now_s, self.last_tau.copy())
@@ -189,6 +241,20 @@ class TDEController:
             self.last_tau = np.zeros(2)
             return self.last_tau
         return tau0 * left
+
+    def activate(self) -> None:
+        """Start tracking (again): a deactivation's ramp ends, and the next state restarts the law
+        (tau(t-L) at its measured effort) whatever its stamp, as after reset(). Before the first
+        state there is nothing to restart: the first state starts the law as it is."""
+        self._ramp, self._ramp_done, self._ramping_down = None, False, False
+        if self.last_stamp_ns is not None:
+            self.stale, self.last_stamp_ns = True, None
+        self.saturated_since_ns, self.rejected_in_a_row = None, 0
+        self._start_pending = True
+
+    def ramp_down(self) -> None:
+        """A deactivation, no fault: stop_command ramps the torque being applied to zero."""
+        self._ramping_down, self._ramp, self._ramp_done = True, None, False
 
     def announce_new_run(self) -> None:
         """A new run starts (the simulator's status says so): the next state may be stamped before
@@ -202,6 +268,7 @@ class TDEController:
             return False
         self.fault, self.stale, self.last_stamp_ns = None, True, None
         self.saturated_since_ns, self.rejected_in_a_row, self._ramp = None, 0, None
+        self._start_pending = True  # the arm may be anywhere now: start again, by an approach if far
         return True
 
     def _stop(self, step: Step, reason: str) -> Step:
@@ -269,6 +336,8 @@ class TDEController:
                     if not measured
                     else "tde_torque_source measured: the state has an effort again; tau(t-L) is it"
                 )
+        if self._start_pending or went_back:
+            step.approach_s = self.begin_tracking(t, theta, dtheta, x)
         try:
             x_time = None if x_stamp_ns is None else (int(x_stamp_ns) - self.time_origin_ns) / 1e9
             tau = self.law.update(t, Measurement(theta, dtheta, x, x_time))
@@ -299,9 +368,75 @@ class TDEController:
                 )
         else:
             self.saturated_since_ns = None
+        stepped = rate_limit(tau, self.last_tau, self.safety["effort_rate_limit"] * self.law.period)
+        if stepped is not tau:
+            step.rate_limited, tau = True, stepped
+            self.law.applied(tau)
         self.rejected_in_a_row = 0
         self.last_tau = step.tau = tau
+        self.last_t = t
         return step
+
+    # -- what to track --------------------------------------------------------------
+    def begin_tracking(self, t0: float, theta: np.ndarray, dtheta: np.ndarray, x: np.ndarray | None) -> float:
+        """Tracking starts with the state at t0 (the first, or the first after activate() or
+        reset()): the reference (the configured one, or the pose held with hold_at_start) is
+        reached first by a minimum-jerk approach from the measured x and velocity when x is over
+        approach_min_distance_m from the reference's start or the arm moves. The reference then
+        starts at t0, but at the first start without an approach, which keeps x_d(t) on
+        trajectory_time's clock. A law without a measured x (joint_ntsm) has no approach: its
+        effort limits guard the start. Returns the approach's duration [s] (0: none)."""
+        self._start_pending = False
+        base = self.base_reference
+        if self.hold_at_start:
+            base = hold(x if x is not None else forward_kinematics(self.law.lengths(t0)[:2], theta))
+        reference, duration = base, 0.0
+        if x is not None and self.start["approach"]:
+            distance = math.dist(np.asarray(x, float).tolist(), base.sample(0.0)[0].tolist())
+            # the arm's velocity in the law's kinematics: an approach starts with it, so that a
+            # moving arm (one that fell while no one commanded it) is taken from where it goes
+            v = jacobian(self.law.lengths(t0)[:2], theta) @ np.asarray(dtheta, float)
+            if distance > self.start["approach_min_distance_m"] or math.hypot(*v) > APPROACH_MIN_SPEED:
+                s = self.start
+                duration = approach_duration(distance, s["max_speed"], s["max_accel"], s["approach_time_s"])
+                reference = approach(base, x, duration, v)
+        first = not self.started_once
+        self.started_once = True
+        if first and reference is base:  # the first start keeps x_d(t) on trajectory_time's clock
+            self.set_reference(base)
+        else:  # a restart, or an approach: the reference starts at t0
+            self.set_reference(reference if t0 == 0.0 else Shifted(reference, t0))
+        return duration
+
+    def set_reference(self, reference: Trajectory) -> None:
+        """Track `reference` (in the law's time) from the next update on; the law goes on as it is."""
+        self.trajectory = self.law.trajectory = reference
+
+    def lhat_now(self) -> np.ndarray:
+        """The estimated link lengths at the last update (its time, or 0 before any)."""
+        return np.asarray(self.law.lengths(self.last_t or 0.0), float)
+
+    def follow_target(self, x1: ArrayLike) -> float:
+        """Go to the set point x1: a minimum-jerk path from the current reference (its position,
+        velocity and acceleration at the last update) to rest at x1 within max_speed and max_accel.
+        Returns its duration [s]; ValueError (nothing changed) when no such path exists."""
+        ref = np.asarray(self.law.reference, float)
+        s = self.start
+        path = plan_to_target(ref[0:2], ref[2:4], ref[4:6], x1, self.last_t, s["max_speed"], s["max_accel"])
+        self.set_reference(path)
+        return path.end - self.last_t
+
+    def follow_trajectory(
+        self, times: ArrayLike, points: ArrayLike, velocities: ArrayLike | None, accelerations: ArrayLike | None
+    ) -> float:
+        """Follow time-stamped points (the law's time), by quintic splines blended from the
+        current reference. Returns the time of the last point; ValueError (nothing changed) for
+        times that do not increase, non-finite values, mismatched lengths."""
+        ref = np.asarray(self.law.reference, float)
+        start = (self.last_t, ref[0:2], ref[2:4], ref[4:6])
+        spline = quintic_spline(times, points, velocities, accelerations, start=start)
+        self.set_reference(spline)
+        return spline.end
 
     def following_error(self, theta, x=None) -> float:
         """||x_d - x|| of the last update: x measured, or for a law without a pose (joint_ntsm) the

@@ -21,3 +21,11 @@ def saturate(values: np.ndarray, limit: np.ndarray) -> np.ndarray:
     if all(-lim <= v <= lim for v, lim in zip(values.tolist(), limit.tolist())):
         return values
     return np.minimum(np.maximum(values, -limit), limit)
+
+
+def rate_limit(values: np.ndarray, previous: np.ndarray, max_step: float) -> np.ndarray:
+    """values moved at most `max_step` from `previous`, element-wise: `values` itself (the same
+    object) when no element moved further, as `saturate` does."""
+    if all(abs(v - p) <= max_step for v, p in zip(values.tolist(), previous.tolist())):
+        return values
+    return previous + np.clip(values - previous, -max_step, max_step)

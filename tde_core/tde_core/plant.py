@@ -88,6 +88,13 @@ class Plant:
         self.state.t = self.time(self.k + 1)
         self.k += 1
 
+    def hold(self) -> None:
+        """Brakes on: step k -> k+1 with the joints where they are, at rest (a real arm's brakes
+        hold it while no one commands it)."""
+        self.output()  # the sensors sample every step, as in advance()
+        self.state = ArmState(self.time(self.k + 1), self.state.theta.copy(), np.zeros_like(self.state.dtheta))
+        self.k += 1
+
     def warm_up(self) -> None:
         """Load the compiled integrator now (numba loads a kernel on its first call, which can take
         a few hundred ms), without changing the plant's state."""

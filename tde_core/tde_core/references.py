@@ -37,8 +37,15 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .trajectory import Sample, Trajectory, reference_samples
-from .validation import require_finite, require_int, require_nonnegative, require_positive, require_vector
+from .trajectory import Sample, Trajectory, circle, reference_samples
+from .validation import (
+    require_choice,
+    require_finite,
+    require_int,
+    require_nonnegative,
+    require_positive,
+    require_vector,
+)
 
 MJ_PEAK_SPEED = 15.0 / 8.0  # rest-to-rest minimum jerk: peak speed = 1.875 d / T (at s = 1/2)
 MJ_PEAK_ACCEL = 10.0 / math.sqrt(3.0)  # and peak acceleration = 5.7735 d / T^2 (at s = (3 -+ sqrt 3) / 6)
@@ -496,25 +503,28 @@ class Shifted:
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class Approach:
-    """From x_start at rest at t = 0, a minimum-jerk segment to the reference's state at its own
-    t = 0, reached at t = duration (> 0); from then on the reference delayed by `duration`. period is
-    None (the whole is not periodic; `reference.period` holds after `duration`)."""
+    """From x_start at t = 0 (moving at v_start; at rest by default), a minimum-jerk segment to the
+    reference's state at its own t = 0, reached at t = duration (> 0); from then on the reference
+    delayed by `duration`. period is None (the whole is not periodic; `reference.period` holds
+    after `duration`)."""
 
     reference: Trajectory
     x_start: tuple[float, float]
     duration: float
+    v_start: tuple[float, float] = (0.0, 0.0)
     _segment: MinimumJerk = dataclasses.field(init=False, repr=False)
     _shifted: Shifted = dataclasses.field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         reference = _require_reference(self.reference)
         object.__setattr__(self, "x_start", _point("x_start", self.x_start))
+        object.__setattr__(self, "v_start", _point("v_start", self.v_start))
         duration = require_positive("duration", self.duration)
         object.__setattr__(self, "duration", duration)
         x, dx, ddx = (
             require_vector(f"reference {n}(0)", v, 2) for n, v in zip(("x_d", "dx_d", "ddx_d"), reference.sample(0.0))
         )
-        segment = MinimumJerk(np.array(self.x_start), np.zeros(2), np.zeros(2), x, dx, ddx, 0.0, duration)
+        segment = MinimumJerk(np.array(self.x_start), np.array(self.v_start), np.zeros(2), x, dx, ddx, 0.0, duration)
         object.__setattr__(self, "_segment", segment)
         object.__setattr__(self, "_shifted", Shifted(reference, duration))
 
@@ -539,13 +549,14 @@ class Approach:
         return tuple(np.where(before, a, b) for a, b in zip(self._segment.sample(t), self._shifted.sample(t)))
 
 
-def approach(reference: Trajectory, x_start: ArrayLike, duration: float) -> Trajectory:
-    """`reference` reached from x_start (at rest at t = 0) over `duration` s (see Approach);
-    duration 0 returns `reference` itself, the same object (a run that starts on x_d(0))."""
+def approach(reference: Trajectory, x_start: ArrayLike, duration: float, v_start: ArrayLike = (0.0, 0.0)) -> Trajectory:
+    """`reference` reached from x_start (moving at v_start, at rest by default, at t = 0) over
+    `duration` s (see Approach); duration 0 returns `reference` itself, the same object (a run that
+    starts on x_d(0))."""
     duration = require_nonnegative("duration", duration)
     if duration == 0.0:
         return _require_reference(reference)
-    return Approach(reference, _point("x_start", x_start), duration)
+    return Approach(reference, _point("x_start", x_start), duration, _point("v_start", v_start))
 
 
 def approach_duration(distance: float, max_speed: float, max_accel: float, approach_time_s: float) -> float:
@@ -616,3 +627,23 @@ def trajectory_problem(
         return None
     k, i = int(bad[0]), int(bad[0]) // m
     return f"the spline at t = {dense[k]:.6g} s (between times[{i}] and times[{i + 1}]): {_outside(x[k], phrase)}"
+
+
+# ---- by name ---------------------------------------------------------------------------------------
+
+REFERENCES = ("circle", "figure_eight", "line", "hold", "topic")  # the controller's `reference`
+
+
+def reference_of(kind: str, centre: ArrayLike, radius: float, omega: float) -> Trajectory | None:
+    """The reference `kind` through the circle's parameters (centre, radius, rate): the circle of
+    eq 45, a figure eight about the centre, a line through it along x from centre + (radius, 0),
+    where the circle starts; None for hold and topic (the pose at activation, held)."""
+    if require_choice("reference", kind, REFERENCES) in ("hold", "topic"):
+        return None
+    path = circle(centre, radius, omega)  # validates the three
+    if kind == "figure_eight":
+        return figure_eight(path.centre, path.radius, path.omega)
+    if kind == "line":
+        cx, cy = path.centre
+        return line((cx + path.radius, cy), (cx - path.radius, cy), path.omega)
+    return path

@@ -37,7 +37,18 @@ PARAMETERS = {
     "initial_theta": Spec(
         [0.0, 0.0], "the joint angles at the start [rad] (use_default_initial_state false)", (-100.0, 100.0)
     ),
-    "use_default_initial_state": Spec(True, "start at rest, elbow up, on x_d(0)"),
+    "use_default_initial_state": Spec(True, "start at rest, elbow up, on x_d(0) + initial_offset"),
+    "initial_offset": Spec(
+        [0.0, 0.0],
+        "where the arm starts off the circle's x_d(0) [m] (use_default_initial_state true): a real arm sits "
+        "wherever it was left",
+        (-10.0, 10.0),
+    ),
+    "stamp_clock": Spec(
+        "sim",
+        "the stamps' clock: sim (the run's time from 0, and /clock) or wall (the wall clock's epoch from the start "
+        "of the run, no /clock: as a real arm's driver stamps)",
+    ),
     "expected_subscribers": Spec(1, "readers of its topics to wait for before the run (2 with a recorder)", (0, 100)),
     "command_timeout_s": Spec(
         0.1, "real time: no valid command for that long -> zero torque [s], >= 2 periods", (0.0, 60.0)
@@ -49,6 +60,12 @@ PARAMETERS = {
         [1000.0, 1000.0], "the actuator limit [N m], per joint: beyond it a command saturates", (0.0, 1e5)
     ),
     "joints": Spec(list(JOINT_NAMES), "the arm's 2 joint names, as the controller's"),
+    "brake": Spec(
+        False,
+        "real time: while no valid command came for command_timeout_s (and before the first) the brakes hold "
+        "the joints still and states flow, as a real arm's driver does; false: zero torque (the arm falls), and "
+        "the run waits for the first command",
+    ),
     "max_lag_s": Spec(
         0.1, "real time: behind the wall clock by more than this, resync instead of catching up [s]", (0.0, 10.0)
     ),
@@ -99,11 +116,19 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
+from tde_core.kinematics import inverse_kinematics  # noqa: E402
 from tde_core.model import ArmModel  # noqa: E402
 from tde_core.plant import Plant  # noqa: E402
 from tde_core.scenarios import make_scenario  # noqa: E402
 from tde_core.stepping import CATCH_UP, RealTimeStepping  # noqa: E402
-from tde_core.validation import require_int, require_nonnegative, require_positive, require_vector  # noqa: E402
+from tde_core.trajectory import circle  # noqa: E402
+from tde_core.validation import (  # noqa: E402
+    require_choice,
+    require_int,
+    require_nonnegative,
+    require_positive,
+    require_vector,
+)
 from tde_msgs_bridge import contract as c  # noqa: E402
 from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer  # noqa: E402
 from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem  # noqa: E402
@@ -125,6 +150,30 @@ def validate_sim_params(g):
         )
 
 
+STAMP_CLOCKS = ("sim", "wall")
+
+
+def initial_theta(g, scenario) -> np.ndarray | None:
+    """The joint angles at the start: `initial_theta` as given, or (use_default_initial_state) at
+    rest, elbow up, on x_d(0) + initial_offset under the arm's own kinematics; None: on x_d(0),
+    Plant's default. ValueError naming what is wrong (an offset out of the arm's reach)."""
+    high = PARAMETERS["initial_theta"].high
+    if not g["use_default_initial_state"]:
+        return require_vector("initial_theta", g["initial_theta"], 2, low=-high, high=high)
+    high = PARAMETERS["initial_offset"].high
+    offset = require_vector("initial_offset", g["initial_offset"], 2, low=-high, high=high)
+    if not offset.any():
+        return None
+    x0 = circle().sample(0.0)[0] + offset
+    lengths = scenario.plant_lengths(0.0, ArmModel().link_lengths)
+    try:
+        return inverse_kinematics(lengths, x0, "up")
+    except ValueError as exc:
+        raise ValueError(
+            f"initial_offset {offset.tolist()} m puts the start {x0.tolist()} out of reach: {exc}"
+        ) from None
+
+
 class Simulator(Node):
     def __init__(self):
         super().__init__("simulator")
@@ -133,19 +182,13 @@ class Simulator(Node):
         case = g["case"] = str(g["case"])
         validate_sim_params(g)
         scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
-        init = (
-            None
-            if g["use_default_initial_state"]
-            else require_vector(
-                "initial_theta",
-                g["initial_theta"],
-                2,
-                low=-PARAMETERS["initial_theta"].high,
-                high=PARAMETERS["initial_theta"].high,
-            )
-        )
+        self.stamp_clock = require_choice("stamp_clock", g["stamp_clock"], STAMP_CLOCKS)
         self.plant = Plant(
-            ArmModel(), scenario, period=float(g["period_s"]), substeps=int(g["substeps"]), initial_theta=init
+            ArmModel(),
+            scenario,
+            period=float(g["period_s"]),
+            substeps=int(g["substeps"]),
+            initial_theta=initial_theta(g, scenario),
         )
         self.plant.warm_up()  # load the compiled integrator before the run starts
         self.g = g
@@ -196,6 +239,7 @@ class Simulator(Node):
         self.clock_every = max(1, int(g["clock_decimation"]))
         self.progress_every = max(1, int(round(1.0 / self.plant.period)))  # one line per simulated second
         self.started = False
+        self.stamp_steps = 0  # periods from the stamps' epoch to the run's start (stamp_clock wall)
         self.done = threading.Event()
         self.result = 0
         self.last_command_wall = None
@@ -244,7 +288,8 @@ class Simulator(Node):
         # way before it subscribes to /joint_states (its expected_subscribers).
         ready = (
             self.pub_js.get_subscription_count() >= n
-            and self.count_publishers(c.node_topic(c.COMMANDS)) >= 1
+            # with brakes the states flow before any controller is up, as a real arm's driver's do
+            and (self.g["brake"] or self.count_publishers(c.node_topic(c.COMMANDS)) >= 1)
             and self.count_subscribers(c.node_topic(c.COMMANDS)) >= n
             and self.count_subscribers(c.node_topic(c.REFERENCE)) >= n - 1
             and all(pub.get_subscription_count() >= n - 1 for pub in (self.pub_true, self.pub_pose, self.pub_clock))
@@ -260,6 +305,8 @@ class Simulator(Node):
             return
         self.wait_timer.cancel()
         self.started = True
+        if self.stamp_clock == "wall":  # stamps from the wall clock now, on the period's grid
+            self.stamp_steps = time.time_ns() // self.plant.period_ns
         self.get_logger().info(
             f"starting {self.n_steps} steps, case {self.g['case']}, "
             f"{'lock-step' if self.g['lockstep'] else 'real-time'}"
@@ -286,7 +333,7 @@ class Simulator(Node):
 
     def _publish_state(self):
         out = self.plant.output()
-        k, pns = out.k, self.plant.period_ns
+        k, pns = out.k + self.stamp_steps, self.plant.period_ns
         # The controller's inputs first: they start its step; the rest goes out while it computes.
         self.awaiting = True
         self.pub_pose.publish(c.pose_msg(k, pns, out.x_measured, self.msg_pose))
@@ -294,7 +341,7 @@ class Simulator(Node):
         self.tick_stats.add(time.perf_counter())
         self.published += 1
         self.pub_true.publish(c.pose_msg(k, pns, out.x_true, self.msg_true))
-        if k % self.clock_every == 0:
+        if self.stamp_clock == "sim" and k % self.clock_every == 0:
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = c.stamp_of_step(k, pns)
             self.pub_clock.publish(clock)
@@ -328,9 +375,12 @@ class Simulator(Node):
         if not self.done.is_set():  # a numerical blow-up ended the run: no state after its status
             self.publish_state()
 
-    def step(self, tau):
+    def step(self, tau, braked=False):
         self.tau = np.asarray(tau, float)
-        self.plant.advance(self.tau)
+        if braked:
+            self.plant.hold()
+        else:
+            self.plant.advance(self.tau)
         if self.plant.k % self.progress_every == 0:
             self.get_logger().info(f"progress {self.plant.k}/{self.n_steps} steps")
         if not (c.all_finite(self.plant.state.theta) and c.all_finite(self.plant.state.dtheta)):
@@ -346,10 +396,11 @@ class Simulator(Node):
         self.publish_state()
         # The wall clock starts once the controller answered state 0 (a real arm waits on its
         # brakes until the controller is up), so start-up latency is not a free fall.
+        # With brakes, it holds the arm instead and the states flow from the start.
         deadline = time.monotonic() + float(self.g["startup_timeout_s"])
-        while self.counts["commands"] == 0 and not stop and time.monotonic() < deadline:
+        while not self.g["brake"] and self.counts["commands"] == 0 and not stop and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.01)
-        if self.counts["commands"] == 0:
+        if not self.g["brake"] and self.counts["commands"] == 0:
             self.finish("error", reason="no first command")
             return
         policy = RealTimeStepping(period, self.g["max_lag_s"], self.g["command_timeout_s"], self.counts)
@@ -366,7 +417,10 @@ class Simulator(Node):
                 for _ in range(self.CATCH_UP_EVENTS):
                     executor.spin_once(timeout_sec=0.0)
             got, seen = self.counts["commands"] > seen, self.counts["commands"]
-            self.step(policy.command(time.monotonic(), got, self.last_command_wall, self.last_valid))
+            now = time.monotonic()
+            tau = policy.command(now, got, self.last_command_wall, self.last_valid)
+            timed_out = self.last_command_wall is None or now - self.last_command_wall > policy.command_timeout
+            self.step(tau, braked=self.g["brake"] and timed_out)
             if not self.done.is_set():
                 self.publish_state()
         if not self.done.is_set() and not stop:

@@ -1,0 +1,72 @@
+"""Drive a managed node through lifecycle transitions while recording what the graph carries, and
+print it as JSON.
+
+    python lifecycle_probe.py NODE STEP [STEP ...]
+
+A STEP is a transition (configure, activate, deactivate, cleanup) asked through NODE/change_state,
+or `wait:S` (S seconds). The output: {"steps": [[name, wall time, ok]], "states": [wall times of
+/joint_states], "commands": [[wall time, tau...]], "stamped": [[stamp ns, tau...]]} (the commands
+of effort_controller/commands, and those of tde/command_stamped with the state they answer).
+"""
+
+import json
+import sys
+import time
+
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+
+apply_ros_defaults()
+
+import rclpy  # noqa: E402
+from lifecycle_msgs.msg import Transition  # noqa: E402
+from lifecycle_msgs.srv import ChangeState  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from std_msgs.msg import Float64MultiArray  # noqa: E402
+
+from tde_msgs_bridge import contract as c  # noqa: E402
+
+TRANSITIONS = {
+    "configure": Transition.TRANSITION_CONFIGURE,
+    "activate": Transition.TRANSITION_ACTIVATE,
+    "deactivate": Transition.TRANSITION_DEACTIVATE,
+    "cleanup": Transition.TRANSITION_CLEANUP,
+}
+
+
+def main() -> int:
+    node_name, steps = sys.argv[1], sys.argv[2:]
+    rclpy.init()
+    probe = rclpy.create_node("lifecycle_probe")
+    out = {"steps": [], "states": [], "commands": [], "stamped": []}
+    q = c.lossless_qos()
+    probe.create_subscription(JointState, c.JOINT_STATES, lambda m: out["states"].append(time.time()), q)
+    probe.create_subscription(
+        Float64MultiArray, c.COMMANDS, lambda m: out["commands"].append([time.time(), *m.data]), q
+    )
+    probe.create_subscription(
+        JointState, c.COMMAND_STAMPED, lambda m: out["stamped"].append([c.stamp_to_ns(m.header.stamp), *m.effort]), q
+    )
+    client = probe.create_client(ChangeState, f"{node_name}/change_state")
+    if not client.wait_for_service(timeout_sec=30.0):
+        raise SystemExit(f"no service {node_name}/change_state")
+
+    def spin_for(seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(probe, timeout_sec=0.01)
+
+    for step in steps:
+        if step.startswith("wait:"):
+            out["steps"].append([step, time.time(), True])
+            spin_for(float(step[5:]))
+            continue
+        future = client.call_async(ChangeState.Request(transition=Transition(id=TRANSITIONS[step])))
+        rclpy.spin_until_future_complete(probe, future, timeout_sec=30.0)
+        out["steps"].append([step, time.time(), bool(future.result() and future.result().success)])
+    spin_for(0.2)
+    print(json.dumps(out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

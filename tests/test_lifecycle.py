@@ -1,0 +1,116 @@
+"""The managed controller (ROS 2 lifecycle): with autostart false it commands nothing until it is
+configured and activated, whatever states flow; deactivated, it ramps the torque to zero and then
+commands nothing; activated again, it resumes from the measured state within its effort-rate limit.
+`tde-lifecycle` asks for the same transitions as `ros2 lifecycle set`."""
+
+import json
+import subprocess
+
+import numpy as np
+
+from ros_helpers import exe, program, start, stop, wait_for_text
+from tde_core.controller import SAFETY_DEFAULTS
+
+RATE_LIMIT = SAFETY_DEFAULTS["effort_rate_limit"]  # [N m/s]
+PERIOD = 1e-3
+RAMP_S = SAFETY_DEFAULTS["safe_ramp_s"]
+
+
+def _between(times, values, t0, t1):
+    return [v for t, v in zip(times, values) if t0 <= t < t1]
+
+
+def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tmp_path):
+    env = ros_env()
+    sim = start(
+        [
+            exe("tde_sim_node", "simulator"),
+            "--ros-args",
+            "-p",
+            "lockstep:=false",
+            "-p",
+            "duration_s:=30.0",
+            "-p",
+            "brake:=true",
+        ],
+        env,
+        tmp_path / "simulator.log",
+    )
+    ctl = start(
+        [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm", "-p", "autostart:=false"],
+        env,
+        tmp_path / "controller.log",
+    )
+    try:
+        assert wait_for_text(tmp_path / "controller.log", "unconfigured (autostart false)", timeout=60)
+        steps = ["configure", "wait:2", "activate", "wait:3", "deactivate", "wait:1.5", "activate", "wait:3"]
+        r = subprocess.run(
+            program("lifecycle_probe", "/controller", *steps), env=env, capture_output=True, text=True, timeout=180
+        )
+        assert r.returncode == 0, r.stderr
+        seen = json.loads(r.stdout.strip().splitlines()[-1])
+        log = (tmp_path / "controller.log").read_text()
+    finally:
+        for p in (ctl, sim):
+            stop(p)
+    assert [s[2] for s in seen["steps"] if not s[0].startswith("wait")] == [True] * 4, seen["steps"]
+    t = {f"{name}{i}": when for i, (name, when, _) in enumerate(seen["steps"])}
+    t_inactive, t_active, t_deactivate, t_reactive, t_end = (
+        t["wait:21"],
+        t["activate2"],
+        t["deactivate4"],
+        t["activate6"],
+        seen["steps"][-1][1] + 3.0,
+    )
+    cmd_t = [c[0] for c in seen["commands"]]
+    cmds = [np.array(c[1:]) for c in seen["commands"]]
+    # inactive: 2 s of states flowing, and not one command
+    assert len(_between(seen["states"], seen["states"], t_inactive, t_active)) > 500
+    assert not _between(cmd_t, cmds, 0.0, t_active), "an inactive controller commanded"
+    # active: it commands
+    assert len(_between(cmd_t, cmds, t_active, t_deactivate)) > 500
+    # deactivated: the ramp to zero within safe_ramp_s (and the messages' way), then nothing
+    after = _between(cmd_t, cmds, t_deactivate, t_reactive)
+    ramp_end = max([when for when in cmd_t if t_deactivate <= when < t_reactive], default=t_deactivate)
+    assert after and np.all(after[-1] == 0.0), after[-3:]
+    assert ramp_end - t_deactivate < RAMP_S + 0.5, ramp_end - t_deactivate
+    assert not _between(cmd_t, cmds, ramp_end + 1e-6, t_reactive), "commands after the ramp"
+    norms = [float(np.max(np.abs(a))) for a in after]
+    assert all(b <= a + 1e-9 for a, b in zip(norms, norms[1:])), "the ramp is not monotone"
+    # active again: commands resume, each within the rate limit of the one before (no spike)
+    again = [np.array(s[1:]) for s in seen["stamped"] if s[0] > 0]
+    resumed = _between(cmd_t, cmds, t_reactive, t_end)
+    assert len(resumed) > 500
+    steps = np.abs(np.diff(np.array([np.zeros(2), *resumed]), axis=0))
+    assert steps.max() <= RATE_LIMIT * PERIOD * (1 + 1e-9), steps.max()
+    assert again, "no stamped command"
+    assert "protective stop" not in log, log[-2000:]
+
+
+def test_tde_lifecycle_gets_and_sets_states(ros_env, tmp_path):
+    env = ros_env()
+    ctl = start(
+        [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=task_ntsm", "-p", "autostart:=false"],
+        env,
+        tmp_path / "controller.log",
+    )
+    tool = exe("tde_bringup", "tde-lifecycle")
+
+    def run(*args):
+        r = subprocess.run([tool, *args], env=env, capture_output=True, text=True, timeout=60)
+        return r.returncode, r.stdout.strip(), r.stderr.strip()
+
+    try:
+        assert wait_for_text(tmp_path / "controller.log", "unconfigured (autostart false)", timeout=60)
+        assert run("/controller", "get") == (0, "unconfigured [1]", "")
+        assert run("/controller", "activate")[0] == 1  # not from unconfigured: refused
+        assert run("/controller", "configure") == (0, "inactive [2]", "")
+        assert run("/controller", "activate") == (0, "active [3]", "")
+        assert run("/controller", "deactivate") == (0, "inactive [2]", "")
+        assert run("/controller", "cleanup") == (0, "unconfigured [1]", "")
+        assert run("/controller", "configure") == (0, "inactive [2]", "")  # configured again, after cleanup
+        code, _, err = run("/nobody", "get", "--timeout", "1")
+        assert code == 2 and "no service /nobody/get_state" in err, err
+        assert run("/controller", "shutdown") == (0, "finalized [4]", "")
+    finally:
+        stop(ctl)
