@@ -60,7 +60,7 @@ def test_batch_law_applied_and_nearly_equal_gains_stay_distinct():
 
     batch = make_batch_law("task_ntsm", [{"K": [0.9, 0.9]}, {"K": [0.9000000001, 0.9]}])
     assert batch.P[0, ly.GAIN_K] != batch.P[1, ly.GAIN_K]  # one validation per distinct set, compared exactly
-    batch.applied(np.array([[1.0, 2.0], [3.0, 4.0]]))
+    batch.record_applied_torque(np.array([[1.0, 2.0], [3.0, 4.0]]))
     np.testing.assert_array_equal(batch.D[:, ly.TAU_1 : ly.TAU_1 + 2], [[1.0, 2.0], [3.0, 4.0]])
 
 

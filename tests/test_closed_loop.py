@@ -127,12 +127,12 @@ def test_stepping_by_hand_gives_the_in_process_loop_bit_for_bit(variant, case):
 
 def test_case_1_lengths_follow_the_paper_whatever_the_controllers_estimate():
     """Paper 4.2.1: l1 = 1.2 + 0.1 sin(2 pi t), l2 = 1.3 + 0.1 sin(2 pi t), in both readings; a
-    changed l_hat (the controllers' estimate) does not move the real arm."""
+    changed lhat (the controllers' estimate) does not move the real arm."""
     nominal = np.array([1.0, 1.2])
-    for l_hat in ((1.2, 1.3), (1.0, 1.2)):
-        plant = Scenario("1", l_hat=l_hat).plant_lengths(np.array([0.0, 0.25]), nominal)
+    for lhat in ((1.2, 1.3), (1.0, 1.2)):
+        plant = Scenario("1", lhat=lhat).plant_lengths(np.array([0.0, 0.25]), nominal)
         np.testing.assert_allclose(plant, [[1.2, 1.3], [1.3, 1.4]], rtol=0, atol=1e-15)
-        estimate = Scenario("1", reading="estimate", l_hat=l_hat).estimated_lengths()(0.25)
+        estimate = Scenario("1", reading="estimate", lhat=lhat).estimated_lengths()(0.25)
         w = 2 * np.pi  # rows with the rates: 0.1 w cos(w t), -0.1 w^2 sin(w t)
         np.testing.assert_allclose(estimate, [1.3, 1.4, 0.0, 0.0, -0.1 * w * w, -0.1 * w * w], rtol=0, atol=1e-15)
     with pytest.raises(ValueError, match=r"length_centre\[1\] must be > 0"):

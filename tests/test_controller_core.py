@@ -144,7 +144,9 @@ def test_the_default_limits_leave_every_run_of_the_paper_untouched(variant, case
     fault and no state rejected as implausible."""
     sc = Scenario(case, reading, cumulative=cumulative)
     log = simulate(variant, sc, 20.0)
-    core = TDEController(variant, default_params(variant), trajectory=circle(), lengths=sc.estimated_lengths())
+    core = TDEController(
+        variant, default_params(variant), trajectory=circle(), estimated_lengths=sc.estimated_lengths()
+    )
     x = None if variant == "joint_ntsm" else log.x_measured
     steps = [
         core.update(

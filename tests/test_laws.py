@@ -153,13 +153,13 @@ def test_tde_recovers_constant_H_exactly():
     th_prev = th = np.array([0.3, -0.4])
     est.tde_estimate(th)
     tau = rng.normal(0, 5, 2)
-    est.record_torque(tau)
+    est.record_applied_torque(tau)
     for _ in range(200):
         a = (tau - H) / mbar  # the plant's response to tau over [t_k, t_k+1]
         th_prev, th = th, 2 * th - th_prev + L * L * a  # exact second-difference dynamics
         np.testing.assert_allclose(est.tde_estimate(th), H, rtol=1e-9, atol=1e-9)
         tau = rng.normal(0, 5, 2)
-        est.record_torque(tau)
+        est.record_applied_torque(tau)
 
 
 def test_tde_history_at_start_is_rest_with_tau_init():

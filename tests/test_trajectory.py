@@ -76,8 +76,8 @@ def test_reference_samples_of_a_trajectory_without_rows():
 
 
 def test_joint_reference_derivatives_include_a_varying_estimate_along_the_run():
-    """Case 1, reading estimate: controller 1's theta_d = IK(x_d(t), l_hat(t)) with l_hat varying,
-    so dtheta_d and ddtheta_d carry the l_hat rate terms; they equal central finite differences of
+    """Case 1, reading estimate: controller 1's theta_d = IK(x_d(t), lhat(t)) with lhat varying,
+    so dtheta_d and ddtheta_d carry the lhat rate terms; they equal central finite differences of
     theta_d along the run to 1e-6, and the law's theta_d and dtheta_d are those numbers."""
     from tde_core.closed_loop import simulate
     from tde_core.scenarios import Scenario

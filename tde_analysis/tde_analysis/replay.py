@@ -155,7 +155,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
             variant,
             params,
             trajectory=circle(setting["trajectory_centre"], setting["trajectory_radius"], setting["trajectory_omega"]),
-            lengths=make_scenario(
+            estimated_lengths=make_scenario(
                 str(setting["case"]), setting["reading"], cumulative=setting["cumulative"]
             ).estimated_lengths(),
             time_origin=recorded.get("time_origin_ns") if same_time else None,

@@ -171,7 +171,7 @@ class Controller(Node):
             self.variant,
             self.gains,
             trajectory=circle(o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]),
-            lengths=self.scenario.estimated_lengths(),
+            estimated_lengths=self.scenario.estimated_lengths(),
             **self.policy,
         )
         self.core.warm_up()  # load the compiled law before the first state arrives

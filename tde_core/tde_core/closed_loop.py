@@ -14,20 +14,21 @@ ROS nodes call step by step (`Plant`, `TDELaw`). A batch runs B such loops
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 
 import numpy as np
 
 from . import jit
 from .integrator import disturbance_samples, stage_times, zoh_rk4
 from .jit import njit, prange
-from .kinematics import forward_kinematics_components
-from .laws import Measurement, make_batch_law, make_law
+from .kinematics import forward_kinematics_kernel
+from .laws import Measurement, TDELaw, make_batch_law, make_law
 from .laws import layout as ly
 from .laws.law import law_step, raise_for
-from .model import ArmModel
-from .plant import Plant
+from .model import ArmModel, ArmParams
+from .plant import Plant, PlantOutput
 from .scenarios import Scenario
-from .trajectory import length_rows, reference_samples
+from .trajectory import Trajectory, length_rows, reference_samples
 
 
 @dataclasses.dataclass
@@ -53,51 +54,52 @@ def make_plant_and_law(
     scenario: Scenario,
     law_params: dict | None = None,
     model: ArmModel = ArmModel(),
-    trajectory=None,
+    trajectory: Trajectory | None = None,
     **plant_kwargs,
-):
+) -> tuple[Plant, TDELaw]:
     """The plant and the law of one run, for stepping them by hand (as the ROS graph does)."""
     law_params = dict(law_params or {})
     plant = Plant(model, scenario, trajectory, period=law_params.get("period", 1e-3), **plant_kwargs)
     law = make_law(
         variant,
         trajectory=plant.trajectory,
-        lengths=scenario.estimated_lengths(),
-        l1_hat=scenario.l_hat[0],
-        l2_hat=scenario.l_hat[1],
+        estimated_lengths=scenario.estimated_lengths(),
+        l1_hat=scenario.lhat[0],
+        l2_hat=scenario.lhat[1],
         **law_params,
     )
     return plant, law
 
 
-def measurement_of(out) -> Measurement:
+def measurement_of(out: PlantOutput) -> Measurement:
+    """What the law sees of the plant's sensor readings."""
     return Measurement(out.theta, out.dtheta, out.x_measured)
 
 
 @njit
-def closed_loop_kernel(
-    mp,
-    P,
-    D,
-    theta0,
-    dtheta0,
-    period,
-    substeps,
-    t,
-    ref,
-    lhat,
-    plant_lengths,
-    noise,
-    dist,
-    theta,
-    dtheta,
-    tau,
-    x_true,
-    x_meas,
-    O,
-    codes,
-    steps,
-):
+def closed_loop_run(
+    mp: ArmParams,
+    P: np.ndarray,
+    D: np.ndarray,
+    theta0: np.ndarray,
+    dtheta0: np.ndarray,
+    period: float,
+    substeps: int,
+    t: np.ndarray,
+    ref: np.ndarray,
+    lhat: np.ndarray,
+    plant_lengths: np.ndarray,
+    noise: np.ndarray,
+    dist: np.ndarray,
+    theta: np.ndarray,
+    dtheta: np.ndarray,
+    tau: np.ndarray,
+    x_true: np.ndarray,
+    x_meas: np.ndarray,
+    O: np.ndarray,
+    codes: np.ndarray,
+    steps: np.ndarray,
+) -> None:
     """Run B loops (the rows of P and D) over the time grid t (N+1,) and fill the logs theta,
     dtheta, tau, x_true, x_meas (N+1, B, 2) and O (N+1, B, N_OUT), or O (1, B, N_OUT) to keep only
     the last step's internals; noise is (N+1, B, 2). codes[b], steps[b] become (layout.OK, N), or
@@ -116,7 +118,7 @@ def closed_loop_kernel(
             if codes[b] != ly.OK:
                 continue
             theta[k, b, 0], theta[k, b, 1], dtheta[k, b, 0], dtheta[k, b, 1] = q[b, 0], q[b, 1], v[b, 0], v[b, 1]
-            x1, x2 = forward_kinematics_components(plant_lengths[k, 0], plant_lengths[k, 1], q[b, 0], q[b, 1])
+            x1, x2 = forward_kinematics_kernel(plant_lengths[k, 0], plant_lengths[k, 1], q[b, 0], q[b, 1])
             x_true[k, b, 0], x_true[k, b, 1] = x1, x2
             x_meas[k, b, 0], x_meas[k, b, 1] = x1 + noise[k, b, 0], x2 + noise[k, b, 1]
             o = O[row, b]
@@ -135,33 +137,33 @@ def closed_loop_kernel(
 
 @njit(parallel=True)
 def closed_loop_batch(
-    mp,
-    P,
-    D,
-    theta0,
-    dtheta0,
-    period,
-    substeps,
-    t,
-    ref,
-    lhat,
-    plant_lengths,
-    noise,
-    dist,
-    theta,
-    dtheta,
-    tau,
-    x_true,
-    x_meas,
-    O,
-    codes,
-    steps,
-    bounds,
-):
-    """closed_loop_kernel on the slices bounds[c]:bounds[c+1] of the batch, one slice per thread."""
+    mp: ArmParams,
+    P: np.ndarray,
+    D: np.ndarray,
+    theta0: np.ndarray,
+    dtheta0: np.ndarray,
+    period: float,
+    substeps: int,
+    t: np.ndarray,
+    ref: np.ndarray,
+    lhat: np.ndarray,
+    plant_lengths: np.ndarray,
+    noise: np.ndarray,
+    dist: np.ndarray,
+    theta: np.ndarray,
+    dtheta: np.ndarray,
+    tau: np.ndarray,
+    x_true: np.ndarray,
+    x_meas: np.ndarray,
+    O: np.ndarray,
+    codes: np.ndarray,
+    steps: np.ndarray,
+    bounds: np.ndarray,
+) -> None:
+    """closed_loop_run on the slices bounds[c]:bounds[c+1] of the batch, one slice per thread."""
     for c in prange(bounds.shape[0] - 1):
         a, b = bounds[c], bounds[c + 1]
-        closed_loop_kernel(
+        closed_loop_run(
             mp,
             P[a:b],
             D[a:b],
@@ -191,9 +193,9 @@ def _signals(plant: Plant, scenario: Scenario, law, n: int, noises) -> dict:
     sample them step by step."""
     t = plant.time(np.arange(n + 1, dtype=np.int64))
     if scenario.estimated_lengths() is not None:
-        lhat = np.broadcast_to(length_rows(law.lengths(t)), (n + 1, 6))
+        lhat = np.broadcast_to(length_rows(law.estimated_lengths(t)), (n + 1, 6))
     else:  # constant estimates: one row per law, and one estimate for the whole batch
-        rows = length_rows(law.lengths(0.0)).reshape(-1, 6)
+        rows = length_rows(law.estimated_lengths(0.0)).reshape(-1, 6)
         if np.any(rows != rows[0]):
             raise ValueError("l1_hat and l2_hat must be the same for every law of a batch")
         lhat = np.tile(rows[0], (n + 1, 1))
@@ -216,7 +218,7 @@ def simulate(
     duration: float = 20.0,
     law_params: dict | None = None,
     model: ArmModel = ArmModel(),
-    trajectory=None,
+    trajectory: Trajectory | None = None,
     **plant_kwargs,
 ) -> Log:
     """One closed loop: a batch of one (simulate_batch), with its internals, without the batch axis."""
@@ -234,11 +236,11 @@ def simulate(
 
 def simulate_batch(
     variant: str,
-    scenarios,
+    scenarios: Sequence[Scenario],
     duration: float = 20.0,
-    law_params=None,
+    law_params: Sequence[dict | None] | None = None,
     model: ArmModel = ArmModel(),
-    trajectory=None,
+    trajectory: Trajectory | None = None,
     internals: bool = False,
     **plant_kwargs,
 ) -> Log:
@@ -265,9 +267,9 @@ def simulate_batch(
         )
     law = make_batch_law(
         variant,
-        [{"l1_hat": sc.l_hat[0], "l2_hat": sc.l_hat[1], **p} for p in params],
+        [{"l1_hat": sc.lhat[0], "l2_hat": sc.lhat[1], **p} for p in params],
         trajectory=plant.trajectory,
-        lengths=sc.estimated_lengths(),
+        estimated_lengths=sc.estimated_lengths(),
     )
     if law.period != plant.period:
         raise ValueError(f"law period {law.period} s differs from the plant's {plant.period} s")

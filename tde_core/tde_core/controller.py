@@ -30,6 +30,7 @@ import dataclasses
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .kinematics import forward_kinematics
 from .laws import Measurement, make_law
@@ -38,6 +39,7 @@ from .laws.law import not_after_previous
 from .limits import all_finite, saturate
 from .plausibility import PLAUSIBILITY_DEFAULTS, InputCheck, validate_plausibility
 from .timebase import TRAJECTORY_TIMES, time_origin_ns
+from .trajectory import LengthSignal, Trajectory
 from .validation import require_choice, require_in_range, require_vector
 
 TORQUE_SOURCES = ("measured", "commanded")
@@ -100,22 +102,22 @@ class TDEController:
         self,
         variant: str,
         gains: dict,
-        trajectory=None,
-        lengths=None,
-        effort_limit=(500.0, 500.0),
+        trajectory: Trajectory | None = None,
+        estimated_lengths: LengthSignal | None = None,
+        effort_limit: ArrayLike = (500.0, 500.0),
         trajectory_time: str = "auto",
         tde_torque_source: str = "measured",
         on_bad_input: str = "hold",
         time_origin: int | None = None,
         **limits,
-    ):
-        """`gains`: make_law's parameters of `variant` (validated there); `lengths`: the estimated
-        link lengths as a callable of t (case 1's estimate reading) or None; `time_origin`: a known
-        time origin [stamp ns] (offline replay of a recorded run), else the first state sets it;
-        `limits`: the fault limits (SAFETY_DEFAULTS) and the plausibility settings
-        (plausibility.PLAUSIBILITY_DEFAULTS)."""
+    ) -> None:
+        """`gains`: make_law's parameters of `variant` (validated there); `estimated_lengths`: the
+        estimated link lengths lhat as a callable of t (case 1's estimate reading) or None;
+        `time_origin`: a known time origin [stamp ns] (offline replay of a recorded run), else the
+        first state sets it; `limits`: the fault limits (SAFETY_DEFAULTS) and the plausibility
+        settings (plausibility.PLAUSIBILITY_DEFAULTS)."""
         self.variant = variant
-        self.trajectory, self.lengths = trajectory, lengths
+        self.trajectory, self.estimated_lengths = trajectory, estimated_lengths
         self.effort_limit = require_vector("effort_limit", effort_limit, 2, positive=True, high=EFFORT_LIMIT_MAX)
         self.trajectory_time = require_choice("trajectory_time", trajectory_time, TRAJECTORY_TIMES)
         self.use_measured_torque = require_choice("tde_torque_source", tde_torque_source, TORQUE_SOURCES) == "measured"
@@ -141,7 +143,7 @@ class TDEController:
         g = dict(gains)
         if tau_init is not None:
             g["tau_init"] = list(tau_init)
-        return make_law(self.variant, trajectory=self.trajectory, lengths=self.lengths, **g)
+        return make_law(self.variant, trajectory=self.trajectory, estimated_lengths=self.estimated_lengths, **g)
 
     def set_gains(self, gains: dict) -> None:
         """New gains at run time: a new law, tau(t-L) at the last command (ValueError, nothing
@@ -208,7 +210,15 @@ class TDEController:
         step.rejected = step.fault = self.protective_stop(reason)
         return step
 
-    def update(self, stamp_ns: int, theta, dtheta, effort=None, x=None, x_stamp_ns=None) -> Step:
+    def update(
+        self,
+        stamp_ns: int,
+        theta: np.ndarray,
+        dtheta: np.ndarray,
+        effort: np.ndarray | None = None,
+        x: np.ndarray | None = None,
+        x_stamp_ns: int | None = None,
+    ) -> Step:
         """The torque for the state stamped `stamp_ns`, or why it was rejected (a stamp equal to the
         last one, x_d out of reach, a non-finite torque: nothing of the law changed but what the
         Step says), or the fault that stopped the controller (Step.fault). `x_stamp_ns`: the stamp
@@ -260,7 +270,7 @@ class TDEController:
             return step
         if self.use_measured_torque:
             if measured:
-                self.law.applied(effort)
+                self.law.record_applied_torque(effort)
             if self.torque_fallback == measured:  # the source changes
                 self.torque_fallback = not measured
                 step.torque_source = (
@@ -288,7 +298,7 @@ class TDEController:
         limited = saturate(tau, self.effort_limit)
         if limited is not tau:
             step.clamped, tau = True, limited
-            self.law.applied(tau)
+            self.law.record_applied_torque(tau)
             if self.saturated_since_ns is None:
                 self.saturated_since_ns = stamp_ns
             elif (stamp_ns - self.saturated_since_ns) / 1e9 > self.safety["max_saturation_s"]:
@@ -303,21 +313,23 @@ class TDEController:
         self.last_tau = step.tau = tau
         return step
 
-    def following_error(self, theta, x=None) -> float:
+    def following_error(self, theta: ArrayLike, x: ArrayLike | None = None) -> float:
         """||x_d - x|| of the last update: x measured, or for a law without a pose (joint_ntsm) the
         end-effector where the estimated kinematics put it."""
         ref = self.law.reference
         if x is None:
-            x = forward_kinematics(self.law.lengths(self.law.D[ly.T_PREV])[:2], theta)
+            x = forward_kinematics(self.law.estimated_lengths(self.law.D[ly.T_PREV])[:2], theta)
         return math.hypot(ref[0] - x[0], ref[1] - x[1])
 
     @property
-    def reference(self):
-        """The (x_d, dx_d, ddx_d) row of the last update."""
+    def reference(self) -> np.ndarray | None:
+        """The (x_d, dx_d, ddx_d) row of the last update (None before the first)."""
         return self.law.reference
 
-    def internal_values(self, index) -> list:
+    def internal_values(self, index: ArrayLike) -> list:
+        """The law's last outputs at `index` (layout.flat_internals), as Python floats."""
         return self.law.internal_values(index)
 
     def warm_up(self) -> None:
+        """Load the law's compiled step now (TDELaw.warm_up)."""
         self.law.warm_up()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 from .closed_loop import Log, simulate
 from .metrics import DEFAULT_WINDOW, tracking_metrics
@@ -18,10 +18,10 @@ def run_comparison(
     scenario: Scenario,
     variants: Iterable[str],
     duration: float = 20.0,
-    window=DEFAULT_WINDOW,
+    window: Sequence[float] = DEFAULT_WINDOW,
     law_params: dict[str, dict] | None = None,
-    progress=None,
-):
+    progress: Callable[[str], object] | None = None,
+) -> tuple[dict[str, Log], dict[str, dict]]:
     """{variant: Log}, {variant: metrics}."""
     logs, metrics = {}, {}
     for v in variants:

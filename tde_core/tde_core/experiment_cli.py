@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 import time
+from collections.abc import Mapping, Sequence
 
 from .experiment import log_as_run, run_comparison
 from .laws import VARIANTS
@@ -23,7 +24,8 @@ def _variants(text: str):
     return out
 
 
-def format_table(metrics, case, reading, cumulative=False) -> str:
+def format_table(metrics: Mapping[str, Mapping], case: str, reading: str, cumulative: bool = False) -> str:
+    """The comparison as a text table, with afntsm's ratios to the others beside the paper's."""
     lines = [
         f"case {case} (reading {reading}{', cumulative' if cumulative else ''}), "
         f"window {metrics[next(iter(metrics))]['window']} s",
@@ -47,7 +49,7 @@ def format_table(metrics, case, reading, cumulative=False) -> str:
     return "\n".join(lines)
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="tde-experiment", description=__doc__)
     ap.add_argument("--case", choices=CASES, default="1")
     ap.add_argument(

@@ -16,7 +16,7 @@ What each figure shows, and why:
   joint_ntsm, never one axis for both;
 - MAX and RMS are bars in mm on a linear axis; the paper gives its comparison as ratios of
   afntsm to the other two (its absolute values are in its figures only), so those ratios are
-  drawn beside ours;
+  drawn beside this run's;
 - legends sit outside the axes, never on the data.
 """
 
@@ -124,7 +124,7 @@ def _bar_labels(ax, bars, values, fmt):
 
 
 def _ratio_panel(ax, ratios):
-    """afntsm's MAX and RMS as % of joint_ntsm's and task_ntsm's: ours beside the paper's."""
+    """afntsm's MAX and RMS as % of joint_ntsm's and task_ntsm's: this run's beside the paper's."""
     names, ours, paper = [], [], []
     for key, rj, rt, pair in ratios:
         for other, r, j in (("joint_ntsm", rj, 0), ("task_ntsm", rt, 1)):

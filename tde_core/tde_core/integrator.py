@@ -13,7 +13,7 @@ around zero velocity inside the period and convergence drops to 1st order.
 tests/test_integrator.py measures both.
 
 One compiled kernel (`zoh_rk4`, over the formulas of
-`model.acceleration_components`) integrates a single arm (B = 1) and a batch
+`model.forward_dynamics_kernel`) integrates a single arm (B = 1) and a batch
 (theta of shape (B, 2)), so both give the same numbers.
 """
 
@@ -23,9 +23,10 @@ import dataclasses
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .jit import njit
-from .model import ArmModel, acceleration_components
+from .model import ArmModel, ArmParams, forward_dynamics_kernel
 from .signals import sample_on_grid
 
 DEFAULT_SUBSTEPS = 10
@@ -50,14 +51,14 @@ def stage_count(substeps: int) -> int:
     return 2 * substeps + 1
 
 
-def stage_times(t0: float, dt: float, substeps: int) -> np.ndarray:
+def stage_times(t0: float | np.ndarray, dt: float, substeps: int) -> np.ndarray:
     """The 2 substeps + 1 times at which RK4 evaluates the right-hand side over [t0, t0 + dt]:
     t0 + j h / 2, j = 0..2 substeps, with h = dt / substeps (t0 may be an array: shape t0.shape + (2 substeps + 1,)
     for t0 of shape (..., 1))."""
     return t0 + (0.5 * (dt / substeps)) * np.arange(stage_count(substeps))
 
 
-def disturbance_samples(disturbance: Disturbance, times) -> np.ndarray:
+def disturbance_samples(disturbance: Disturbance, times: ArrayLike) -> np.ndarray:
     """tau_d at `times` (any shape) -> times.shape + (2,). A callable is called once on the whole
     array when it handles arrays (scenarios.disturbance_torque does), else once per time."""
     times = np.asarray(times, float)
@@ -69,20 +70,28 @@ def disturbance_samples(disturbance: Disturbance, times) -> np.ndarray:
 
 
 @njit
-def zoh_rk4(mp, theta, dtheta, torque, dist, dt, substeps, scratch):
+def zoh_rk4(
+    mp: ArmParams,
+    theta: np.ndarray,
+    dtheta: np.ndarray,
+    torque: np.ndarray,
+    dist: np.ndarray,
+    dt: float,
+    substeps: int,
+    scratch: np.ndarray,
+) -> None:
     """Advance B arms by dt with their torques held: `substeps` classical RK4 steps, in place.
 
     mp: ArmModel.params; theta, dtheta, torque: (B, 2) (B = 1 for one arm); dist: (2 substeps + 1, 2)
     disturbance torques at stage_times; scratch: (3, B, 2). Each RK4 stage is evaluated for all B
-    arms before the next stage: the arms are independent, so the CPU overlaps their evaluations.
-    Measured here: per arm ~15 % faster at B = 256 than one arm's stages one after another, and
-    ~25 % slower at B = 1 (the stage values pass through memory)."""
+    arms before the next stage: the arms are independent, so the CPU overlaps their evaluations
+    (docs/performance.md, "In-process")."""
     h = dt / substeps
     k1, k2, k3 = scratch[0], scratch[1], scratch[2]
     for i in range(substeps):
         j = 2 * i
         for b in range(theta.shape[0]):
-            k1[b, 0], k1[b, 1] = acceleration_components(
+            k1[b, 0], k1[b, 1] = forward_dynamics_kernel(
                 mp,
                 theta[b, 0],
                 theta[b, 1],
@@ -93,7 +102,7 @@ def zoh_rk4(mp, theta, dtheta, torque, dist, dt, substeps, scratch):
             )
         for b in range(theta.shape[0]):
             q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
-            k2[b, 0], k2[b, 1] = acceleration_components(
+            k2[b, 0], k2[b, 1] = forward_dynamics_kernel(
                 mp,
                 q1 + 0.5 * h * v1,
                 q2 + 0.5 * h * v2,
@@ -105,7 +114,7 @@ def zoh_rk4(mp, theta, dtheta, torque, dist, dt, substeps, scratch):
         for b in range(theta.shape[0]):
             q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
             a2, b2 = k2[b, 0], k2[b, 1]
-            k3[b, 0], k3[b, 1] = acceleration_components(
+            k3[b, 0], k3[b, 1] = forward_dynamics_kernel(
                 mp,
                 q1 + 0.5 * h * (v1 + 0.5 * h * a1),
                 q2 + 0.5 * h * (v2 + 0.5 * h * b1),
@@ -117,7 +126,7 @@ def zoh_rk4(mp, theta, dtheta, torque, dist, dt, substeps, scratch):
         for b in range(theta.shape[0]):
             q1, q2, v1, v2, a1, b1 = theta[b, 0], theta[b, 1], dtheta[b, 0], dtheta[b, 1], k1[b, 0], k1[b, 1]
             a2, b2, a3, b3 = k2[b, 0], k2[b, 1], k3[b, 0], k3[b, 1]
-            a4, b4 = acceleration_components(
+            a4, b4 = forward_dynamics_kernel(
                 mp,
                 q1 + h * (v1 + 0.5 * h * a2),
                 q2 + h * (v2 + 0.5 * h * b2),
@@ -137,7 +146,7 @@ def zoh_rk4(mp, theta, dtheta, torque, dist, dt, substeps, scratch):
 def rk4_step(
     model: ArmModel,
     state: ArmState,
-    torque,
+    torque: ArrayLike,
     dt: float,
     substeps: int = DEFAULT_SUBSTEPS,
     disturbance: Disturbance = None,

@@ -4,14 +4,15 @@ the simulator alike."""
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
 
-def all_finite(values) -> bool:
+def all_finite(values: np.ndarray | Sequence[float]) -> bool:
     """True when every value of a short 1-D vector is finite."""
     if isinstance(values, np.ndarray):
-        values = values.tolist()  # Python floats: math.isfinite on them costs a third
+        values = values.tolist()  # Python floats: math.isfinite takes them faster than numpy scalars
     return all(map(math.isfinite, values))
 
 

@@ -3,7 +3,10 @@ second period of the circle, t in [10, 20] s, plus summary statistics."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 # The paper's ratios of afntsm to (joint_ntsm, task_ntsm), section 4.2.
 PAPER_RATIOS = {
@@ -14,7 +17,7 @@ PAPER_RATIOS = {
 DEFAULT_WINDOW = (10.0, 20.0)
 
 
-def default_window(t_end: float, period: float = 10.0):
+def default_window(t_end: float, period: float = 10.0) -> tuple[tuple[float, float], str]:
     """The second period [T, 2T] if the run covers it, else what there is."""
     if t_end >= 2 * period - 1e-9:
         return (period, 2 * period), "the second period"
@@ -23,7 +26,8 @@ def default_window(t_end: float, period: float = 10.0):
     return (0.0, t_end), f"[0, {t_end:g}] s: the run is shorter than one period"
 
 
-def window_mask(t, window=DEFAULT_WINDOW) -> np.ndarray:
+def window_mask(t: ArrayLike, window: Sequence[float] = DEFAULT_WINDOW) -> np.ndarray:
+    """Which of the times t lie in `window` [s] (its ends included, to rounding)."""
     t = np.asarray(t, float)
     eps = 1e-9
     return (t >= window[0] - eps) & (t <= window[1] + eps)
@@ -56,7 +60,9 @@ UNITS = {
 DEFAULT_HOLD_S = 1.0
 
 
-def convergence_time(t, error_norm, threshold: float = 1e-3, hold_s: float = DEFAULT_HOLD_S):
+def convergence_time(
+    t: ArrayLike, error_norm: ArrayLike, threshold: float = 1e-3, hold_s: float = DEFAULT_HOLD_S
+) -> float | None:
     """The time after which the error norm stays below `threshold` [m] to the end of the run: the
     sample after the last one at or above it (a NaN counts as above). None when the error never
     stays below for `hold_s` seconds before the run ends: a run whose last few samples happen to
@@ -74,7 +80,11 @@ def convergence_time(t, error_norm, threshold: float = 1e-3, hold_s: float = DEF
 
 
 def tracking_metrics(
-    t, error_norm, window=DEFAULT_WINDOW, threshold: float = 1e-3, hold_s: float = DEFAULT_HOLD_S
+    t: ArrayLike,
+    error_norm: ArrayLike,
+    window: Sequence[float] = DEFAULT_WINDOW,
+    threshold: float = 1e-3,
+    hold_s: float = DEFAULT_HOLD_S,
 ) -> dict:
     """MAX, RMS, mean, median, std, min of the error norm in `window`, and the convergence time
     (convergence_time: below `threshold` [m] from then to the end, for at least `hold_s`)."""
@@ -102,7 +112,7 @@ def tracking_metrics(
     }
 
 
-def paper_ratio_rows(metrics, case):
+def paper_ratio_rows(metrics: Mapping[str, Mapping], case: str | int) -> list[tuple]:
     """[(key, afntsm/joint_ntsm, afntsm/task_ntsm, the paper's pair or None)] for MAX and RMS when
     all three variants are in `metrics` ({variant: tracking metrics}); [] otherwise. The paper gives
     these ratios in its text (section 4.2, cases 1 and 2); its absolute values only in figures."""
@@ -122,7 +132,7 @@ def paper_ratio_rows(metrics, case):
     return rows
 
 
-def axis_metrics(t, x_d, x, window=DEFAULT_WINDOW) -> dict:
+def axis_metrics(t: ArrayLike, x_d: ArrayLike, x: ArrayLike, window: Sequence[float] = DEFAULT_WINDOW) -> dict:
     """Per task axis: MAX |e| and RMS e in the window."""
     m = window_mask(t, window)
     e = (np.asarray(x_d, float) - np.asarray(x, float))[m]
@@ -133,7 +143,7 @@ def axis_metrics(t, x_d, x, window=DEFAULT_WINDOW) -> dict:
     }
 
 
-def torque_metrics(t, tau, window=DEFAULT_WINDOW) -> dict:
+def torque_metrics(t: ArrayLike, tau: ArrayLike, window: Sequence[float] = DEFAULT_WINDOW) -> dict:
     """Per joint: RMS and peak |tau| [N m], and the chattering index = total variation
     sum |tau_k+1 - tau_k| in the window [N m] (and per second of the window [N m/s])."""
     t = np.asarray(t, float)

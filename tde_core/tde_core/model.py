@@ -8,7 +8,7 @@ clockwise; gravity acts along -y (G in eq 43 has cos(theta1)).
 
 Note on C (eq 43): the paper's C(theta, dtheta) gives the right vector
 C(theta, dtheta) dtheta, but its first row splits the terms so that
-dM/dt - 2C is not skew-symmetric. We use the Christoffel-symbol form
+dM/dt - 2C is not skew-symmetric. The code uses the Christoffel-symbol form
 (Slotine & Li), which gives the *same* vector C dtheta for every state, and
 makes dM/dt - 2C skew-symmetric (the passivity property).
 """
@@ -21,8 +21,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from .jit import njit, python_version
+from .jit import FloatOrArray, njit, uncompiled
 from .linalg import matvec
 from .validation import require_finite, require_nonnegative, require_positive
 
@@ -63,7 +64,7 @@ class ArmModel:
             require_nonnegative(name, getattr(self, name))
         require_finite("delta_e", self.delta_e)
 
-    def replace(self, **changes) -> ArmModel:
+    def replace(self, **changes: float) -> ArmModel:
         """A copy with some parameters changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
@@ -151,7 +152,7 @@ def _gravity_from_trig(mp, c1, s1, c2, s2):
 
 
 @njit
-def _coupling(mp, th2):
+def _coupling_kernel(mp, th2):
     return _coupling_from_trig(mp, np.cos(th2), np.sin(th2))
 
 
@@ -166,25 +167,27 @@ def _coriolis_from_coupling(h, d1, d2):
 
 
 @njit
-def mass_components(mp, th2):
+def mass_matrix_kernel(mp: ArmParams, th2: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray, float]:
     """(M11, M12, M22) of eq 43."""
-    return _mass_from_coupling(mp, _coupling(mp, th2)[0])
+    return _mass_from_coupling(mp, _coupling_kernel(mp, th2)[0])
 
 
 @njit
-def coriolis_components(mp, th2, d1, d2):
+def coriolis_vector_kernel(
+    mp: ArmParams, th2: FloatOrArray, d1: FloatOrArray, d2: FloatOrArray
+) -> tuple[FloatOrArray, FloatOrArray]:
     """C(theta, dtheta) dtheta, component-wise."""
-    return _coriolis_from_coupling(_coupling(mp, th2)[1], d1, d2)
+    return _coriolis_from_coupling(_coupling_kernel(mp, th2)[1], d1, d2)
 
 
 @njit
-def gravity_components(mp, th1, th2):
+def gravity_kernel(mp: ArmParams, th1: FloatOrArray, th2: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray]:
     """G(theta) of eq 43, component-wise."""
     return _gravity_from_trig(mp, np.cos(th1), np.sin(th1), np.cos(th2), np.sin(th2))
 
 
 @njit
-def friction_components(mp, d1, d2):
+def friction_kernel(mp: ArmParams, d1: FloatOrArray, d2: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray]:
     """F(dtheta), eq 44: viscous + Coulomb, Fv dtheta + Fc sgn(dtheta).
 
     The Coulomb sign is regularised as dtheta / sqrt(dtheta^2 + v_s^2) with
@@ -206,25 +209,29 @@ def friction_components(mp, d1, d2):
 
 
 @njit
-def acceleration_components(mp, th1, th2, d1, d2, u1, u2):
+def forward_dynamics_kernel(
+    mp: ArmParams,
+    th1: FloatOrArray,
+    th2: FloatOrArray,
+    d1: FloatOrArray,
+    d2: FloatOrArray,
+    u1: FloatOrArray,
+    u2: FloatOrArray,
+) -> tuple[FloatOrArray, FloatOrArray]:
     """Joint acceleration of eq 1 for the net input u = tau - tau_d: M^-1 (u - C dtheta - G - F)."""
     c1, s1, c2, s2 = np.cos(th1), np.sin(th1), np.cos(th2), np.sin(th2)
     m, h = _coupling_from_trig(mp, c2, s2)  # shared by M and C
     m11, m12, m22 = _mass_from_coupling(mp, m)
     k1, k2 = _coriolis_from_coupling(h, d1, d2)
     g1, g2 = _gravity_from_trig(mp, c1, s1, c2, s2)
-    f1, f2 = friction_components(mp, d1, d2)
+    f1, f2 = friction_kernel(mp, d1, d2)
     r1, r2 = u1 - k1 - g1 - f1, u2 - k2 - g2 - f2  # u - C dtheta - G - F
     inv_det = 1.0 / (m11 * m22 - m12 * m12)
     return (m22 * r1 - m12 * r2) * inv_det, (m11 * r2 - m12 * r1) * inv_det
 
 
 # Array API (Pinocchio style): theta, dtheta of shape (..., 2), evaluated with numpy by the
-# uncompiled component formulas above.
-_coupling_np = python_version(_coupling)
-_mass_np, _coriolis_np = python_version(mass_components), python_version(coriolis_components)
-_gravity_np, _friction_np = python_version(gravity_components), python_version(friction_components)
-_acceleration_np = python_version(acceleration_components)
+# uncompiled kernels above (jit.uncompiled).
 
 
 def _split(v):
@@ -232,36 +239,37 @@ def _split(v):
     return v[..., 0], v[..., 1]
 
 
-def mass_matrix(model: ArmModel, theta) -> np.ndarray:
+def mass_matrix(model: ArmModel, theta: ArrayLike) -> np.ndarray:
     """M(theta), eq 43. theta: (..., 2) -> (..., 2, 2)."""
     th2 = np.asarray(theta, float)[..., 1]
-    m11, m12, m22 = _mass_np(model.params, th2)
+    m11, m12, m22 = uncompiled(mass_matrix_kernel)(model.params, th2)
     return np.stack([np.stack([m11, m12], -1), np.stack([m12, np.full_like(th2, m22)], -1)], -2)
 
 
-def coriolis(model: ArmModel, theta, dtheta) -> np.ndarray:
+def coriolis(model: ArmModel, theta: ArrayLike, dtheta: ArrayLike) -> np.ndarray:
     """C(theta, dtheta) in Christoffel form; C @ dtheta equals eq 43's."""
-    _, h = _coupling_np(model.params, np.asarray(theta, float)[..., 1])
+    _, h = uncompiled(_coupling_kernel)(model.params, np.asarray(theta, float)[..., 1])
     d1, d2 = _split(dtheta)
     return np.stack([np.stack([-h * d2, -h * (d1 + d2)], -1), np.stack([h * d1, 0.0 * d1], -1)], -2)
 
 
-def coriolis_vector(model: ArmModel, theta, dtheta) -> np.ndarray:
+def coriolis_vector(model: ArmModel, theta: ArrayLike, dtheta: ArrayLike) -> np.ndarray:
     """C(theta, dtheta) dtheta."""
-    return np.stack(_coriolis_np(model.params, np.asarray(theta, float)[..., 1], *_split(dtheta)), -1)
+    th2 = np.asarray(theta, float)[..., 1]
+    return np.stack(uncompiled(coriolis_vector_kernel)(model.params, th2, *_split(dtheta)), -1)
 
 
-def gravity(model: ArmModel, theta) -> np.ndarray:
+def gravity(model: ArmModel, theta: ArrayLike) -> np.ndarray:
     """G(theta), eq 43."""
-    return np.stack(_gravity_np(model.params, *_split(theta)), -1)
+    return np.stack(uncompiled(gravity_kernel)(model.params, *_split(theta)), -1)
 
 
-def friction(model: ArmModel, dtheta) -> np.ndarray:
-    """F(dtheta), eq 44 (see friction_components for the Coulomb sign)."""
-    return np.stack(_friction_np(model.params, *_split(dtheta)), -1)
+def friction(model: ArmModel, dtheta: ArrayLike) -> np.ndarray:
+    """F(dtheta), eq 44 (see friction_kernel for the Coulomb sign)."""
+    return np.stack(uncompiled(friction_kernel)(model.params, *_split(dtheta)), -1)
 
 
-def potential_energy(model: ArmModel, theta):
+def potential_energy(model: ArmModel, theta: ArrayLike) -> FloatOrArray:
     """P(theta) with dP/dtheta = G(theta) (eq 43's G is conservative)."""
     th1, th2 = _split(theta)
     t12 = th1 + th2
@@ -270,12 +278,14 @@ def potential_energy(model: ArmModel, theta):
     )
 
 
-def kinetic_energy(model: ArmModel, theta, dtheta):
+def kinetic_energy(model: ArmModel, theta: ArrayLike, dtheta: ArrayLike) -> FloatOrArray:
     """0.5 dtheta^T M(theta) dtheta."""
     return 0.5 * np.einsum("...i,...i->...", np.asarray(dtheta, float), matvec(mass_matrix(model, theta), dtheta))
 
 
-def inverse_dynamics(model: ArmModel, theta, dtheta, ddtheta, disturbance=0.0) -> np.ndarray:
+def inverse_dynamics(
+    model: ArmModel, theta: ArrayLike, dtheta: ArrayLike, ddtheta: ArrayLike, disturbance: ArrayLike = 0.0
+) -> np.ndarray:
     """tau from eq 1: M ddtheta + C dtheta + G + F + tau_d."""
     return (
         matvec(mass_matrix(model, theta), np.asarray(ddtheta, float))
@@ -286,11 +296,13 @@ def inverse_dynamics(model: ArmModel, theta, dtheta, ddtheta, disturbance=0.0) -
     )
 
 
-def forward_dynamics(model: ArmModel, theta, dtheta, torque, disturbance=0.0) -> np.ndarray:
+def forward_dynamics(
+    model: ArmModel, theta: ArrayLike, dtheta: ArrayLike, torque: ArrayLike, disturbance: ArrayLike = 0.0
+) -> np.ndarray:
     """Joint acceleration from eq 1: M^-1 (tau - C dtheta - G - F - tau_d).
 
     `disturbance` is the external disturbance torque tau_d of eq 1 (it enters
     with a minus sign, as in the paper).
     """
     u = np.asarray(torque, float) - disturbance
-    return np.stack(_acceleration_np(model.params, *_split(theta), *_split(dtheta), *_split(u)), -1)
+    return np.stack(uncompiled(forward_dynamics_kernel)(model.params, *_split(theta), *_split(dtheta), *_split(u)), -1)

@@ -8,12 +8,13 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .integrator import DEFAULT_SUBSTEPS, ArmState, rk4_step
-from .kinematics import forward_kinematics, forward_kinematics_components, inverse_kinematics
+from .kinematics import forward_kinematics, forward_kinematics_kernel, inverse_kinematics
 from .model import ArmModel
 from .scenarios import Scenario
-from .trajectory import circle
+from .trajectory import Trajectory, circle
 
 
 @dataclasses.dataclass
@@ -29,16 +30,18 @@ class PlantOutput:
 
 
 class Plant:
+    """The arm (model and state) in a scenario, stepped once per control period."""
+
     def __init__(
         self,
         model: ArmModel = ArmModel(),
         scenario: Scenario = Scenario(),
-        trajectory=None,
+        trajectory: Trajectory | None = None,
         period: float = 1e-3,
         substeps: int = DEFAULT_SUBSTEPS,
         initial_theta: np.ndarray | None = None,
         initial_dtheta: np.ndarray | None = None,
-    ):
+    ) -> None:
         self.model = model
         self.scenario = scenario
         self.trajectory = circle() if trajectory is None else trajectory
@@ -53,7 +56,8 @@ class Plant:
         self.initial_dtheta = np.zeros(2) if initial_dtheta is None else np.asarray(initial_dtheta, float)
         self.reset()
 
-    def lengths(self, t: float) -> np.ndarray:
+    def lengths(self, t: float | np.ndarray) -> np.ndarray:
+        """The real arm's link lengths at t (Scenario.plant_lengths)."""
         return self.scenario.plant_lengths(t, self.model.link_lengths)
 
     def reset(self) -> None:
@@ -63,7 +67,7 @@ class Plant:
         self._disturbance = self.scenario.disturbance()
         self._output: PlantOutput | None = None
 
-    def time(self, k):
+    def time(self, k: int | np.ndarray) -> float | np.ndarray:
         """t_k from integer nanoseconds, exactly what a ROS stamp of step k gives (k: an int or an
         integer array)."""
         return (k * self.period_ns) / 1e9
@@ -74,14 +78,14 @@ class Plant:
             t = self.time(self.k)
             if self.state.theta.shape == (2,):  # one arm (the simulator node): eq 3, compiled
                 (l1, l2), (th1, th2) = self.lengths(t), self.state.theta
-                x_true = np.array(forward_kinematics_components(l1, l2, th1, th2))
+                x_true = np.array(forward_kinematics_kernel(l1, l2, th1, th2))
             else:
                 x_true = forward_kinematics(self.lengths(t), self.state.theta)
             x_meas = x_true if self._noise is None else x_true + self._noise.sample(t, self.period)
             self._output = PlantOutput(self.k, t, self.state.theta.copy(), self.state.dtheta.copy(), x_true, x_meas)
         return self._output
 
-    def advance(self, torque) -> None:
+    def advance(self, torque: ArrayLike) -> None:
         """Apply `torque` (held over one period) and step k -> k+1."""
         self.output()  # the sensors sample every step, so the noise sequence does not depend on callers
         self.state = rk4_step(self.model, self.state, torque, self.period, self.substeps, self._disturbance)
@@ -89,8 +93,9 @@ class Plant:
         self.k += 1
 
     def warm_up(self) -> None:
-        """Load the compiled integrator now (numba loads a kernel on its first call, which can take
-        a few hundred ms), without changing the plant's state."""
+        """Load the compiled integrator now, not on the first step (numba loads a kernel's machine
+        code on its first call; docs/performance.md says how long that takes), without changing the
+        plant's state."""
         rk4_step(self.model, self.state.copy(), np.zeros(2), self.period, self.substeps, self._disturbance)
 
     def disturbance_at(self, t: float) -> np.ndarray:

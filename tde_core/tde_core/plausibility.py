@@ -85,7 +85,7 @@ def as_settings(checked: dict) -> dict:
 class InputCheck:
     """The limits (validate_plausibility's result) and the last plausible state."""
 
-    def __init__(self, settings: dict):
+    def __init__(self, settings: dict) -> None:
         self.s = settings
         self.forget()
 
@@ -94,7 +94,9 @@ class InputCheck:
         self.last = None  # (stamp ns, theta, dtheta)
         self.poses = []  # up to two (stamp ns, x) of plausible states, oldest first
 
-    def problem(self, stamp_ns: int, theta, dtheta, effort, x) -> str | None:
+    def problem(
+        self, stamp_ns: int, theta: np.ndarray, dtheta: np.ndarray, effort: np.ndarray | None, x: np.ndarray | None
+    ) -> str | None:
         """Why the state is implausible, or None (then it is remembered as the last plausible)."""
         s = self.s
         out = (theta < s["position_min"]) | (theta > s["position_max"])

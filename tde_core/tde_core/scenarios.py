@@ -7,7 +7,7 @@ case 1   kinematic uncertainty l1 = 1.2 + 0.1 sin(2 pi t), l2 = 1.3 + 0.1 sin(2 
          controllers keep the fixed estimate; reading "estimate": the plant is
          Table 1 and the controllers' kinematic estimate varies.
 case 2   external disturbance torque tau_d (eq 1): sinusoids and steps of a few
-         N m (the paper's Fig. 10 is not in our copy), see `disturbance_torque`.
+         N m (the copy of the paper at hand lacks Fig. 10), see `disturbance_torque`.
 case 3   measurement noise on the end-effector position x: Simulink's
          band-limited white noise (power 4e-8; sample time 0.1 s, the block's
          default, as 4.2.3 leaves "other parameters at default values":
@@ -25,10 +25,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from .jit import njit
+from .jit import FloatOrArray, njit
+from .trajectory import LengthSignal
 from .validation import require_choice, require_nonnegative, require_positive
 
 CASES = ("nominal", "1", "2", "3")
@@ -41,7 +44,7 @@ class Scenario:
     case: str = "nominal"
     reading: str = DEFAULT_READING
     seed: int = 0
-    l_hat: tuple = (1.2, 1.3)  # the controllers' estimated lengths (paper 4.1)
+    lhat: tuple = (1.2, 1.3)  # the controllers' estimated lengths (paper 4.1)
     length_centre: tuple = (1.2, 1.3)  # case 1: l_i = centre_i + amplitude sin(2 pi f t) (paper 4.2.1)
     length_amplitude: float = 0.1  # case 1
     length_frequency: float = 1.0  # case 1 [Hz]
@@ -99,7 +102,7 @@ class Scenario:
         accel = -self.length_amplitude * w * w * np.sin(w * t)
         return np.concatenate([self._varying_lengths(t), np.stack([rate, rate, accel, accel], axis=-1)], axis=-1)
 
-    def plant_lengths(self, t, nominal: np.ndarray) -> np.ndarray:
+    def plant_lengths(self, t: FloatOrArray, nominal: ArrayLike) -> np.ndarray:
         """The real arm's link lengths at t, a time or an array of times (what the end-effector
         sensor sees): shape t.shape + (2,)."""
         if self.kinematic_uncertainty and self.reading == "plant":
@@ -108,15 +111,15 @@ class Scenario:
             return np.array(nominal, float)
         return np.broadcast_to(np.asarray(nominal, float), np.shape(t) + (2,)).copy()
 
-    def estimated_lengths(self):
-        """None (controllers keep their constant l_hat) or a callable t -> the estimate's rows
+    def estimated_lengths(self) -> LengthSignal | None:
+        """None (controllers keep their constant lhat) or a callable t -> the estimate's rows
         (l1, l2, dl1/dt, dl2/dt, d2l1/dt2, d2l2/dt2), shape t.shape + (6,): the controller's
         own signal, so it knows its rates."""
         if self.kinematic_uncertainty and self.reading == "estimate":
             return self._varying_length_rows
         return None
 
-    def disturbance(self):
+    def disturbance(self) -> Callable[[FloatOrArray], np.ndarray] | None:
         """None or a callable t -> tau_d (case 2; case 3 when cumulative)."""
         return disturbance_torque if self.dynamic_uncertainty else None
 
@@ -126,7 +129,7 @@ class Scenario:
         return MeasurementNoise(self.noise_power, self.noise_sample_time, self.noise_filter_cutoff, self.seed)
 
 
-def disturbance_torque(t) -> np.ndarray:
+def disturbance_torque(t: FloatOrArray) -> np.ndarray:
     """Case 2 tau_d [N m]: a slow and a fast sinusoid on each joint, plus steps
     at t = 3 s (joint 1, +2 N m), t = 7 s (joint 2, -1.5 N m) and their release
     at t = 13 s and t = 17 s, so the scoring window [10, 20] s sees a step too.
@@ -145,7 +148,7 @@ class MeasurementNoise:
     `sample(k, dt)` must be called for consecutive steps k = 0, 1, 2, ...
     """
 
-    def __init__(self, power: float, sample_time: float, cutoff_hz: float, seed: int):
+    def __init__(self, power: float, sample_time: float, cutoff_hz: float, seed: int) -> None:
         self.std = math.sqrt(power / sample_time)
         self.sample_time = sample_time
         self.cutoff_hz = cutoff_hz
@@ -167,7 +170,7 @@ class MeasurementNoise:
         self._filtered = lowpass_step(self._filtered, self.held(t), self.cutoff_hz, dt)
         return self._filtered.copy()
 
-    def sequence(self, times, dt: float) -> np.ndarray:
+    def sequence(self, times: ArrayLike, dt: float) -> np.ndarray:
         """What `sample` returns at each of the control steps `times` (t_0 = 0, t_k = k dt), in one
         go: (len(times), 2). Same numbers, same stream: the held samples are drawn in order."""
         times = np.asarray(times, float)
@@ -188,14 +191,14 @@ def lowpass_alpha(cutoff_hz: float, dt: float) -> float:
     return 1.0 - math.exp(-2.0 * math.pi * cutoff_hz * dt)
 
 
-def lowpass_step(previous, u, cutoff_hz: float, dt: float):
+def lowpass_step(previous: ArrayLike | None, u: ArrayLike, cutoff_hz: float, dt: float) -> np.ndarray:
     """One step of the first-order discrete low-pass y += alpha (u - y), started at alpha u."""
     prev = np.full(np.shape(u), np.nan) if previous is None else np.asarray(previous, float)
     return lowpass_sequence(np.asarray(u, float)[None, :], lowpass_alpha(cutoff_hz, dt), prev)[0]
 
 
 @njit
-def lowpass_sequence(u, alpha, previous):
+def lowpass_sequence(u: np.ndarray, alpha: float, previous: np.ndarray) -> np.ndarray:
     """The low-pass over the rows of u (n, 2); previous: the filter state before, NaN if none."""
     y = np.empty_like(u)
     for k in range(u.shape[0]):
@@ -206,6 +209,7 @@ def lowpass_sequence(u, alpha, previous):
 
 
 def make_scenario(
-    case="nominal", reading: str = DEFAULT_READING, seed: int = 0, cumulative: bool = False, **overrides
+    case: str | int = "nominal", reading: str = DEFAULT_READING, seed: int = 0, cumulative: bool = False, **overrides
 ) -> Scenario:
+    """A Scenario of `case` (a number is taken as its name: 1 -> "1")."""
     return Scenario(case=str(case), reading=reading, seed=seed, cumulative=cumulative, **overrides)

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import ArrayLike
 
 
-def sample_on_grid(fn, times, width: int, pack=None) -> np.ndarray:
+def sample_on_grid(
+    fn: Callable, times: ArrayLike, width: int, pack: Callable[[object], np.ndarray] | None = None
+) -> np.ndarray:
     """fn at each of `times` (any shape) -> times.shape + (width,). `pack` turns what fn returns
     into an array (default: np.asarray). fn is called once on the flattened times when it handles
     arrays (it returns one row per time), else once per time."""

@@ -22,7 +22,7 @@ class RealTimeStepping:
     """The policy's state: the next tick, and the counts of late, timed-out, caught-up and resynced
     steps (in `counts`, a dict it adds to: the simulator's own, so its reports carry them)."""
 
-    def __init__(self, period: float, max_lag: float, command_timeout: float, counts: dict | None = None):
+    def __init__(self, period: float, max_lag: float, command_timeout: float, counts: dict | None = None) -> None:
         self.period, self.max_lag, self.command_timeout = float(period), float(max_lag), float(command_timeout)
         self.counts = counts if counts is not None else {}
         for key in ("late", "timeouts", "overruns", "caught_up"):

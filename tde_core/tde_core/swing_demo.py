@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -11,7 +12,7 @@ from .kinematics import forward_kinematics
 from .model import ArmModel, kinetic_energy, potential_energy
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--duration", type=float, default=3.0, help="simulated seconds (default 3)")
     ap.add_argument("--theta", type=float, nargs=2, default=[0.0, 0.5], metavar=("TH1", "TH2"))

@@ -4,6 +4,7 @@ the value it got and the valid range."""
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 
 import numpy as np
 
@@ -16,14 +17,14 @@ def _as_float(name: str, value) -> float:
     return x
 
 
-def require_finite(name: str, value) -> float:
+def require_finite(name: str, value: object) -> float:
     x = _as_float(name, value)
     if not math.isfinite(x):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return x
 
 
-def require_positive(name: str, value, high: float = math.inf) -> float:
+def require_positive(name: str, value: object, high: float = math.inf) -> float:
     x = require_finite(name, value)
     if not 0.0 < x <= high:
         raise ValueError(
@@ -32,7 +33,7 @@ def require_positive(name: str, value, high: float = math.inf) -> float:
     return x
 
 
-def require_nonnegative(name: str, value, high: float = math.inf) -> float:
+def require_nonnegative(name: str, value: object, high: float = math.inf) -> float:
     x = require_finite(name, value)
     if not 0.0 <= x <= high:
         raise ValueError(
@@ -53,7 +54,7 @@ def _close(high: float) -> str:
     return ")" if high == math.inf else "]"
 
 
-def require_in_range(name: str, value, low: float, high: float) -> float:
+def require_in_range(name: str, value: object, low: float, high: float) -> float:
     """low <= value <= high."""
     x = require_finite(name, value)
     if not low <= x <= high:
@@ -62,7 +63,7 @@ def require_in_range(name: str, value, low: float, high: float) -> float:
 
 
 def require_vector(
-    name: str, value, size: int, *, positive: bool = False, low: float = -math.inf, high: float = math.inf
+    name: str, value: object, size: int, *, positive: bool = False, low: float = -math.inf, high: float = math.inf
 ) -> np.ndarray:
     """A finite float vector of exactly `size` entries (a scalar is broadcast), each in
     [low, high] (and > 0 when `positive`)."""
@@ -86,7 +87,7 @@ def require_vector(
     return a
 
 
-def require_int(name: str, value, low: int, high: int) -> int:
+def require_int(name: str, value: object, low: int, high: int) -> int:
     """A whole number in [low, high] (a float with no fraction is accepted)."""
     try:
         ok = not isinstance(value, bool) and float(value).is_integer() and low <= int(value) <= high
@@ -97,7 +98,7 @@ def require_int(name: str, value, low: int, high: int) -> int:
     return int(value)
 
 
-def require_choice(name: str, value, choices) -> str:
+def require_choice(name: str, value: object, choices: Collection) -> str:
     if value not in choices:
         raise ValueError(f"{name} must be one of {', '.join(map(str, choices))}; got {value!r}")
     return value

@@ -7,10 +7,12 @@ Choices where the paper is silent are parameters too (docs/paper.md, "Choices wh
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from ..kinematics import ELBOWS
-from ..trajectory import circle
+from ..trajectory import LengthSignal, Trajectory, circle
 from ..validation import require_choice, require_positive, require_vector
 from ..variants import VARIANTS
 from .law import BatchLaw, TDELaw
@@ -194,17 +196,25 @@ def validate_params(variant: str, params: dict) -> dict:
     return out
 
 
-def make_law(variant: str, trajectory=None, lengths=None, **params) -> TDELaw:
+def make_law(
+    variant: str, trajectory: Trajectory | None = None, estimated_lengths: LengthSignal | None = None, **params: object
+) -> TDELaw:
     """A ready law. `trajectory` defaults to the paper's circle (eq 45);
-    `lengths` is a callable t -> (l1_hat, l2_hat), or t -> the (6,) row (l1_hat, l2_hat, and
-    their first and second time derivatives), that overrides the constant estimate (case 1,
-    "estimate" reading). joint_ntsm's reference derivatives include the rates (the estimate is
-    the controller's own signal, so it knows them); a callable of lengths alone means rates 0."""
+    `estimated_lengths` is a callable t -> lhat = (l1_hat, l2_hat), or t -> the (6,) row (l1_hat,
+    l2_hat, and their first and second time derivatives), that overrides the constant estimate
+    (case 1, "estimate" reading). joint_ntsm's reference derivatives include the rates (the
+    estimate is the controller's own signal, so it knows them); a callable of lengths alone means
+    rates 0."""
     p = validate_params(variant, params)
-    return TDELaw(variant, pack_params(variant, p), _trajectory(trajectory), _lengths(lengths, p))
+    return TDELaw(variant, pack_params(variant, p), _trajectory(trajectory), _estimated_lengths(estimated_lengths, p))
 
 
-def make_batch_law(variant: str, params_list, trajectory=None, lengths=None) -> BatchLaw:
+def make_batch_law(
+    variant: str,
+    params_list: Sequence[dict],
+    trajectory: Trajectory | None = None,
+    estimated_lengths: LengthSignal | None = None,
+) -> BatchLaw:
     """B laws of one variant in one object: measurements of shape (B, 2) in, torques (B, 2) out.
     Each entry of `params_list` is validated like make_law's parameters; they may differ in
     everything but the period (simulate_batch also needs one l1_hat, l2_hat for the batch)."""
@@ -221,18 +231,18 @@ def make_batch_law(variant: str, params_list, trajectory=None, lengths=None) -> 
     if len(periods) > 1:
         raise ValueError(f"period must be the same for every law of a batch, got {periods}")
     P = np.stack([pack_params(variant, c) for c in checked])
-    if lengths is None:
+    if estimated_lengths is None:
         fixed = np.array([[c["l1_hat"], c["l2_hat"], 0.0, 0.0, 0.0, 0.0] for c in checked])
-        lengths = lambda t: fixed  # noqa: E731
-    return BatchLaw(variant, P, _trajectory(trajectory), lengths)
+        estimated_lengths = lambda t: fixed  # noqa: E731
+    return BatchLaw(variant, P, _trajectory(trajectory), estimated_lengths)
 
 
 def _trajectory(trajectory):
     return circle() if trajectory is None else trajectory
 
 
-def _lengths(lengths, p):
-    if lengths is None:
+def _estimated_lengths(estimated_lengths, p):
+    if estimated_lengths is None:
         fixed = np.array([p["l1_hat"], p["l2_hat"], 0.0, 0.0, 0.0, 0.0])
-        lengths = lambda t: fixed  # noqa: E731
-    return lengths
+        estimated_lengths = lambda t: fixed  # noqa: E731
+    return estimated_lengths

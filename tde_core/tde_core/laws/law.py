@@ -17,11 +17,12 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..jit import njit, prange
-from ..trajectory import length_rows, reference_samples
+from ..trajectory import LengthSignal, Trajectory, length_rows, reference_samples
 from . import layout as ly
-from .ntsm import ntsm_term_of, rate_factor_of, sliding_surface_of
+from .ntsm import ntsm_term_kernel, rate_factor_kernel, sliding_surface_kernel
 from .spaces import joint_space_errors, task_space_errors, task_space_to_joint
 from .switching import adaptive_fuzzy_switching, sat_switching
 from .tde import tde_estimate
@@ -39,7 +40,18 @@ class Measurement:
 
 
 @njit
-def law_step(P, D, t, theta, dtheta, x, tx, ref, lhat, O):
+def law_step(
+    P: np.ndarray,
+    D: np.ndarray,
+    t: float,
+    theta: np.ndarray,
+    dtheta: np.ndarray,
+    x: np.ndarray,
+    tx: float,
+    ref: np.ndarray,
+    lhat: np.ndarray,
+    O: np.ndarray,
+) -> int:
     """One update at time t: writes tau and the internals into O, moves the state D on, and
     returns layout.OK; or returns an error code and changes nothing (a time not after the previous
     one; x_d out of reach of the estimated kinematics, joint space).
@@ -62,12 +74,12 @@ def law_step(P, D, t, theta, dtheta, x, tx, ref, lhat, O):
     p, q = P[ly.P_EXP], P[ly.Q_EXP]
     for i in range(ly.N_AXES):
         e, de, K = O[ly.E + i], O[ly.DE + i], P[ly.GAIN_K + i]
-        s = sliding_surface_of(e, de, K, p, q)  # eq 11
+        s = sliding_surface_kernel(e, de, K, p, q)  # eq 11
         if P[ly.FUZZY] > 0.5:
             g, m = ly.GAMMA + i * ly.N_SETS, ly.PSI + i * ly.N_SETS
             u, k, rho, sigma = adaptive_fuzzy_switching(  # eqs 22, 26, 34
                 s,
-                rate_factor_of(de, K, p, q),
+                rate_factor_kernel(de, K, p, q),
                 dt,
                 D[g : g + ly.N_SETS],
                 D[ly.SIGMA + i],
@@ -87,20 +99,31 @@ def law_step(P, D, t, theta, dtheta, x, tx, ref, lhat, O):
         else:
             u = sat_switching(s, P[ly.K_SW + i], P[ly.PHI + i])  # eq 47
         O[ly.S + i], O[ly.U_SW + i] = s, u
-        O[ly.ACCEL + i] = O[ly.A_REF + i] + ntsm_term_of(de, K, p, q) + u  # brackets of eqs 15/22/46
+        O[ly.ACCEL + i] = O[ly.A_REF + i] + ntsm_term_kernel(de, K, p, q) + u  # brackets of eqs 15/22/46
     a1, a2 = O[ly.ACCEL], O[ly.ACCEL + 1]
     if task:
         a1, a2 = task_space_to_joint(lhat, theta, dtheta, a1, a2)
     for i, a in ((0, a1), (1, a2)):
         tau = h_hat[i] + P[ly.MBAR + i] * a
         O[ly.TAU + i] = tau
-        D[ly.TAU_1 + i] = tau  # tau(t-L) of the next step, unless `applied` says otherwise
+        D[ly.TAU_1 + i] = tau  # tau(t-L) of the next step, unless `record_applied_torque` says otherwise
     D[ly.T_PREV], D[ly.STARTED] = t, 1.0
     return ly.OK
 
 
 @njit(parallel=True)
-def law_step_batch(P, D, t, theta, dtheta, x, ref, lhat, O, codes):
+def law_step_batch(
+    P: np.ndarray,
+    D: np.ndarray,
+    t: float,
+    theta: np.ndarray,
+    dtheta: np.ndarray,
+    x: np.ndarray,
+    ref: np.ndarray,
+    lhat: np.ndarray,
+    O: np.ndarray,
+    codes: np.ndarray,
+) -> None:
     """law_step for B laws (rows of P, D, theta, dtheta, x, lhat, O; one ref), spread over the cores."""
     for b in prange(P.shape[0]):
         codes[b] = law_step(P[b], D[b], t, theta[b], dtheta[b], x[b], t, ref, lhat[b], O[b])
@@ -111,7 +134,8 @@ def not_after_previous(t: float, previous: float) -> str:
     return f"measurement time {t!r} s is not after the previous one ({previous!r} s)"
 
 
-def raise_for(code: int, t: float, previous: float, lhat) -> None:
+def raise_for(code: int, t: float, previous: float, lhat: ArrayLike) -> None:
+    """Raise the ValueError that says why a law step returned `code`; nothing for layout.OK."""
     if code == ly.TIME_NOT_INCREASING:
         raise ValueError(not_after_previous(t, previous))
     if code == ly.OUT_OF_REACH:
@@ -127,12 +151,12 @@ class TDELaw:
     """One law: parameters P, state D, and what it needs from outside (the trajectory and the
     estimated link lengths) sampled at each update."""
 
-    def __init__(self, variant: str, P: np.ndarray, trajectory, lengths):
+    def __init__(self, variant: str, P: np.ndarray, trajectory: Trajectory, estimated_lengths: LengthSignal) -> None:
         self.variant = variant
         self.P = np.asarray(P, float)
         self.period = float(self.P[..., ly.PERIOD].flat[0])
         self.trajectory = trajectory
-        self.lengths = lengths  # callable t -> (l1_hat, l2_hat) or its (6,) row with rates
+        self.estimated_lengths = estimated_lengths  # t -> lhat: (l1_hat, l2_hat) or its (6,) row with rates
         self._O = np.zeros(ly.N_OUT)
         self._zero_x = np.zeros(2)
         self.reset()
@@ -149,7 +173,7 @@ class TDELaw:
         after the previous update's, or x_d is out of reach in joint space)."""
         t = float(t)
         ref = reference_samples(self.trajectory, [t])[0]
-        lhat = length_rows(self.lengths(t))
+        lhat = length_rows(self.estimated_lengths(t))
         x = self._zero_x if meas.x is None else np.asarray(meas.x, float)
         tx = t if meas.x_time is None else float(meas.x_time)
         code = law_step(
@@ -160,13 +184,15 @@ class TDELaw:
         self._updated, self.reference = True, ref
         return self._O[..., ly.TAU : ly.TAU + 2].copy()
 
-    def applied(self, tau) -> None:
-        """Tell the law the torque actually applied (after limits) for the TDE delay line."""
+    def record_applied_torque(self, tau: ArrayLike) -> None:
+        """The torque actually applied at this step (after limits, or as measured) becomes tau(t-L)
+        of the TDE's next step (eq 14), in place of the law's own output."""
         self.D[..., ly.TAU_1 : ly.TAU_1 + 2] = tau
 
     def warm_up(self) -> None:
-        """Load the compiled step now (numba loads a kernel on its first call, which can take a few
-        hundred ms): one update at t = 0, then the state as it was."""
+        """Load the compiled step now, not on the first state (numba loads a kernel's machine code
+        on its first call; docs/performance.md says how long that takes): one update at t = 0, then
+        the state as it was."""
         saved = self.D.copy(), self._O.copy(), self._updated, self.reference
         shape = self._zero_x.shape
         self.update(0.0, Measurement(np.full(shape, 0.1), np.zeros(shape), np.ones(shape)))
@@ -177,7 +203,7 @@ class TDELaw:
         """The named internals of the last update (built when asked for); {} before the first."""
         return ly.internals_of(self.variant, self._O) if self._updated else {}
 
-    def internal_values(self, index) -> list:
+    def internal_values(self, index: ArrayLike) -> list:
         """The last update's outputs at `index` (layout.flat_internals), as Python floats."""
         return self._O[..., index].tolist()
 
@@ -186,8 +212,8 @@ class BatchLaw(TDELaw):
     """B laws of one variant stepped together: P (B, N_PARAMS); measurements of shape (B, 2) in,
     torques (B, 2) out."""
 
-    def __init__(self, variant: str, P: np.ndarray, trajectory, lengths):
-        super().__init__(variant, P, trajectory, lengths)
+    def __init__(self, variant: str, P: np.ndarray, trajectory: Trajectory, estimated_lengths: LengthSignal) -> None:
+        super().__init__(variant, P, trajectory, estimated_lengths)
         self._O = np.zeros((self.P.shape[0], ly.N_OUT))
         self._zero_x = np.zeros((self.P.shape[0], 2))
         self._codes = np.zeros(self.P.shape[0], np.int64)
@@ -195,7 +221,7 @@ class BatchLaw(TDELaw):
     def update(self, t: float, meas: Measurement) -> np.ndarray:
         t = float(t)
         ref = reference_samples(self.trajectory, [t])[0]
-        lhat = np.ascontiguousarray(np.broadcast_to(length_rows(self.lengths(t)), (self.P.shape[0], 6)))
+        lhat = np.ascontiguousarray(np.broadcast_to(length_rows(self.estimated_lengths(t)), (self.P.shape[0], 6)))
         D0, O0 = self.D.copy(), self._O.copy()
         x = self._zero_x if meas.x is None else np.ascontiguousarray(meas.x, float)
         law_step_batch(

@@ -4,6 +4,8 @@ Vectors have one entry per axis (n = 2); fuzzy vectors one per fuzzy set (M = 5)
 
 from __future__ import annotations
 
+from collections.abc import Collection
+
 import numpy as np
 
 from ..variants import FUZZY as FUZZY_VARIANTS
@@ -112,7 +114,7 @@ def internals_of(variant: str, O: np.ndarray) -> dict:
     return out
 
 
-def flat_internals(variant: str, exclude=()) -> tuple:
+def flat_internals(variant: str, exclude: Collection[str] = ()) -> tuple[tuple[str, ...], np.ndarray]:
     """The internals of one step as one flat vector (for a message of named values): the names,
     in internals_of's order with axis i of a vector as name_i, and where each value is in O, so
     that O[index] gives the values without building the dict of internals_of at every step."""

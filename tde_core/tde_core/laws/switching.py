@@ -15,28 +15,41 @@ paper's behaviour is unchanged there.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..jit import njit
-from .fuzzy import fuzzy_basis_into, fuzzy_switching_of
-from .ntsm import sat_of
+from .fuzzy import fuzzy_basis_kernel, fuzzy_switching_kernel
+from .ntsm import sat_kernel
 
 
 @njit
-def sat_switching(s, k_sw, phi):
+def sat_switching(s: float, k_sw: float, phi: float) -> float:
     """K_sw sat(s, Phi), eqs 12/46/47, one axis."""
-    return k_sw * sat_of(s, phi)
+    return k_sw * sat_kernel(s, phi)
 
 
 @njit
 def adaptive_fuzzy_switching(
-    s, rate, dt, gamma, sigma, centres, widths, psi, a, eta_gamma, eta_sigma, sigma_max, gamma_max
-):
+    s: float,
+    rate: float,
+    dt: float,
+    gamma: np.ndarray,
+    sigma: float,
+    centres: np.ndarray,
+    widths: np.ndarray,
+    psi: np.ndarray,
+    a: float,
+    eta_gamma: float,
+    eta_sigma: float,
+    sigma_max: float,
+    gamma_max: float,
+) -> tuple[float, float, float, float]:
     """k + rho s of eq 22 for one axis, then eq 34 (explicit Euler over dt) with projection.
 
     `rate` is (p/q) K |de|^(p/q-1) of eq 34. The output uses gamma and sigma *before* this step's
     update; gamma (M,) is updated in place, psi (M,) is scratch. Returns (u, k, rho, new sigma)."""
-    fuzzy_basis_into(s, centres, widths, psi)
-    k = fuzzy_switching_of(gamma, psi)  # eq 26
+    fuzzy_basis_kernel(s, centres, widths, psi)
+    k = fuzzy_switching_kernel(gamma, psi)  # eq 26
     rho = a + sigma  # rho = a + sigma
     u = k + rho * s
     # eq 34 (gamma_tilde and sigma_tilde differ from gamma, sigma by constants)
@@ -51,7 +64,18 @@ class AdaptiveFuzzySwitching:
     """The adaptive fuzzy term with its state (gamma (n, M), sigma (n,)), for studying it alone;
     the laws run `adaptive_fuzzy_switching` inside their compiled step."""
 
-    def __init__(self, centres, widths, gamma0, a, eta_gamma, eta_sigma, sigma0, sigma_max=np.inf, gamma_max=np.inf):
+    def __init__(
+        self,
+        centres: ArrayLike,
+        widths: ArrayLike,
+        gamma0: ArrayLike,
+        a: ArrayLike,
+        eta_gamma: ArrayLike,
+        eta_sigma: ArrayLike,
+        sigma0: ArrayLike,
+        sigma_max: ArrayLike = np.inf,
+        gamma_max: ArrayLike = np.inf,
+    ) -> None:
         self.centres = np.asarray(centres, float)  # (M,) fuzzy sets of s (eq 25)
         self.widths = np.asarray(widths, float)  # (M,)
         self.gamma0 = np.asarray(gamma0, float)  # (n, M)
@@ -69,7 +93,7 @@ class AdaptiveFuzzySwitching:
         self.k = np.zeros_like(self.a)
         self.rho = self.a + self.sigma
 
-    def output(self, s, de, rate, dt) -> np.ndarray:
+    def output(self, s: ArrayLike, de: ArrayLike, rate: ArrayLike, dt: float) -> np.ndarray:
         """k + rho s per axis (de is unused: the rate factor carries it)."""
         s, rate = np.asarray(s, float), np.asarray(rate, float)
         u = np.empty_like(self.a)

@@ -9,13 +9,16 @@ rest, i.e. theta(-L) = theta(-2L) = theta(0), tau(-L) = tau_init, so the first e
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..jit import njit
 from . import layout as ly
 
 
 @njit
-def tde_estimate(P, D, theta, t, h_hat, acceleration):
+def tde_estimate(
+    P: np.ndarray, D: np.ndarray, theta: np.ndarray, t: float, h_hat: np.ndarray, acceleration: np.ndarray
+) -> None:
     """H_hat at time t from the measured theta (eq 14) into h_hat (2,), and theta_ddot(t-L) into
     acceleration (2,); moves the delay line of the state D on (theta(t-L) becomes theta(t-2L),
     theta becomes theta(t-L))."""
@@ -40,7 +43,7 @@ def tde_estimate(P, D, theta, t, h_hat, acceleration):
 class TimeDelayEstimator:
     """Eq 14 alone, with its delay line (the laws run `tde_estimate` inside their step)."""
 
-    def __init__(self, mbar, period: float, tau_init=None):
+    def __init__(self, mbar: ArrayLike, period: float, tau_init: ArrayLike | None = None) -> None:
         self.P = np.zeros(ly.N_PARAMS)
         self.P[ly.PERIOD] = float(period)
         self.P[ly.MBAR : ly.MBAR + 2] = mbar
@@ -52,7 +55,7 @@ class TimeDelayEstimator:
         self.D = ly.initial_state(self.P)
         self.acceleration = np.zeros(2)  # theta_ddot(t-L) of the last estimate
 
-    def tde_estimate(self, theta, t: float | None = None) -> np.ndarray:
+    def tde_estimate(self, theta: ArrayLike, t: float | None = None) -> np.ndarray:
         """H_hat from the current measured theta at time t; without t the samples are taken to be
         one period apart."""
         if t is None:
@@ -62,6 +65,6 @@ class TimeDelayEstimator:
         self.D[ly.STARTED] = 1.0
         return h_hat
 
-    def record_torque(self, tau) -> None:
-        """The torque actually applied at this step becomes tau(t-L) of the next."""
+    def record_applied_torque(self, tau: ArrayLike) -> None:
+        """The torque actually applied at this step becomes tau(t-L) of the next estimate (eq 14)."""
         self.D[ly.TAU_1 : ly.TAU_1 + 2] = tau
