@@ -163,7 +163,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
                 setting["trajectory_omega"],
             ),
             hold_at_start=setting["reference"] in ("hold", "topic"),
-            lengths=make_scenario(
+            estimated_lengths=make_scenario(
                 str(setting["case"]), setting["reading"], cumulative=setting["cumulative"]
             ).estimated_lengths(),
             time_origin=recorded.get("time_origin_ns") if same_time else None,

@@ -382,7 +382,7 @@ class Controller(LifecycleNode):
             trajectory=reference_of(
                 self.reference_kind, o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]
             ),
-            lengths=self.scenario.estimated_lengths(),
+            estimated_lengths=self.scenario.estimated_lengths(),
             hold_at_start=self.reference_kind in ("hold", "topic"),
             **self.policy,
         )
