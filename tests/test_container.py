@@ -56,14 +56,13 @@ def test_a_bad_parameter_of_one_node_stops_the_container_with_its_reason(ros_env
 
 
 def test_each_node_takes_its_own_section_of_the_params_file(ros_env, tmp_path):
-    """Both nodes declare `effort_limit` and `cpu_latency_us`; each gets the value of its section."""
+    """Both nodes declare `startup_timeout_s` and `cpu_latency_us`; each gets the value of its section."""
     params = write_params_file(
         tmp_path / "p.yaml",
         {
-            "controller": {"variant": "task_ntsm", "effort_limit": [123.0, 45.0], "state_timeout_s": 0.0},
+            "controller": {"variant": "task_ntsm", "startup_timeout_s": 45.0, "state_timeout_s": 0.0},
             "simulator": {
                 "duration_s": 1.0,
-                "effort_limit": [7.0, 8.0],
                 "expected_subscribers": 5,
                 "startup_timeout_s": 60.0,
             },
@@ -74,16 +73,16 @@ def test_each_node_takes_its_own_section_of_the_params_file(ros_env, tmp_path):
     proc = start([CONTAINER, "controller", "simulator", "--ros-args", "--params-file", str(params)], env, log)
     try:
         assert wait_for_text(log, "subscribed to the inputs", 30.0), log.read_text()
-        for node, value in (("controller", [123.0, 45.0]), ("simulator", [7.0, 8.0])):
+        for node, value in (("controller", 45.0), ("simulator", 60.0)):
             r = subprocess.run(
-                program("parameters", node, "--get", "effort_limit"),
+                program("parameters", node, "--get", "startup_timeout_s"),
                 env=env,
                 capture_output=True,
                 text=True,
                 timeout=90,
             )
             assert r.returncode == 0, r.stderr
-            assert f"effort_limit now {value}" in r.stdout, (node, r.stdout)
+            assert f"startup_timeout_s now {value}" in r.stdout, (node, r.stdout)
     finally:
         proc.send_signal(signal.SIGINT)
         rc = proc.wait(20)

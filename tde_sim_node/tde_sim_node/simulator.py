@@ -56,7 +56,7 @@ PARAMETERS = {
     "startup_timeout_s": Spec(30.0, "the longest wait for the expected readers [s]", (0.0, 3600.0)),
     "startup_settle_s": Spec(1.0, "how long the readers must stay matched before the run starts [s]", (0.0, 60.0)),
     "clock_decimation": Spec(1, "/clock every N steps", (1, 1_000_000)),
-    "effort_limit": Spec(
+    "actuator_effort_limit": Spec(
         [1000.0, 1000.0], "the actuator limit [N m], per joint: beyond it a command saturates", (0.0, 1e5)
     ),
     "joints": Spec(list(JOINT_NAMES), "the arm's 2 joint names, as the controller's"),
@@ -194,7 +194,11 @@ class Simulator(Node):
         self.g = g
         self.joints = list(g["joints"])
         self.effort_limit = require_vector(
-            "effort_limit", g["effort_limit"], 2, positive=True, high=PARAMETERS["effort_limit"].high
+            "actuator_effort_limit",
+            g["actuator_effort_limit"],
+            2,
+            positive=True,
+            high=PARAMETERS["actuator_effort_limit"].high,
         )
         self.cpu_latency = hold_cpu_latency(self)  # -1: leave idle states alone; 0: keep CPUs polling
         describe(self, {**PARAMETERS, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
