@@ -215,3 +215,97 @@ def test_a_rejected_first_state_of_a_new_run_still_starts_it(run):
 def test_bad_settings_say_what_is_valid(kw, message):
     with pytest.raises(ValueError, match=re.escape(message)):
         _core(**kw)
+
+
+# -- the start of tracking, and paths from topics (tde_core.references) ------------------------
+def _state_at(x, lengths=(1.0, 1.2)):
+    """theta at rest with the end effector at x under the arm's lengths (the simulator's arm)."""
+    from tde_core.kinematics import inverse_kinematics
+
+    return inverse_kinematics(np.array(lengths), np.asarray(x, float), "up")
+
+
+def test_a_first_start_late_in_the_reference_is_approached_from_where_the_arm_is():
+    """trajectory_time stamp, first state at t0 = 1 s on x_d(0): x_d(1) is 0.37 m away; the
+    reference starts at the arm instead of jumping there (review finding: no approach)."""
+    core = _core(trajectory_time="stamp")
+    x0 = circle().sample(0.0)[0]
+    step = core.update(10**9, _state_at(x0), np.zeros(2), np.zeros(2), x0)
+    assert step.approach_s > 0 and np.linalg.norm(core.reference[:2] - x0) < 1e-12, (step.approach_s, core.reference)
+
+
+def test_after_a_ramp_the_next_command_is_rate_limited_from_the_ramp_not_from_before(run):
+    core = _core(effort_rate_limit=5000.0)
+    _feed(core, run, steps=200)
+    core.protective_stop("test")
+    core.stop_command(0.0)
+    ramped = core.stop_command(0.1)  # half of safe_ramp_s: half the torque
+    core.reset()
+    k = 200
+    step = core.update(k * 10**6, run.theta[k], run.dtheta[k], None, run.x_measured[k])
+    assert np.abs(step.tau - ramped).max() <= 5000.0 * 1e-3 * (1 + 1e-12), (ramped, step.tau)
+
+
+def test_a_zero_safe_command_is_the_last_command(run):
+    core = _core(effort_rate_limit=5000.0, on_bad_input="zero")
+    _feed(core, run, steps=100)
+    np.testing.assert_array_equal(core.safe_command(), np.zeros(2))
+    step = core.update(100 * 10**6, run.theta[100], run.dtheta[100], None, run.x_measured[100])
+    assert np.abs(step.tau).max() <= 5000.0 * 1e-3 * (1 + 1e-12), step.tau
+
+
+def test_a_fault_during_a_deactivation_ramp_does_not_raise_the_torque(run):
+    core = _core()
+    _feed(core, run, steps=200)
+    core.ramp_down()
+    core.stop_command(0.0)
+    half = core.stop_command(0.1)
+    core.protective_stop("a second publisher")
+    assert np.abs(core.stop_command(0.11)).max() <= np.abs(half).max()
+
+
+def test_paths_start_only_from_a_tracked_reference_and_stay_in_the_workspace(run):
+    core = _core(hold_at_start=True)  # reference:=topic: the pose where tracking starts, held
+    with pytest.raises(ValueError, match="no state tracked yet"):
+        core.follow_target([1.4, 1.2])
+    _feed(core, run, steps=50)
+    here = core.reference[:2].copy()  # held at rest where the arm started
+    with pytest.raises(ValueError, match="the path at t = .* is outside the reachable radii"):
+        core.follow_target(-here, margin=0.05)  # from rest, a straight line through the base
+    t = core.last_t
+    with pytest.raises(ValueError, match="the path at t = .* is outside the reachable radii"):
+        core.follow_trajectory([t + 4.0], [-here], None, None, margin=0.05)
+    with pytest.raises(ValueError, match="beyond max_speed"):
+        core.follow_trajectory([t + 0.002], [[here[0] - 0.4, here[1]]], None, None)
+    np.testing.assert_array_equal(core.reference[:2], here)  # nothing changed
+    assert core.follow_target([1.4, 1.2], margin=0.05) > 0
+    core.activate()  # a target before the next state would be replaced by the start: refused
+    with pytest.raises(ValueError, match="no state tracked yet"):
+        core.follow_target([1.4, 1.2])
+
+
+def test_an_approach_from_a_moving_arm_keeps_to_the_limits():
+    from tde_core.controller import START_DEFAULTS
+    from tde_core.kinematics import jacobian
+
+    core = _core(approach_time_s=0.2)  # the length from the limits alone
+    x0 = np.array([1.3, 0.8])
+    theta = _state_at(x0, (1.2, 1.3))  # the law's estimated lengths: its own x is x0
+    v = np.array([-0.45, 0.1])  # [m/s] below max_speed, away from the reference's start
+    dtheta = np.linalg.solve(jacobian(np.array([1.2, 1.3]), theta), v)
+    step = core.update(0, theta, dtheta, np.zeros(2), x0)
+    speed, accel = core.trajectory.segment.peaks()
+    assert step.approach_s > 0 and speed <= START_DEFAULTS["max_speed"] and accel <= START_DEFAULTS["max_accel"]
+
+
+def test_the_default_rate_limit_stays_out_of_the_papers_runs():
+    """The default effort_rate_limit must never act on a run of the paper (their lock-step runs
+    stay bit-identical to the in-process loop, which has no rate limit): afntsm, the fastest, in
+    case 3 (its pose noise) over 48 seeds stays under half of it."""
+    from tde_core.closed_loop import simulate_batch
+    from tde_core.controller import SAFETY_DEFAULTS
+    from tde_core.scenarios import make_scenario
+
+    log = simulate_batch("afntsm", [make_scenario("3", "plant", seed) for seed in range(48)], 20.0)
+    peak = np.abs(np.diff(np.asarray(log.tau), axis=0)).max() / default_params("afntsm")["period"]
+    assert peak < 0.5 * SAFETY_DEFAULTS["effort_rate_limit"], peak

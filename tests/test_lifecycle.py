@@ -20,19 +20,9 @@ def _between(times, values, t0, t1):
     return [v for t, v in zip(times, values) if t0 <= t < t1]
 
 
-def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tmp_path):
-    env = ros_env()
+def _probe_run(env, tmp_path, sim_args, steps):
     sim = start(
-        [
-            exe("tde_sim_node", "simulator"),
-            "--ros-args",
-            "-p",
-            "lockstep:=false",
-            "-p",
-            "duration_s:=30.0",
-            "-p",
-            "brake:=true",
-        ],
+        [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "lockstep:=false", "-p", "brake:=true", *sim_args],
         env,
         tmp_path / "simulator.log",
     )
@@ -43,18 +33,21 @@ def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tm
     )
     try:
         assert wait_for_text(tmp_path / "controller.log", "unconfigured (autostart false)", timeout=60)
-        steps = ["configure", "wait:2", "activate", "wait:3", "deactivate", "wait:1.5", "activate", "wait:3"]
         r = subprocess.run(
             program("lifecycle_probe", "/controller", *steps), env=env, capture_output=True, text=True, timeout=180
         )
         assert r.returncode == 0, r.stderr
-        seen = json.loads(r.stdout.strip().splitlines()[-1])
-        log = (tmp_path / "controller.log").read_text()
+        return json.loads(r.stdout.strip().splitlines()[-1]), (tmp_path / "controller.log").read_text()
     finally:
         for p in (ctl, sim):
             stop(p)
+
+
+def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tmp_path):
+    steps = ["configure", "wait:2", "activate", "wait:3", "deactivate", "wait:1.5", "activate", "wait:3"]
+    seen, log = _probe_run(ros_env(), tmp_path, ["-p", "duration_s:=30.0"], steps)
     assert [s[2] for s in seen["steps"] if not s[0].startswith("wait")] == [True] * 4, seen["steps"]
-    t = {f"{name}{i}": when for i, (name, when, _) in enumerate(seen["steps"])}
+    t = {f"{name}{i}": when for i, (name, when, *_) in enumerate(seen["steps"])}
     t_inactive, t_active, t_deactivate, t_reactive, t_end = (
         t["wait:21"],
         t["activate2"],
@@ -69,8 +62,9 @@ def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tm
     assert not _between(cmd_t, cmds, 0.0, t_active), "an inactive controller commanded"
     # active: it commands
     assert len(_between(cmd_t, cmds, t_active, t_deactivate)) > 500
-    # deactivated: the ramp to zero within safe_ramp_s (and the messages' way), then nothing
-    after = _between(cmd_t, cmds, t_deactivate, t_reactive)
+    # deactivated: the ramp to zero within safe_ramp_s (and the messages' way), then nothing (from
+    # when the transition was done: until then the law may still answer a state)
+    after = _between(cmd_t, cmds, seen["steps"][4][3], t_reactive)
     ramp_end = max([when for when in cmd_t if t_deactivate <= when < t_reactive], default=t_deactivate)
     assert after and np.all(after[-1] == 0.0), after[-3:]
     assert ramp_end - t_deactivate < RAMP_S + 0.5, ramp_end - t_deactivate
@@ -114,3 +108,76 @@ def test_tde_lifecycle_gets_and_sets_states(ros_env, tmp_path):
         assert run("/controller", "shutdown") == (0, "finalized [4]", "")
     finally:
         stop(ctl)
+
+
+def test_a_lockstep_run_pauses_while_the_controller_is_inactive(ros_env, tmp_path):
+    """Lock-step: the simulator waits for each state's command, so a deactivated controller pauses
+    the run; activated again, it answers the state that waited, and the run ends complete."""
+    env = ros_env()
+    ctl = start(
+        [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm", "-p", "state_timeout_s:=0.0"],
+        env,
+        tmp_path / "controller.log",
+    )
+    sim = start(
+        [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=30.0"],
+        env,
+        tmp_path / "simulator.log",
+    )
+    try:
+        assert wait_for_text(tmp_path / "simulator.log", "progress 1000/", timeout=60)
+        r = subprocess.run(
+            program("lifecycle_probe", "/controller", "deactivate", "wait:1.5", "activate", "wait:0.5"),
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert r.returncode == 0, r.stderr
+        seen = json.loads(r.stdout.strip().splitlines()[-1])
+        assert sim.wait(120) == 0, (tmp_path / "simulator.log").read_text()[-2000:]
+    finally:
+        for p in (ctl, sim):
+            stop(p)
+    assert [s[2] for s in seen["steps"]] == [True, True, True, True], seen["steps"]
+    final = (tmp_path / "simulator.log").read_text()
+    # the simulator's progress lines (one per 1000 steps, a fraction of a second apart in
+    # lock-step) stop for as long as the controller is inactive
+    times = [float(line.split("] [")[1]) for line in final.splitlines() if "]: progress " in line]
+    assert max(np.diff(times)) > 1.2, np.diff(times)
+    assert "finished: 30001 states published" in final and "'commands': 30001" in final, final[-1500:]
+
+
+def test_rejected_states_get_no_command_while_inactive_and_a_latched_fault_blocks_cleanup(ros_env, tmp_path):
+    """Every state names other joints, so each is rejected: inactive, the controller answers none
+    (it answered each with a safe command before); active, the rejections make a protective stop,
+    which cleanup does not clear (it needs ~/reset)."""
+    seen, log = _probe_run(
+        ros_env(),
+        tmp_path,
+        ["-p", "duration_s:=30.0", "-p", "joints:=[a, b]"],
+        ["configure", "wait:2", "activate", "wait:1.5", "deactivate", "cleanup", "wait:0.3"],
+    )
+    t_active = seen["steps"][2][1]
+    assert len([w for w in seen["states"] if w < t_active]) > 500, "states flowed while inactive"
+    assert not [c for c in seen["commands"] if c[0] < t_active], "an inactive controller commanded"
+    assert "protective stop" in log, log[-2000:]
+    assert [s[0] for s in seen["steps"] if not s[2]] == ["cleanup"], seen["steps"]
+    assert "not cleaned up: protective stop" in log and "latched" in log, log[-2000:]
+
+
+def test_a_cleanup_right_after_deactivate_lets_the_ramp_end_at_zero(ros_env, tmp_path):
+    seen, log = _probe_run(
+        ros_env(),
+        tmp_path,
+        ["-p", "duration_s:=30.0"],
+        ["configure", "wait:1", "activate", "wait:1.5", "deactivate", "cleanup", "wait:0.5"],
+    )
+    assert all(s[2] for s in seen["steps"]), seen["steps"]
+    t_deactivate, t_deactivated = seen["steps"][4][1], seen["steps"][4][3]
+    during = [np.array(c[1:]) for c in seen["commands"] if c[0] >= t_deactivated]  # the ramp, under way
+    before = [np.array(c[1:]) for c in seen["commands"] if c[0] < t_deactivate]
+    assert np.abs(before[-1]).max() > 1.0, "no torque to ramp from"
+    assert during and np.all(during[-1] == 0.0), during[-3:]  # the last command is zero
+    norms = [float(np.abs(t).max()) for t in during]
+    assert all(b <= a + 1e-9 for a, b in zip(norms, norms[1:])), norms

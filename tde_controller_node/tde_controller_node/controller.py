@@ -221,6 +221,7 @@ class Controller(LifecycleNode):
         self.described = False  # descriptors (read-only) go on at the first configure, for good
         self.stop_timer = None  # ramps the torque to zero (a protective stop, a deactivation)
         self.fault_reported = False  # the protective stop was counted and logged
+        self.last_inactive_state = None  # the newest state that came while inactive, answered on activate
         self.run_id = None  # the simulator's run, from its /sim/status
         self.run_ended = False  # that run's final status came
         self.stopped_by = None  # the signal or event that is shutting the node down
@@ -266,6 +267,9 @@ class Controller(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state):
+        if self.claim_failed:
+            self.get_logger().error(f"not activated: {self.claim_failed}")
+            return TransitionCallbackReturn.FAILURE
         if self.core.fault is not None:
             reset = f"{self.get_fully_qualified_name()}/reset"
             self.get_logger().error(f"not activated: protective stop ({self.core.fault}); call {reset} first")
@@ -277,6 +281,11 @@ class Controller(LifecycleNode):
         self.last_state_wall = None
         self.get_logger().info("active: the next state starts tracking from the measured state")
         self.publish_health()
+        pending, self.last_inactive_state = self.last_inactive_state, None
+        # the newest state is answered now (a lock-step simulator waits for its command), unless
+        # the watchdog would have called it stale
+        if pending is not None and (self.state_timeout == 0 or time.monotonic() - pending[0] < self.state_timeout):
+            self.compute(*pending[1])
         return TransitionCallbackReturn.SUCCESS
 
     def on_deactivate(self, state):
@@ -291,14 +300,35 @@ class Controller(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_cleanup(self, state):
+        if self.core is not None and self.core.fault is not None:
+            reset = f"{self.get_fully_qualified_name()}/reset"
+            self.get_logger().error(f"not cleaned up: protective stop ({self.core.fault}) latched; call {reset} first")
+            return TransitionCallbackReturn.FAILURE
+        self.finish_ramp()
         self.release()
         self.get_logger().info("unconfigured: law, topics and the command topic's claim released")
         self.publish_health()
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state):
+        if self.core is not None:
+            if self.active and self.core.fault is None and self.pub_cmd is not None:
+                self.core.ramp_down()  # from active: the torque ramps to zero first
+                self.start_ramp()
+            self.finish_ramp()
         self.release()
         return TransitionCallbackReturn.SUCCESS
+
+    def finish_ramp(self):
+        """Run a ramp to zero that is under way to its end, here and now: a cleanup or a shutdown
+        must not cut it off at a torque (the transition waits safe_ramp_s at most)."""
+        if self.stop_timer is None or self.core is None or self.pub_cmd is None:
+            return
+        self.cancel_ramp()
+        period = float(self.gains["period"])
+        while (tau := self.core.stop_command(time.monotonic())) is not None:
+            self.pub_cmd.publish(c.command_msg(tau, self.msg_cmd))
+            time.sleep(period)
 
     def _LifecycleNodeMixin__on_change_state(self, req, resp):  # noqa: N802 - rclpy's (private) name
         """The change_state service. rclpy raises out of the executor on a transition the current
@@ -318,7 +348,7 @@ class Controller(LifecycleNode):
 
     def release(self):
         """Undo configure: destroy what it made; the law goes; the command topic is free again."""
-        self.active = False
+        self.active, self.last_inactive_state, self.fault_reported = False, None, False
         self.cancel_ramp()
         destroyers = (self.destroy_timer, self.destroy_subscription, self.destroy_publisher, self.destroy_service)
         for entity in reversed(self.owned):
@@ -481,7 +511,7 @@ class Controller(LifecycleNode):
             self.wait_timer = self.own(steady_timer(self, 0.05, self.try_subscribe_inputs))
 
     def after_spin(self, executor, stop):
-        if self.claim_failed:
+        if self.claim_failed and self.get_parameter("autostart").value:  # managed: it waits, inactive
             stop.set("command topic not claimed")
 
     def outputs_matched(self) -> bool:
@@ -575,7 +605,7 @@ class Controller(LifecycleNode):
 
     def on_target(self, msg: PoseStamped) -> None:
         """~/target: a set point, reached by a minimum-jerk path from the current reference within
-        max_speed and max_accel."""
+        max_speed and max_accel, all of it inside the estimated workspace less workspace_margin_m."""
         x1 = [msg.pose.position.x, msg.pose.position.y]
         problem = self.reference_problem(msg.header.frame_id)
         if problem is None and not all(map(math.isfinite, x1)):
@@ -584,8 +614,8 @@ class Controller(LifecycleNode):
             problem = workspace_problem(x1, self.core.lhat_now()[:2], self.workspace_margin)
         if problem is None:
             try:
-                duration = self.core.follow_target(x1)
-            except ValueError as exc:
+                duration = self.core.follow_target(x1, self.workspace_margin)
+            except Exception as exc:  # noqa: BLE001 - a message must never take the node down
                 problem = str(exc)
         if problem:
             self.refuse_reference("target", problem)
@@ -596,7 +626,8 @@ class Controller(LifecycleNode):
     def on_trajectory(self, msg: MultiDOFJointTrajectory) -> None:
         """~/trajectory: time-stamped points (the first transform of each; velocities and
         accelerations when given), interpolated by quintic splines from the current reference. The
-        header stamp is when time_from_start counts from (zero: now)."""
+        header stamp is when time_from_start counts from (zero: now). The path followed, blend
+        included, must stay inside the estimated workspace and within max_speed and max_accel."""
         problem = self.reference_problem(msg.header.frame_id)
         if problem is None:
             try:
@@ -607,8 +638,8 @@ class Controller(LifecycleNode):
                     times, points, self.core.lhat_now()[:2], self.workspace_margin, velocities, accelerations
                 )
                 if problem is None:
-                    end = self.core.follow_trajectory(times, points, velocities, accelerations)
-            except ValueError as exc:
+                    end = self.core.follow_trajectory(times, points, velocities, accelerations, self.workspace_margin)
+            except Exception as exc:  # noqa: BLE001 - a message must never take the node down
                 problem = str(exc)
         if problem:
             self.refuse_reference("trajectory", problem)
@@ -618,9 +649,12 @@ class Controller(LifecycleNode):
 
     def bad(self, exc):
         """Reject a message: count, log (throttled), answer with the safe command; past
-        hold_max_periods in a row, a protective stop. Nothing is answered during a stop."""
+        hold_max_periods in a row, a protective stop. Nothing is answered during a stop, or while
+        inactive (it commands nothing then)."""
         self.counts["bad_input"] += 1
         self.get_logger().warn(f"rejected input ({self.counts['bad_input']} so far): {exc}", throttle_duration_sec=1.0)
+        if not self.active:
+            return
         if self.core.fault is not None:
             return
         fault = self.core.reject(str(exc))
@@ -773,6 +807,7 @@ class Controller(LifecycleNode):
         self.last_state_wall = time.monotonic()
         if not self.active:  # inactive: states come, no command goes
             self.counts["ignored_inactive"] += 1
+            self.last_inactive_state = (time.monotonic(), (stamp, theta, dtheta, effort, xy, pose_ns))
             return
         step = self.core.update(c.stamp_to_ns(stamp), theta, dtheta, effort, xy, pose_ns)
         if step.fault:
@@ -783,7 +818,8 @@ class Controller(LifecycleNode):
             return
         if step.approach_s:
             self.get_logger().info(
-                f"tracking starts {step.t:.3f} s off its reference's start: a {step.approach_s:.3f} s approach first"
+                f"tracking starts at t = {step.t:.3f} s away from its reference: "
+                f"a {step.approach_s:.3f} s approach first"
             )
         if step.restarted:
             self.counts["restarts"] += 1

@@ -38,7 +38,15 @@ from .laws import layout as ly
 from .laws.law import not_after_previous
 from .limits import all_finite, rate_limit, saturate
 from .plausibility import PLAUSIBILITY_DEFAULTS, InputCheck, validate_plausibility
-from .references import Shifted, approach, approach_duration, hold, plan_to_target, quintic_spline
+from .references import (
+    Shifted,
+    approach,
+    approach_duration,
+    hold,
+    plan_to_target,
+    quintic_spline,
+    workspace_problem,
+)
 from .timebase import TRAJECTORY_TIMES, time_origin_ns
 from .trajectory import LengthSignal, Trajectory
 from .validation import require_choice, require_in_range, require_vector
@@ -55,9 +63,10 @@ SAFETY_DEFAULTS = {
     "max_time_step_s": 0.25,
     "max_tracking_error_m": 0.5,
     "max_saturation_s": 0.1,
-    # [N m/s] above every run of the paper (afntsm peaks near 3e4 N m/s, docs/reliability.md), so
-    # that it stops a step of the command (a start off the reference) and leaves those runs alone
-    "effort_rate_limit": 5e4,
+    # [N m/s] well above every run of the paper (afntsm in case 3 peaks near 4e4 N m/s from the
+    # pose noise, docs/reliability.md), so that it stops a step of the command (a start off the
+    # reference) and leaves those runs alone
+    "effort_rate_limit": 1e5,
 }
 SAFETY_RANGES = {
     "safe_ramp_s": (0.0, 10.0),
@@ -86,6 +95,8 @@ START_RANGES = {
 }
 
 APPROACH_MIN_SPEED = 1e-3  # [m/s]: an arm moving faster than this at the start is taken by an approach
+APPROACH_GROWTH, APPROACH_STRETCHES = 1.1, 50  # an approach beyond the limits: 10 % longer, up to 117 times
+PATH_CHECK_SAMPLES = 2000  # samples of a planned path checked against the workspace and the limits
 
 
 def validate_start(settings: dict) -> dict:
@@ -203,8 +214,11 @@ class TDEController:
         self.gains, self.law = dict(gains), law
 
     def safe_command(self) -> np.ndarray:
-        """What to command when an input is rejected (`on_bad_input`)."""
-        return self.last_tau if self.hold_on_bad else np.zeros(2)
+        """What to command when an input is rejected (`on_bad_input`); it becomes the last command,
+        from which the next one is rate-limited and a ramp starts."""
+        if not self.hold_on_bad:
+            self.last_tau = np.zeros(2)
+        return self.last_tau
 
     def reject(self, reason: str) -> str | None:
         """An input the law cannot use (the node answers it with safe_command()). Past
@@ -222,7 +236,8 @@ class TDEController:
         """Stop: no state is answered until reset(); stop_command ramps the torque to zero."""
         if self.fault is None:
             self.fault = reason
-            self._ramp, self._ramp_done = None, False
+            if not self._ramping_down:  # a deactivation's ramp in progress goes on as it is
+                self._ramp, self._ramp_done = None, False
         return self.fault
 
     def stop_command(self, now_s: float) -> np.ndarray | None:
@@ -241,7 +256,8 @@ class TDEController:
             self._ramp_done = True
             self.last_tau = np.zeros(2)
             return self.last_tau
-        return tau0 * left
+        self.last_tau = tau0 * left  # what is commanded: a restart is rate-limited from it
+        return self.last_tau
 
     def activate(self) -> None:
         """Start tracking (again): a deactivation's ramp ends, and the next state restarts the law
@@ -251,7 +267,7 @@ class TDEController:
         if self.last_stamp_ns is not None:
             self.stale, self.last_stamp_ns = True, None
         self.saturated_since_ns, self.rejected_in_a_row = None, 0
-        self._start_pending = True
+        self._start_pending, self.last_t = True, None
 
     def ramp_down(self) -> None:
         """A deactivation, no fault: stop_command ramps the torque being applied to zero."""
@@ -269,7 +285,7 @@ class TDEController:
             return False
         self.fault, self.stale, self.last_stamp_ns = None, True, None
         self.saturated_since_ns, self.rejected_in_a_row, self._ramp = None, 0, None
-        self._start_pending = True  # the arm may be anywhere now: start again, by an approach if far
+        self._start_pending, self.last_t = True, None  # the arm may be anywhere now: start again
         return True
 
     def _stop(self, step: Step, reason: str) -> Step:
@@ -328,6 +344,8 @@ class TDEController:
                 else "fresh state again"
             )
             self.law = self._build(self.gains, tau_init=effort if measured else self.last_tau)
+            if measured:  # the torque the arm has now: the next command is rate-limited from it
+                self.last_tau = np.array(effort, float)
             self.stale, self.saturated_since_ns = False, None
         self.last_stamp_ns = stamp_ns
         step = Step(None, t, None, restarted, went_back, origin_changed)
@@ -399,19 +417,36 @@ class TDEController:
         base = self.base_reference
         if self.hold_at_start:
             base = hold(x if x is not None else forward_kinematics(self.law.estimated_lengths(t0)[:2], theta))
+        first = not self.started_once
+        self.started_once = True
+        # the point tracked next without an approach: on the first start x_d(t0), on trajectory_time's
+        # clock; on a restart the reference's own start
+        tracked = base.sample(t0 if first else 0.0)[0]
         reference, duration = base, 0.0
         if x is not None and self.start["approach"]:
-            distance = math.dist(np.asarray(x, float).tolist(), base.sample(0.0)[0].tolist())
+            distance = math.dist(np.asarray(x, float).tolist(), tracked.tolist())
             # the arm's velocity in the law's kinematics: an approach starts with it, so that a
             # moving arm (one that fell while no one commanded it) is taken from where it goes
             v = jacobian(self.law.estimated_lengths(t0)[:2], theta) @ np.asarray(dtheta, float)
-            if distance > self.start["approach_min_distance_m"] or math.hypot(*v) > APPROACH_MIN_SPEED:
+            speed = math.hypot(*v)
+            if distance > self.start["approach_min_distance_m"] or speed > APPROACH_MIN_SPEED:
                 s = self.start
-                duration = approach_duration(distance, s["max_speed"], s["max_accel"], s["approach_time_s"])
-                reference = approach(base, x, duration, v)
-        first = not self.started_once
-        self.started_once = True
-        if first and reference is base:  # the first start keeps x_d(t) on trajectory_time's clock
+                # a moving start first needs its stopping distance v^2 / (2 a) more room; then the
+                # approach is lengthened until its peaks are within the limits (a start already
+                # faster than max_speed cannot be, and gets the longest tried)
+                room = distance + speed * speed / (2.0 * s["max_accel"])
+                duration = approach_duration(room, s["max_speed"], s["max_accel"], s["approach_time_s"])
+                # no slower than what it starts from and joins: a reference may start faster
+                _, dx0, ddx0 = base.sample(0.0)
+                top_speed = max(s["max_speed"], speed, math.hypot(*dx0))
+                top_accel = max(s["max_accel"], math.hypot(*ddx0))
+                for _ in range(APPROACH_STRETCHES):
+                    reference = approach(base, x, duration, v)
+                    peak_speed, peak_accel = reference.segment.peaks()
+                    if peak_speed <= top_speed * (1 + 1e-9) and peak_accel <= top_accel * (1 + 1e-9):
+                        break
+                    duration *= APPROACH_GROWTH
+        if reference is base and (first or t0 == 0.0):  # no approach: x_d(t) on trajectory_time's clock
             self.set_reference(base)
         else:  # a restart, or an approach: the reference starts at t0
             self.set_reference(reference if t0 == 0.0 else Shifted(reference, t0))
@@ -425,25 +460,66 @@ class TDEController:
         """The estimated link lengths at the last update (its time, or 0 before any)."""
         return np.asarray(self.law.estimated_lengths(self.last_t or 0.0), float)
 
-    def follow_target(self, x1: ArrayLike) -> float:
-        """Go to the set point x1: a minimum-jerk path from the current reference (its position,
-        velocity and acceleration at the last update) to rest at x1 within max_speed and max_accel.
-        Returns its duration [s]; ValueError (nothing changed) when no such path exists."""
-        ref = np.asarray(self.law.reference, float)
+    def _current_reference(self) -> tuple[float, np.ndarray]:
+        """(t, (x_d, dx_d, ddx_d) row) of the last update: what a new path starts from. ValueError
+        when there is none to start from (no state since the start, an activation or a reset)."""
+        if self.fault is not None:
+            raise ValueError(f"protective stop ({self.fault})")
+        if self._start_pending or self.last_t is None or self.law.reference is None:
+            raise ValueError("no state tracked yet since the start: a path starts from the current reference")
+        return self.last_t, np.asarray(self.law.reference, float)
+
+    def _path_problem(self, path: Trajectory, t0: float, t1: float, margin: float) -> str | None:
+        """The first sample of `path` over [t0, t1] outside the estimated workspace less `margin`,
+        or beyond max_speed or max_accel, or None."""
         s = self.start
-        path = plan_to_target(ref[0:2], ref[2:4], ref[4:6], x1, self.last_t, s["max_speed"], s["max_accel"])
+        times = np.linspace(t0, t1, max(2, min(PATH_CHECK_SAMPLES, int((t1 - t0) / 1e-3) + 1)))
+        x, dx, ddx = path.sample(times)
+        lhat = self.lhat_now()[:2]
+        for k in range(times.size):
+            problem = workspace_problem(x[k], lhat, margin)
+            if problem:
+                return f"the path at t = {times[k]:.6g} s: {problem}"
+        speed, accel = np.hypot(*dx.T).max(), np.hypot(*ddx.T).max()
+        if speed > s["max_speed"] * (1 + 1e-9) or accel > s["max_accel"] * (1 + 1e-9):
+            return (
+                f"the path needs {speed:.4g} m/s and {accel:.4g} m/s^2, beyond max_speed = {s['max_speed']:g} m/s "
+                f"or max_accel = {s['max_accel']:g} m/s^2"
+            )
+        return None
+
+    def follow_target(self, x1: ArrayLike, margin: float = 0.0) -> float:
+        """Go to the set point x1: a minimum-jerk path from the current reference (its position,
+        velocity and acceleration at the last update) to rest at x1 within max_speed and max_accel,
+        every point of it inside the estimated workspace less `margin` [m]. Returns its duration
+        [s]; ValueError (nothing changed) when there is no such path."""
+        t0, ref = self._current_reference()
+        s = self.start
+        path = plan_to_target(ref[0:2], ref[2:4], ref[4:6], x1, t0, s["max_speed"], s["max_accel"])
+        problem = self._path_problem(path, t0, path.end, margin)
+        if problem:
+            raise ValueError(problem)
         self.set_reference(path)
-        return path.end - self.last_t
+        return path.end - t0
 
     def follow_trajectory(
-        self, times: ArrayLike, points: ArrayLike, velocities: ArrayLike | None, accelerations: ArrayLike | None
+        self,
+        times: ArrayLike,
+        points: ArrayLike,
+        velocities: ArrayLike | None,
+        accelerations: ArrayLike | None,
+        margin: float = 0.0,
     ) -> float:
         """Follow time-stamped points (the law's time), by quintic splines blended from the
-        current reference. Returns the time of the last point; ValueError (nothing changed) for
-        times that do not increase, non-finite values, mismatched lengths."""
-        ref = np.asarray(self.law.reference, float)
-        start = (self.last_t, ref[0:2], ref[2:4], ref[4:6])
-        spline = quintic_spline(times, points, velocities, accelerations, start=start)
+        current reference, inside the estimated workspace less `margin` [m] and within max_speed
+        and max_accel all along. Returns the time of the last point; ValueError (nothing changed)
+        for times that do not increase or lie before now, non-finite values, mismatched lengths,
+        a path out of the workspace or beyond the limits."""
+        t0, ref = self._current_reference()
+        spline = quintic_spline(times, points, velocities, accelerations, start=(t0, ref[0:2], ref[2:4], ref[4:6]))
+        problem = self._path_problem(spline, t0, spline.end, margin)
+        if problem:
+            raise ValueError(problem)
         self.set_reference(spline)
         return spline.end
 

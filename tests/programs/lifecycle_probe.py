@@ -4,9 +4,11 @@ print it as JSON.
     python lifecycle_probe.py NODE STEP [STEP ...]
 
 A STEP is a transition (configure, activate, deactivate, cleanup) asked through NODE/change_state,
-or `wait:S` (S seconds). The output: {"steps": [[name, wall time, ok]], "states": [wall times of
-/joint_states], "commands": [[wall time, tau...]], "stamped": [[stamp ns, tau...]]} (the commands
-of effort_controller/commands, and those of tde/command_stamped with the state they answer).
+or `wait:S` (S seconds). The output, as JSON:
+- "steps": [[name, wall time it was asked (or began), ok, wall time it was done]];
+- "states": [wall times of /joint_states];
+- "commands": [[wall time, tau...]] of effort_controller/commands;
+- "stamped": [[stamp ns, tau...]] of tde/command_stamped (the state each answers).
 """
 
 import json
@@ -57,12 +59,13 @@ def main() -> int:
 
     for step in steps:
         if step.startswith("wait:"):
-            out["steps"].append([step, time.time(), True])
+            out["steps"].append([step, time.time(), True, time.time()])
             spin_for(float(step[5:]))
             continue
+        asked = time.time()
         future = client.call_async(ChangeState.Request(transition=Transition(id=TRANSITIONS[step])))
         rclpy.spin_until_future_complete(probe, future, timeout_sec=30.0)
-        out["steps"].append([step, time.time(), bool(future.result() and future.result().success)])
+        out["steps"].append([step, asked, bool(future.result() and future.result().success), time.time()])
     spin_for(0.2)
     print(json.dumps(out))
     return 0
