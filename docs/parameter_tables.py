@@ -1,7 +1,8 @@
 """The parameter and argument tables of docs/nodes.md, made from the tables the nodes declare.
 
-Each node's parameters are written once, in its spec table (`PARAMETERS` of simulator.py and
-controller.py, the law's gains of tde_core.laws.factory, `parameters()` of recorder.py, the graph's
+Each node's parameters are written once, in its spec table (`PARAMETERS` of tde_sim_node.parameters
+and tde_controller_node.parameters, the law's gains of tde_core.laws.factory, `parameters()` of
+recorder.py, the graph's
 arguments of tde_bringup.wiring); this script writes them into docs/nodes.md between the markers
 `<!-- table:NAME -->` and `<!-- /table -->`. `make docs` runs it; with `--check` it only says
 whether the file is up to date (a test runs that).
@@ -20,7 +21,7 @@ MARKED = re.compile(r"(<!-- table:(\w+) -->\n)(.*?)(<!-- /table -->)", re.S)
 
 def _gains_table() -> str:
     """The law's gains: one column of defaults per variant, all changeable at run time."""
-    from tde_controller_node.controller import law_parameters
+    from tde_controller_node.parameters import law_parameters
     from tde_core.laws import VARIANTS
     from tde_msgs_bridge.parameters import code, markdown_cell, value_text
 
@@ -57,11 +58,11 @@ def _arguments_table() -> str:
 
 def tables() -> dict[str, str]:
     """{marker name: the table's Markdown}."""
-    from tde_controller_node.controller import PARAMETERS as CONTROLLER
+    from tde_controller_node.parameters import PARAMETERS as CONTROLLER
     from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC
     from tde_msgs_bridge.parameters import USE_SIM_TIME, markdown_table
     from tde_msgs_bridge.recorder import parameters as recorder_parameters
-    from tde_sim_node.simulator import PARAMETERS as SIMULATOR
+    from tde_sim_node.parameters import PARAMETERS as SIMULATOR
 
     common = {"cpu_latency_us": CPU_LATENCY_SPEC, "use_sim_time": USE_SIM_TIME}
     return {

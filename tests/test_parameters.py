@@ -104,7 +104,7 @@ def test_the_parameter_tables_of_the_docs_are_the_nodes_own(repo_root, monkeypat
     assert set(made) == {m.group(2) for m in tables.MARKED.finditer(text)}, "every table has its marker"
     assert tables.render(text, made) == text, "docs/nodes.md is out of date: run `make docs`"
     # a description changed in a node's table shows up as a stale document
-    from tde_sim_node import simulator
+    from tde_sim_node import parameters as simulator
 
     changed = dataclasses.replace(simulator.PARAMETERS["seed"], description="another meaning")
     monkeypatch.setitem(simulator.PARAMETERS, "seed", changed)

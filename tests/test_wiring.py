@@ -174,3 +174,22 @@ def test_a_params_file_comes_last_in_the_launch_file_so_it_wins(monkeypatch, tmp
     _, nodes = _launch(monkeypatch, params_file=str(tmp_path / "mine.yaml"))
     for node in nodes:
         assert node.kwargs["parameters"][-1] == str(tmp_path / "mine.yaml"), node.kwargs["name"]
+
+
+def test_importing_the_bring_up_leaves_the_environment_alone():
+    """The wiring reads the nodes' parameter tables; importing the node modules would set the ROS
+    environment of the importing process (apply_ros_defaults), and a test process that then
+    started a node with a plain rmw setting got the project's profile instead."""
+    import json
+    import subprocess
+
+    code = (
+        "import json, os; before = dict(os.environ); import tde_bringup.graph, tde_bringup.wiring; "
+        "print(json.dumps(sorted(k for k in os.environ if os.environ[k] != before.get(k))))"
+    )
+    import os
+
+    plain = {k: v for k, v in os.environ.items() if not k.startswith(("ROS_", "FASTRTPS_", "RMW_", "AMENT_"))}
+    r = subprocess.run([sys.executable, "-c", code], env=plain, capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == [], r.stdout

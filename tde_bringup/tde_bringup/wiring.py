@@ -45,8 +45,8 @@ class NodeLaunch:
 
 def _specs():
     """The nodes' parameter specs (imported here: they bring rclpy, which the launch file loads anyway)."""
-    from tde_controller_node.controller import PARAMETERS as CONTROLLER
-    from tde_sim_node.simulator import PARAMETERS as SIMULATOR
+    from tde_controller_node.parameters import PARAMETERS as CONTROLLER
+    from tde_sim_node.parameters import PARAMETERS as SIMULATOR
 
     return CONTROLLER, SIMULATOR
 

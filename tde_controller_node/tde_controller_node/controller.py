@@ -17,88 +17,10 @@ import math
 import sys
 import time
 
-from tde_core.controller import EFFORT_LIMIT_MAX, SAFETY_DEFAULTS, SAFETY_RANGES, START_DEFAULTS, START_RANGES
-from tde_core.laws.factory import DESCRIPTIONS, default_params, parameter_range
-from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, PLAUSIBILITY_RANGES
-from tde_core.scenarios import DEFAULT_READING
-from tde_core.trajectory import CIRCLE_MAX
-from tde_msgs_bridge.contract import JOINT_NAMES, MAX_JOINTS
-from tde_msgs_bridge.parameters import Spec
+from tde_controller_node.parameters import PARAMETERS, law_parameters
+from tde_core.controller import SAFETY_DEFAULTS, START_DEFAULTS
+from tde_core.plausibility import PLAUSIBILITY_DEFAULTS
 from tde_msgs_bridge.ros_env import apply_ros_defaults
-
-_SAFETY_MEANING = {
-    "safe_ramp_s": "a protective stop ramps the applied torque to zero over this time [s]",
-    "hold_max_periods": "rejected inputs in a row before a protective stop",
-    "max_time_step_s": "a state stamped more than this after the previous one is a fault [s]",
-    "max_tracking_error_m": "a following error beyond this is a fault [m]",
-    "max_saturation_s": "the torque held at the effort limit for longer than this is a fault [s]",
-    "effort_rate_limit": "the command moves at most this fast [N m/s], per joint (counted as rate_limited)",
-}
-_START_MEANING = {
-    "approach": "tracking that starts off the reference's start first follows a minimum-jerk approach to it",
-    "approach_time_s": "the shortest approach [s] (longer when max_speed or max_accel need it)",
-    "approach_min_distance_m": "a start closer than this to the reference's start needs no approach [m]",
-    "max_speed": "the peak speed of an approach and of a path to a target [m/s]",
-    "max_accel": "the peak acceleration of an approach and of a path to a target [m/s^2]",
-}
-_PLAUSIBILITY_MEANING = {
-    "position_min": "the lowest plausible joint angle [rad], per joint",
-    "position_max": "the highest plausible joint angle [rad], per joint",
-    "position_step_margin_rad": "a position step beyond 2 max|dtheta| dt plus this is implausible [rad]",
-    "effort_reading_limit": "an effort reading beyond this is implausible [N m], per joint",
-    "pose_step_margin_m": "a pose beyond this from its constant-velocity prediction is implausible [m]",
-}
-M = CIRCLE_MAX
-
-# Every parameter of the controller but the law's gains (tde_msgs_bridge.parameters): all are fixed
-# at start-up. The range is the largest valid one: a typo is refused with it.
-PARAMETERS = {
-    "variant": Spec("afntsm", "the law: joint_ntsm (eq 46), task_ntsm (eq 15 with eq 47), afntsm (eq 22)"),
-    "autostart": Spec(
-        True, "configure and activate at start (as ros2_control's spawner does); false: wait for a lifecycle manager"
-    ),
-    "case": Spec(
-        "nominal", "the scenario whose kinematic estimate the law takes: nominal, 1, 2 or 3", dynamic_typing=True
-    ),
-    "joints": Spec(list(JOINT_NAMES), "the arm's 2 joints by name, in the order of the law's axes"),
-    "reading": Spec(DEFAULT_READING, "case 1: whose link lengths vary, plant or estimate"),
-    "cumulative": Spec(False, "cases 2 and 3 build on the case before"),
-    "sync": Spec(
-        "exact", "exact: a state and its pose paired by stamp; latest: the newest pose (a tracker at another rate)"
-    ),
-    "tde_torque_source": Spec("measured", "tau(t-L) of the TDE: measured (the state's effort) or commanded"),
-    "diagnostics_decimation": Spec(1, "/tde/diagnostics every N states", (1, 1_000_000)),
-    "trajectory_centre": Spec([1.0, 1.0], "the circle's centre (eq 45) [m]", (-M["centre"], M["centre"])),
-    "trajectory_radius": Spec(0.6, "the circle's radius (eq 45) [m], > 0", (0.0, M["radius"])),
-    "trajectory_omega": Spec(math.pi / 5.0, "the circle's angular rate (eq 45) [rad/s]", (-M["omega"], M["omega"])),
-    "on_bad_input": Spec("hold", "the safe command for a rejected input: hold (the last command) or zero"),
-    "effort_limit": Spec(
-        [500.0, 500.0], "commands are clamped to this [N m], per joint (counted)", (0.0, EFFORT_LIMIT_MAX)
-    ),
-    "state_timeout_s": Spec(0.25, "the watchdog: no fresh state for this long is a fault [s]; 0: off", (0.0, 60.0)),
-    "input_queue_depth": Spec(1, "depth of the input subscriptions", (1, 1000)),
-    "expected_subscribers": Spec(0, "readers of the command topic to wait for before taking inputs", (0, 100)),
-    "startup_timeout_s": Spec(30.0, "the longest wait for those readers [s]", (0.0, 3600.0)),
-    "trajectory_time": Spec("auto", "where the law's time starts: stamp, since_first_state or auto"),
-    "reference": Spec(
-        "circle",
-        "what to track: circle (eq 45), figure_eight, line (through the circle's centre, along x), hold (the "
-        "pose at activation) or topic (hold, then ~/target and ~/trajectory)",
-    ),
-    "workspace_margin_m": Spec(
-        0.05, "reference=topic: a target or point must lie this far inside the estimated workspace [m]", (0.0, 10.0)
-    ),
-    **{k: Spec(v, _START_MEANING[k], START_RANGES.get(k)) for k, v in START_DEFAULTS.items()},
-    "pose_max_age_s": Spec(
-        0.1, "sync latest: a pose stamped further than this from its state is refused [s]", (0.0, 10.0)
-    ),
-    "max_joints": Spec(MAX_JOINTS, "a joint state with more names is rejected before any work", (2, 10_000)),
-    **{
-        k: Spec(v if k == "hold_max_periods" else float(v), _SAFETY_MEANING[k], SAFETY_RANGES[k])
-        for k, v in SAFETY_DEFAULTS.items()
-    },
-    **{k: Spec(v, _PLAUSIBILITY_MEANING[k], PLAUSIBILITY_RANGES[k]) for k, v in PLAUSIBILITY_DEFAULTS.items()},
-}
 
 
 def trajectory_arrays(msg, origin_ns: int, now_s: float):
@@ -132,20 +54,6 @@ def trajectory_arrays(msg, origin_ns: int, now_s: float):
     return times, points, all_or_none(velocities, "velocities"), all_or_none(accelerations, "accelerations")
 
 
-def law_parameters(variant: str) -> dict:
-    """The gains of `variant`'s law with the paper's defaults: the parameters that may change at
-    run time (a change is validated, then rebuilds the law)."""
-    return {
-        name: Spec(
-            value,
-            DESCRIPTIONS[name],
-            None if isinstance(value, str) else parameter_range(name),
-            read_only=False,
-        )
-        for name, value in default_params(variant).items()
-    }
-
-
 apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import PoseStamped  # noqa: E402
@@ -159,7 +67,6 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
 from tde_core.controller import (  # noqa: E402
     ON_BAD_INPUT,
-    SAFETY_DEFAULTS,
     TORQUE_SOURCES,
     TDEController,
     validate_safety,
@@ -167,7 +74,7 @@ from tde_core.controller import (  # noqa: E402
 )
 from tde_core.laws import VARIANTS  # noqa: E402
 from tde_core.laws.layout import flat_internals  # noqa: E402
-from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, as_settings, validate_plausibility  # noqa: E402
+from tde_core.plausibility import as_settings, validate_plausibility  # noqa: E402
 from tde_core.references import REFERENCES, reference_of, trajectory_problem, workspace_problem  # noqa: E402
 from tde_core.scenarios import make_scenario  # noqa: E402
 from tde_core.validation import require_choice, require_int, require_nonnegative, require_positive  # noqa: E402
