@@ -42,10 +42,10 @@ from .references import (
     Shifted,
     approach,
     approach_duration,
+    first_outside,
     hold,
     plan_to_target,
     quintic_spline,
-    workspace_problem,
 )
 from .timebase import TRAJECTORY_TIMES, time_origin_ns
 from .trajectory import LengthSignal, Trajectory
@@ -96,7 +96,9 @@ START_RANGES = {
 
 APPROACH_MIN_SPEED = 1e-3  # [m/s]: an arm moving faster than this at the start is taken by an approach
 APPROACH_GROWTH, APPROACH_STRETCHES = 1.1, 50  # an approach beyond the limits: 10 % longer, up to 117 times
-PATH_CHECK_SAMPLES = 2000  # samples of a planned path checked against the workspace and the limits
+# a planned path is checked against the workspace and the limits at every period, up to this many
+# samples (two minutes at 1 kHz; a longer path more coarsely)
+PATH_CHECK_SAMPLES = 120_000
 
 
 def validate_start(settings: dict) -> dict:
@@ -473,13 +475,11 @@ class TDEController:
         """The first sample of `path` over [t0, t1] outside the estimated workspace less `margin`,
         or beyond max_speed or max_accel, or None."""
         s = self.start
-        times = np.linspace(t0, t1, max(2, min(PATH_CHECK_SAMPLES, int((t1 - t0) / 1e-3) + 1)))
+        times = np.linspace(t0, t1, max(2, min(PATH_CHECK_SAMPLES, int((t1 - t0) / self.law.period) + 1)))
         x, dx, ddx = path.sample(times)
-        lhat = self.lhat_now()[:2]
-        for k in range(times.size):
-            problem = workspace_problem(x[k], lhat, margin)
-            if problem:
-                return f"the path at t = {times[k]:.6g} s: {problem}"
+        found = first_outside(x, self.lhat_now()[:2], margin)
+        if found is not None:
+            return f"the path at t = {times[found[0]]:.6g} s: {found[1]}"
         speed, accel = np.hypot(*dx.T).max(), np.hypot(*ddx.T).max()
         if speed > s["max_speed"] * (1 + 1e-9) or accel > s["max_accel"] * (1 + 1e-9):
             return (

@@ -594,9 +594,18 @@ def _outside(x: np.ndarray, phrase: str) -> str:
 def workspace_problem(x: ArrayLike, lengths: ArrayLike, margin: float) -> str | None:
     """None when |l1 - l2| + margin <= |x| <= l1 + l2 - margin, else what is wrong. ValueError for
     bad inputs, or a margin that leaves no radius."""
-    x = require_vector("x", x, 2)
+    found = first_outside(require_vector("x", x, 2), lengths, margin)
+    return None if found is None else found[1]
+
+
+def first_outside(points: ArrayLike, lengths: ArrayLike, margin: float) -> tuple[int, str] | None:
+    """The first of `points` (rows (x, y)) not within |l1 - l2| + margin <= |x| <= l1 + l2 - margin,
+    as (its index, what is wrong), or None; one numpy pass, for a path sampled densely."""
+    x = np.asarray(points, float).reshape(-1, 2)
     inner, outer, phrase = _annulus(lengths, margin)
-    return None if inner <= math.hypot(x[0], x[1]) <= outer else _outside(x, phrase)
+    r = np.hypot(x[:, 0], x[:, 1])
+    bad = np.flatnonzero(~((r >= inner) & (r <= outer)))
+    return None if bad.size == 0 else (int(bad[0]), _outside(x[int(bad[0])], phrase))
 
 
 def trajectory_problem(
@@ -612,21 +621,18 @@ def trajectory_problem(
     velocities, accelerations) sampled `samples_per_segment` times an interval (a spline can leave
     the annulus between knots); None when there is none."""
     spline = quintic_spline(times, points, velocities, accelerations)
-    inner, outer, phrase = _annulus(lengths, margin)
-    for i, p in enumerate(spline.points):
-        if not inner <= math.hypot(p[0], p[1]) <= outer:
-            return f"points[{i}]: {_outside(p, phrase)}"
+    found = first_outside(spline.points, lengths, margin)
+    if found is not None:
+        return f"points[{found[0]}]: {found[1]}"
     m = require_int("samples_per_segment", samples_per_segment, 1, 100_000)
     t = spline.times
     s = np.arange(1, m + 1) / (m + 1)
     dense = (t[:-1, None] + np.diff(t)[:, None] * s).ravel()
-    x = spline.sample(dense)[0]
-    r = np.hypot(x[:, 0], x[:, 1])
-    bad = np.flatnonzero((r < inner) | (r > outer))
-    if bad.size == 0:
+    found = first_outside(spline.sample(dense)[0], lengths, margin)
+    if found is None:
         return None
-    k, i = int(bad[0]), int(bad[0]) // m
-    return f"the spline at t = {dense[k]:.6g} s (between times[{i}] and times[{i + 1}]): {_outside(x[k], phrase)}"
+    k, i = found[0], found[0] // m
+    return f"the spline at t = {dense[k]:.6g} s (between times[{i}] and times[{i + 1}]): {found[1]}"
 
 
 # ---- by name ---------------------------------------------------------------------------------------
