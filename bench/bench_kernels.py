@@ -4,7 +4,8 @@ import numpy as np
 
 from tde_core.integrator import zoh_rk4
 from tde_core.jit import njit
-from tde_core.laws.law import law_step
+from tde_core.laws import layout as ly
+from tde_core.laws.law import planar_law_step
 
 
 @njit
@@ -24,8 +25,9 @@ def plant_loop(mp, dist, n, substeps, arms):
 def law_loop(P, D, n, O):
     """n law updates on a slowly moving measurement."""
     theta, dtheta = np.array([0.1, -0.5]), np.array([0.2, 0.1])
-    x, ref, lhat = np.array([1.5, 0.9]), np.array([1.6, 1.0, 0.1, 0.2, 0.01, 0.02]), np.array([1.2, 1.3])
+    x, ref = np.array([1.5, 0.9]), np.array([1.6, 1.0, 0.1, 0.2, 0.01, 0.02])
+    lhat, kin = np.array([1.2, 1.3, 0.0, 0.0, 0.0, 0.0]), np.zeros(ly.N_KIN)
     for k in range(n):
         theta[0] += 1e-6
-        law_step(P, D, k * 1e-3, theta, dtheta, x, k * 1e-3, ref, lhat, O)
+        planar_law_step(P, D, k * 1e-3, theta, dtheta, x, k * 1e-3, ref, lhat, kin, O)
     return O[0]

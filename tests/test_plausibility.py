@@ -92,7 +92,7 @@ def test_a_pose_outlier_does_not_reach_the_adaptive_law():
     clean_core, clean = _feed("afntsm", log)
     gap = np.abs(_taus(steps)[GLITCH + 1 :] - _taus(clean)[GLITCH + 1 :]).max()
     # the adaptive states (sigma, gamma) at the end: as in the run without the outlier
-    adaptive = slice(ly.SIGMA, ly.GAMMA + ly.N_AXES * ly.N_SETS)
+    adaptive = slice(ly.SIGMA, ly.GAMMA + ly.MAX_AXES * ly.N_SETS)
     drift = np.abs(core.law.D[adaptive] - clean_core.law.D[adaptive]).max()
     print(f"after the outlier: torques within {gap:.3g} N m, adaptive states within {drift:.3g}")
     assert gap < 5.0 and drift < 0.05 * np.abs(clean_core.law.D[adaptive]).max(), (gap, drift)

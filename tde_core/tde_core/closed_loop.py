@@ -6,7 +6,7 @@ k = 0..N (N = duration / L); the command at k = N is computed but not applied.
 
 Everything that does not depend on the loop (reference, link lengths, noise,
 disturbance at the RK4 stage times) is sampled on the time grid first; then
-one compiled kernel runs the loop with the same `law_step` and `zoh_rk4` the
+one compiled kernel runs the loop with the same `planar_law_step` and `zoh_rk4` the
 ROS nodes call step by step (`Plant`, `TDELaw`). A batch runs B such loops
 (different seeds and gains) across the cores.
 """
@@ -24,7 +24,7 @@ from .jit import njit, prange
 from .kinematics import forward_kinematics_kernel
 from .laws import Measurement, TDELaw, make_batch_law, make_law
 from .laws import layout as ly
-from .laws.law import law_step, raise_for
+from .laws.law import planar_law_step, raise_for
 from .model import ArmModel, ArmParams
 from .plant import Plant, PlantOutput
 from .scenarios import Scenario
@@ -108,6 +108,7 @@ def closed_loop_run(
     n, B = t.shape[0] - 1, P.shape[0]
     q, v, u = np.empty((B, 2)), np.empty((B, 2)), np.zeros((B, 2))
     scratch = np.empty((3, B, 2))
+    kin = np.zeros(ly.N_KIN)
     for b in range(B):
         q[b, 0], q[b, 1], v[b, 0], v[b, 1] = theta0[0], theta0[1], dtheta0[0], dtheta0[1]
         codes[b], steps[b] = ly.OK, n
@@ -122,7 +123,9 @@ def closed_loop_run(
             x_true[k, b, 0], x_true[k, b, 1] = x1, x2
             x_meas[k, b, 0], x_meas[k, b, 1] = x1 + noise[k, b, 0], x2 + noise[k, b, 1]
             o = O[row, b]
-            code = law_step(P[b], D[b], t[k], theta[k, b], dtheta[k, b], x_meas[k, b], t[k], ref[k], lhat[k], o)
+            code = planar_law_step(
+                P[b], D[b], t[k], theta[k, b], dtheta[k, b], x_meas[k, b], t[k], ref[k], lhat[k], kin, o
+            )
             if code == ly.OK and not (np.isfinite(o[ly.TAU]) and np.isfinite(o[ly.TAU + 1])):
                 code = ly.NON_FINITE
             if code != ly.OK:
@@ -312,7 +315,7 @@ def simulate_batch(
         sig["t"],
         **logs,
         x_d=np.broadcast_to(sig["ref"][:, None, :2], (n + 1, b, 2)),  # one reference: a read-only view
-        internals=ly.internals_of(variant, O) if internals else {},
+        internals=ly.internals_of(variant, O, 2, 2) if internals else {},
     )
 
 

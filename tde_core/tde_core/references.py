@@ -6,7 +6,11 @@ shape (2,) for a scalar t, t.shape + (2,) for an array of times) and a `period` 
 Periodic paths, like the paper's circle (eq 45), with phase a = omega t and period 2 pi / omega:
 - figure eight (lemniscate of Gerono): x_d = c + r [sin a, sin a cos a];
 - line, back and forth: x_d = start + (end - start) (1 - cos a) / 2, at rest at both ends;
-- hold: x_d constant, zero velocity and acceleration (period None).
+- hold: x_d constant, zero velocity and acceleration (period None);
+- circle in space (an arm with a 3-D task): x_d = c + r (cos a u + sin a v), with u, v an
+  orthonormal basis of the plane normal to n (u: x, y or z, whichever is least along n,
+  projected on the plane); `circle_3d` builds one from its centre or from the point where it
+  starts.
 
 Point to point, with p(s), s = (t - t_a) / T, the quintic (degree 5) Hermite polynomial that meets
 position, velocity and acceleration at both ends of [t_a, t_a + T]; outside its span a segment
@@ -636,6 +640,72 @@ def trajectory_problem(
 
 
 # ---- by name ---------------------------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class Circle3D:
+    """x_d = centre + radius (cos(omega t) u + sin(omega t) v), in the plane normal to `normal`."""
+
+    centre: tuple[float, float, float]
+    normal: tuple[float, float, float]
+    radius: float
+    omega: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "centre", tuple(require_vector("centre", self.centre, 3).tolist()))
+        n = require_vector("normal", self.normal, 3)
+        if not np.linalg.norm(n) > 1e-9:
+            raise ValueError(f"normal must be a non-zero vector, got {n.tolist()}")
+        object.__setattr__(self, "normal", tuple((n / np.linalg.norm(n)).tolist()))
+        require_positive("radius", self.radius)
+        require_positive("omega", self.omega)
+
+    @property
+    def period(self) -> float:
+        return 2.0 * math.pi / self.omega
+
+    @property
+    def basis(self) -> tuple[np.ndarray, np.ndarray]:
+        """(u, v): orthonormal, in the circle's plane, u x v = normal."""
+        n = np.array(self.normal)
+        axis = np.eye(3)[int(np.argmin(np.abs(n)))]
+        u = axis - (axis @ n) * n
+        u /= np.linalg.norm(u)
+        return u, np.cross(n, u)
+
+    def rows(self, times: ArrayLike) -> np.ndarray:
+        """(times.size, 9) rows (x_d, dx_d, ddx_d) at `times` (flattened)."""
+        a = self.omega * np.ravel(np.asarray(times, float))[:, None]
+        u, v = self.basis
+        r, w = self.radius, self.omega
+        c, s = np.cos(a), np.sin(a)
+        x = np.asarray(self.centre) + r * (c * u + s * v)
+        dx = r * w * (-s * u + c * v)
+        return np.concatenate([x, dx, -(w * w) * (x - np.asarray(self.centre))], axis=-1)
+
+    def sample(self, t: ArrayLike) -> Sample:
+        t = np.asarray(t, float)
+        rows = self.rows(t).reshape(t.shape + (9,))
+        return rows[..., :3], rows[..., 3:6], rows[..., 6:]
+
+
+def circle_3d(
+    centre: ArrayLike | None = None,
+    normal: ArrayLike = (0.0, 0.0, 1.0),
+    radius: float = 0.15,
+    period: float = 10.0,
+    start: ArrayLike | None = None,
+) -> Circle3D:
+    """A circle in space by its centre, or by `start`, the point it passes at t = 0 (then the
+    centre is start - radius u)."""
+    if (centre is None) == (start is None):
+        raise ValueError("give the circle's centre or its start point, not both")
+    period = require_positive("period", period)
+    probe = Circle3D((0.0, 0.0, 0.0), tuple(np.asarray(normal, float)), radius, 2.0 * math.pi / period)
+    if start is not None:
+        centre = require_vector("start", start, 3) - radius * probe.basis[0]
+    return dataclasses.replace(probe, centre=tuple(np.asarray(centre, float)))
+
 
 REFERENCES = ("circle", "figure_eight", "line", "hold", "topic")  # the controller's `reference`
 

@@ -148,12 +148,13 @@ class MeasurementNoise:
     `sample(k, dt)` must be called for consecutive steps k = 0, 1, 2, ...
     """
 
-    def __init__(self, power: float, sample_time: float, cutoff_hz: float, seed: int) -> None:
+    def __init__(self, power: float, sample_time: float, cutoff_hz: float, seed: int, dims: int = 2) -> None:
+        self.dims = int(dims)  # the task axes (2 on the paper's planar arm)
         self.std = math.sqrt(power / sample_time)
         self.sample_time = sample_time
         self.cutoff_hz = cutoff_hz
         self.rng = np.random.default_rng(seed)
-        self._held = np.zeros(2)
+        self._held = np.zeros(self.dims)
         self._hold_index = -1
         self._filtered = None
 
@@ -161,7 +162,7 @@ class MeasurementNoise:
         """The band-limited white noise sample held at time t (drawn every sample_time)."""
         index = int(math.floor(t / self.sample_time + 1e-9))
         while self._hold_index < index:
-            self._held = self.rng.normal(0.0, self.std, 2)
+            self._held = self.rng.normal(0.0, self.std, self.dims)
             self._hold_index += 1
         return self._held
 
@@ -172,15 +173,17 @@ class MeasurementNoise:
 
     def sequence(self, times: ArrayLike, dt: float) -> np.ndarray:
         """What `sample` returns at each of the control steps `times` (t_0 = 0, t_k = k dt), in one
-        go: (len(times), 2). Same numbers, same stream: the held samples are drawn in order."""
+        go: (len(times), dims). Same numbers, same stream: the held samples are drawn in order."""
         times = np.asarray(times, float)
         index = np.floor(times / self.sample_time + 1e-9).astype(np.int64)
-        fresh = self.rng.normal(0.0, self.std, (int(index[-1]) + 1 - (self._hold_index + 1), 2))
+        fresh = self.rng.normal(0.0, self.std, (int(index[-1]) + 1 - (self._hold_index + 1), self.dims))
         held = np.concatenate([self._held[None, :], fresh])[index - self._hold_index]
         self._hold_index = int(index[-1])
         self._held = held[-1].copy()
         out = lowpass_sequence(
-            held, lowpass_alpha(self.cutoff_hz, dt), np.full(2, np.nan) if self._filtered is None else self._filtered
+            held,
+            lowpass_alpha(self.cutoff_hz, dt),
+            np.full(self.dims, np.nan) if self._filtered is None else self._filtered,
         )
         self._filtered = out[-1].copy()
         return out

@@ -13,15 +13,16 @@ import numpy as np
 
 from ..kinematics import ELBOWS
 from ..trajectory import LengthSignal, Trajectory, circle
-from ..validation import require_choice, require_positive, require_vector
-from ..variants import VARIANTS
+from ..validation import require_choice, require_in_range, require_positive, require_vector
+from ..variants import SPACE, VARIANTS
 from .law import BatchLaw, TDELaw
 from .layout import pack_params
 from .ntsm import validate_pq
 from .spaces import VELOCITY_SOURCES
 
 # Every parameter of every law, with its default. Vectors have one entry per
-# joint/task axis (n = 2); fuzzy vectors one entry per fuzzy set (M = 5).
+# joint/task axis of the paper's arm (n = m = 2; validate_params broadcasts them to other arms); fuzzy
+# vectors one entry per fuzzy set (M = 5).
 DEFAULTS = {
     "period": 0.001,  # L = control period [s]
     "mbar": [0.15, 0.15],  # diag(Mbar)
@@ -97,6 +98,21 @@ DESCRIPTIONS = {
 }
 SIGNED = ("fuzzy_centres", "gamma0", "tau_init")  # their range is [-UPPER, UPPER]; the others' [0, UPPER]
 
+# A redundant arm's task-space laws (more joints than task axes) also take these: the damped
+# least-squares inverse of J_hat and the null-space posture term (spaces.task_space_to_joint).
+REDUNDANT_DEFAULTS = {
+    "null_gain": 25.0,  # k_n [1/s^2] of the null-space posture term (its damping is 2 sqrt(k_n))
+    "dls_damping": 0.01,  # lambda of J+ = J^T (J J^T + lambda^2 I)^-1 [m/rad]
+}
+REDUNDANT_UPPER = {"null_gain": 1e4, "dls_damping": 1.0, "home": 2.0 * np.pi}
+DESCRIPTIONS.update(
+    null_gain="k_n of the null-space posture term toward home (redundant arms) [1/s^2]",
+    dls_damping="lambda of the damped least-squares inverse of J_hat (redundant arms) [m/rad]",
+    home="the posture the null-space term pulls a redundant arm toward [rad], per joint",
+)
+JOINT_VECTORS = ("mbar", "tau_init", "home")  # one entry per joint
+SET_VECTORS = ("fuzzy_centres", "fuzzy_widths", "gamma0")  # one entry per fuzzy set; the rest one per error axis
+
 
 def parameter_range(name: str) -> tuple:
     """The valid range of a numeric law parameter, element-wise (p and q: odd integers in it)."""
@@ -137,21 +153,42 @@ def default_params(variant: str) -> dict:
     return {k: (list(v) if isinstance(v, list) else v) for k, v in DEFAULTS.items() if k in USED_BY[variant]}
 
 
-def validate_params(variant: str, params: dict) -> dict:
-    """Merge `params` over the defaults and check every value; ValueError says what and what is valid."""
+def _redundant(variant: str, joints: int, task_axes: int) -> bool:
+    return SPACE[variant] == "task" and joints > task_axes
+
+
+def validate_params(variant: str, params: dict, joints: int = 2, task_axes: int = 2) -> dict:
+    """Merge `params` over the defaults and check every value; ValueError says what and what is valid.
+
+    `joints`, `task_axes`: the arm's n and m (the paper's arm: 2 and 2). Vectors have n entries
+    (JOINT_VECTORS) or one per error axis; on an arm other than the paper's the 2-entry defaults
+    are broadcast from their first entry, and `mbar` must be given (it is the arm's own). A
+    redundant arm's task-space laws also take REDUNDANT_DEFAULTS and `home` (required)."""
     require_choice("variant", variant, VARIANTS)
-    unknown = set(params) - USED_BY[variant]
+    redundant = _redundant(variant, joints, task_axes)
+    used = USED_BY[variant] | (set(REDUNDANT_DEFAULTS) | {"home"} if redundant else set())
+    unknown = set(params) - used
     if unknown:
         raise ValueError(
             f"unknown parameter(s) for variant {variant}: {', '.join(sorted(unknown))}; "
-            f"valid: {', '.join(sorted(USED_BY[variant]))}"
+            f"valid: {', '.join(sorted(used))}"
         )
-    v = {**default_params(variant), **params}
-    U = UPPER
+    paper_arm = (joints, task_axes) == (2, 2)
+    for name in ("mbar",) + (("home",) if redundant else ()):
+        if not paper_arm and name not in params:
+            raise ValueError(f"{name} must be given for an arm of {joints} joints ({joints} values, one per joint)")
+    v = {**default_params(variant), **(REDUNDANT_DEFAULTS if redundant else {}), **params}
+    U = {**UPPER, **REDUNDANT_UPPER}
+    axes = task_axes if SPACE[variant] == "task" else joints
 
-    def vector(name, size=2, positive=False):
-        low, high = parameter_range(name)
-        return require_vector(name, v[name], size, positive=positive, low=low, high=high)
+    def vector(name, size=None, positive=False):
+        if size is None:
+            size = joints if name in JOINT_VECTORS else axes
+        value = v[name]
+        if not paper_arm and name not in params and name in DEFAULTS and name not in SET_VECTORS and size != 2:
+            value = DEFAULTS[name][0]  # the paper's default, on every axis
+        low, high = (-U[name], U[name]) if name == "home" else parameter_range(name)
+        return require_vector(name, value, size, positive=positive, low=low, high=high)
 
     out = {"period": require_positive("period", v["period"], U["period"])}
     out["p"], out["q"] = validate_pq(v["p"], v["q"])
@@ -169,6 +206,10 @@ def validate_params(variant: str, params: dict) -> dict:
         out["elbow"] = require_choice("elbow", v["elbow"], ELBOWS)
     if "velocity_source" in v:
         out["velocity_source"] = require_choice("velocity_source", v["velocity_source"], VELOCITY_SOURCES)
+    if redundant:
+        out["null_gain"] = require_in_range("null_gain", v["null_gain"], 0.0, U["null_gain"])
+        out["dls_damping"] = require_in_range("dls_damping", v["dls_damping"], 0.0, U["dls_damping"])
+        out["home"] = vector("home")
     if variant == "afntsm":
         out["a"] = vector("a", positive=True)
         for name in ("eta_gamma", "eta_sigma", "sigma0", "sigma_max", "gamma_max"):
@@ -197,16 +238,33 @@ def validate_params(variant: str, params: dict) -> dict:
 
 
 def make_law(
-    variant: str, trajectory: Trajectory | None = None, estimated_lengths: LengthSignal | None = None, **params: object
+    variant: str,
+    trajectory: Trajectory | None = None,
+    estimated_lengths: LengthSignal | None = None,
+    kinematics: object | None = None,
+    **params: object,
 ) -> TDELaw:
     """A ready law. `trajectory` defaults to the paper's circle (eq 45);
     `estimated_lengths` is a callable t -> lhat = (l1_hat, l2_hat), or t -> the (6,) row (l1_hat,
     l2_hat, and their first and second time derivatives), that overrides the constant estimate
     (case 1, "estimate" reading). joint_ntsm's reference derivatives include the rates (the
     estimate is the controller's own signal, so it knows them); a callable of lengths alone means
-    rates 0."""
-    p = validate_params(variant, params)
-    return TDELaw(variant, pack_params(variant, p), _trajectory(trajectory), _estimated_lengths(estimated_lengths, p))
+    rates 0.
+
+    `kinematics`: the estimated kinematics of an n-joint arm (an object with `joints`,
+    `task_size` and `fill`, e.g. tde_core.arms.TaskKinematics or JointReference) in place of the
+    2-link arm's closed form; `trajectory` is then its task reference and `estimated_lengths`,
+    `l1_hat`, `l2_hat` do not apply."""
+    if kinematics is None:
+        p = validate_params(variant, params)
+        return TDELaw(
+            variant, pack_params(variant, p), _trajectory(trajectory), _estimated_lengths(estimated_lengths, p)
+        )
+    if trajectory is None or estimated_lengths is not None:
+        raise ValueError("an arm's kinematics need its own trajectory and take no estimated_lengths")
+    joints, task = int(kinematics.joints), int(kinematics.task_size)
+    p = validate_params(variant, params, joints, task)
+    return TDELaw(variant, pack_params(variant, p, joints, task), trajectory, None, kinematics)
 
 
 def make_batch_law(

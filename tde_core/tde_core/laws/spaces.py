@@ -41,13 +41,22 @@ def wrap_angle(e: float) -> float:
 
 
 @njit
-def joint_space_errors(
-    P: np.ndarray, theta: np.ndarray, dtheta: np.ndarray, ref: np.ndarray, lhat: np.ndarray, O: np.ndarray
+def planar_kinematics(
+    P: np.ndarray, theta: np.ndarray, dtheta: np.ndarray, ref: np.ndarray, lhat: np.ndarray, kin: np.ndarray
 ) -> bool:
-    """e_theta = theta_d - theta with theta_d = IK(x_d) under the estimated lengths (eq 46),
-    wrapped into (-pi, pi] (an arm that has turned a full revolution is on its reference), into
-    O (E, DE, REF = theta_d, A_REF = ddtheta_d). lhat: the (6,) estimate row (l, dl/dt, d2l/dt2).
-    False when x_d is out of reach (O unchanged)."""
+    """The estimated kinematics of the paper's 2-link arm in closed form, under the estimated
+    lengths lhat (the (6,) row l, dl/dt, d2l/dt2), into kin (layout.KIN). Task space: J_hat
+    (eq 42) and J_hat_dot dtheta at the measured theta. Joint space: theta_d = IK(x_d) and its
+    rates (trajectory.joint_reference_kernel, eq 46). False when x_d is out of reach (joint
+    space; kin unchanged)."""
+    if P[ly.TASK_SPACE] > 0.5:
+        j11, j12, j21, j22 = jacobian_kernel(lhat[0], lhat[1], theta[0], theta[1])
+        k11, k12, k21, k22 = jacobian_dot_kernel(lhat[0], lhat[1], theta[0], theta[1], dtheta[0], dtheta[1])
+        J = ly.J_HAT
+        kin[J], kin[J + 1], kin[J + 2], kin[J + 3] = j11, j12, j21, j22
+        kin[ly.JDOT_DTHETA] = k11 * dtheta[0] + k12 * dtheta[1]
+        kin[ly.JDOT_DTHETA + 1] = k21 * dtheta[0] + k22 * dtheta[1]
+        return True
     th1, th2, w1, w2, a1, a2, c2 = joint_reference_kernel(
         lhat[0],
         lhat[1],
@@ -65,11 +74,33 @@ def joint_space_errors(
     )
     if not abs(c2) <= 1.0 + IK_TOLERANCE:
         return False
-    O[ly.REF], O[ly.REF + 1] = th1, th2
-    O[ly.E], O[ly.E + 1] = wrap_angle(th1 - theta[0]), wrap_angle(th2 - theta[1])
-    O[ly.DE], O[ly.DE + 1] = w1 - dtheta[0], w2 - dtheta[1]
-    O[ly.A_REF], O[ly.A_REF + 1] = a1, a2
+    kin[ly.THETA_D], kin[ly.THETA_D + 1] = th1, th2
+    kin[ly.DTHETA_D], kin[ly.DTHETA_D + 1] = w1, w2
+    kin[ly.DDTHETA_D], kin[ly.DDTHETA_D + 1] = a1, a2
     return True
+
+
+@njit
+def joint_space_errors(P: np.ndarray, theta: np.ndarray, dtheta: np.ndarray, kin: np.ndarray, O: np.ndarray) -> None:
+    """e_theta = theta_d - theta (eq 46), wrapped into (-pi, pi] (an arm that has turned a full
+    revolution is on its reference), with theta_d and its rates from kin, into O (E, DE,
+    REF = theta_d, A_REF = ddtheta_d)."""
+    for i in range(int(P[ly.JOINTS])):
+        th_d = kin[ly.THETA_D + i]
+        O[ly.REF + i] = th_d
+        O[ly.E + i] = wrap_angle(th_d - theta[i])
+        O[ly.DE + i] = kin[ly.DTHETA_D + i] - dtheta[i]
+        O[ly.A_REF + i] = kin[ly.DDTHETA_D + i]
+
+
+@njit
+def jacobian_times(kin: np.ndarray, n: int, i: int, v: np.ndarray) -> float:
+    """Row i of J_hat (kin, row stride n) times v."""
+    row = ly.J_HAT + i * n
+    total = kin[row] * v[0]
+    for j in range(1, n):
+        total += kin[row + j] * v[j]
+    return total
 
 
 @njit
@@ -81,44 +112,115 @@ def task_space_errors(
     x: np.ndarray,
     tx: float,
     ref: np.ndarray,
-    lhat: np.ndarray,
+    kin: np.ndarray,
     O: np.ndarray,
 ) -> None:
     """e = x_d - x with x the measured end-effector position (eq 11) taken at time tx (its stamp;
     the state's time for a pose at the control rate), into O (E, DE, REF = x_d, DX, A_REF = ddx_d).
+    ref: (3 m,) rows (x_d, dx_d, ddx_d) of the m task axes.
 
     velocity_source difference: dx is the difference between distinct poses over their own times,
     so a tracker slower than the control rate, or one whose poses arrive with jitter, gives the
     velocity of its samples; a pose seen again, or one whose time is not after the previous
     one's, keeps the dx of the last change (and x, tx of the previous pose stay the reference of
-    the next difference)."""
+    the next difference). jacobian (and the first step): J_hat dtheta."""
+    n, m = int(P[ly.JOINTS]), int(P[ly.AXES])
     if P[ly.VELOCITY_DIFFERENCE] > 0.5 and D[ly.HAS_X_PREV] > 0.5:
         span = tx - D[ly.X_TIME]
-        if (x[0] != D[ly.X_PREV] or x[1] != D[ly.X_PREV + 1]) and span > 0.0:
-            dx1, dx2 = (x[0] - D[ly.X_PREV]) / span, (x[1] - D[ly.X_PREV + 1]) / span
-            D[ly.X_PREV], D[ly.X_PREV + 1], D[ly.X_TIME] = x[0], x[1], tx
-            D[ly.DX_HELD], D[ly.DX_HELD + 1] = dx1, dx2
-        else:  # the same pose again: its last change's dx
-            dx1, dx2 = D[ly.DX_HELD], D[ly.DX_HELD + 1]
+        changed = False
+        for i in range(m):
+            changed = changed or x[i] != D[ly.X_PREV + i]
+        if changed and span > 0.0:
+            for i in range(m):
+                D[ly.DX_HELD + i] = (x[i] - D[ly.X_PREV + i]) / span
+                D[ly.X_PREV + i] = x[i]
+            D[ly.X_TIME] = tx
+        # else the same pose again: its last change's dx
     else:
-        j11, j12, j21, j22 = jacobian_kernel(lhat[0], lhat[1], theta[0], theta[1])
-        dx1, dx2 = j11 * dtheta[0] + j12 * dtheta[1], j21 * dtheta[0] + j22 * dtheta[1]
-        D[ly.X_PREV], D[ly.X_PREV + 1], D[ly.X_TIME] = x[0], x[1], tx
-        D[ly.DX_HELD], D[ly.DX_HELD + 1], D[ly.HAS_X_PREV] = dx1, dx2, 1.0
-    O[ly.REF], O[ly.REF + 1] = ref[0], ref[1]
-    O[ly.DX], O[ly.DX + 1] = dx1, dx2
-    O[ly.E], O[ly.E + 1] = ref[0] - x[0], ref[1] - x[1]
-    O[ly.DE], O[ly.DE + 1] = ref[2] - dx1, ref[3] - dx2
-    O[ly.A_REF], O[ly.A_REF + 1] = ref[4], ref[5]
+        for i in range(m):
+            D[ly.DX_HELD + i] = jacobian_times(kin, n, i, dtheta)
+            D[ly.X_PREV + i] = x[i]
+        D[ly.X_TIME], D[ly.HAS_X_PREV] = tx, 1.0
+    for i in range(m):
+        dx = D[ly.DX_HELD + i]
+        O[ly.REF + i] = ref[i]
+        O[ly.DX + i] = dx
+        O[ly.E + i] = ref[i] - x[i]
+        O[ly.DE + i] = ref[m + i] - dx
+        O[ly.A_REF + i] = ref[2 * m + i]
+
+
+@njit
+def solve_in_place(A: np.ndarray, b: np.ndarray) -> None:
+    """b <- A^-1 b for a small square A (Gaussian elimination with partial pivoting; A is
+    overwritten)."""
+    k = b.shape[0]
+    for c in range(k):
+        pivot = c
+        for r in range(c + 1, k):
+            if abs(A[r, c]) > abs(A[pivot, c]):
+                pivot = r
+        if pivot != c:
+            for j in range(k):
+                A[c, j], A[pivot, j] = A[pivot, j], A[c, j]
+            b[c], b[pivot] = b[pivot], b[c]
+        for r in range(c + 1, k):
+            f = A[r, c] / A[c, c]
+            for j in range(c, k):
+                A[r, j] -= f * A[c, j]
+            b[r] -= f * b[c]
+    for c in range(k - 1, -1, -1):
+        total = b[c]
+        for j in range(c + 1, k):
+            total -= A[c, j] * b[j]
+        b[c] = total / A[c, c]
 
 
 @njit
 def task_space_to_joint(
-    lhat: np.ndarray, theta: np.ndarray, dtheta: np.ndarray, a1: float, a2: float
-) -> tuple[float, float]:
-    """J_hat^-1 (a - J_hat_dot dtheta), eqs 6, 15, 22."""
-    j11, j12, j21, j22 = jacobian_kernel(lhat[0], lhat[1], theta[0], theta[1])
-    k11, k12, k21, k22 = jacobian_dot_kernel(lhat[0], lhat[1], theta[0], theta[1], dtheta[0], dtheta[1])
-    return solve2_kernel(
-        j11, j12, j21, j22, a1 - (k11 * dtheta[0] + k12 * dtheta[1]), a2 - (k21 * dtheta[0] + k22 * dtheta[1])
-    )
+    P: np.ndarray, kin: np.ndarray, theta: np.ndarray, dtheta: np.ndarray, accel: np.ndarray, out: np.ndarray
+) -> None:
+    """The joint acceleration for the task acceleration `accel` (m,), into out (n,): eqs 6, 15, 22.
+
+    n = m: J_hat^-1 (a - J_hat_dot dtheta) (Cramer's rule for 2 x 2, the paper's arm).
+    n > m (a redundant arm): the damped least-squares inverse J+ = J^T (J J^T + lambda^2 I)^-1 with
+    a null-space posture term, ddtheta = J+ (a - J_hat_dot dtheta - J ddtheta_0) + ddtheta_0 with
+    ddtheta_0 = k_n (theta_home - theta) - 2 sqrt(k_n) dtheta, so the self-motion settles at the
+    home posture instead of drifting (it leaves the task acceleration unchanged when lambda = 0)."""
+    n, m = int(P[ly.JOINTS]), int(P[ly.AXES])
+    r = np.empty(m)
+    for i in range(m):
+        r[i] = accel[i] - kin[ly.JDOT_DTHETA + i]
+    J = ly.J_HAT  # J_hat[i, j] is kin[J + i * n + j]
+    if n == 2 and m == 2:
+        out[0], out[1] = solve2_kernel(kin[J], kin[J + 1], kin[J + 2], kin[J + 3], r[0], r[1])
+        return
+    if n == m:
+        Jc = np.empty((m, m))
+        for i in range(m):
+            for j in range(n):
+                Jc[i, j] = kin[J + i * n + j]
+        solve_in_place(Jc, r)
+        for j in range(n):
+            out[j] = r[j]
+        return
+    kn = P[ly.NULL_GAIN]
+    dn = 2.0 * np.sqrt(kn)
+    for j in range(n):
+        out[j] = kn * (P[ly.HOME + j] - theta[j]) - dn * dtheta[j]
+    for i in range(m):
+        r[i] -= jacobian_times(kin, n, i, out)
+    lam2 = P[ly.DLS_DAMPING] ** 2
+    A = np.empty((m, m))
+    for i in range(m):
+        for k in range(m):
+            total = 0.0
+            for j in range(n):
+                total += kin[J + i * n + j] * kin[J + k * n + j]
+            A[i, k] = total + (lam2 if i == k else 0.0)
+    solve_in_place(A, r)
+    for j in range(n):
+        total = 0.0
+        for i in range(m):
+            total += kin[J + i * n + j] * r[i]
+        out[j] += total

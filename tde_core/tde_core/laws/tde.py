@@ -19,16 +19,16 @@ from . import layout as ly
 def tde_estimate(
     P: np.ndarray, D: np.ndarray, theta: np.ndarray, t: float, h_hat: np.ndarray, acceleration: np.ndarray
 ) -> None:
-    """H_hat at time t from the measured theta (eq 14) into h_hat (2,), and theta_ddot(t-L) into
-    acceleration (2,); moves the delay line of the state D on (theta(t-L) becomes theta(t-2L),
-    theta becomes theta(t-L))."""
-    L = P[ly.PERIOD]
+    """H_hat at time t from the measured theta (eq 14) into h_hat (n,), and theta_ddot(t-L) into
+    acceleration (n,), for the n = P[JOINTS] joints; moves the delay line of the state D on
+    (theta(t-L) becomes theta(t-2L), theta becomes theta(t-L))."""
+    L, n = P[ly.PERIOD], int(P[ly.JOINTS])
     if D[ly.STARTED] == 0.0:
-        for i in range(ly.N_AXES):
+        for i in range(n):
             D[ly.THETA_1 + i] = D[ly.THETA_2 + i] = theta[i]
         D[ly.T_1], D[ly.T_2] = t - L, t - 2.0 * L
     h1, h2 = t - D[ly.T_1], D[ly.T_1] - D[ly.T_2]
-    for i in range(ly.N_AXES):
+    for i in range(n):
         th, th1, th2 = theta[i], D[ly.THETA_1 + i], D[ly.THETA_2 + i]
         if h1 == L and h2 == L:
             acc = (th - 2.0 * th1 + th2) / L**2
@@ -44,27 +44,29 @@ class TimeDelayEstimator:
     """Eq 14 alone, with its delay line (the laws run `tde_estimate` inside their step)."""
 
     def __init__(self, mbar: ArrayLike, period: float, tau_init: ArrayLike | None = None) -> None:
+        mbar = np.atleast_1d(np.asarray(mbar, float))
+        self.n = mbar.shape[0]
         self.P = np.zeros(ly.N_PARAMS)
-        self.P[ly.PERIOD] = float(period)
-        self.P[ly.MBAR : ly.MBAR + 2] = mbar
+        self.P[ly.PERIOD], self.P[ly.JOINTS] = float(period), self.n
+        self.P[ly.MBAR : ly.MBAR + self.n] = mbar
         if tau_init is not None:
-            self.P[ly.TAU_INIT : ly.TAU_INIT + 2] = tau_init
+            self.P[ly.TAU_INIT : ly.TAU_INIT + self.n] = tau_init
         self.reset()
 
     def reset(self) -> None:
         self.D = ly.initial_state(self.P)
-        self.acceleration = np.zeros(2)  # theta_ddot(t-L) of the last estimate
+        self.acceleration = np.zeros(self.n)  # theta_ddot(t-L) of the last estimate
 
     def tde_estimate(self, theta: ArrayLike, t: float | None = None) -> np.ndarray:
         """H_hat from the current measured theta at time t; without t the samples are taken to be
         one period apart."""
         if t is None:
             t = 0.0 if self.D[ly.STARTED] == 0.0 else self.D[ly.T_1] + self.P[ly.PERIOD]
-        h_hat = np.empty(2)
+        h_hat = np.empty(self.n)
         tde_estimate(self.P, self.D, np.asarray(theta, float), float(t), h_hat, self.acceleration)
         self.D[ly.STARTED] = 1.0
         return h_hat
 
     def record_applied_torque(self, tau: ArrayLike) -> None:
         """The torque actually applied at this step becomes tau(t-L) of the next estimate (eq 14)."""
-        self.D[ly.TAU_1 : ly.TAU_1 + 2] = tau
+        self.D[ly.TAU_1 : ly.TAU_1 + self.n] = tau
