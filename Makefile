@@ -17,14 +17,14 @@ PIP := $(PY) -m pip --disable-pip-version-check
 PIP_FILTER := sed -u '/is ignored: it is neither a file nor a directory/d'
 STAMPS := $(VENV)/.stamps
 WS := ros2_ws
-PKGS := tde_core tde_msgs_bridge tde_sim_node tde_controller_node tde_analysis tde_bringup
+PKGS := tde_description tde_core tde_msgs_bridge tde_sim_node tde_controller_node tde_analysis tde_bringup
 WS_STAMP := $(WS)/install/.tde-build-stamp
 
 PKG_META := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml $(p)/resource/$(p))
 # colcon's --symlink-install links only the packages setup.py finds and the data files it lists
-# at build time, so a new top-level package or config/launch file needs a rebuild.
+# at build time, so a new top-level package or config/launch/URDF file needs a rebuild.
 PKG_TOPS = $(wildcard $(foreach p,$(PKGS),$(p)/$(p)/__init__.py))
-PKG_DATA = $(wildcard $(foreach p,$(PKGS),$(p)/config/*.yaml $(p)/launch/*.py))
+PKG_DATA = $(wildcard $(foreach p,$(PKGS),$(p)/config/*.yaml $(p)/launch/*.py $(p)/$(p)/urdf/*.urdf))
 
 # Environment for running the workspace's installed executables (what install/setup.sh would add,
 # plus the venv's own ament index). Expanded when a recipe runs, i.e. after setup.

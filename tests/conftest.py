@@ -8,7 +8,15 @@ from pathlib import Path
 import pytest
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-WS_PACKAGES = ("tde_core", "tde_msgs_bridge", "tde_sim_node", "tde_controller_node", "tde_analysis", "tde_bringup")
+WS_PACKAGES = (
+    "tde_description",
+    "tde_core",
+    "tde_msgs_bridge",
+    "tde_sim_node",
+    "tde_controller_node",
+    "tde_analysis",
+    "tde_bringup",
+)
 
 
 @pytest.fixture(scope="session")

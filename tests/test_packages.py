@@ -1,6 +1,6 @@
 """The packages' graph: every import a package makes is declared in its package.xml, and no
-package imports one above it (dependencies only point down: tde_core at the bottom, the
-bring-up at the top)."""
+package imports one above it (dependencies only point down: tde_description, then tde_core at the
+bottom, the bring-up at the top)."""
 
 import ast
 import sys
@@ -11,7 +11,15 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 # bottom to top; a package may depend only on packages listed before it
-PACKAGES = ("tde_core", "tde_msgs_bridge", "tde_sim_node", "tde_controller_node", "tde_analysis", "tde_bringup")
+PACKAGES = (
+    "tde_description",
+    "tde_core",
+    "tde_msgs_bridge",
+    "tde_sim_node",
+    "tde_controller_node",
+    "tde_analysis",
+    "tde_bringup",
+)
 # the rosdep key of each third-party module the packages import
 MODULE_KEYS = {
     "numpy": "python3-numpy",
