@@ -24,6 +24,7 @@ PACKAGES = (
 MODULE_KEYS = {
     "numpy": "python3-numpy",
     "numba": "python3-numba",
+    "pinocchio": "pinocchio",
     "matplotlib": "python3-matplotlib",
     "rosbags": "python3-rosbags-pip",
     "mcap": "python3-mcap-pip",
