@@ -11,6 +11,7 @@
   <exec_depend>python3-numba</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>pinocchio</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
   <exec_depend>tde_description</exec_depend>
   <test_depend>python3-pytest</test_depend>
 

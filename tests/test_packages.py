@@ -25,6 +25,7 @@ MODULE_KEYS = {
     "numpy": "python3-numpy",
     "numba": "python3-numba",
     "pinocchio": "pinocchio",
+    "mujoco": "python3-mujoco-pip",
     "matplotlib": "python3-matplotlib",
     "rosbags": "python3-rosbags-pip",
     "mcap": "python3-mcap-pip",
