@@ -142,9 +142,10 @@ class RobotKinematics:
         `position` and `jacobian` check theirs). Five Pinocchio calls: forward kinematics
         (positions, velocities, accelerations at once), the joint Jacobians from its placements,
         the frame's placement, its Jacobian and its classical acceleration. Measured on the
-        Panda (n = 7, m = 3; pin 4.1.0, this project's 2-core machine): 4.2 to 4.3 us a call,
-        up to 7 us while other sessions load the machine (in the same run, computeFrameJacobian
-        in place of the joint Jacobians, a second placement pass, took 4.8 us).
+        Panda (n = 7, m = 3; pin 4.1.0, this project's 2-core machine): 4.2 us a call in the
+        quietest runs, 5 to 7 us while other sessions loaded both cores (in the quiet run,
+        computeFrameJacobian in place of the joint Jacobians, a second placement pass, took
+        4.8 us).
         """
         model, data, fid = self.model, self.data, self.frame_id
         pin.forwardKinematics(model, data, q, dq, self._zero)
