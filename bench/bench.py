@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-PARTS = ("inprocess", "lockstep", "graph", "score", "soak")
+PARTS = ("inprocess", "arms", "lockstep", "graph", "score", "soak")
 
 
 def _row(name, target, measured, unit, ok, note=""):
@@ -119,6 +119,95 @@ def bench_inprocess(quick=False) -> dict:
     if not all(r["met"] for r in rows):
         profiles["in-process kernels"] = kernel_profile()
     return {"rows": rows, "profiles": profiles}
+
+
+def bench_arms() -> dict:
+    """The Panda on MuJoCo in-process (tde_core.arms.simulate_arm, afntsm, case 1: the estimate's
+    lengths varying in time), median of 3 after a warm-up run, and where a step's time goes: each
+    part alone over the same 20 001 steps (MuJoCo's step on the run's torques; Pinocchio's
+    kinematics with the varying length scale on the run's states; the compiled law step on the
+    kinematics those gave), the rest being the Python loop around them."""
+    from tde_core.arms import arm_scenario, simulate_arm
+    from tde_core.laws import layout as ly
+    from tde_core.laws.law import law_step
+    from tde_core.mujoco_engine import mujoco_arm
+    from tde_core.robot import robot_kinematics
+    from tde_core.trajectory import reference_samples
+
+    scenario, duration = arm_scenario("panda", "1"), 20.0
+    simulate_arm("panda", "afntsm", scenario, 0.5)  # load the kernels
+    log = None
+
+    def run():
+        nonlocal log
+        log = simulate_arm("panda", "afntsm", scenario, duration)
+
+    walls = _timed(run, 3)
+    wall = float(np.median(walls))
+    steps = len(log.t)
+    rows = [
+        _row(
+            "one 20 s run, Panda on MuJoCo, afntsm",
+            "<= 1 s (20x real time)",
+            round(wall, 3),
+            "s",
+            wall <= 1.0,
+            f"{duration / wall:.0f}x real time; case 1; {_spread(walls)}",
+        )
+    ]
+    arm = mujoco_arm("panda")
+    arm.reset(log.theta[0], log.dtheta[0])
+    t0 = time.perf_counter()
+    for tau in log.tau[:-1]:
+        arm.step(tau)
+    mj = time.perf_counter() - t0
+    kin_model = robot_kinematics("panda", length_scale=scenario.length_scale(0.0, 7))
+    scales = scenario.length_scale(log.t, 7)
+    kin = np.zeros((steps, ly.N_KIN))
+    m, n = 3, 7
+    x = np.zeros(m)
+    t0 = time.perf_counter()
+    for k in range(steps):
+        kin_model.set_length_scale(scales[k])
+        row = kin[k]
+        kin_model.update(
+            log.theta[k],
+            log.dtheta[k],
+            x,
+            row[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n),
+            row[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m],
+        )
+    pin_s = time.perf_counter() - t0
+    from tde_core.arms import arm_reference
+    from tde_core.laws import make_law
+    from tde_description import DESCRIPTIONS
+
+    class _Fixed:
+        joints, task_size = n, m
+
+    law = make_law(
+        "afntsm",
+        trajectory=arm_reference("panda", robot_kinematics("panda").position(DESCRIPTIONS["panda"].home)),
+        kinematics=_Fixed(),
+        mbar=[0.1] * n,
+        home=list(log.theta[0]),
+    )
+    ref = np.ascontiguousarray(reference_samples(law.trajectory, log.t))
+    O = np.zeros(ly.N_OUT)
+    xm = np.ascontiguousarray(log.x_measured)
+    t0 = time.perf_counter()
+    for k in range(steps):
+        law_step(law.P, law.D, log.t[k], log.theta[k], log.dtheta[k], xm[k], log.t[k], ref[k], kin[k], O)
+    law_s = time.perf_counter() - t0
+    us = 1e6 / steps
+    glue = wall - mj - pin_s - law_s
+    profile = (
+        f"per step of the {steps}-step run ({wall * us:.1f} us in all): MuJoCo step {mj * us:.1f} us, "
+        f"Pinocchio kinematics (length scale + update) {pin_s * us:.1f} us, law step {law_s * us:.1f} us, "
+        f"the Python loop around them {glue * us:.1f} us"
+    )
+    rows[0]["note"] += "; " + profile
+    return {"rows": rows, "profiles": {"arms": profile}}
 
 
 def kernel_profile() -> str:
@@ -656,6 +745,8 @@ def main(argv=None) -> int:
         print(f"tde-bench: {part} ...", file=sys.stderr, flush=True)
         if part == "inprocess":
             results[part] = bench_inprocess()
+        elif part == "arms":
+            results[part] = bench_arms()
         elif part == "graph":
             results[part] = bench_graph(args.graph_duration)
         elif part == "lockstep":

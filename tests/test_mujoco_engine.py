@@ -260,3 +260,18 @@ def test_bad_input_is_refused_by_name():
         with pytest.raises(ValueError, match=r"tau must have shape \(2,\), got \("):
             arm.step(tau)
     assert arm.time == 0.0
+
+
+def test_a_diverged_step_raises_instead_of_starting_over(tmp_path, monkeypatch):
+    """MuJoCo resets an arm whose state or torque blows up and carries on from the reset; the
+    engine says so instead, and a reset clears it. MuJoCo's warning goes to the `mujoco` logger,
+    not to a MUJOCO_LOG.TXT in the working directory."""
+    monkeypatch.chdir(tmp_path)
+    arm = mujoco_arm("ur5e")
+    arm.reset(np.zeros(arm.n), np.zeros(arm.n))
+    with pytest.raises(FloatingPointError, match="the arm diverged in the step from t = 0.0000 s"):
+        arm.step(np.full(arm.n, 1e12))
+    arm.reset(np.zeros(arm.n), np.zeros(arm.n))
+    arm.step(np.zeros(arm.n))
+    assert arm.time == pytest.approx(arm.period)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Sequence
 
 from .closed_loop import Log, simulate
-from .metrics import DEFAULT_WINDOW, tracking_metrics
+from .metrics import DEFAULT_WINDOW, torque_metrics, tracking_metrics
 from .scenarios import Scenario
 
 
@@ -29,4 +29,29 @@ def run_comparison(
             progress(v)
         logs[v] = simulate(v, scenario, duration, law_params=(law_params or {}).get(v))
         metrics[v] = tracking_metrics(logs[v].t, logs[v].error_norm, window)
+    return logs, metrics
+
+
+def run_arm_comparison(
+    robot: str,
+    scenario: object,
+    variants: Iterable[str],
+    duration: float = 20.0,
+    window: Sequence[float] = DEFAULT_WINDOW,
+    progress: Callable[[str], object] | None = None,
+    law_params: dict[str, dict] | None = None,
+) -> tuple[dict[str, Log], dict[str, dict]]:
+    """{variant: Log}, {variant: metrics} of an n-joint arm on MuJoCo (arms.simulate_arm); the
+    metrics include the torques' (metrics.torque_metrics)."""
+    from .arms import simulate_arm
+
+    logs, metrics = {}, {}
+    for v in variants:
+        if progress:
+            progress(v)
+        logs[v] = simulate_arm(robot, v, scenario, duration, law_params=(law_params or {}).get(v))
+        metrics[v] = {
+            **tracking_metrics(logs[v].t, logs[v].error_norm, window),
+            **torque_metrics(logs[v].t, logs[v].tau, window),
+        }
     return logs, metrics

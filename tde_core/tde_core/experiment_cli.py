@@ -8,10 +8,14 @@ import sys
 import time
 from collections.abc import Mapping, Sequence
 
-from .experiment import log_as_run, run_comparison
+from tde_description import ROBOTS
+
+from .experiment import log_as_run, run_arm_comparison, run_comparison
 from .laws import VARIANTS
 from .metrics import default_window, paper_ratio_rows
 from .scenarios import CASES, DEFAULT_READING, READINGS, make_scenario
+
+ENGINES = ("native", "mujoco")
 
 
 def _variants(text: str):
@@ -22,6 +26,24 @@ def _variants(text: str):
             f"unknown variant(s) {', '.join(bad) or '(none)'}; valid: {', '.join(VARIANTS)}"
         )
     return out
+
+
+def format_arm_table(metrics: Mapping[str, Mapping], robot: str, case: str) -> str:
+    """An n-joint arm's comparison: MAX and RMS of ||x_d - x||, torque RMS over the joints and
+    the chattering index (the torque's total variation per second), summed over the joints."""
+    m0 = metrics[next(iter(metrics))]
+    lines = [
+        f"{robot} on MuJoCo, case {case}, window {m0['window']} s",
+        f"{'variant':<12} {'MAX [mm]':>10} {'RMS [mm]':>10} {'tau RMS [N m]':>14} {'chatter [N m/s]':>16}",
+    ]
+    for v, m in metrics.items():
+        joints = sorted(int(k.rsplit("_", 1)[1]) for k in m if k.startswith("tau_rms_"))
+        tau_rms = sum(m[f"tau_rms_{j}"] ** 2 for j in joints) ** 0.5
+        chatter = sum(m[f"chattering_per_s_{j}"] for j in joints)
+        lines.append(f"{v:<12} {m['max'] * 1e3:10.3f} {m['rms'] * 1e3:10.3f} {tau_rms:14.3f} {chatter:16.1f}")
+    lines.append("tau RMS: the root of the sum over the joints of each joint's RMS squared; chatter: the sum over")
+    lines.append("the joints of the torque's total variation per second of the window")
+    return "\n".join(lines)
 
 
 def format_table(metrics: Mapping[str, Mapping], case: str, reading: str, cumulative: bool = False) -> str:
@@ -51,12 +73,26 @@ def format_table(metrics: Mapping[str, Mapping], case: str, reading: str, cumula
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="tde-experiment", description=__doc__)
+    ap.add_argument(
+        "--robot",
+        choices=ROBOTS,
+        default="planar2",
+        help="the arm (tde_description): planar2 is the paper's; the others run on MuJoCo (default: %(default)s)",
+    )
+    ap.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=None,
+        help="the physics: native (the paper's closed-form model, planar2 only) or mujoco "
+        "(default: native for planar2, mujoco for the others)",
+    )
     ap.add_argument("--case", choices=CASES, default="1")
     ap.add_argument(
         "--reading",
         choices=READINGS,
-        default=DEFAULT_READING,
-        help="case 1 (and 2, 3 with --cumulative): whose link lengths vary (default: %(default)s)",
+        default=None,
+        help=f"planar2 on native: case 1 (and 2, 3 with --cumulative): whose link lengths vary (default: "
+        f"{DEFAULT_READING}); on MuJoCo the estimate's vary",
     )
     ap.add_argument(
         "--cumulative",
@@ -78,9 +114,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--json", metavar="FILE")
     ap.add_argument("--plots", metavar="DIR")
     args = ap.parse_args(argv)
+    engine = args.engine or ("native" if args.robot == "planar2" else "mujoco")
+    if engine == "native" and args.robot != "planar2":
+        ap.error(
+            f"--engine native is the paper's 2-link model: use --robot planar2, or --engine mujoco for {args.robot}"
+        )
+    if engine == "mujoco" and (args.reading is not None or args.cumulative):
+        ap.error(
+            "--reading and --cumulative are the paper's readings on the native planar2 model; on MuJoCo the "
+            "estimate's link lengths vary (case 1) and the cases stand alone"
+        )
+    reading = args.reading or DEFAULT_READING
     window = tuple(args.window) if args.window else default_window(args.duration)[0]
     try:
-        scenario = make_scenario(args.case, args.reading, args.seed, cumulative=args.cumulative)
+        if engine == "native":
+            scenario = make_scenario(args.case, reading, args.seed, cumulative=args.cumulative)
+        else:
+            from .arms import arm_scenario
+
+            scenario = arm_scenario(args.robot, args.case, args.seed)
     except ValueError as exc:
         ap.error(str(exc))
     t0 = time.perf_counter()
@@ -89,16 +141,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"running {v} ({args.duration:g} s simulated) ...", file=sys.stderr, flush=True)
 
     try:
-        logs, metrics = run_comparison(scenario, args.variants, args.duration, window, progress=progress)
+        if engine == "native":
+            logs, metrics = run_comparison(scenario, args.variants, args.duration, window, progress=progress)
+        else:
+            logs, metrics = run_arm_comparison(
+                args.robot, scenario, args.variants, args.duration, window, progress=progress
+            )
     except (ValueError, FloatingPointError) as exc:
         print(f"tde-experiment: {exc}", file=sys.stderr)
         return 1
-    print(format_table(metrics, args.case, args.reading, args.cumulative))
+    if engine == "native":
+        print(format_table(metrics, args.case, reading, args.cumulative))
+    else:
+        print(format_arm_table(metrics, args.robot, args.case))
     print(f"({time.perf_counter() - t0:.1f} s wall)", file=sys.stderr)
     if args.json:
         doc = {
+            "robot": args.robot,
+            "engine": engine,
             "case": args.case,
-            "reading": args.reading,
+            "reading": reading if engine == "native" else "estimate",
             "cumulative": args.cumulative,
             "seed": args.seed,
             "duration": args.duration,
@@ -106,7 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "results": metrics,
             "ratios": {
                 key: {"afntsm/joint_ntsm": rj, "afntsm/task_ntsm": rt, "paper": paper}
-                for key, rj, rt, paper in paper_ratio_rows(metrics, args.case)
+                for key, rj, rt, paper in (paper_ratio_rows(metrics, args.case) if engine == "native" else [])
             },
         }
         with open(args.json, "w") as f:
@@ -114,7 +176,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.plots:
         from .figures import scenario_text, write_figures
 
-        title = scenario_text([args.case], [args.reading], [args.seed], "cumulative" if args.cumulative else "")
+        title = scenario_text([args.case], [reading], [args.seed], "cumulative" if args.cumulative else "")
+        if engine == "mujoco":
+            title = f"{args.robot} on MuJoCo, {title}"
         paths = write_figures(
             {v: dict(log_as_run(l), variant=v) for v, l in logs.items()},
             metrics,

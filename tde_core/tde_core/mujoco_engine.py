@@ -38,6 +38,7 @@ takes 6 to 9 us a step.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Sequence
 
 import mujoco
@@ -52,6 +53,31 @@ from .validation import require_int, require_positive, require_vector
 
 DEFAULT_SUBSTEPS = 1
 EE_SITE = "tde_ee"  # the site added at ee_frame
+
+
+_log = logging.getLogger("mujoco")
+
+
+def _log_warning(message: str) -> None:
+    _log.warning(message)
+
+
+# MuJoCo's own warning handler prints and appends to MUJOCO_LOG.TXT in the working directory;
+# unless the process has set one, MuJoCo's warnings go to the `mujoco` logger instead (a diverged
+# step raises FloatingPointError here anyway).
+if mujoco.get_mju_user_warning() is None:
+    mujoco.set_mju_user_warning(_log_warning)
+
+# MuJoCo's warnings that it has reset the state (mj_step's checks of qpos, qvel, qacc and ctrl)
+_DIVERGED = tuple(
+    int(w)
+    for w in (
+        mujoco.mjtWarning.mjWARN_BADQPOS,
+        mujoco.mjtWarning.mjWARN_BADQVEL,
+        mujoco.mjtWarning.mjWARN_BADQACC,
+        mujoco.mjtWarning.mjWARN_BADCTRL,
+    )
+)
 
 
 def urdf_joint_order(urdf_text: str) -> tuple[str, ...]:
@@ -117,6 +143,8 @@ class MujocoArm:
         spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
+        # MuJoCo's counts of the warnings that it reset a diverged state (live views into data)
+        self.diverged_warnings = tuple(self.data.warning[w] for w in _DIVERGED)
         self.n = len(joint_names)
         self.joint_names = joint_names
         self.friction = bool(friction)
@@ -151,7 +179,13 @@ class MujocoArm:
         if not all_finite(ctrl):
             ctrl[:] = 0.0
             raise ValueError(f"tau must be finite, got {np.asarray(tau).tolist()}")
+        t0 = self.data.time
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        if any(w.number for w in self.diverged_warnings):
+            raise FloatingPointError(
+                f"the arm diverged in the step from t = {t0:.4f} s: MuJoCo found a position, velocity, "
+                "acceleration or torque non-finite or beyond 1e10 (mjMAXVAL) and reset its state"
+            )
 
     @property
     def time(self) -> float:

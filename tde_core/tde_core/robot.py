@@ -107,6 +107,23 @@ class RobotKinematics:
         self.length_scale = require_vector("length_scale", scale, self.n, positive=True)
         self.gravity = require_vector("gravity", (0.0, 0.0, -9.81) if gravity is None else gravity, 3)
         _scale_links(model, self.length_scale)
+        # the placements a length scale moves (set_length_scale), as references into the model,
+        # with their link and their URDF translation: the joints' with a parent link and a
+        # non-zero offset, and the ee frame's
+        unscaled = 1.0 / self.length_scale
+        self._unscaled = [
+            (
+                model.jointPlacements[j],
+                model.parents[j] - 1,
+                model.jointPlacements[j].translation * unscaled[model.parents[j] - 1],
+            )
+            for j in range(1, model.njoints)
+            if model.parents[j] > 0 and np.any(model.jointPlacements[j].translation != 0.0)
+        ]
+        ee = model.frames[self.frame_id]
+        if ee.parentJoint > 0:
+            link = ee.parentJoint - 1
+            self._unscaled.append((ee.placement, link, ee.placement.translation * unscaled[link]))
         model.gravity.linear = self.gravity
         self.model = model
         self.data = model.createData()
@@ -153,6 +170,16 @@ class RobotKinematics:
         x_out[:] = pin.updateFramePlacement(model, data, fid).translation[self._rows]
         J_out[:] = pin.getFrameJacobian(model, data, fid, LWA)[self._rows]
         jdq_out[:] = pin.getFrameClassicalAcceleration(model, data, fid, LWA).linear[self._rows]
+
+    def set_length_scale(self, length_scale: np.ndarray) -> None:
+        """Scale the links anew from the URDF's lengths (an estimate that varies in time: the
+        paper's case 1). Only what `update`, `position` and `jacobian` use moves: the joints'
+        placements and the ee frame's (other frames keep the scale the model was built with).
+        The control loop's fast path: length_scale must be a float array of shape (n,) (not
+        checked); about 1.4 us per moved placement (5 on the Panda)."""
+        for placement, link, translation in self._unscaled:
+            placement.translation = translation * length_scale[link]
+        self.length_scale = length_scale
 
     def mass_matrix(self, q: ArrayLike) -> np.ndarray:
         """M(theta) of eq 1, (n, n), symmetric (Pinocchio's CRBA)."""

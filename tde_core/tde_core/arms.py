@@ -1,0 +1,416 @@
+"""The TDE laws on n-joint arms from their robot descriptions (tde_description), on MuJoCo.
+
+The laws are the paper's (tde_core.laws, one compiled `law_step`); what changes with the arm is
+where the estimated kinematics come from. The paper's 2-link arm has them in closed form
+(`spaces.planar_kinematics`); here a Pinocchio model of the arm's URDF gives them, with the link
+lengths scaled (`length_scale`): the paper's case 1, kinematic uncertainty, for any arm.
+
+- `TaskKinematics` (task_ntsm, afntsm, eqs 15 and 22): J_hat and J_hat_dot dtheta at the
+  measured theta.
+- `JointReference` (joint_ntsm, eq 46): theta_d from closed-loop inverse kinematics (CLIK) of the
+  task reference on the estimated model, integrated along with the run.
+
+The plant is MuJoCo (`tde_core.mujoco_engine`), the true URDF with torque motors, viscous damping
+and Coulomb friction loss per joint. `simulate_arm` runs one closed loop in-process: its
+exogenous signals (reference, noise, disturbance, the estimate's length scales) are sampled on
+the time grid first, as `closed_loop.simulate` does for the 2-link arm.
+
+Scenarios (`ArmScenario`), following the paper's three cases on the paper's 2-link arm:
+- case 1: the estimate's link lengths are off by +-`scale_offset` (alternating per link, the
+  first longer) and vary by `scale_amplitude` sin(2 pi f t) on top (the "estimate" reading of
+  the paper's case 1; MuJoCo's true model keeps the URDF's lengths);
+- case 2: case 1's fixed offsets, plus a joint-torque disturbance: on joint j the paper's
+  case-2 pattern of joint j mod 2 (sinusoids and steps), scaled to peak at
+  `disturbance_fraction` of the joint's effort limit (the planar arms: the paper's own peaks);
+- case 3: case 1's fixed offsets, plus the paper's case-3 noise on every measured end-effector
+  coordinate.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .closed_loop import Log
+from .laws import layout as ly
+from .laws import make_law
+from .laws.law import law_step, raise_for
+from .laws.spaces import task_space_to_joint
+from .references import Circle3D, circle_3d
+from .scenarios import MeasurementNoise, disturbance_torque
+from .trajectory import Trajectory, circle, reference_samples
+from .validation import require_choice, require_in_range, require_nonnegative, require_positive, require_vector
+
+ARM_CASES = ("nominal", "1", "2", "3")
+
+# The paper's case-2 pattern peaks at |tau_d| <= 4.5 N m (joint 1) and 2.8 N m (joint 2).
+_PATTERN_PEAK = (4.5, 2.8)
+
+
+@dataclasses.dataclass(frozen=True)
+class ArmScenario:
+    """One of the three cases on an n-joint arm (module docstring)."""
+
+    case: str = "1"
+    seed: int = 0
+    scale_offset: float = 0.08  # the estimate's link lengths: 1 +- scale_offset, alternating
+    scale_centre: tuple | None = None  # or these scales, one per link, in place of 1 +- scale_offset
+    scale_amplitude: float | tuple = 0.02  # case 1: + scale_amplitude sin(2 pi f t) (per link, or one for all)
+    scale_frequency: float = 1.0  # [Hz]
+    disturbance_fraction: float = 0.05  # case 2: of each joint's effort limit
+    noise_power: float = 4e-8  # case 3, as the paper's (scenarios.Scenario)
+    noise_sample_time: float = 0.1
+    noise_filter_cutoff: float = 50.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "case", str(self.case))
+        require_choice("case", self.case, ARM_CASES)
+        require_in_range("scale_offset", self.scale_offset, 0.0, 0.5)
+        if self.scale_centre is not None:
+            centre = require_vector("scale_centre", self.scale_centre, len(self.scale_centre), low=0.5, high=2.0)
+            object.__setattr__(self, "scale_centre", tuple(centre.tolist()))
+        amplitude = np.atleast_1d(np.asarray(self.scale_amplitude, float))
+        require_vector("scale_amplitude", amplitude, amplitude.size, low=0.0, high=0.5)
+        require_positive("scale_frequency", self.scale_frequency)
+        require_in_range("disturbance_fraction", self.disturbance_fraction, 0.0, 1.0)
+        require_nonnegative("noise_power", self.noise_power)
+
+    def length_scale(self, t: ArrayLike, links: int) -> np.ndarray:
+        """The estimate's length scale of each link at t: shape t.shape + (links,)."""
+        t = np.asarray(t, float)
+        if self.scale_centre is None:
+            centre = 1.0 + np.where(np.arange(links) % 2 == 0, 1.0, -1.0) * self.scale_offset
+        elif len(self.scale_centre) != links:
+            raise ValueError(f"scale_centre has {len(self.scale_centre)} entries for an arm of {links} links")
+        else:
+            centre = np.asarray(self.scale_centre)
+        if self.case != "1":
+            return np.broadcast_to(centre, t.shape + (links,)).copy()
+        wave = np.sin(2.0 * math.pi * self.scale_frequency * t)[..., None]
+        return centre + np.asarray(self.scale_amplitude, float) * wave
+
+    def disturbance(self, t: ArrayLike, peaks: ArrayLike) -> np.ndarray:
+        """tau_d [N m] at t on each joint, the paper's case-2 pattern of joint j mod 2 scaled to
+        peak at peaks[j] (`disturbance_peaks`): shape t.shape + (n,); zero outside case 2."""
+        t = np.asarray(t, float)
+        peaks = np.asarray(peaks, float)
+        if self.case != "2":
+            return np.zeros(t.shape + peaks.shape)
+        pattern = disturbance_torque(t)
+        cols = [pattern[..., j % 2] / _PATTERN_PEAK[j % 2] for j in range(peaks.shape[0])]
+        return peaks * np.stack(cols, axis=-1)
+
+    def disturbance_peaks(self, robot: str, effort_limits: ArrayLike) -> np.ndarray:
+        """The peak of tau_d on each joint: `disturbance_fraction` of the joint's effort limit
+        (the manufacturers' for ur5e and panda); on the planar arms, whose limits are not a real
+        actuator's, the paper's own peaks (4.5 N m on odd joints, 2.8 N m on even ones)."""
+        n = len(effort_limits)
+        if robot.startswith("planar"):
+            return np.array([_PATTERN_PEAK[j % 2] for j in range(n)])
+        return self.disturbance_fraction * np.asarray(effort_limits, float)
+
+    def noise(self, dims: int) -> MeasurementNoise | None:
+        if self.case != "3":
+            return None
+        return MeasurementNoise(self.noise_power, self.noise_sample_time, self.noise_filter_cutoff, self.seed, dims)
+
+
+# The paper's estimate on its own arm (section 4.1: l_hat = 1.2, 1.3 m for l = 1.0, 1.2 m) and case 1
+# (l_hat_i + 0.1 sin(2 pi t) m), as length scales of the planar2 description.
+PAPER_SCALE_CENTRE = (1.2 / 1.0, 1.3 / 1.2)
+PAPER_SCALE_AMPLITUDE = (0.1 / 1.0, 0.1 / 1.2)
+
+
+def arm_scenario(robot: str, case: str | int = "1", seed: int = 0) -> ArmScenario:
+    """The scenario of `case` on `robot`: for planar2 with the paper's estimate and its case-1
+    variation, so that planar2 on MuJoCo runs the paper's nominal case and case 1 (estimate
+    reading); for the other arms ArmScenario's defaults."""
+    if robot == "planar2":
+        return ArmScenario(str(case), seed, scale_centre=PAPER_SCALE_CENTRE, scale_amplitude=PAPER_SCALE_AMPLITUDE)
+    return ArmScenario(str(case), seed)
+
+
+class TaskKinematics:
+    """The estimated kinematics the task-space laws need (layout.KIN: J_hat, J_hat_dot dtheta) at
+    the measured theta, from a Pinocchio model whose link lengths may follow a signal of time."""
+
+    def __init__(self, model: object, length_scale: Callable[[float], np.ndarray] | None = None) -> None:
+        self.model = model
+        self.joints, self.task_size = int(model.n), int(model.m)
+        self.length_scale = length_scale
+        n, m = self.joints, self.task_size
+        self._x = np.zeros(m)
+        self._kin_views = None
+        self._shape = (m, n)
+
+    def _views(self, kin: np.ndarray):
+        if self._kin_views is None or self._kin_views[0].base is not kin:
+            m, n = self._shape
+            J = kin[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n)
+            self._kin_views = (J, kin[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m])
+        return self._kin_views
+
+    def fill(self, t: float, theta: np.ndarray, dtheta: np.ndarray, ref: np.ndarray, kin: np.ndarray) -> bool:
+        if self.length_scale is not None:
+            self.model.set_length_scale(self.length_scale(t))
+        J, jdq = self._views(kin)
+        self.model.update(theta, dtheta, self._x, J, jdq)
+        return True
+
+
+def inverse_kinematics(
+    model: object, x: ArrayLike, theta0: ArrayLike, iterations: int = 100, tolerance: float = 1e-12
+) -> np.ndarray:
+    """theta with h(theta) = x on `model` (robot.RobotKinematics), by Newton steps with the
+    pseudo-inverse of `spaces.task_space_to_joint` (lambda = 1e-6) from theta0; a redundant arm's
+    self-motion stays near theta0. ValueError when x is not reached to `tolerance` [m]."""
+    n, m = int(model.n), int(model.m)
+    P = np.zeros(ly.N_PARAMS)
+    P[ly.JOINTS], P[ly.AXES], P[ly.DLS_DAMPING] = n, m, 1e-6
+    kin, xh = np.zeros(ly.N_KIN), np.zeros(m)
+    J, jdq = kin[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n), kin[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m]
+    theta, zero, step = np.array(theta0, float), np.zeros(n), np.zeros(n)
+    x = np.asarray(x, float)
+    for _ in range(iterations):
+        model.update(theta, zero, xh, J, jdq)
+        err = x - xh
+        if np.linalg.norm(err) <= tolerance:
+            return theta
+        jdq[:] = 0.0
+        task_space_to_joint(P, kin, theta, zero, err, step)
+        theta = theta + step
+    raise ValueError(
+        f"x = {np.round(x, 6).tolist()} m is out of reach of the arm's kinematics from theta0 = "
+        f"{np.round(np.asarray(theta0, float), 4).tolist()} (residual {np.linalg.norm(err):.3g} m)"
+    )
+
+
+class JointReference:
+    """theta_d, dtheta_d, ddtheta_d for joint_ntsm on an n-joint arm (eq 46): closed-loop inverse
+    kinematics of the task reference on the estimated model,
+
+        ddtheta_d = J+ (ddx_d + K_d (dx_d - J dtheta_d) + K_p (x_d - h(theta_d)) - J_dot dtheta_d)
+                    + the null-space posture term (n > m),
+
+    with J+ and the posture term of `spaces.task_space_to_joint` (one formula), integrated from
+    one update to the next (semi-implicit Euler). It starts at the inverse kinematics of x_d from
+    the first measured theta. K_p = bandwidth^2, K_d = 2 bandwidth (critically damped; 100 rad/s
+    keeps bandwidth x period at 0.1). The estimate's own variation in time (case 1) is not fed
+    forward: theta_d lags it by about 2 |dh/dt| / bandwidth (5 mm for the planar3 arm's 0.25 m/s).
+    x_d counts as out of reach when the CLIK error exceeds `reach_tolerance` [m], ten times that
+    lag."""
+
+    def __init__(
+        self,
+        model: object,
+        home: ArrayLike,
+        length_scale: Callable[[float], np.ndarray] | None = None,
+        bandwidth: float = 100.0,
+        null_gain: float = 25.0,
+        dls_damping: float = 0.01,
+        reach_tolerance: float = 0.05,
+    ) -> None:
+        self.model = model
+        self.joints, self.task_size = int(model.n), int(model.m)
+        self.length_scale = length_scale
+        self.kp, self.kd = bandwidth**2, 2.0 * bandwidth
+        self.reach_tolerance = reach_tolerance
+        n, m = self.joints, self.task_size
+        self.P = np.zeros(ly.N_PARAMS)  # for task_space_to_joint: sizes, posture term, damping
+        self.P[ly.JOINTS], self.P[ly.AXES] = n, m
+        self.P[ly.HOME : ly.HOME + n] = home
+        self.P[ly.NULL_GAIN], self.P[ly.DLS_DAMPING] = (null_gain, dls_damping) if n > m else (0.0, 0.0)
+        self._kin = np.zeros(ly.N_KIN)
+        self._J = self._kin[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n)
+        self._jdq = self._kin[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m]
+        self._x = np.zeros(m)
+        self._a = np.zeros(m)
+        self.reset()
+
+    def reset(self) -> None:
+        self.theta_d = None
+        self.dtheta_d = self.ddtheta_d = np.zeros(self.joints)
+        self.t = None
+
+    def _kinematics_at(self, t, theta, dtheta) -> None:
+        if self.length_scale is not None:
+            self.model.set_length_scale(self.length_scale(t))
+        self.model.update(theta, dtheta, self._x, self._J, self._jdq)
+
+    def fill(self, t: float, theta: np.ndarray, dtheta: np.ndarray, ref: np.ndarray, kin: np.ndarray) -> bool:
+        m, n = self.task_size, self.joints
+        x_d, dx_d, ddx_d = ref[:m], ref[m : 2 * m], ref[2 * m : 3 * m]
+        if self.theta_d is None:
+            if self.length_scale is not None:
+                self.model.set_length_scale(self.length_scale(t))
+            self.theta_d = inverse_kinematics(self.model, x_d, theta)
+            self._kinematics_at(t, self.theta_d, np.zeros(n))
+            self.dtheta_d = np.linalg.lstsq(self._J, dx_d, rcond=None)[0]
+        else:
+            dt = t - self.t
+            self.dtheta_d = self.dtheta_d + self.ddtheta_d * dt
+            self.theta_d = self.theta_d + self.dtheta_d * dt
+        self._kinematics_at(t, self.theta_d, self.dtheta_d)
+        err = x_d - self._x
+        if not np.linalg.norm(err) <= self.reach_tolerance:
+            return False
+        self._a[:] = ddx_d + self.kd * (dx_d - self._J @ self.dtheta_d) + self.kp * err
+        dd = np.zeros(n)
+        task_space_to_joint(self.P, self._kin, self.theta_d, self.dtheta_d, self._a, dd)
+        self.ddtheta_d, self.t = dd, t
+        kin[ly.THETA_D : ly.THETA_D + n] = self.theta_d
+        kin[ly.DTHETA_D : ly.DTHETA_D + n] = self.dtheta_d
+        kin[ly.DDTHETA_D : ly.DDTHETA_D + n] = dd
+        return True
+
+
+def arm_reference(robot: str, start: ArrayLike) -> Trajectory:
+    """The reference of each arm: the paper's circle for the planar arms (centre (1, 1), radius
+    0.6 m, period 10 s); for the arms in space a circle of radius 0.15 m and period 10 s in the
+    vertical plane facing x (normal (1, 0, 0)), through `start` (the end effector at the home
+    posture) at t = 0, so the arm starts on it at rest."""
+    if len(start) == 2:
+        return circle()
+    return circle_3d(start=start, normal=(1.0, 0.0, 0.0), radius=0.15, period=10.0)
+
+
+def mbar_of(model: object, home: ArrayLike, fraction: float = 0.05) -> np.ndarray:
+    """A constant diag(Mbar) for the TDE (eq 14) from the estimated model: `fraction` of the
+    diagonal of its inertia matrix at home. The paper's Mbar = 0.15 on its arm is 2-5 % of
+    M(theta)'s diagonal; TDE's stability condition ||I - M^-1 Mbar|| < 1 asks for
+    0 < Mbar < 2 M over the workspace, and a small Mbar keeps the noise of the second difference
+    of theta out of the torque."""
+    return fraction * np.diag(model.mass_matrix(np.asarray(home, float)))
+
+
+def simulate_arm(
+    robot: str,
+    variant: str,
+    scenario: ArmScenario = ArmScenario(),
+    duration: float = 20.0,
+    law_params: dict | None = None,
+    period: float = 1e-3,
+    substeps: int | None = None,
+    friction: bool = True,
+) -> Log:
+    """One closed loop of `variant` on `robot` (tde_description.ROBOTS) simulated by MuJoCo.
+
+    The plant starts at rest on the reference (`arm_reference`): at the inverse kinematics of its
+    start from the home posture (the home posture itself for the arms in space), which is also
+    the posture of the null-space term; the law
+    gets theta, dtheta (noise-free) and the end-effector position (noisy in case 3) every period
+    and its torque is held over the period. Raises ValueError when the law stops (a time not
+    increasing, out of reach) and FloatingPointError on a non-finite torque."""
+    import mujoco
+
+    from tde_description import DESCRIPTIONS
+
+    from .mujoco_engine import mujoco_arm
+    from .robot import robot_kinematics
+
+    desc = DESCRIPTIONS[robot]
+    kwargs = {} if substeps is None else {"substeps": substeps}
+    arm = mujoco_arm(robot, period=period, friction=friction, **kwargs)
+    n, axes = arm.n, tuple(desc.task_axes)
+    m = len(axes)
+    home = np.asarray(desc.home, float)
+    true_kin = robot_kinematics(robot)
+    estimate = robot_kinematics(robot, length_scale=scenario.length_scale(0.0, n))
+    steps = int(round(duration / period))
+    t = (np.arange(steps + 1, dtype=np.int64) * int(round(period * 1e9))) / 1e9
+    varying = scenario.case == "1" and bool(np.any(np.asarray(scenario.scale_amplitude) > 0.0))
+    scales = scenario.length_scale(t, n) if varying else None
+    signal = (lambda tk: scales[int(round(tk / period))]) if varying else None
+    trajectory = arm_reference(robot, true_kin.position(home))
+    ref = np.ascontiguousarray(reference_samples(trajectory, t))
+    theta0 = inverse_kinematics(true_kin, ref[0, :m], home)  # at rest on the reference
+    params = dict(law_params or {})
+    params.setdefault("mbar", mbar_of(estimate, theta0).tolist())
+    params.setdefault("period", period)
+    if variant == "joint_ntsm":
+        kinematics = JointReference(estimate, theta0, signal)
+    else:
+        kinematics = TaskKinematics(estimate, signal)
+        if n > m:
+            params.setdefault("home", theta0.tolist())
+    law = make_law(variant, trajectory=trajectory, kinematics=kinematics, **params)
+    noise_model = scenario.noise(m)
+    noise = np.zeros((steps + 1, m)) if noise_model is None else noise_model.sequence(t, period)
+    dist = scenario.disturbance(t, scenario.disturbance_peaks(robot, true_kin.model.effortLimit))
+    log = {k: np.zeros((steps + 1, n)) for k in ("theta", "dtheta", "tau")}
+    x_true, x_meas = np.zeros((steps + 1, m)), np.zeros((steps + 1, m))
+    O = np.zeros((steps + 1, ly.N_OUT))
+    arm.reset(theta0, np.zeros(n))
+    P, D, kin = law.P, law.D, law._kin
+    # The loop below is the in-process path's hot loop (about 20 000 steps a run): it calls MuJoCo
+    # and Pinocchio directly on preallocated rows, which is what MujocoArm.step and
+    # TaskKinematics.fill do with their argument checks, at a third of the Python overhead.
+    rows = slice(axes[0], axes[-1] + 1) if list(axes) == list(range(axes[0], axes[0] + m)) else list(axes)
+    thetas, dthetas, taus = log["theta"], log["dtheta"], log["tau"]
+    md, dd = arm.model, arm.data
+    qpos, qvel, ctrl, site = dd.qpos, dd.qvel, dd.ctrl, dd.site_xpos[arm.site_id]
+    qadr, dadr = arm._qadr, arm._dadr
+    warnings = arm.diverged_warnings
+    kinematics_of, step, substeps = mujoco.mj_kinematics, mujoco.mj_step, arm.substeps
+    direct = isinstance(kinematics, TaskKinematics)
+    J, jdq = kin[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n), kin[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m]
+    xh = np.zeros(m)
+    times = t.tolist()
+    for k in range(steps + 1):
+        tk, theta, dtheta, tau = times[k], thetas[k], dthetas[k], taus[k]
+        theta[:], dtheta[:] = qpos[qadr], qvel[dadr]
+        kinematics_of(md, dd)
+        x_true[k] = site[rows]
+        xm = x_meas[k]
+        np.add(x_true[k], noise[k], out=xm)
+        if direct:
+            if varying:
+                estimate.set_length_scale(scales[k])
+            estimate.update(theta, dtheta, xh, J, jdq)
+        elif not kinematics.fill(tk, theta, dtheta, ref[k], kin):
+            raise_for(ly.OUT_OF_REACH, tk, times[k - 1] if k else math.nan, None)
+        o = O[k]
+        code = law_step(P, D, tk, theta, dtheta, xm, tk, ref[k], kin, o)
+        if code != ly.OK:
+            raise_for(code, tk, times[k - 1] if k else math.nan, None)
+        tau[:] = o[ly.TAU : ly.TAU + n]
+        if not math.isfinite(tau.sum()):
+            raise FloatingPointError(f"{variant} on {robot}: non-finite torque at t = {tk:.3f} s")
+        if k < steps:
+            np.add(tau, dist[k], out=ctrl)  # tau_d adds to the motors' torque (eq 1); ctrl is in q's order
+            step(md, dd, nstep=substeps)
+            if any(w.number for w in warnings):
+                raise FloatingPointError(
+                    f"{variant} on {robot}: the arm diverged in the step from t = {tk:.3f} s (MuJoCo found its "
+                    "state or torque non-finite or beyond 1e10 and reset it)"
+                )
+    return Log(
+        variant,
+        scenario,
+        t,
+        log["theta"],
+        log["dtheta"],
+        log["tau"],
+        x_true,
+        x_meas,
+        ref[:, :m].copy(),
+        ly.internals_of(variant, O, n, law.axes),
+    )
+
+
+__all__ = [
+    "ARM_CASES",
+    "ArmScenario",
+    "Circle3D",
+    "JointReference",
+    "TaskKinematics",
+    "arm_reference",
+    "arm_scenario",
+    "inverse_kinematics",
+    "mbar_of",
+    "simulate_arm",
+]
