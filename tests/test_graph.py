@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 
+import tde_description
 from ros_helpers import exe, program, start, stop, wait_for_text
 from tde_analysis.bag import read_bag
 from tde_analysis.bag_run import load_run
@@ -399,6 +400,9 @@ def test_graph_takes_a_parameters_file_and_ros_args_for_every_process(ros_env, t
     assert config["variant"] == "task_ntsm" and config["params"]["K"] == [0.8, 0.8]
     assert config["params"]["k_sw"] == [6.0, 6.0]  # --param over the file
     assert len(read_bag(tmp_path / "bag", [c.JOINT_STATES])[c.JOINT_STATES]) == 301
+    # the simulator's arm, as a ROS driver publishes it: latched, once, in the bag
+    (description,) = read_bag(tmp_path / "bag", [c.ROBOT_DESCRIPTION])[c.ROBOT_DESCRIPTION]
+    assert description[1].data == tde_description.urdf_text("planar2")
     logs = sorted((tmp_path / ".bag.logs").glob("*.log"))
     assert len(logs) == 3 and not any("[INFO]" in p.read_text() for p in logs)  # --log-level warn everywhere
 

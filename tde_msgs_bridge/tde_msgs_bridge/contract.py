@@ -22,6 +22,8 @@ message <-> numpy conversions. Standard messages only.
                                                             so a bag says which law and gains produced it
 /diagnostics                 diagnostic_msgs/DiagnosticArray the controller's health: OK, or ERROR with the reason of
                                                             a protective stop (transient local; on each change)
+/robot_description           std_msgs/String               the simulated arm's URDF (tde_description), once, transient
+                                                            local, as a ROS driver publishes its robot's
 """
 
 from __future__ import annotations
@@ -46,7 +48,8 @@ DIAGNOSTICS = "/tde/diagnostics"
 SIM_STATUS = "/sim/status"
 CONTROLLER_CONFIG = "/tde/controller_config"
 HEALTH = "/diagnostics"
-LATCHED_TOPICS = (SIM_STATUS, CONTROLLER_CONFIG, HEALTH)
+ROBOT_DESCRIPTION = "/robot_description"
+LATCHED_TOPICS = (SIM_STATUS, CONTROLLER_CONFIG, HEALTH, ROBOT_DESCRIPTION)
 
 
 def node_topic(name: str) -> str:
@@ -98,6 +101,7 @@ TOPIC_TYPES = {
     SIM_STATUS: "std_msgs/msg/String",
     CONTROLLER_CONFIG: "std_msgs/msg/String",
     HEALTH: "diagnostic_msgs/msg/DiagnosticArray",
+    ROBOT_DESCRIPTION: "std_msgs/msg/String",
 }
 
 

@@ -67,6 +67,7 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 
+import tde_description  # noqa: E402
 from tde_core.kinematics import inverse_kinematics  # noqa: E402
 from tde_core.model import ArmModel  # noqa: E402
 from tde_core.plant import Plant  # noqa: E402
@@ -102,6 +103,9 @@ def validate_sim_params(g):
 
 
 STAMP_CLOCKS = ("sim", "wall")
+# The arm the node simulates (eqs 42-44 of the paper, its `tde_description`, whose kinematics and
+# inertias are Table 1's; the gravity of eq 43 differs from the URDF's rigid bodies': docs/arms.md).
+ROBOT = "planar2"
 
 
 def initial_theta(g, scenario) -> np.ndarray | None:
@@ -160,6 +164,10 @@ class Simulator(Node):
         self.pub_true = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE_TRUE), q)
         self.pub_clock = self.create_publisher(Clock, c.node_topic(c.CLOCK), q)
         self.pub_status = self.create_publisher(String, c.node_topic(c.SIM_STATUS), c.status_qos())
+        # the arm's URDF, once and latched, as a ROS driver publishes its robot's (robot_state_publisher
+        # and visualisers take it from there)
+        self.pub_description = self.create_publisher(String, c.node_topic(c.ROBOT_DESCRIPTION), c.status_qos())
+        self.pub_description.publish(String(data=tde_description.urdf_text(ROBOT)))
         self.create_subscription(Float64MultiArray, c.node_topic(c.COMMANDS), self.on_command, q)
         # lock-step: a controller's protective stop (it answers no state) ends the run
         self.create_subscription(DiagnosticArray, c.node_topic(c.HEALTH), self.on_health, c.status_qos())
@@ -394,6 +402,7 @@ class Simulator(Node):
             c.EE_POSE: n,
             c.EE_POSE_TRUE: n,
             c.CLOCK: self.clock_published,
+            c.ROBOT_DESCRIPTION: 1,
             c.COMMANDS: self.counts["commands"],
         }
         # For the recorder's drain: our own topics exactly; the controller's (one command and one
