@@ -10,7 +10,7 @@ from tde_core.closed_loop import simulate
 from tde_core.kinematics import forward_kinematics, jacobian, jacobian_dot
 from tde_core.laws import Measurement, make_law
 from tde_core.laws import layout as ly
-from tde_core.laws.factory import validate_params
+from tde_core.laws.factory import REDUNDANT_DEFAULTS, REDUNDANT_DESCRIPTIONS, validate_params
 from tde_core.laws.spaces import task_space_to_joint
 from tde_core.references import circle_3d
 from tde_core.scenarios import Scenario
@@ -133,6 +133,7 @@ def test_parameters_take_the_arm_sizes():
         validate_params("task_ntsm", {"null_gain": 3.0})  # the paper's arm is not redundant
     with pytest.raises(ValueError, match="task axes <= joints"):
         ly.pack_params("afntsm", p, 2, 3)
+    assert set(REDUNDANT_DESCRIPTIONS) == set(REDUNDANT_DEFAULTS) | {"home"}
 
 
 def test_circle_in_space():

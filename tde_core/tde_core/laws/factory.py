@@ -105,11 +105,11 @@ REDUNDANT_DEFAULTS = {
     "dls_damping": 0.01,  # lambda of J+ = J^T (J J^T + lambda^2 I)^-1 [m/rad]
 }
 REDUNDANT_UPPER = {"null_gain": 1e4, "dls_damping": 1.0, "home": 2.0 * np.pi}
-DESCRIPTIONS.update(
-    null_gain="k_n of the null-space posture term toward home (redundant arms) [1/s^2]",
-    dls_damping="lambda of the damped least-squares inverse of J_hat (redundant arms) [m/rad]",
-    home="the posture the null-space term pulls a redundant arm toward [rad], per joint",
-)
+REDUNDANT_DESCRIPTIONS = {
+    "null_gain": "k_n of the null-space posture term toward home (redundant arms) [1/s^2]",
+    "dls_damping": "lambda of the damped least-squares inverse of J_hat (redundant arms) [m/rad]",
+    "home": "the posture the null-space term pulls a redundant arm toward [rad], per joint",
+}
 JOINT_VECTORS = ("mbar", "tau_init", "home")  # one entry per joint
 SET_VECTORS = ("fuzzy_centres", "fuzzy_widths", "gamma0")  # one entry per fuzzy set; the rest one per error axis
 
