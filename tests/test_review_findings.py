@@ -1,0 +1,147 @@
+"""Review findings on the n-joint laws (commits 57aa3e2..821b563): each test shows one defect and
+fails on the reviewed code. Not a fix: the production code is unchanged."""
+
+import numpy as np
+import pytest
+
+from tde_core.arms import ArmScenario, JointReference, TaskKinematics, arm_reference, arm_scenario, simulate_arm
+from tde_core.laws import Measurement, make_law
+from tde_core.laws import layout as ly
+from tde_core.laws.tde import TimeDelayEstimator
+from tde_core.metrics import tracking_metrics
+from tde_core.robot import robot_kinematics
+from tde_core.trajectory import circle, reference_samples
+from tde_description import DESCRIPTIONS
+
+
+def _arm(robot):
+    kin = robot_kinematics(robot)
+    home = np.array(DESCRIPTIONS[robot].home)
+    return kin, home, arm_reference(robot, kin.position(home))
+
+
+def test_make_law_refuses_a_trajectory_of_another_dimension():
+    """A 2-D trajectory (6 numbers a sample) on the Panda's 3-axis task: law_step reads ref[0:9],
+    so x_d's z is dx_d's x and ddx_d comes from past the end of the array (the compiled kernel has
+    no bounds check); the law returns a torque from it instead of refusing the trajectory."""
+    kin, home, _ = _arm("panda")
+    with pytest.raises(ValueError, match="trajectory"):
+        law = make_law(
+            "task_ntsm", trajectory=circle(), kinematics=TaskKinematics(kin), mbar=[0.1] * 7, home=list(home)
+        )
+        law.update(0.0, Measurement(home, np.zeros(7), kin.position(home)))
+
+
+@pytest.mark.parametrize("variant, provider", [("joint_ntsm", "task"), ("task_ntsm", "joint")])
+def test_make_law_refuses_kinematics_of_the_other_space(variant, provider):
+    """joint_ntsm with TaskKinematics reads theta_d = 0 from KIN (nobody fills it): it drives the
+    arm to the stretched posture; task_ntsm with JointReference reads J_hat = 0 (a zero or NaN
+    torque). Both are built and run without a word."""
+    kin, home, traj = _arm("planar3")
+    k = TaskKinematics(kin) if provider == "task" else JointReference(kin, home)
+    params = {"mbar": [0.1] * 3} if variant == "joint_ntsm" else {"mbar": [0.1] * 3, "home": list(home)}
+    with pytest.raises(ValueError, match="kinematics"):
+        law = make_law(variant, trajectory=traj, kinematics=k, **params)
+        law.update(0.0, Measurement(home, np.zeros(3), kin.position(home)))
+
+
+def test_update_refuses_a_measured_pose_of_the_wrong_size():
+    """x of 2 entries on a 3-axis task: task_space_errors reads x[2] past the end of the array."""
+    kin, home, traj = _arm("panda")
+    law = make_law("task_ntsm", trajectory=traj, kinematics=TaskKinematics(kin), mbar=[0.1] * 7, home=list(home))
+    with pytest.raises(ValueError, match="x"):
+        law.update(0.0, Measurement(home, np.zeros(7), kin.position(home)[:2]))
+
+
+def test_update_names_theta_when_it_has_the_wrong_size():
+    """theta of 6 entries on the Panda: the error is Pinocchio's C++ message (file, function
+    template, 'expected 7, got 6'), not one naming theta and its valid shape."""
+    kin, home, traj = _arm("panda")
+    law = make_law("task_ntsm", trajectory=traj, kinematics=TaskKinematics(kin), mbar=[0.1] * 7, home=list(home))
+    with pytest.raises(ValueError, match="theta"):
+        law.update(0.0, Measurement(home[:6], np.zeros(6), kin.position(home)))
+
+
+def test_joint_reference_out_of_reach_changes_nothing():
+    """TDELaw's contract for fill: False means x_d out of reach, nothing changed. JointReference
+    integrates theta_d and dtheta_d before the reach check and keeps them when it returns False
+    (its t stays the old one), so a retry integrates the same interval twice."""
+    kin, home, traj = _arm("planar3")
+    jr = JointReference(kin, home, reach_tolerance=1e-9)  # any CLIK error counts as out of reach
+    kin_row = np.zeros(ly.N_KIN)
+    r0, r1 = reference_samples(traj, [0.0, 1e-3])
+    assert jr.fill(0.0, home, np.zeros(3), r0, kin_row)
+    before = jr.theta_d.copy(), jr.dtheta_d.copy()
+    assert not jr.fill(1e-3, home, np.zeros(3), r1, kin_row)
+    np.testing.assert_array_equal(jr.theta_d, before[0])
+    np.testing.assert_array_equal(jr.dtheta_d, before[1])
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        ({"home": [0.3]}, "home"),  # broadcast silently to every joint
+        ({"home": [0.0, 0.0]}, "home"),  # numpy's broadcast message, not naming home
+        ({"bandwidth": -100.0}, "bandwidth"),  # K_d < 0: an unstable reference, accepted
+        ({"null_gain": -1.0}, "null_gain"),  # 2 sqrt(k_n) is NaN: a NaN theta_d
+        ({"reach_tolerance": -0.05}, "reach_tolerance"),  # every x_d out of reach
+    ],
+)
+def test_joint_reference_checks_its_parameters(bad, match):
+    kin, home, _ = _arm("planar3")
+    args = {"home": home, **bad}
+    with pytest.raises(ValueError, match=match):
+        JointReference(kin, **args)
+
+
+def test_time_delay_estimator_refuses_more_joints_than_the_layout_holds():
+    """An 8-joint estimator writes mbar into P past MBAR (into GAIN_K) and its delay line into
+    D past THETA_1 and TAU_1 (THETA_2[0] and T_1): its first joints' estimates differ from a
+    7-joint estimator's on the same data, and blow up."""
+    with pytest.raises(ValueError, match="joints"):
+        TimeDelayEstimator(np.full(ly.MAX_JOINTS + 1, 0.1), 1e-3)
+
+
+def test_time_delay_estimator_overlap_corrupts_the_first_joints():
+    a = TimeDelayEstimator(np.full(8, 0.1), 1e-3)
+    b = TimeDelayEstimator(np.full(7, 0.1), 1e-3)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        th = rng.normal(size=8)
+        np.testing.assert_allclose(a.tde_estimate(th)[:7], b.tde_estimate(th[:7]), rtol=1e-12)
+        a.record_applied_torque(np.ones(8))
+        b.record_applied_torque(np.ones(7))
+
+
+def test_arm_scenario_checks_the_size_of_scale_amplitude():
+    """scale_centre's size is checked against the links with a message; scale_amplitude's is not
+    (numpy's 'operands could not be broadcast' instead)."""
+    with pytest.raises(ValueError, match="scale_amplitude"):
+        ArmScenario("1", scale_amplitude=(0.02, 0.03)).length_scale(0.1, 3)
+
+
+def test_the_paper_arms_parameters_are_refused_on_an_n_joint_arm():
+    """make_law says l1_hat, l2_hat do not apply with `kinematics` (nor does elbow: CLIK picks
+    the branch), but validate_params accepts and ignores them: a user who sets l1_hat on planar3
+    believes the estimate changed."""
+    kin, home, traj = _arm("planar3")
+    with pytest.raises(ValueError, match="l1_hat"):
+        make_law(
+            "task_ntsm", trajectory=traj, kinematics=TaskKinematics(kin), mbar=[0.1] * 3, home=list(home), l1_hat=5.0
+        )
+
+
+def test_docs_reason_for_the_posture_cost_on_planar3():
+    """docs/arms.md: the posture term costs planar3 tracking (11 mm vs 5.4 mm) because "the
+    posture and the task share the arm's acceleration through the damped inverse". With
+    lambda = 0 (the posture term exactly in the null space of J_hat) the cost is the same 11 mm:
+    the damping is not the reason (measured: lambda 0 -> 11.08 mm, 0.01 -> 11.07, k_n = 0 -> 5.37)."""
+    sc = arm_scenario("planar3", "nominal")
+
+    def peak(params):
+        log = simulate_arm("planar3", "task_ntsm", sc, 20.0, law_params=params)
+        return tracking_metrics(log.t, log.error_norm, (10.0, 20.0))["max"]
+
+    exact = peak({"null_gain": 25.0, "dls_damping": 0.0})
+    without = peak({"null_gain": 0.0})
+    assert exact < 1.5 * without  # what the docs' explanation predicts
