@@ -183,7 +183,7 @@ def bench_arms() -> dict:
     from tde_description import DESCRIPTIONS
 
     class _Fixed:
-        joints, task_size = n, m
+        joints, task_size, space = n, m, "task"
 
     law = make_law(
         "afntsm",

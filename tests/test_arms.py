@@ -87,7 +87,7 @@ def test_planar2_on_mujoco_tracks_like_the_native_model(variant):
 
 def test_the_null_space_term_keeps_a_redundant_arm_at_its_posture():
     """The Panda over one circle: with the posture term it comes back to its start posture, and
-    without it the self-motion drifts (joint 1 by radians)."""
+    without it the self-motion drifts (by about a radian on its most-moved joint)."""
     runs = {
         kn: simulate_arm("panda", "task_ntsm", ArmScenario("nominal"), 10.0, law_params={"null_gain": kn})
         for kn in (0.0, 25.0)
@@ -117,3 +117,17 @@ def test_arm_scenarios_check_their_values():
             ArmScenario(**bad)
     with pytest.raises(ValueError, match="scale_centre has 2 entries for an arm of 3 links"):
         ArmScenario(scale_centre=(1.0, 1.0)).length_scale(0.0, 3)
+
+
+def test_the_posture_term_costs_planar3_tracking_even_in_the_exact_null_space():
+    """The null-space term costs planar3 tracking (docs/arms.md), and not through the damped
+    inverse: with lambda = 0, the posture's acceleration exactly in the null space of J_hat, the
+    cost is the same (11 mm against 5.4 mm without the term)."""
+    sc = arm_scenario("planar3", "nominal")
+
+    def peak(params):
+        return _max(simulate_arm("planar3", "task_ntsm", sc, 20.0, law_params=params))
+
+    exact, without = peak({"null_gain": 25.0, "dls_damping": 0.0}), peak({"null_gain": 0.0})
+    print(f"exact null space {exact * 1e3:.2f} mm, without the term {without * 1e3:.2f} mm")
+    assert exact > 1.5 * without

@@ -44,7 +44,7 @@ class PlanarThroughProvider:
     """The 2-link arm's estimated kinematics given to the law from outside (the n-joint path), in
     numpy: the closed form of tde_core.kinematics."""
 
-    joints, task_size = 2, 2
+    joints, task_size, space = 2, 2, "task"
 
     def __init__(self, lengths):
         self.lengths = np.asarray(lengths, float)

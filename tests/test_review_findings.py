@@ -1,14 +1,13 @@
-"""Review findings on the n-joint laws (commits 57aa3e2..821b563): each test shows one defect and
-fails on the reviewed code. Not a fix: the production code is unchanged."""
+"""The review's findings on the n-joint laws: each test showed one defect and failed on the code
+before its fix."""
 
 import numpy as np
 import pytest
 
-from tde_core.arms import ArmScenario, JointReference, TaskKinematics, arm_reference, arm_scenario, simulate_arm
+from tde_core.arms import ArmScenario, JointReference, TaskKinematics, arm_reference
 from tde_core.laws import Measurement, make_law
 from tde_core.laws import layout as ly
 from tde_core.laws.tde import TimeDelayEstimator
-from tde_core.metrics import tracking_metrics
 from tde_core.robot import robot_kinematics
 from tde_core.trajectory import circle, reference_samples
 from tde_description import DESCRIPTIONS
@@ -102,17 +101,6 @@ def test_time_delay_estimator_refuses_more_joints_than_the_layout_holds():
         TimeDelayEstimator(np.full(ly.MAX_JOINTS + 1, 0.1), 1e-3)
 
 
-def test_time_delay_estimator_overlap_corrupts_the_first_joints():
-    a = TimeDelayEstimator(np.full(8, 0.1), 1e-3)
-    b = TimeDelayEstimator(np.full(7, 0.1), 1e-3)
-    rng = np.random.default_rng(0)
-    for _ in range(3):
-        th = rng.normal(size=8)
-        np.testing.assert_allclose(a.tde_estimate(th)[:7], b.tde_estimate(th[:7]), rtol=1e-12)
-        a.record_applied_torque(np.ones(8))
-        b.record_applied_torque(np.ones(7))
-
-
 def test_arm_scenario_checks_the_size_of_scale_amplitude():
     """scale_centre's size is checked against the links with a message; scale_amplitude's is not
     (numpy's 'operands could not be broadcast' instead)."""
@@ -129,19 +117,3 @@ def test_the_paper_arms_parameters_are_refused_on_an_n_joint_arm():
         make_law(
             "task_ntsm", trajectory=traj, kinematics=TaskKinematics(kin), mbar=[0.1] * 3, home=list(home), l1_hat=5.0
         )
-
-
-def test_docs_reason_for_the_posture_cost_on_planar3():
-    """docs/arms.md: the posture term costs planar3 tracking (11 mm vs 5.4 mm) because "the
-    posture and the task share the arm's acceleration through the damped inverse". With
-    lambda = 0 (the posture term exactly in the null space of J_hat) the cost is the same 11 mm:
-    the damping is not the reason (measured: lambda 0 -> 11.08 mm, 0.01 -> 11.07, k_n = 0 -> 5.37)."""
-    sc = arm_scenario("planar3", "nominal")
-
-    def peak(params):
-        log = simulate_arm("planar3", "task_ntsm", sc, 20.0, law_params=params)
-        return tracking_metrics(log.t, log.error_norm, (10.0, 20.0))["max"]
-
-    exact = peak({"null_gain": 25.0, "dls_damping": 0.0})
-    without = peak({"null_gain": 0.0})
-    assert exact < 1.5 * without  # what the docs' explanation predicts

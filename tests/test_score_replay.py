@@ -246,6 +246,8 @@ def test_a_run_on_other_joint_names_is_loaded_and_replayed_by_name(ros_env, tmp_
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     names = {tuple(m.name) for _, m in open_bag(tmp_path / "bag", [c.JOINT_STATES]).messages[c.JOINT_STATES]}
     assert names == {("shoulder", "elbow")}
+    (description,) = open_bag(tmp_path / "bag", [c.ROBOT_DESCRIPTION]).messages[c.ROBOT_DESCRIPTION]
+    assert '<joint name="shoulder"' in description[1].data and '<joint name="joint1"' not in description[1].data
     run = load_run(tmp_path / "bag")
     np.testing.assert_array_equal(run.theta, simulate("afntsm", Scenario("1", seed=2), 0.5).theta)
     same = counterfactual(tmp_path / "bag", "afntsm", {})

@@ -90,8 +90,13 @@ class ArmScenario:
             centre = np.asarray(self.scale_centre)
         if self.case != "1":
             return np.broadcast_to(centre, t.shape + (links,)).copy()
+        amplitude = np.atleast_1d(np.asarray(self.scale_amplitude, float))
+        if amplitude.size not in (1, links):
+            raise ValueError(
+                f"scale_amplitude has {amplitude.size} entries for an arm of {links} links: give one, or one per link"
+            )
         wave = np.sin(2.0 * math.pi * self.scale_frequency * t)[..., None]
-        return centre + np.asarray(self.scale_amplitude, float) * wave
+        return centre + amplitude * wave
 
     def disturbance(self, t: ArrayLike, peaks: ArrayLike) -> np.ndarray:
         """tau_d [N m] at t on each joint, the paper's case-2 pattern of joint j mod 2 scaled to
@@ -138,9 +143,12 @@ class TaskKinematics:
     """The estimated kinematics the task-space laws need (layout.KIN: J_hat, J_hat_dot dtheta) at
     the measured theta, from a Pinocchio model whose link lengths may follow a signal of time."""
 
+    space = "task"  # the laws it serves (variants.SPACE)
+
     def __init__(self, model: object, length_scale: Callable[[float], np.ndarray] | None = None) -> None:
         self.model = model
         self.joints, self.task_size = int(model.n), int(model.m)
+        ly.require_sizes(self.joints, self.task_size)
         self.length_scale = length_scale
         n, m = self.joints, self.task_size
         self._x = np.zeros(m)
@@ -169,6 +177,7 @@ def inverse_kinematics(
     pseudo-inverse of `spaces.task_space_to_joint` (lambda = 1e-6) from theta0; a redundant arm's
     self-motion stays near theta0. ValueError when x is not reached to `tolerance` [m]."""
     n, m = int(model.n), int(model.m)
+    ly.require_sizes(n, m)
     P = np.zeros(ly.N_PARAMS)
     P[ly.JOINTS], P[ly.AXES], P[ly.DLS_DAMPING] = n, m, 1e-6
     kin, xh = np.zeros(ly.N_KIN), np.zeros(m)
@@ -204,6 +213,8 @@ class JointReference:
     x_d counts as out of reach when the CLIK error exceeds `reach_tolerance` [m], ten times that
     lag."""
 
+    space = "joint"  # the law it serves (variants.SPACE)
+
     def __init__(
         self,
         model: object,
@@ -216,10 +227,16 @@ class JointReference:
     ) -> None:
         self.model = model
         self.joints, self.task_size = int(model.n), int(model.m)
+        n, m = self.joints, self.task_size
+        ly.require_sizes(n, m)
+        # one entry per joint (a single number is not broadcast: a posture has n angles)
+        home = require_vector("home", np.atleast_1d(home), n, low=-2 * math.pi, high=2 * math.pi)
+        bandwidth = require_positive("bandwidth", bandwidth, 1e4)
+        null_gain = require_in_range("null_gain", null_gain, 0.0, 1e4)
+        dls_damping = require_in_range("dls_damping", dls_damping, 0.0, 1.0)
+        self.reach_tolerance = require_positive("reach_tolerance", reach_tolerance, 10.0)
         self.length_scale = length_scale
         self.kp, self.kd = bandwidth**2, 2.0 * bandwidth
-        self.reach_tolerance = reach_tolerance
-        n, m = self.joints, self.task_size
         self.P = np.zeros(ly.N_PARAMS)  # for task_space_to_joint: sizes, posture term, damping
         self.P[ly.JOINTS], self.P[ly.AXES] = n, m
         self.P[ly.HOME : ly.HOME + n] = home
@@ -247,23 +264,26 @@ class JointReference:
         if self.theta_d is None:
             if self.length_scale is not None:
                 self.model.set_length_scale(self.length_scale(t))
-            self.theta_d = inverse_kinematics(self.model, x_d, theta)
-            self._kinematics_at(t, self.theta_d, np.zeros(n))
-            self.dtheta_d = np.linalg.lstsq(self._J, dx_d, rcond=None)[0]
+            try:
+                theta_d = inverse_kinematics(self.model, x_d, theta)
+            except ValueError:
+                return False
+            self._kinematics_at(t, theta_d, np.zeros(n))
+            dtheta_d = np.linalg.lstsq(self._J, dx_d, rcond=None)[0]
         else:
             dt = t - self.t
-            self.dtheta_d = self.dtheta_d + self.ddtheta_d * dt
-            self.theta_d = self.theta_d + self.dtheta_d * dt
-        self._kinematics_at(t, self.theta_d, self.dtheta_d)
+            dtheta_d = self.dtheta_d + self.ddtheta_d * dt
+            theta_d = self.theta_d + dtheta_d * dt
+        self._kinematics_at(t, theta_d, dtheta_d)
         err = x_d - self._x
         if not np.linalg.norm(err) <= self.reach_tolerance:
-            return False
-        self._a[:] = ddx_d + self.kd * (dx_d - self._J @ self.dtheta_d) + self.kp * err
+            return False  # nothing of the state changed
+        self._a[:] = ddx_d + self.kd * (dx_d - self._J @ dtheta_d) + self.kp * err
         dd = np.zeros(n)
-        task_space_to_joint(self.P, self._kin, self.theta_d, self.dtheta_d, self._a, dd)
-        self.ddtheta_d, self.t = dd, t
-        kin[ly.THETA_D : ly.THETA_D + n] = self.theta_d
-        kin[ly.DTHETA_D : ly.DTHETA_D + n] = self.dtheta_d
+        task_space_to_joint(self.P, self._kin, theta_d, dtheta_d, self._a, dd)
+        self.theta_d, self.dtheta_d, self.ddtheta_d, self.t = theta_d, dtheta_d, dd, t
+        kin[ly.THETA_D : ly.THETA_D + n] = theta_d
+        kin[ly.DTHETA_D : ly.DTHETA_D + n] = dtheta_d
         kin[ly.DDTHETA_D : ly.DDTHETA_D + n] = dd
         return True
 

@@ -129,6 +129,15 @@ def initial_theta(g, scenario) -> np.ndarray | None:
         ) from None
 
 
+def robot_description(joints) -> str:
+    """The simulated arm's URDF with its movable joints named as /joint_states names them (the
+    `joints` parameter), so that a robot_state_publisher or a viewer matches them."""
+    text = tde_description.urdf_text(ROBOT)
+    for urdf_name, name in zip(tde_description.DESCRIPTIONS[ROBOT].joint_names, joints, strict=True):
+        text = text.replace(f'<joint name="{urdf_name}"', f'<joint name="{name}"')
+    return text
+
+
 class Simulator(Node):
     def __init__(self):
         super().__init__("simulator")
@@ -167,7 +176,7 @@ class Simulator(Node):
         # the arm's URDF, once and latched, as a ROS driver publishes its robot's (robot_state_publisher
         # and visualisers take it from there)
         self.pub_description = self.create_publisher(String, c.node_topic(c.ROBOT_DESCRIPTION), c.status_qos())
-        self.pub_description.publish(String(data=tde_description.urdf_text(ROBOT)))
+        self.pub_description.publish(String(data=robot_description(self.joints)))
         self.create_subscription(Float64MultiArray, c.node_topic(c.COMMANDS), self.on_command, q)
         # lock-step: a controller's protective stop (it answers no state) ends the run
         self.create_subscription(DiagnosticArray, c.node_topic(c.HEALTH), self.on_health, c.status_qos())

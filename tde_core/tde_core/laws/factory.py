@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..kinematics import ELBOWS
-from ..trajectory import LengthSignal, Trajectory, circle
+from ..trajectory import LengthSignal, Trajectory, circle, reference_samples
 from ..validation import require_choice, require_in_range, require_positive, require_vector
 from ..variants import SPACE, VARIANTS
 from .law import BatchLaw, TDELaw
@@ -111,6 +111,8 @@ REDUNDANT_DESCRIPTIONS = {
     "home": "the posture the null-space term pulls a redundant arm toward [rad], per joint",
 }
 JOINT_VECTORS = ("mbar", "tau_init", "home")  # one entry per joint
+PLANAR_ONLY = {"l1_hat", "l2_hat", "elbow"}  # the 2-link arm's closed-form kinematics
+KINEMATICS_OF_SPACE = {"task": "tde_core.arms.TaskKinematics", "joint": "tde_core.arms.JointReference"}
 SET_VECTORS = ("fuzzy_centres", "fuzzy_widths", "gamma0")  # one entry per fuzzy set; the rest one per error axis
 
 
@@ -262,7 +264,25 @@ def make_law(
         )
     if trajectory is None or estimated_lengths is not None:
         raise ValueError("an arm's kinematics need its own trajectory and take no estimated_lengths")
+    space = getattr(kinematics, "space", None)
+    if space != SPACE[variant]:
+        raise ValueError(
+            f"{variant} works in {SPACE[variant]} space and needs kinematics that fill it "
+            f"({KINEMATICS_OF_SPACE[SPACE[variant]]}); got {type(kinematics).__name__}, for the {space} space"
+        )
     joints, task = int(kinematics.joints), int(kinematics.task_size)
+    planar = sorted(set(params) & PLANAR_ONLY)
+    if planar:
+        raise ValueError(
+            f"{', '.join(planar)} apply to the paper's 2-link arm only: an arm whose kinematics come from its "
+            f"model takes its estimate from the model (robot.RobotKinematics' length_scale)"
+        )
+    size = reference_samples(trajectory, [0.0]).shape[-1]
+    if size != 3 * task:
+        raise ValueError(
+            f"the trajectory gives {size} numbers a sample, (x_d, dx_d, ddx_d) of {size // 3} axes; "
+            f"the arm's task has {task} axes ({3 * task} numbers)"
+        )
     p = validate_params(variant, params, joints, task)
     return TDELaw(variant, pack_params(variant, p, joints, task), trajectory, None, kinematics)
 

@@ -234,6 +234,7 @@ class TDELaw:
             code = planar_law_step(self.P, self.D, t, theta, dtheta, x, tx, ref, lhat, self._kin, self._O)
         else:
             lhat = None
+            self._check_sizes(theta, dtheta, None if meas.x is None else x)
             started = self.D[ly.STARTED] > 0.5
             if started and not t > self.D[ly.T_PREV]:
                 code = ly.TIME_NOT_INCREASING
@@ -245,6 +246,17 @@ class TDELaw:
             raise_for(code, t, float(self.D[ly.T_PREV]), lhat)
         self._updated, self.reference = True, ref
         return self._O[..., ly.TAU : ly.TAU + self.joints].copy()
+
+    def _check_sizes(self, theta: np.ndarray, dtheta: np.ndarray, x: np.ndarray | None) -> None:
+        """An n-joint arm's measurement sizes (the compiled step reads n and m entries unchecked)."""
+        n, m = self.joints, self._task_size()
+        if theta.shape != (n,) or dtheta.shape != (n,):
+            raise ValueError(
+                f"theta and dtheta must have shape ({n},), one entry per joint of this arm; "
+                f"got {theta.shape} and {dtheta.shape}"
+            )
+        if x is not None and x.shape != (m,):
+            raise ValueError(f"x must have shape ({m},), the arm's task axes; got {x.shape}")
 
     def record_applied_torque(self, tau: ArrayLike) -> None:
         """The torque actually applied at this step (after limits, or as measured) becomes tau(t-L)

@@ -111,14 +111,20 @@ def axes_of(variant: str, joints: int, task_axes: int) -> int:
     return task_axes if SPACE[variant] == "task" else joints
 
 
+def require_sizes(joints: int, task_axes: int) -> None:
+    """ValueError unless an arm of `joints` joints and `task_axes` task coordinates fits the
+    layout: 1 <= task axes <= joints, task axes <= MAX_TASK, joints <= MAX_JOINTS."""
+    if not 1 <= task_axes <= min(joints, MAX_TASK) or joints > MAX_JOINTS:
+        raise ValueError(
+            f"an arm needs 1 <= task axes <= joints, task axes <= {MAX_TASK}, joints <= {MAX_JOINTS} "
+            f"(laws.layout); got {joints} joints and {task_axes} task axes"
+        )
+
+
 def pack_params(variant: str, p: dict, joints: int = 2, task_axes: int = 2) -> np.ndarray:
     """P for validated parameters `p` (factory.validate_params) of `variant` on an arm of `joints`
     joints whose task has `task_axes` coordinates."""
-    if not 1 <= task_axes <= min(joints, MAX_TASK) or joints > MAX_JOINTS:
-        raise ValueError(
-            f"an arm needs 1 <= task axes <= joints, task axes <= {MAX_TASK}, joints <= {MAX_JOINTS}; "
-            f"got {joints} joints and {task_axes} task axes"
-        )
+    require_sizes(joints, task_axes)
     axes = axes_of(variant, joints, task_axes)
     P = np.zeros(N_PARAMS)
     P[PERIOD], P[P_EXP], P[Q_EXP] = p["period"], p["p"], p["q"]

@@ -46,6 +46,8 @@ class TimeDelayEstimator:
     def __init__(self, mbar: ArrayLike, period: float, tau_init: ArrayLike | None = None) -> None:
         mbar = np.atleast_1d(np.asarray(mbar, float))
         self.n = mbar.shape[0]
+        if not 1 <= self.n <= ly.MAX_JOINTS or mbar.ndim != 1:
+            raise ValueError(f"mbar must have one entry per joint, 1 to {ly.MAX_JOINTS} joints; got shape {mbar.shape}")
         self.P = np.zeros(ly.N_PARAMS)
         self.P[ly.PERIOD], self.P[ly.JOINTS] = float(period), self.n
         self.P[ly.MBAR : ly.MBAR + self.n] = mbar
