@@ -131,3 +131,29 @@ def test_the_posture_term_costs_planar3_tracking_even_in_the_exact_null_space():
     exact, without = peak({"null_gain": 25.0, "dls_damping": 0.0}), peak({"null_gain": 0.0})
     print(f"exact null space {exact * 1e3:.2f} mm, without the term {without * 1e3:.2f} mm")
     assert exact > 1.5 * without
+
+
+@pytest.mark.parametrize(
+    "robot, variant, case",
+    [("panda", "afntsm", "1"), ("ur5e", "task_ntsm", "2"), ("panda", "afntsm", "3"), ("planar3", "joint_ntsm", "1")],
+)
+def test_stepping_plant_and_law_one_by_one_gives_simulate_arm_bit_for_bit(robot, variant, case):
+    """What a lock-step graph does (the plant advanced with each torque the law gives for its
+    sensors, TDELaw.update through the arm's kinematics) equals the in-process loop, bit for bit."""
+    from tde_core.arms import ArmPlant, arm_law
+    from tde_core.laws import Measurement
+
+    scenario, duration = arm_scenario(robot, case, seed=4), 0.3
+    log = simulate_arm(robot, variant, scenario, duration)
+    plant = ArmPlant(robot, scenario)
+    law = arm_law(plant, variant)
+    taus, xs = [], []
+    for k in range(len(log.t)):
+        out = plant.output()
+        tau = law.update(out.t, Measurement(out.theta, out.dtheta, out.x_measured))
+        taus.append(tau)
+        xs.append(out.x_true)
+        if k < len(log.t) - 1:
+            plant.advance(tau)
+    np.testing.assert_array_equal(np.array(taus), log.tau)
+    np.testing.assert_array_equal(np.array(xs), log.x_true)

@@ -36,10 +36,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .closed_loop import Log
+from .integrator import ArmState
 from .laws import layout as ly
 from .laws import make_law
 from .laws.law import law_step, raise_for
 from .laws.spaces import task_space_to_joint
+from .plant import PlantOutput
 from .references import Circle3D, circle_3d
 from .scenarios import MeasurementNoise, disturbance_torque
 from .trajectory import Trajectory, circle, reference_samples
@@ -78,6 +80,11 @@ class ArmScenario:
         require_positive("scale_frequency", self.scale_frequency)
         require_in_range("disturbance_fraction", self.disturbance_fraction, 0.0, 1.0)
         require_nonnegative("noise_power", self.noise_power)
+
+    @property
+    def scale_varies(self) -> bool:
+        """The estimate's link lengths vary in time (case 1 with an amplitude)."""
+        return self.case == "1" and bool(np.any(np.asarray(self.scale_amplitude) > 0.0))
 
     def length_scale(self, t: ArrayLike, links: int) -> np.ndarray:
         """The estimate's length scale of each link at t: shape t.shape + (links,)."""
@@ -307,6 +314,114 @@ def mbar_of(model: object, home: ArrayLike, fraction: float = 0.05) -> np.ndarra
     return fraction * np.diag(model.mass_matrix(np.asarray(home, float)))
 
 
+class ArmPlant:
+    """An arm of tde_description on MuJoCo in an ArmScenario, stepped once per control period:
+    `plant.Plant`'s interface (output, advance, hold, reset, time, warm_up) for an n-joint arm.
+
+    It starts at rest on the reference (`arm_reference`), at the inverse kinematics of its start
+    from the home posture (the home posture itself for the arms in space), unless given
+    initial_theta. Step k's sensors: theta, dtheta (noise-free) and the end-effector position on
+    the task axes, with case 3's noise; advance(tau) holds tau plus case 2's disturbance at t_k
+    over the period."""
+
+    def __init__(
+        self,
+        robot: str,
+        scenario: ArmScenario = ArmScenario(),
+        period: float = 1e-3,
+        substeps: int | None = None,
+        initial_theta: ArrayLike | None = None,
+        friction: bool = True,
+    ) -> None:
+        from tde_description import DESCRIPTIONS
+
+        from .mujoco_engine import mujoco_arm
+        from .robot import robot_kinematics
+
+        self.robot, self.scenario, self.description = robot, scenario, DESCRIPTIONS[robot]
+        kwargs = {} if substeps is None else {"substeps": substeps}
+        self.arm = mujoco_arm(robot, period=period, friction=friction, **kwargs)
+        self.period, self.substeps = self.arm.period, self.arm.substeps
+        self.period_ns = int(round(self.period * 1e9))
+        self.n, self.task_axes = self.arm.n, tuple(self.description.task_axes)
+        self.m = len(self.task_axes)
+        self.kinematics = robot_kinematics(robot)  # the true arm's
+        home = np.asarray(self.description.home, float)
+        self.trajectory = arm_reference(robot, self.kinematics.position(home))
+        if initial_theta is None:
+            x0 = reference_samples(self.trajectory, [0.0])[0, : self.m]
+            initial_theta = inverse_kinematics(self.kinematics, x0, home)
+        self.initial_theta = require_vector("initial_theta", np.atleast_1d(initial_theta), self.n)
+        self.initial_dtheta = np.zeros(self.n)
+        self.disturbance_peaks = scenario.disturbance_peaks(robot, self.kinematics.model.effortLimit)
+        self._rows = list(self.task_axes)
+        self.reset()
+
+    def reset(self) -> None:
+        self.k = 0
+        self.arm.reset(self.initial_theta, self.initial_dtheta)
+        self._noise = self.scenario.noise(self.m)
+        self._output: PlantOutput | None = None
+
+    def time(self, k: int | np.ndarray) -> float | np.ndarray:
+        """t_k from integer nanoseconds, as plant.Plant.time."""
+        return (k * self.period_ns) / 1e9
+
+    @property
+    def state(self) -> ArmState:
+        return ArmState(self.time(self.k), self.arm.q, self.arm.dq)
+
+    def output(self) -> PlantOutput:
+        """Sensor readings at the current step (computed once per step)."""
+        if self._output is None or self._output.k != self.k:
+            t = self.time(self.k)
+            x_true = self.arm.ee_position()[self._rows]
+            x_meas = x_true if self._noise is None else x_true + self._noise.sample(t, self.period)
+            self._output = PlantOutput(self.k, t, self.arm.q, self.arm.dq, x_true, x_meas)
+        return self._output
+
+    def disturbance_at(self, t: float) -> np.ndarray:
+        return self.scenario.disturbance(t, self.disturbance_peaks)
+
+    def advance(self, torque: ArrayLike) -> None:
+        """Apply `torque` (held over one period, with tau_d of t_k added: eq 1) and step k -> k+1."""
+        self.output()  # the sensors sample every step, so the noise sequence does not depend on callers
+        self.arm.step(np.asarray(torque, float) + self.disturbance_at(self.time(self.k)))
+        self.k += 1
+
+    def hold(self) -> None:
+        """Brakes on: step k -> k+1 with the joints where they are, at rest."""
+        self.output()
+        self.arm.reset(self.arm.q, np.zeros(self.n))
+        self.k += 1
+
+    def warm_up(self) -> None:
+        """Nothing to load: MuJoCo and Pinocchio are compiled libraries."""
+
+
+def arm_law(plant: ArmPlant, variant: str, law_params: dict | None = None) -> object:
+    """The law `variant` for `plant`'s arm, with the estimated kinematics of its scenario (the
+    estimate's length scale at t, ArmScenario.length_scale): TaskKinematics for the task-space
+    laws, JointReference (closed-loop IK) for joint_ntsm. Defaults: Mbar from the estimated model
+    (`mbar_of` at the start posture), the plant's period, and for a redundant arm the start
+    posture as the null-space term's home. A TDELaw (laws.law)."""
+    from .robot import robot_kinematics
+
+    scenario, n = plant.scenario, plant.n
+    estimate = robot_kinematics(plant.robot, length_scale=scenario.length_scale(0.0, n))
+    signal = (lambda t: scenario.length_scale(t, n)) if scenario.scale_varies else None
+    params = dict(law_params or {})
+    params.setdefault("mbar", mbar_of(estimate, plant.initial_theta).tolist())
+    params.setdefault("period", plant.period)
+    if variant == "joint_ntsm":
+        kinematics = JointReference(estimate, plant.initial_theta, signal)
+    else:
+        kinematics = TaskKinematics(estimate, signal)
+        if n > plant.m:
+            params.setdefault("home", plant.initial_theta.tolist())
+    return make_law(variant, trajectory=plant.trajectory, kinematics=kinematics, **params)
+
+
 def simulate_arm(
     robot: str,
     variant: str,
@@ -317,54 +432,31 @@ def simulate_arm(
     substeps: int | None = None,
     friction: bool = True,
 ) -> Log:
-    """One closed loop of `variant` on `robot` (tde_description.ROBOTS) simulated by MuJoCo.
-
-    The plant starts at rest on the reference (`arm_reference`): at the inverse kinematics of its
-    start from the home posture (the home posture itself for the arms in space), which is also
-    the posture of the null-space term; the law
-    gets theta, dtheta (noise-free) and the end-effector position (noisy in case 3) every period
-    and its torque is held over the period. Raises ValueError when the law stops (a time not
-    increasing, out of reach) and FloatingPointError on a non-finite torque."""
+    """One closed loop of `variant` on `robot` (tde_description.ROBOTS) simulated by MuJoCo: the
+    ArmPlant and the arm_law stepped together in one loop, with the run's exogenous signals
+    (reference, noise, disturbance, the estimate's length scales) sampled on the time grid first.
+    Gives the numbers of stepping them one by one (ArmPlant.advance, TDELaw.update) bit for bit
+    (tests/test_arms.py), as a lock-step graph does. Raises ValueError when the law stops (a time
+    not increasing, out of reach) and FloatingPointError on a non-finite torque or a diverged
+    arm."""
     import mujoco
 
-    from tde_description import DESCRIPTIONS
-
-    from .mujoco_engine import mujoco_arm
-    from .robot import robot_kinematics
-
-    desc = DESCRIPTIONS[robot]
-    kwargs = {} if substeps is None else {"substeps": substeps}
-    arm = mujoco_arm(robot, period=period, friction=friction, **kwargs)
-    n, axes = arm.n, tuple(desc.task_axes)
-    m = len(axes)
-    home = np.asarray(desc.home, float)
-    true_kin = robot_kinematics(robot)
-    estimate = robot_kinematics(robot, length_scale=scenario.length_scale(0.0, n))
+    plant = ArmPlant(robot, scenario, period, substeps, friction=friction)
+    law = arm_law(plant, variant, law_params)
+    arm, n, m, axes = plant.arm, plant.n, plant.m, plant.task_axes
+    kinematics = law.kinematics
+    estimate = kinematics.model
     steps = int(round(duration / period))
-    t = (np.arange(steps + 1, dtype=np.int64) * int(round(period * 1e9))) / 1e9
-    varying = scenario.case == "1" and bool(np.any(np.asarray(scenario.scale_amplitude) > 0.0))
+    t = plant.time(np.arange(steps + 1, dtype=np.int64))
+    varying = scenario.scale_varies
     scales = scenario.length_scale(t, n) if varying else None
-    signal = (lambda tk: scales[int(round(tk / period))]) if varying else None
-    trajectory = arm_reference(robot, true_kin.position(home))
-    ref = np.ascontiguousarray(reference_samples(trajectory, t))
-    theta0 = inverse_kinematics(true_kin, ref[0, :m], home)  # at rest on the reference
-    params = dict(law_params or {})
-    params.setdefault("mbar", mbar_of(estimate, theta0).tolist())
-    params.setdefault("period", period)
-    if variant == "joint_ntsm":
-        kinematics = JointReference(estimate, theta0, signal)
-    else:
-        kinematics = TaskKinematics(estimate, signal)
-        if n > m:
-            params.setdefault("home", theta0.tolist())
-    law = make_law(variant, trajectory=trajectory, kinematics=kinematics, **params)
+    ref = np.ascontiguousarray(reference_samples(plant.trajectory, t))
     noise_model = scenario.noise(m)
     noise = np.zeros((steps + 1, m)) if noise_model is None else noise_model.sequence(t, period)
-    dist = scenario.disturbance(t, scenario.disturbance_peaks(robot, true_kin.model.effortLimit))
+    dist = scenario.disturbance(t, plant.disturbance_peaks)
     log = {k: np.zeros((steps + 1, n)) for k in ("theta", "dtheta", "tau")}
     x_true, x_meas = np.zeros((steps + 1, m)), np.zeros((steps + 1, m))
     O = np.zeros((steps + 1, ly.N_OUT))
-    arm.reset(theta0, np.zeros(n))
     P, D, kin = law.P, law.D, law._kin
     # The loop below is the in-process path's hot loop (about 20 000 steps a run): it calls MuJoCo
     # and Pinocchio directly on preallocated rows, which is what MujocoArm.step and
@@ -424,10 +516,12 @@ def simulate_arm(
 
 __all__ = [
     "ARM_CASES",
+    "ArmPlant",
     "ArmScenario",
     "Circle3D",
     "JointReference",
     "TaskKinematics",
+    "arm_law",
     "arm_reference",
     "arm_scenario",
     "inverse_kinematics",
