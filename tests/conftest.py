@@ -132,7 +132,8 @@ def pytest_configure(config):
     config.addinivalue_line("markers", "unit: in this process, no ROS graph")
 
 
-GRAPH_FIXTURES = {"ros_env", "tmpfs_disk"}  # a test that takes one of these (or a fixture that does) starts processes
+# a test that takes one of these (or a fixture that does) starts processes
+GRAPH_FIXTURES = {"ros_env", "module_ros_env", "tmpfs_disk"}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -179,6 +180,15 @@ class RosEnv:
 @pytest.fixture
 def ros_env(ros_domains):
     """A RosEnv: environments on domains of this test's own (see there)."""
+    envs = RosEnv(ros_domains)
+    yield envs
+    envs.release()
+
+
+@pytest.fixture(scope="module")
+def module_ros_env(ros_domains):
+    """A RosEnv held for a whole module: for a module-scoped fixture that runs one graph which
+    several of the module's tests then only read (its domain is no test's own but the fixture's)."""
     envs = RosEnv(ros_domains)
     yield envs
     envs.release()

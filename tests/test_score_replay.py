@@ -18,10 +18,44 @@ from tde_analysis.score import score_bag, simulator_status_check
 from tde_bringup.graph import run_graph
 from tde_msgs_bridge import contract as c
 
+# Bags the tests below only read (score, load, copy from), each written once for the module: the
+# default known-error bag (20 s, with /sim/ee_pose_true) takes about 3 s to write.
 
-def test_score_of_known_errors_is_exact(tmp_path):
-    truth = write_known_bag(tmp_path / "known")
-    s = score_bag(tmp_path / "known")
+
+@pytest.fixture(scope="module")
+def known_bag(tmp_path_factory):
+    """(path, truth) of write_known_bag with its defaults."""
+    path = tmp_path_factory.mktemp("known") / "known"
+    return path, write_known_bag(path)
+
+
+@pytest.fixture(scope="module")
+def measured_pose_bag(tmp_path_factory):
+    """write_known_bag(with_true=False): the poses on /ee_pose only."""
+    path = tmp_path_factory.mktemp("measured") / "arm"
+    write_known_bag(path, with_true=False)
+    return path
+
+
+@pytest.fixture(scope="module")
+def lagging_pose_bag(tmp_path_factory):
+    """12 s, /ee_pose only, every pose stamped 0.3 ms before the state the reference answers."""
+    path = tmp_path_factory.mktemp("lagging") / "lagging"
+    write_known_bag(path, duration=12.0, with_true=False, pose_lag_ns=300_000)
+    return path
+
+
+@pytest.fixture(scope="module")
+def afntsm_case1_run(module_ros_env, tmp_path_factory):
+    """(bag, run_graph's result) of one lock-step run, afntsm, case 1, 1 s, for the tests that
+    replay it; they only read the bag."""
+    bag = tmp_path_factory.mktemp("afntsm_case1") / "bag"
+    return bag, run_graph("afntsm", "1", 1.0, bag, env=module_ros_env(), timeout=120)
+
+
+def test_score_of_known_errors_is_exact(known_bag):
+    path, truth = known_bag
+    s = score_bag(path)
     m = (truth["t"] >= 10.0 - 1e-9) & (truth["t"] <= 20.0 + 1e-9)
     err = np.linalg.norm(truth["x_d"] - truth["x"], axis=1)[m]
     assert s["x_source"] == c.EE_POSE_TRUE and not s["partial"]
@@ -95,16 +129,14 @@ def test_a_failed_worker_has_its_slice_read_by_the_caller(tmp_path, monkeypatch)
     assert len(read_here) == 2  # the caller's own slice and the failed worker's
 
 
-def test_score_falls_back_to_measured_pose_and_says_so(tmp_path):
-    write_known_bag(tmp_path / "arm", with_true=False)
-    s = score_bag(tmp_path / "arm")
+def test_score_falls_back_to_measured_pose_and_says_so(measured_pose_bag):
+    s = score_bag(measured_pose_bag)
     assert s["x_source"] == c.EE_POSE
     assert s["metrics"]["max"] > 0.01  # /ee_pose carries a 1 cm offset per axis in this bag
 
 
-def test_truncated_bag_is_scored_as_partial(tmp_path):
-    write_known_bag(tmp_path / "full")
-    mcap = next((tmp_path / "full").glob("*.mcap"))
+def test_truncated_bag_is_scored_as_partial(tmp_path, known_bag):
+    mcap = next(known_bag[0].glob("*.mcap"))
     data = mcap.read_bytes()
     cut = tmp_path / "cut"
     cut.mkdir()
@@ -129,13 +161,13 @@ def test_bag_without_needed_topics_names_them(tmp_path, capsys):
     assert "lacks the topic(s) needed for scoring: /tde/reference" in capsys.readouterr().err
 
 
-def test_several_bags_side_by_side_with_report(tmp_path, capsys):
-    write_known_bag(tmp_path / "a", variant="task_ntsm")
+def test_several_bags_side_by_side_with_report(tmp_path, capsys, known_bag):
+    a = known_bag[0]  # variant task_ntsm
     write_known_bag(tmp_path / "b", variant="afntsm")
     assert (
         score_main(
             [
-                str(tmp_path / "a"),
+                str(a),
                 str(tmp_path / "b"),
                 "--report",
                 str(tmp_path / "rep"),
@@ -212,15 +244,15 @@ def _fields(msg):
     return msg
 
 
-def test_counterfactual_with_its_own_variant_reproduces_the_commands(ros_env, tmp_path):
-    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(), timeout=120)
+def test_counterfactual_with_its_own_variant_reproduces_the_commands(afntsm_case1_run):
+    bag, res = afntsm_case1_run
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
-    same = counterfactual(tmp_path / "bag", "afntsm", {})
+    same = counterfactual(bag, "afntsm", {})
     assert same["compared"] == same["steps"] == 1001
     assert same["max_rel_diff"] <= 1e-9
-    other = counterfactual(tmp_path / "bag", "task_ntsm", {})
+    other = counterfactual(bag, "task_ntsm", {})
     assert other["max_rel_diff"] > 1e-3
-    tweaked = counterfactual(tmp_path / "bag", "afntsm", {"a": [100.0, 100.0]})
+    tweaked = counterfactual(bag, "afntsm", {"a": [100.0, 100.0]})
     assert tweaked["max_rel_diff"] > 1e-6
 
 
@@ -278,15 +310,14 @@ def test_bags_are_decoded_with_their_own_message_definitions(tmp_path):
 # -- bags of a real arm: a tracker on its own clock, wall-clock stamps, safe commands, no simulator --
 
 
-def test_poses_stamped_before_the_reference_are_joined_to_it(tmp_path):
+def test_poses_stamped_before_the_reference_are_joined_to_it(tmp_path, lagging_pose_bag):
     """A tracker stamps /ee_pose on its own clock, 0.3 ms before the state the reference answers:
     each reference takes the latest pose at or before it, and scores as the aligned bag."""
     write_known_bag(tmp_path / "aligned", duration=12.0, with_true=False)
-    write_known_bag(tmp_path / "lagging", duration=12.0, with_true=False, pose_lag_ns=300_000)
-    lagging = score_bag(tmp_path / "lagging")
+    lagging = score_bag(lagging_pose_bag)
     assert lagging["samples_total"] == 12001
     assert lagging["metrics"] == score_bag(tmp_path / "aligned")["metrics"]
-    _runs_equal(load_run(tmp_path / "aligned"), load_run(tmp_path / "lagging"))
+    _runs_equal(load_run(tmp_path / "aligned"), load_run(lagging_pose_bag))
 
 
 def test_joint_states_stamped_before_the_reference_are_joined_to_it(tmp_path):
@@ -295,16 +326,15 @@ def test_joint_states_stamped_before_the_reference_are_joined_to_it(tmp_path):
     assert load_run(tmp_path / "arm", max_age_s=0.0002).t.size == 0
 
 
-def test_poses_older_than_the_max_age_are_not_joined(tmp_path):
-    write_known_bag(tmp_path / "lagging", duration=12.0, with_true=False, pose_lag_ns=300_000)
-    assert score_bag(tmp_path / "lagging", max_age_s=0.0003)["samples_total"] == 12001
+def test_poses_older_than_the_max_age_are_not_joined(lagging_pose_bag):
+    assert score_bag(lagging_pose_bag, max_age_s=0.0003)["samples_total"] == 12001
     with pytest.raises(
         ValueError,
         match=r"no complete sample: no reference has a position on /ee_pose stamped "
         r"at it or up to max_age_s = 0.0002 s before it \(references stamped "
         r"0.000000 to 12.000000 s, positions -0.000300 to 11.999700 s\)",
     ):
-        score_bag(tmp_path / "lagging", max_age_s=0.0002)
+        score_bag(lagging_pose_bag, max_age_s=0.0002)
 
 
 @pytest.mark.parametrize("max_age_s", [-0.001, float("nan"), float("inf"), "5 ms", None, True])
@@ -319,11 +349,10 @@ def test_an_invalid_max_age_is_a_clear_error(tmp_path, max_age_s):
             score(tmp_path / "known", max_age_s=max_age_s)
 
 
-def test_wall_clock_stamps_are_scored_from_the_first_reference(tmp_path, capsys):
+def test_wall_clock_stamps_are_scored_from_the_first_reference(tmp_path, capsys, known_bag):
     epoch_ns = 1_700_000_000 * 10**9 + 123_456_789
-    write_known_bag(tmp_path / "sim", duration=20.0)
-    write_known_bag(tmp_path / "wall", duration=20.0, stamp_base_ns=epoch_ns)
-    sim, wall = score_bag(tmp_path / "sim"), score_bag(tmp_path / "wall")
+    write_known_bag(tmp_path / "wall", duration=20.0, stamp_base_ns=epoch_ns)  # as long as known_bag
+    sim, wall = score_bag(known_bag[0]), score_bag(tmp_path / "wall")
     assert (sim["t0_ns"], wall["t0_ns"]) == (0, epoch_ns)
     assert wall["metrics"]["window"] == [10.0, 20.0] and wall["window_note"] == "the second period"
     assert wall["metrics"] == sim["metrics"] and wall["t_end"] == 20.0
@@ -391,9 +420,8 @@ def test_a_bag_with_simulator_status_but_no_final_one_is_partial(tmp_path):
     )
 
 
-def test_a_real_arms_bag_scores_as_the_simulated_one(tmp_path):
+def test_a_real_arms_bag_scores_as_the_simulated_one(tmp_path, measured_pose_bag):
     """All of it at once: wall-clock stamps, a lagging tracker, safe commands, no simulator."""
-    write_known_bag(tmp_path / "sim", with_true=False)
     write_known_bag(
         tmp_path / "arm",
         with_true=False,
@@ -403,7 +431,7 @@ def test_a_real_arms_bag_scores_as_the_simulated_one(tmp_path):
         sim_status=None,
     )
     arm = score_bag(tmp_path / "arm")
-    assert arm["metrics"] == score_bag(tmp_path / "sim")["metrics"] and not arm["partial"]
+    assert arm["metrics"] == score_bag(measured_pose_bag)["metrics"] and not arm["partial"]
 
 
 def _statuses(*docs):
@@ -490,25 +518,25 @@ def test_torques_are_paired_by_the_states_stamp(tmp_path, capsys):
     assert "torque for 2999 of 3001 samples, paired by stamp (/tde/command_stamped)" in capsys.readouterr().out
 
 
-def test_counterfactual_replay_is_exact_whatever_the_recorder_logged_late(ros_env, tmp_path):
+def test_counterfactual_replay_is_exact_whatever_the_recorder_logged_late(tmp_path, afntsm_case1_run):
     """Replay feeds the states as the controller saw them, each with the pose of its stamp: a bag
     whose poses the recorder logged 216 ms late (as once under load) replays to 0.0, not 2-7 N m."""
     from tde_analysis.bag import open_bag as read
 
-    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", env=ros_env(), timeout=120)
+    bag, res = afntsm_case1_run
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
-    contents = read(tmp_path / "bag", raw=True)
+    contents = read(bag, raw=True)
     late = [
         (topic, contents.types[topic], t + (216_000_000 if topic == c.EE_POSE else 0), data)
         for topic, entries in contents.raw.items()
         for t, data in entries
     ]
     write_bag(tmp_path / "late", sorted(late, key=lambda r: r[2]))
-    for bag in ("bag", "late"):
-        same = counterfactual(tmp_path / bag, "afntsm", {})
-        assert same["compared"] == same["steps"] == 1001 and same["skipped"] == 0, (bag, same["compared"])
+    for replayed in (bag, tmp_path / "late"):
+        same = counterfactual(replayed, "afntsm", {})
+        assert same["compared"] == same["steps"] == 1001 and same["skipped"] == 0, (replayed, same["compared"])
         assert same["max_abs_diff"] == [0.0, 0.0] and same["paired_by"] == c.COMMAND_STAMPED, (
-            bag,
+            replayed,
             same["max_abs_diff"],
         )
 
