@@ -44,7 +44,8 @@ def _probe_run(env, tmp_path, sim_args, steps):
 
 
 def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tmp_path):
-    steps = ["configure", "wait:2", "activate", "wait:3", "deactivate", "wait:1.5", "activate", "wait:3"]
+    # each window 2 s (about 2000 states at 1 kHz) for the 500 states or commands it must hold
+    steps = ["configure", "wait:2", "activate", "wait:2", "deactivate", "wait:1.5", "activate", "wait:2"]
     seen, log = _probe_run(ros_env(), tmp_path, ["-p", "duration_s:=30.0"], steps)
     assert [s[2] for s in seen["steps"] if not s[0].startswith("wait")] == [True] * 4, seen["steps"]
     t = {f"{name}{i}": when for i, (name, when, *_) in enumerate(seen["steps"])}
@@ -53,7 +54,7 @@ def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tm
         t["activate2"],
         t["deactivate4"],
         t["activate6"],
-        seen["steps"][-1][1] + 3.0,
+        seen["steps"][-1][1] + 2.0,
     )
     cmd_t = [c[0] for c in seen["commands"]]
     cmds = [np.array(c[1:]) for c in seen["commands"]]
@@ -112,7 +113,8 @@ def test_tde_lifecycle_gets_and_sets_states(ros_env, tmp_path):
 
 def test_a_lockstep_run_pauses_while_the_controller_is_inactive(ros_env, tmp_path):
     """Lock-step: the simulator waits for each state's command, so a deactivated controller pauses
-    the run; activated again, it answers the state that waited, and the run ends complete."""
+    the run; activated again, it answers the state that waited, and the run ends complete. 15 s:
+    the pause comes after progress 1000 and the probe's start-up, well before the end."""
     env = ros_env()
     ctl = start(
         [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm", "-p", "state_timeout_s:=0.0"],
@@ -120,7 +122,7 @@ def test_a_lockstep_run_pauses_while_the_controller_is_inactive(ros_env, tmp_pat
         tmp_path / "controller.log",
     )
     sim = start(
-        [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=30.0"],
+        [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=15.0"],
         env,
         tmp_path / "simulator.log",
     )
@@ -145,7 +147,7 @@ def test_a_lockstep_run_pauses_while_the_controller_is_inactive(ros_env, tmp_pat
     # lock-step) stop for as long as the controller is inactive
     times = [float(line.split("] [")[1]) for line in final.splitlines() if "]: progress " in line]
     assert max(np.diff(times)) > 1.2, np.diff(times)
-    assert "finished: 30001 states published" in final and "'commands': 30001" in final, final[-1500:]
+    assert "finished: 15001 states published" in final and "'commands': 15001" in final, final[-1500:]
 
 
 def test_rejected_states_get_no_command_while_inactive_and_a_latched_fault_blocks_cleanup(ros_env, tmp_path):
