@@ -113,12 +113,17 @@ def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
     """200 random single-bit flips in a complete bag, one at a time: each gives a clear error, or a
     PARTIAL score that says what was lost, or exactly the score of the bag before the flip (the
     flip was somewhere no decoded value comes from: an index, padding). Never a crash, never a
-    changed score unseen. The chunks carry their CRCs (tde_msgs_bridge.bag_writer)."""
+    changed score unseen. The chunks carry their CRCs (tde_msgs_bridge.bag_writer). A 2 s bag has
+    every kind of record a longer one has: two chunks (a full 1 MB one and a short one), their
+    message indexes and the summary; each flip costs a score of the whole file."""
     import numpy as np
+    from mcap.reader import make_reader
 
-    write_known_bag(tmp_path / "good", duration=3.0)
+    write_known_bag(tmp_path / "good", duration=2.0)
     good = score_bag(tmp_path / "good")
     mcap = next((tmp_path / "good").glob("*.mcap"))
+    with open(mcap, "rb") as f:
+        assert len(make_reader(f).get_summary().chunk_indexes) == 2
     data = mcap.read_bytes()
     rng = random.Random(7)
     outcomes = {"harmless": 0, "partial": 0, "error": 0}
