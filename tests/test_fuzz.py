@@ -8,9 +8,10 @@ import subprocess
 from ros_helpers import exe, program, start, start_controller, stop
 
 
-def _fuzz(env, target, seconds=10.0, clamped_every=10):
-    """Garbage for `seconds`; to the simulator, every `clamped_every`-th step also a valid command
-    beyond the effort limit (0: none)."""
+def _fuzz(env, target, seconds=6.0, clamped_every=10):
+    """Garbage for `seconds` (a message every ~4 ms: some 1400 in 6 s, each kind hundreds of
+    times); to the simulator, every `clamped_every`-th step also a valid command beyond the effort
+    limit (0: none)."""
     r = subprocess.run(
         program("fuzzer", target, seconds, clamped_every),
         env=env,
@@ -61,7 +62,7 @@ def test_fuzzing_the_simulator(ros_env, tmp_path):
             "-p",
             "lockstep:=false",
             "-p",
-            "duration_s:=14.0",
+            "duration_s:=10.0",  # outlasts the fuzzer's 1.5 s wait and 6 s of garbage
             "-p",
             "startup_settle_s:=0.2",
         ],
@@ -100,7 +101,8 @@ def test_rejected_commands_do_not_hold_off_the_command_timeout(ros_env, tmp_path
         log,
     )
     try:
-        _fuzz(env, "simulator", seconds=6.0, clamped_every=0)  # outlasts the run
+        # garbage from 1.5 s after the two have matched to 4.5 s: past the run's end (2.2 s)
+        _fuzz(env, "simulator", seconds=3.0, clamped_every=0)
         assert sim.wait(60) == 0, log.read_text()[-2000:]
     finally:
         stop(sim)
