@@ -87,6 +87,8 @@ def test_tde_graph_warns_when_the_log_disk_fills_during_the_run(ros_env, tmp_pat
                     pass
 
     started = time.monotonic()
-    res = run_graph("afntsm", "1", 8.0, tmp_path / "bag", env=ros_env(), log_dir=disk / "logs", monitor=monitor)
+    # 6 s of run after the start-up: it goes on for seconds after the disk fills at 3 s, and
+    # tde-graph checks the log folders once a second
+    res = run_graph("afntsm", "1", 6.0, tmp_path / "bag", env=ros_env(), log_dir=disk / "logs", monitor=monitor)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     assert any(f"the log folder {disk / 'logs'} has" in w for w in res["log_warnings"]), res["log_warnings"]

@@ -63,14 +63,14 @@ def test_each_reference_is_reached_and_tracked(ros_env, tmp_path, reference):
 
 
 def test_wall_clock_stamps_are_tracked_as_the_run_time(ros_env, tmp_path):
-    sim_time, _ = _run(ros_env, tmp_path / "sim", duration=3.0)
-    wall, _ = _run(ros_env, tmp_path / "wall", sim_params={"stamp_clock": "wall"}, duration=3.0)
+    sim_time, _ = _run(ros_env, tmp_path / "sim", duration=2.0)
+    wall, _ = _run(ros_env, tmp_path / "wall", sim_params={"stamp_clock": "wall"}, duration=2.0)
     stamps = [m.header.stamp.sec for _, m in read_bag(tmp_path / "wall", [c.JOINT_STATES])[c.JOINT_STATES]]
     assert min(stamps) > 1.7e9, "a driver's stamps: seconds since 1970"
     assert not read_bag(tmp_path / "wall", [c.CLOCK]).get(c.CLOCK), "and no /clock"
     # the controller starts its time at the first state: the run, the reference and the torques
     # as with the simulator's own stamps (t of a wall-clock stamp is rounded to ~0.2 us)
-    assert len(wall.t) == len(sim_time.t) == 3001
+    assert len(wall.t) == len(sim_time.t) == 2001
     assert np.abs(wall.x_d - sim_time.x_d).max() < 1e-6
     assert np.abs(wall.x - sim_time.x).max() < 1e-6
     assert not score_bag(tmp_path / "wall")["partial"]

@@ -20,12 +20,12 @@ assert RATE_LIMIT < SAFETY_DEFAULTS["effort_rate_limit"]
 PERIOD = 1e-3
 
 
-def _run(ros_env, tmp_path, name, **controller_params):
+def _run(ros_env, tmp_path, name, duration=5.0, **controller_params):
     out = tmp_path / name
     res = run_graph(
         "afntsm",
         "nominal",
-        5.0,
+        duration,
         out,
         env=dict(ros_env()),
         timeout=180,
@@ -55,7 +55,8 @@ def test_a_start_off_the_circle_is_approached_within_the_limits(ros_env, tmp_pat
 
 
 def test_without_the_approach_the_same_start_spikes_into_the_limits(ros_env, tmp_path):
-    res, score, run = _run(ros_env, tmp_path, "no_approach", approach="false")
+    # the spike is at the start: 2 s of run show it as 5 s do
+    res, score, run = _run(ros_env, tmp_path, "no_approach", duration=2.0, approach="false")
     counts = score["controller_counts"]
     rate = np.abs(np.diff(run.tau, axis=0)).max() / PERIOD
     print(f"no approach: peak |tau| {np.abs(run.tau).max():.1f} N m, peak rate {rate:.0f} N m/s, counts {counts}")
