@@ -1,6 +1,7 @@
 """Bounded input: a JointState with more names than max_joints is rejected before any work, and
 nothing the controller keeps grows with what a publisher sends."""
 
+import select
 import subprocess
 import time
 
@@ -17,28 +18,44 @@ def _rss_mb(pid) -> float:
     raise AssertionError("no VmRSS")
 
 
+def _wait_for_line(proc, line, timeout, log):
+    ready, _, _ = select.select([proc.stdout], [], [], timeout)
+    got = proc.stdout.readline().strip() if ready else None
+    assert got == line, (got, log.read_text()[-2000:])
+
+
 def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, controller_counts, tmp_path):
     env = ros_env()
     log = tmp_path / "controller.log"
     ctl = start_controller(
         env, log, "joint_ntsm", "state_timeout_s:=0.0", "input_queue_depth:=100", "hold_max_periods:=1000"
     )
+    # 25 messages first: rclpy's deserialisation and the allocator reach their high-water mark (with
+    # the controller's 1 Hz /diagnostics timer between messages it takes up to 20; after it the
+    # resident size stays flat, within 0.1 MB over 60 more); then 40, the resident size measured
+    # before and after them
+    flood_log, flood = tmp_path / "flood.log", None
     try:
-        # 25 messages first: rclpy's deserialisation and the allocator reach their high-water mark (with
-        # the controller's 1 Hz /diagnostics timer between messages it takes up to 20; after it the
-        # resident size stays flat, within 0.1 MB over 60 more)
-        warm = subprocess.run(
-            program("flood_joint_names", 300000, 25), env=env, capture_output=True, text=True, timeout=120
+        flood = subprocess.Popen(
+            program("flood_joint_names", 300000, 25, 40),
+            env=env,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=open(flood_log, "w"),
+            text=True,
+            start_new_session=True,
         )
-        assert warm.returncode == 0, warm.stderr
+        _wait_for_line(flood, "sent 25", 120, flood_log)
         before = _rss_mb(ctl.pid)
-        r = subprocess.run(
-            program("flood_joint_names", 300000, 40), env=env, capture_output=True, text=True, timeout=300
-        )
-        assert r.returncode == 0, r.stderr
+        flood.stdin.write("go\n")
+        flood.stdin.flush()
+        _wait_for_line(flood, "sent 40", 300, flood_log)
+        assert flood.wait(30) == 0, flood_log.read_text()
         time.sleep(0.5)
         after = _rss_mb(ctl.pid)
     finally:
+        if flood is not None:
+            stop(flood)
         assert stop(ctl) == 0
     assert after - before < 20.0, (before, after)
     counts = controller_counts()
