@@ -332,7 +332,7 @@ def test_realtime_simulator_keeps_up_with_the_wall_clock_after_a_stall(ros_env, 
     res = run_graph(
         "task_ntsm",
         "nominal",
-        6.0,
+        5.0,  # a second of run after the second stall, which run_graph's monitor sees within 0.25 s
         tmp_path / "bag",
         realtime=True,
         env=env,
@@ -343,7 +343,7 @@ def test_realtime_simulator_keeps_up_with_the_wall_clock_after_a_stall(ros_env, 
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
     assert done == ["progress 2000/", "progress 4000/"]
     final = json.loads(read_bag(tmp_path / "bag", [c.SIM_STATUS])[c.SIM_STATUS][-1][1].data)
-    assert final["state"] == "finished" and final["steps"] == 6001
+    assert final["state"] == "finished" and final["steps"] == 5001
     assert final["caught_up"] >= 30, final
     assert final["overruns"] >= 1, final
 
