@@ -133,7 +133,7 @@ def pytest_configure(config):
 
 
 # a test that takes one of these (or a fixture that does) starts processes
-GRAPH_FIXTURES = {"ros_env", "module_ros_env", "tmpfs_disk"}
+GRAPH_FIXTURES = {"ros_env", "module_ros_env", "realtime_task_ntsm_run", "tmpfs_disk"}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -192,6 +192,22 @@ def module_ros_env(ros_domains):
     envs = RosEnv(ros_domains)
     yield envs
     envs.release()
+
+
+@pytest.fixture(scope="session")
+def realtime_task_ntsm_run(ros_domains, tmp_path_factory):
+    """(bag, run_graph's result) of one real-time graph run, task_ntsm, case nominal, 3 s, made on a
+    domain of its own when a test first asks for it; the tests that take it (in test_graph and
+    test_score_replay) only read its bag, whatever the run's share of answered states."""
+    from tde_bringup.graph import run_graph
+
+    envs = RosEnv(ros_domains)
+    bag = tmp_path_factory.mktemp("realtime_task_ntsm") / "bag"
+    try:
+        res = run_graph("task_ntsm", "nominal", 3.0, bag, realtime=True, env=envs(), timeout=120)
+    finally:
+        envs.release()
+    return bag, res
 
 
 @pytest.fixture

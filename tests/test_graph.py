@@ -288,25 +288,24 @@ def test_lockstep_run_matches_in_process_loop(ros_env, tmp_path, variant, case, 
         np.testing.assert_array_equal(values[:, j], log.internals[key][:, int(axis)], err_msg=name)
 
 
-def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(ros_env, tmp_path):
-    env = _env(ros_env)
-    res = run_graph("task_ntsm", "nominal", 3.0, tmp_path / "bag", realtime=True, env=env, timeout=120)
+def test_realtime_mode_closes_the_loop_and_the_bag_is_complete(realtime_task_ntsm_run):
+    bag, res = realtime_task_ntsm_run  # task_ntsm, case nominal, 3 s
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
-    msgs = read_bag(tmp_path / "bag")
+    msgs = read_bag(bag)
     final = json.loads(msgs[c.SIM_STATUS][-1][1].data)
     assert final["state"] == "finished" and final["steps"] == 3001
     for topic, n in final["published"].items():
         # the simulator's own topics exactly; the controller's at least as many as the simulator received
         exact = topic in (c.JOINT_STATES, c.EE_POSE, c.EE_POSE_TRUE, c.CLOCK)
         assert (len(msgs[topic]) == n) if exact else (len(msgs[topic]) >= n), (topic, len(msgs[topic]), n)
-    assert not score_bag(tmp_path / "bag")["partial"]
+    assert not score_bag(bag)["partial"]
     # the loop was closed: commands kept coming (the controller answers the newest state, so when
     # it falls behind on this 2-core VM it skips states; about 80 % are answered here)
     assert final["commands"] > 0.5 * 3001
     assert {"late", "timeouts", "overruns", "rejected"} <= set(final)
     # run_graph asks for CPU wake-up latency 0; the simulator holds it where it may open the device
     assert final["cpu_latency_us"] == (0 if os.access(DEVICE, os.W_OK) else None)
-    run = load_run(tmp_path / "bag")
+    run = load_run(bag)
     # No tracking bound: this VM stalls processes for 5-100 ms now and then (docs/performance.md), which a
     # 1 kHz loop feels. The loop stays closed: finite, bounded motion and torques.
     assert np.all(np.isfinite(run.error_norm)) and np.all(np.abs(run.theta) < 10.0)

@@ -541,14 +541,14 @@ def test_counterfactual_replay_is_exact_whatever_the_recorder_logged_late(tmp_pa
         )
 
 
-def test_counterfactual_replay_of_a_real_time_run_replays_the_states_answered(ros_env, tmp_path):
+def test_counterfactual_replay_of_a_real_time_run_replays_the_states_answered(realtime_task_ntsm_run):
     """In real time the controller skips states it was too late for: replay feeds the ones it
     answered (from /tde/command_stamped), says how many it left out, and gives its torques again."""
-    res = run_graph("task_ntsm", "nominal", 2.0, tmp_path / "bag", realtime=True, env=ros_env(), timeout=120)
+    bag, res = realtime_task_ntsm_run  # task_ntsm, case nominal, 3 s (test_graph reads it too)
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}
-    msgs = open_bag(tmp_path / "bag", [c.JOINT_STATES, c.COMMAND_STAMPED]).messages
+    msgs = open_bag(bag, [c.JOINT_STATES, c.COMMAND_STAMPED]).messages
     states, answered = len(msgs[c.JOINT_STATES]), len(msgs[c.COMMAND_STAMPED])
-    same = counterfactual(tmp_path / "bag", "task_ntsm", {})
+    same = counterfactual(bag, "task_ntsm", {})
     print(f"{states} states, {answered} answered, {same['skipped']} left out")
     assert same["skipped"] == states - answered and same["compared"] == answered
     assert same["max_abs_diff"] == [0.0, 0.0], same["max_abs_diff"]
