@@ -8,10 +8,9 @@ import subprocess
 from ros_helpers import exe, program, start, start_controller, stop
 
 
-def _fuzz(env, target, seconds=6.0, clamped_every=10):
-    """Garbage for `seconds` (a message every ~4 ms: some 1400 in 6 s, each kind hundreds of
-    times); to the simulator, every `clamped_every`-th step also a valid command beyond the effort
-    limit (0: none)."""
+def _fuzz(env, target, seconds, clamped_every=10):
+    """Garbage for `seconds` (a message every ~4 ms); to the simulator, every `clamped_every`-th
+    step also a valid command beyond the effort limit (0: none)."""
     r = subprocess.run(
         program("fuzzer", target, seconds, clamped_every),
         env=env,
@@ -30,7 +29,9 @@ def test_fuzzing_the_controller(ros_env, controller_counts, tmp_path):
     # it (newest-state semantics), and a dropped message cannot be counted.
     ctl = start_controller(env, log, "afntsm", "state_timeout_s:=0.0", "input_queue_depth:=1000")
     try:
-        res = _fuzz(env, "controller")
+        # 10 s: some 2000 states, so that answering those after the stop would break the bound on
+        # the commands below even when this VM slows the fuzzer down
+        res = _fuzz(env, "controller", 10.0)
         assert ctl.poll() is None, "the controller crashed"
     finally:
         rc = stop(ctl)
@@ -70,7 +71,7 @@ def test_fuzzing_the_simulator(ros_env, tmp_path):
         log,
     )
     try:
-        res = _fuzz(env, "simulator")
+        res = _fuzz(env, "simulator", 6.0)  # some 1300 commands, each kind hundreds of times
         assert sim.wait(60) is not None
     finally:
         stop(sim)

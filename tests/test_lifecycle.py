@@ -44,8 +44,7 @@ def _probe_run(env, tmp_path, sim_args, steps):
 
 
 def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tmp_path):
-    # each window 2 s (about 2000 states at 1 kHz) for the 500 states or commands it must hold
-    steps = ["configure", "wait:2", "activate", "wait:2", "deactivate", "wait:1.5", "activate", "wait:2"]
+    steps = ["configure", "wait:2", "activate", "wait:3", "deactivate", "wait:1.5", "activate", "wait:3"]
     seen, log = _probe_run(ros_env(), tmp_path, ["-p", "duration_s:=30.0"], steps)
     assert [s[2] for s in seen["steps"] if not s[0].startswith("wait")] == [True] * 4, seen["steps"]
     t = {f"{name}{i}": when for i, (name, when, *_) in enumerate(seen["steps"])}
@@ -54,7 +53,7 @@ def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tm
         t["activate2"],
         t["deactivate4"],
         t["activate6"],
-        seen["steps"][-1][1] + 2.0,
+        seen["steps"][-1][1] + 3.0,
     )
     cmd_t = [c[0] for c in seen["commands"]]
     cmds = [np.array(c[1:]) for c in seen["commands"]]
