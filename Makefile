@@ -66,7 +66,7 @@ lint: $(STAMPS)/requirements
 	$(VENV)/bin/ruff format --check .
 
 test: setup
-	$(RUN_ENV) $(PY) -m pytest tests -q
+	$(RUN_ENV) $(PY) -m pytest tests -q --durations=25
 
 # the tests that start no ROS process (a quick loop; `make test` runs them too)
 test-unit: setup

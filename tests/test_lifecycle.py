@@ -33,11 +33,19 @@ def _probe_run(env, tmp_path, sim_args, steps):
     )
     try:
         assert wait_for_text(tmp_path / "controller.log", "unconfigured (autostart false)", timeout=60)
+        # the steps begin once states reach the probe, so each window counts states from its start
         r = subprocess.run(
-            program("lifecycle_probe", "/controller", *steps), env=env, capture_output=True, text=True, timeout=180
+            program("lifecycle_probe", "/controller", "flowing", *steps),
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=180,
         )
         assert r.returncode == 0, r.stderr
-        return json.loads(r.stdout.strip().splitlines()[-1]), (tmp_path / "controller.log").read_text()
+        seen = json.loads(r.stdout.strip().splitlines()[-1])
+        assert seen["steps"][0][0] == "flowing"
+        seen["steps"] = seen["steps"][1:]
+        return seen, (tmp_path / "controller.log").read_text()
     finally:
         for p in (ctl, sim):
             stop(p)

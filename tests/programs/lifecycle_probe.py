@@ -4,7 +4,9 @@ print it as JSON.
     python lifecycle_probe.py NODE STEP [STEP ...]
 
 A STEP is a transition (configure, activate, deactivate, cleanup) asked through NODE/change_state,
-or `wait:S` (S seconds). The output, as JSON:
+or `wait:S` (S seconds), or `flowing` (wait, up to 30 s, until /joint_states reaches the probe:
+discovery can take a second or more, and a window of states measured before it would be short).
+The output, as JSON:
 - "steps": [[name, wall time it was asked (or began), ok, wall time it was done]];
 - "states": [wall times of /joint_states];
 - "commands": [[wall time, tau...]] of effort_controller/commands;
@@ -58,6 +60,14 @@ def main() -> int:
             rclpy.spin_once(probe, timeout_sec=0.01)
 
     for step in steps:
+        if step == "flowing":
+            began, end = time.time(), time.monotonic() + 30.0
+            while not out["states"] and time.monotonic() < end:
+                rclpy.spin_once(probe, timeout_sec=0.01)
+            if not out["states"]:
+                raise SystemExit(f"no {c.JOINT_STATES} within 30 s")
+            out["steps"].append([step, began, True, time.time()])
+            continue
         if step.startswith("wait:"):
             out["steps"].append([step, time.time(), True, time.time()])
             spin_for(float(step[5:]))
