@@ -57,7 +57,11 @@ def test_too_many_joint_names_are_rejected_and_memory_stays_bounded(ros_env, con
         if flood is not None:
             stop(flood)
         assert stop(ctl) == 0
-    assert after - before < 20.0, (before, after)
+    # one message held as Python objects (300 000 names and 600 000 floats) is about 25 MB: the
+    # bound is three of them (one being decoded as the size is read, and the allocator's
+    # high-water mark moving with the load on the machine, which took the growth to 32 MB in a
+    # full test run), where keeping the 40 messages would take it past 1 GB
+    assert after - before < 80.0, (before, after)
     counts = controller_counts()
     assert counts["bad_input"] == 25 + 40 and counts["updates"] == 0, counts
     assert "joint state has 300000 names, more than max_joints = 64" in log.read_text()

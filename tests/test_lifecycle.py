@@ -51,41 +51,55 @@ def _probe_run(env, tmp_path, sim_args, steps):
             stop(p)
 
 
+def _ramp(cmds, begin):
+    """(first, last) indices of the ramp to zero in the command sequence, from index `begin` on.
+    The commands of one writer arrive in order, but the probe's wall times lag behind them
+    under load (a service reply can overtake queued commands), so the ramp is found by what it
+    is: its first command repeats the torque being applied exactly (stop_command starts from
+    it), and it ends at the first exact zero."""
+    first = next(i for i in range(max(begin, 1), len(cmds)) if np.array_equal(cmds[i], cmds[i - 1]))
+    last = next(i for i in range(first, len(cmds)) if not cmds[i].any())
+    return first, last
+
+
+def _check_ramp(ramp):
+    """A linear ramp of one torque: every command is the first scaled by one factor, which falls
+    to 0 over at most safe_ramp_s at the control rate."""
+    assert len(ramp) - 1 <= RAMP_S / PERIOD + 5, len(ramp)
+    tau0 = ramp[0]
+    assert np.abs(tau0).max() > 1.0, "no torque to ramp from"
+    j = int(np.argmax(np.abs(tau0)))
+    factors = [float(r[j] / tau0[j]) for r in ramp]
+    np.testing.assert_allclose(np.array(ramp), np.outer(factors, tau0), rtol=0, atol=1e-9)
+    assert all(b <= a + 1e-12 for a, b in zip(factors, factors[1:])), "the ramp is not monotone"
+    assert factors[0] == 1.0 and factors[-1] == 0.0, factors
+
+
 def test_inactive_commands_nothing_then_activate_deactivate_activate(ros_env, tmp_path):
     steps = ["configure", "wait:2", "activate", "wait:3", "deactivate", "wait:1.5", "activate", "wait:3"]
     seen, log = _probe_run(ros_env(), tmp_path, ["-p", "duration_s:=30.0"], steps)
     assert [s[2] for s in seen["steps"] if not s[0].startswith("wait")] == [True] * 4, seen["steps"]
     t = {f"{name}{i}": when for i, (name, when, *_) in enumerate(seen["steps"])}
-    t_inactive, t_active, t_deactivate, t_reactive, t_end = (
-        t["wait:21"],
-        t["activate2"],
-        t["deactivate4"],
-        t["activate6"],
-        seen["steps"][-1][1] + 3.0,
-    )
+    t_inactive, t_active, t_deactivate, t_reactive = t["wait:21"], t["activate2"], t["deactivate4"], t["activate6"]
     cmd_t = [c[0] for c in seen["commands"]]
     cmds = [np.array(c[1:]) for c in seen["commands"]]
     # inactive: 2 s of states flowing, and not one command
     assert len(_between(seen["states"], seen["states"], t_inactive, t_active)) > 500
     assert not _between(cmd_t, cmds, 0.0, t_active), "an inactive controller commanded"
-    # active: it commands
-    assert len(_between(cmd_t, cmds, t_active, t_deactivate)) > 500
-    # deactivated: the ramp to zero within safe_ramp_s (and the messages' way), then nothing (from
-    # when the transition was done: until then the law may still answer a state)
-    after = _between(cmd_t, cmds, seen["steps"][4][3], t_reactive)
-    ramp_end = max([when for when in cmd_t if t_deactivate <= when < t_reactive], default=t_deactivate)
-    assert after and np.all(after[-1] == 0.0), after[-3:]
-    assert ramp_end - t_deactivate < RAMP_S + 0.5, ramp_end - t_deactivate
-    assert not _between(cmd_t, cmds, ramp_end + 1e-6, t_reactive), "commands after the ramp"
-    norms = [float(np.max(np.abs(a))) for a in after]
-    assert all(b <= a + 1e-9 for a, b in zip(norms, norms[1:])), "the ramp is not monotone"
+    # active: it commands (a command is received after it was published, so after the activation)
+    begin = next(i for i, when in enumerate(cmd_t) if when >= t_deactivate)
+    first, last = _ramp(cmds, begin)
+    assert first > 500, first
+    # deactivated: the torque being applied ramps to zero within safe_ramp_s, then nothing: the
+    # next command comes after the second activation
+    _check_ramp(cmds[first : last + 1])
+    assert last + 1 < len(cmds) and cmd_t[last + 1] >= t_reactive, "commands after the ramp"
     # active again: commands resume, each within the rate limit of the one before (no spike)
-    again = [np.array(s[1:]) for s in seen["stamped"] if s[0] > 0]
-    resumed = _between(cmd_t, cmds, t_reactive, t_end)
+    resumed = cmds[last + 1 :]
     assert len(resumed) > 500
     steps = np.abs(np.diff(np.array([np.zeros(2), *resumed]), axis=0))
     assert steps.max() <= RATE_LIMIT * PERIOD * (1 + 1e-9), steps.max()
-    assert again, "no stamped command"
+    assert [s for s in seen["stamped"] if s[0] > 0], "no stamped command"
     assert "protective stop" not in log, log[-2000:]
 
 
@@ -183,10 +197,9 @@ def test_a_cleanup_right_after_deactivate_lets_the_ramp_end_at_zero(ros_env, tmp
         ["configure", "wait:1", "activate", "wait:1.5", "deactivate", "cleanup", "wait:0.5"],
     )
     assert all(s[2] for s in seen["steps"]), seen["steps"]
-    t_deactivate, t_deactivated = seen["steps"][4][1], seen["steps"][4][3]
-    during = [np.array(c[1:]) for c in seen["commands"] if c[0] >= t_deactivated]  # the ramp, under way
-    before = [np.array(c[1:]) for c in seen["commands"] if c[0] < t_deactivate]
-    assert np.abs(before[-1]).max() > 1.0, "no torque to ramp from"
-    assert during and np.all(during[-1] == 0.0), during[-3:]  # the last command is zero
-    norms = [float(np.abs(t).max()) for t in during]
-    assert all(b <= a + 1e-9 for a, b in zip(norms, norms[1:])), norms
+    t_deactivate = seen["steps"][4][1]
+    cmd_t = [c[0] for c in seen["commands"]]
+    cmds = [np.array(c[1:]) for c in seen["commands"]]
+    first, last = _ramp(cmds, next(i for i, when in enumerate(cmd_t) if when >= t_deactivate))
+    _check_ramp(cmds[first : last + 1])  # the cleanup ran the ramp under way to its end
+    assert last == len(cmds) - 1, "commands after the ramp's zero"
