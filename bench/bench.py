@@ -246,7 +246,9 @@ def kernel_profile() -> str:
     return "\n".join(lines)
 
 
-def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 0, composed: bool = False):
+def _graph_run(
+    realtime: bool, duration: float, env=None, cpu_latency_us: int = 0, composed: bool = False, robot="planar2"
+):
     from tde_analysis.bag import open_bag
     from tde_bringup.graph import run_graph
     from tde_msgs_bridge import contract as c
@@ -272,6 +274,7 @@ def _graph_run(realtime: bool, duration: float, env=None, cpu_latency_us: int = 
         monitor=monitor,
         cpu_latency_us=cpu_latency_us,
         composed=composed,
+        robot=robot,
     )
     contents = open_bag(out, [c.SIM_STATUS])  # the other topics' counts need no decoding
     final = json.loads(contents.messages[c.SIM_STATUS][-1][1].data)
@@ -531,9 +534,14 @@ def _preemptions() -> int:
     return 0
 
 
+# the Panda's lock-step rate against planar2's in the same run (issue 20's target)
+ARM_LOCKSTEP_RATIO = 0.8
+
+
 def bench_lockstep(duration=10.0) -> dict:
-    """Lock-step as shipped (three processes), then `--composed`. The bag of the first is scored."""
-    rows, per_step, bag = [], [], None
+    """Lock-step as shipped (three processes), then `--composed`, then the Panda on MuJoCo (three
+    processes), whose rate is compared with the first's. The bag of the first is scored."""
+    rows, per_step, bag, rates = [], [], None, []
     for composed in (False, True):
         res, final, lost, out = _graph_run(False, duration, composed=composed)
         rate = final.get("timing", {}).get("rate_hz", 0.0)
@@ -550,6 +558,22 @@ def bench_lockstep(duration=10.0) -> dict:
         )
         per_step.append(("composed: " if composed else "") + cpu_per_step(res, rate))
         bag = bag or out
+        rates.append(rate)
+    res, final, lost, _ = _graph_run(False, duration, robot="panda")
+    rate = final.get("timing", {}).get("rate_hz", 0.0)
+    ratio = rate / rates[0] if rates[0] else 0.0
+    rows.append(
+        _row(
+            "lock-step Panda (MuJoCo, 7 joints) / planar2 steps per second",
+            f">= {ARM_LOCKSTEP_RATIO:g}",
+            round(ratio, 3),
+            "ratio",
+            ratio >= ARM_LOCKSTEP_RATIO,
+            f"{round(rate)} against {round(rates[0])} steps/s; {final['steps']} steps, "
+            f"{sum(lost.values())} messages lost",
+        )
+    )
+    per_step.append("panda: " + cpu_per_step(res, rate))
     return {
         "rows": rows,
         "bag": str(bag),

@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tde_core</exec_depend>
+  <exec_depend>tde_description</exec_depend>
   <exec_depend>tde_msgs_bridge</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>

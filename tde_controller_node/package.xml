@@ -16,6 +16,7 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>tde_core</exec_depend>
+  <exec_depend>tde_description</exec_depend>
   <exec_depend>tde_msgs_bridge</exec_depend>
   <test_depend>python3-pytest</test_depend>
 

@@ -47,7 +47,7 @@ def test_odd_json_on_the_status_and_config_topics_is_skipped(tmp_path, text):
     "config, message",
     [
         ({"variant": ["x"], "case": {"a": 1}, "params": 5}, None),  # odd values: no names
-        ({"joints": 5}, "has joints 5: not the arm's two joint names"),
+        ({"joints": 5}, "has joints 5: not the planar2 arm's 2 joint names"),
         ({"time_origin_ns": 1e999}, "has time_origin_ns inf: not a stamp"),  # JSON's 1e999 is inf
         ({"time_origin_ns": "noon"}, "has time_origin_ns 'noon': not a stamp"),
     ],
@@ -206,15 +206,11 @@ def _killed_mid_run(path, writer):
     return cut, cut / mcap.name
 
 
-def test_a_killed_recorders_chunks_carry_their_crcs_and_a_flip_in_them_is_seen(tmp_path):
-    """bag_writer writes each chunk's CRC as the chunk is written (before: once the bag was
-    closed, so a killed recorder's chunks kept 0 and a flipped bit in them went unseen)."""
+def _chunks(mcap) -> list:
+    """The complete chunk records of an MCAP file, up to where it is cut."""
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader
 
-    from tde_msgs_bridge.bag_writer import bag_writer
-
-    cut, mcap = _killed_mid_run(tmp_path / "bag", bag_writer(tmp_path / "bag"))
     chunks = []
     with open(mcap, "rb") as f:
         try:
@@ -223,6 +219,17 @@ def test_a_killed_recorders_chunks_carry_their_crcs_and_a_flip_in_them_is_seen(t
                     chunks.append(r)
         except Exception:  # the cut end
             pass
+    return chunks
+
+
+def test_a_killed_recorders_chunks_carry_their_crcs_and_a_flip_in_them_is_seen(tmp_path):
+    """bag_writer writes each chunk's CRC as the chunk is written (before: once the bag was
+    closed, so a killed recorder's chunks kept 0 and a flipped bit in them went unseen)."""
+
+    from tde_msgs_bridge.bag_writer import bag_writer
+
+    cut, mcap = _killed_mid_run(tmp_path / "bag", bag_writer(tmp_path / "bag"))
+    chunks = _chunks(mcap)
     assert len(chunks) >= 3 and all(ch.uncompressed_crc != 0 for ch in chunks)
     clean = score_bag(cut, window=(0.0, 9.0))
     assert clean["partial"] and not any("no CRC" in r for r in clean["partial_reasons"]), clean["partial_reasons"]
@@ -231,6 +238,55 @@ def test_a_killed_recorders_chunks_carry_their_crcs_and_a_flip_in_them_is_seen(t
     mcap.write_bytes(bytes(data))
     s = score_bag(cut, window=(0.0, 9.0))
     assert any(r.startswith("damaged: 1 chunk(s) failed their CRC") for r in s["partial_reasons"]), s["partial_reasons"]
+
+
+class _Killed(Exception):
+    """The recorder's death, at a chosen write."""
+
+
+class _DiesAfterChunkRecord:
+    """A file that takes writes until the first chunk record is complete (opcode, length, its
+    data: rosbags writes a record in three writes), then dies at the next write: a recorder
+    killed in the middle of closing a chunk, after the chunk and before its message indexes."""
+
+    def __init__(self, f):
+        self.f, self.writes_left = f, None
+
+    def write(self, data):
+        if self.writes_left == 0:
+            self.f.flush()
+            raise _Killed
+        if self.writes_left is not None:
+            self.writes_left -= 1
+        elif bytes(data[:1]) == b"\x06" and len(data) == 1:
+            self.writes_left = 2
+        return self.f.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self.f, name)
+
+
+def test_a_recorder_killed_while_closing_a_chunk_leaves_it_checked(tmp_path):
+    """The chunk record goes out with its CRC. Before, the CRC was patched in after rosbags had
+    written the chunk and its message indexes, so a kill in between left a complete chunk with
+    no CRC (seen once in test_faults' SIGKILL of the recorder)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    from tde_msgs_bridge.bag_writer import bag_writer
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    recs, _ = known_error_records(duration=5.0, stamped_commands=True)
+    writer = bag_writer(tmp_path / "bag")
+    writer.open()
+    writer.storage.bio = _DiesAfterChunkRecord(writer.storage.bio)
+    conns = {}
+    with pytest.raises(_Killed):
+        for topic, msgtype, t_ns, msg in recs:
+            if topic not in conns:
+                conns[topic] = writer.add_connection(topic, msgtype, typestore=store)
+            writer.write(conns[topic], int(t_ns), bytes(store.serialize_cdr(msg, msgtype)))
+    chunks = _chunks(next((tmp_path / "bag").glob("*.mcap")))
+    assert len(chunks) == 1 and chunks[0].uncompressed_crc != 0, chunks
 
 
 def test_a_cut_bag_without_crcs_says_it_cannot_be_checked(tmp_path):

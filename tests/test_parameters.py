@@ -88,7 +88,7 @@ def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tm
     assert set_results["recorder.min_free_mb"] == [False, "Trying to set a read-only parameter: min_free_mb."]
     # the ranges are the nodes' own: the controller's period is a law gain up to 0.1 s
     assert found["controller"]["period"]["floating_point_range"] == [[0.0, 0.1]]
-    assert found["simulator"]["substeps"]["integer_range"] == [[1, 1000]]
+    assert found["simulator"]["substeps"]["integer_range"] == [[0, 1000]]
 
 
 def test_the_parameter_tables_of_the_docs_are_the_nodes_own(repo_root, monkeypatch):

@@ -9,7 +9,7 @@ from tde_core.closed_loop import simulate
 from tde_core.controller import TDEController
 from tde_core.laws import default_params
 from tde_core.laws import layout as ly
-from tde_core.plausibility import validate_plausibility
+from tde_core.plausibility import InputCheck, validate_plausibility
 from tde_core.scenarios import Scenario
 from tde_core.trajectory import circle
 
@@ -119,3 +119,45 @@ def test_the_settings_are_checked():
         validate_plausibility({"effort_reading_limit": [1e308, 1.0]})
     with pytest.raises(ValueError, match=r"unknown plausibility setting\(s\) \['pose_margin'\]"):
         validate_plausibility({"pose_margin": 1.0})
+
+
+def _accelerating_poses(t, accel=2.0):
+    """An end effector starting at rest at (1, 1) and accelerating along x at `accel` m/s^2."""
+    t = np.asarray(t, float)
+    return np.stack([1.0 + 0.5 * accel * t * t, np.ones_like(t)], axis=-1)
+
+
+def test_a_feedback_stall_shorter_than_the_time_step_limit_is_not_an_implausible_pose():
+    """The controller starved for 130 ms (no state reached it) while the arm accelerated at
+    2 m/s^2: the first pose after the gap is 17 mm from a constant-velocity prediction. It was
+    rejected (pose_step_margin_m 1 cm), and so was every pose after it, each further from the
+    stale prediction: a protective stop after hold_max_periods, seen on a loaded machine in
+    test_lifecycle. The margin grows with the gap by pose_accel_max dt^2 / 2."""
+    check = InputCheck(validate_plausibility({}))
+    zero = np.zeros(2)
+    times = [k * 1e-3 for k in range(100)] + [0.099 + 0.130 + k * 1e-3 for k in range(20)]
+    for i, t in enumerate(times):
+        x = _accelerating_poses(t)
+        assert check.problem(round(t * 1e9), zero, zero, None, x) is None, (i, t)
+
+
+def test_a_pose_that_jumps_and_stays_is_still_rejected_at_the_control_rate():
+    """A tracker whose pose jumps by 2 cm and stays there: every state of the next 21 periods is
+    rejected (the controller stops after hold_max_periods = 20), the margin's growth over 21 ms
+    being 4.4 mm."""
+    check = InputCheck(validate_plausibility({}))
+    zero = np.zeros(2)
+    for k in range(100):
+        assert check.problem(k * 1_000_000, zero, zero, None, np.array([1.0, 1.0])) is None
+    problems = [check.problem((100 + k) * 1_000_000, zero, zero, None, np.array([1.02, 1.0])) for k in range(21)]
+    assert all(p and "end-effector position" in p for p in problems), problems
+
+
+def test_the_pose_check_takes_every_task_axis():
+    """An arm in space: a jump along z alone is a jump."""
+    check = InputCheck(validate_plausibility({}))
+    zero = np.zeros(2)
+    for k in range(10):
+        assert check.problem(k * 1_000_000, zero, zero, None, np.array([0.3, 0.0, 0.5])) is None
+    problem = check.problem(10_000_000, zero, zero, None, np.array([0.3, 0.0, 0.55]))
+    assert problem and "0.05 m from where its recent motion puts it" in problem, problem

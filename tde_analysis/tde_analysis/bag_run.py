@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from tde_core.timebase import is_wall_clock_stamp
+from tde_description import DESCRIPTIONS
 from tde_msgs_bridge import contract as c
 
 from .bag import BagContents, open_bag
@@ -70,7 +71,8 @@ def run_topics(available, switching: bool = True, joints: bool = True) -> set:
 
 
 def _pose_row(m) -> tuple:
-    return c.stamp_to_ns(m.header.stamp), m.pose.position.x, m.pose.position.y
+    p = m.pose.position
+    return c.stamp_to_ns(m.header.stamp), p.x, p.y, p.z
 
 
 # Rows hold Python numbers, not numpy scalars: a worker of open_bag pickles them ~5x faster.
@@ -81,15 +83,13 @@ def _joint_row(m) -> tuple:
 
 
 def _switching_row(m) -> tuple:
-    """(stamp, u_sw_0, u_sw_1) of a diagnostics message, or (stamp,) when it has no switching term."""
+    """(stamp, u_sw_0, u_sw_1, ...) of a diagnostics message (one per error axis), or (stamp,)
+    when it has no switching term."""
     names = list(m.name)
-    if "u_sw_0" not in names or "u_sw_1" not in names:
+    axes = [names.index(f"u_sw_{i}") for i in range(len(names)) if f"u_sw_{i}" in names]
+    if len(axes) < 2:
         return (c.stamp_to_ns(m.header.stamp),)
-    return (
-        c.stamp_to_ns(m.header.stamp),
-        float(m.position[names.index("u_sw_0")]),
-        float(m.position[names.index("u_sw_1")]),
-    )
+    return (c.stamp_to_ns(m.header.stamp), *(float(m.position[i]) for i in axes))
 
 
 # What `load_run` keeps of each message (open_bag's `convert`): a few numbers, not the message.
@@ -137,22 +137,36 @@ def last_recorded(config_rows, key):
     )
 
 
+def controller_robot(rows):
+    """The arm the controller ran on (tde_description): its recorded `robot`, else planar2 (what
+    bags of earlier versions, which did not record it, ran). ValueError for an unknown one."""
+    robot = last_recorded(rows, "robot") or "planar2"
+    try:
+        return DESCRIPTIONS[robot]
+    except ValueError:
+        raise ValueError(
+            f"the recorded /tde/controller_config has robot {robot!r}; known robots: {', '.join(DESCRIPTIONS)}"
+        ) from None
+
+
 def controller_joints(rows) -> tuple:
     """The joints the controller ran on: its recorded `joints`, else joint1, joint2 (the default,
     and what bags of earlier versions, which did not record them, used). ValueError for recorded
-    joints that are no two names."""
+    joints that are not the recorded arm's joint names."""
     joints = last_recorded(rows, "joints") or c.JOINT_NAMES
+    robot = controller_robot(rows)
     try:
-        return c.validate_joints(joints)
+        return c.validate_joints(joints, robot.n)
     except ValueError:
         raise ValueError(
-            f"the recorded /tde/controller_config has joints {joints!r}: not the arm's two joint names"
+            f"the recorded /tde/controller_config has joints {joints!r}: not the {robot.name} arm's "
+            f"{robot.n} joint names"
         ) from None
 
 
 def _joint_angles(path, rows, joints) -> np.ndarray:
-    """(n, 2) angles of `joints`, picked by name from each /joint_states row."""
-    theta = np.empty((len(rows), 2))
+    """(samples, joints) angles of `joints`, picked by name from each /joint_states row."""
+    theta = np.empty((len(rows), len(joints)))
     for i, (_, (_, names, position)) in enumerate(rows):
         try:
             idx = c.name_index(names, joints)
@@ -160,7 +174,7 @@ def _joint_angles(path, rows, joints) -> np.ndarray:
             raise ValueError(f"{path}: /joint_states message {i}: {e}") from None
         if len(position) != len(names):
             raise ValueError(f"{path}: /joint_states message {i} has {len(names)} names but {len(position)} positions")
-        theta[i] = position[idx[0]], position[idx[1]]
+        theta[i] = [position[j] for j in idx]
     return theta
 
 
@@ -174,9 +188,11 @@ def _log_times(rows) -> np.ndarray:
     return np.fromiter((log for log, _ in rows), np.int64, len(rows))
 
 
-def _xy(rows) -> np.ndarray:
-    """(n, 2) x, y of pose rows, in message order."""
-    return np.array([r[1:3] for _, r in rows], float).reshape(-1, 2)
+def _xy(rows, axes=(0, 1)) -> np.ndarray:
+    """(samples, len(axes)) positions on the task `axes` (0, 1, 2 = x, y, z) of pose rows, in
+    message order."""
+    cols = [1 + a for a in axes]
+    return np.array([[r[k] for k in cols] for _, r in rows], float).reshape(-1, len(axes))
 
 
 # A pose or joint state older than this is not joined to a reference: 5 periods of the 1 kHz loop,
@@ -227,12 +243,12 @@ def run_time_origin_ns(ref_stamps, config_rows) -> int:
     return first if is_wall_clock_stamp(first) else 0
 
 
-def torque_of_reference(refs, commands) -> np.ndarray:
-    """(len(refs), 2): the torque answering each reference, NaN where none did. The controller
+def torque_of_reference(refs, commands, joints: int = 2) -> np.ndarray:
+    """(len(refs), joints): the torque answering each reference, NaN where none did. The controller
     publishes a reference, then its command, from one thread (Controller.compute), and safe commands
     (watchdog, rejected input) without a reference; so the command answering reference i is the
     first the recorder logged at or after reference i and before reference i + 1."""
-    tau = np.full((len(refs), 2), np.nan)
+    tau = np.full((len(refs), joints), np.nan)
     if not commands:
         return tau
     ref_log, cmd_log = _log_times(refs), _log_times(commands)
@@ -242,7 +258,7 @@ def torque_of_reference(refs, commands) -> np.ndarray:
     answered[answered] = cmd_log[j[answered]] < next_ref_log[answered]
     for i in np.flatnonzero(answered).tolist():
         data = commands[j[i]][1]
-        if len(data) == 2:
+        if len(data) == joints:
             tau[i] = data
     return tau
 
@@ -260,8 +276,8 @@ def sent_torques(rows, joints) -> dict:
 
 
 def torque_by_stamp(stamps, rows, joints) -> np.ndarray:
-    """(len(stamps), 2): sent_torques at each stamp, NaN where the controller sent none."""
-    tau = np.full((len(stamps), 2), np.nan)
+    """(len(stamps), len(joints)): sent_torques at each stamp, NaN where the controller sent none."""
+    tau = np.full((len(stamps), len(joints)), np.nan)
     sent = sent_torques(rows, joints)
     for i, s in enumerate(stamps.tolist()):
         if s in sent:
@@ -298,16 +314,18 @@ def load_run(path, contents: BagContents | None = None, max_age_s: float = DEFAU
         theta = _joint_angles(path, [js[i] for i in i_js[joined]], joints)
     stamps, i_ref, i_pose = stamps[joined], i_ref[joined], i_pose[joined]
     t = (stamps - t0_ns).astype(float) / 1e9
-    x_d, x = _xy(refs)[i_ref], _xy(msgs[x_topic])[i_pose]
+    robot = controller_robot(msgs.get(c.CONTROLLER_CONFIG))
+    x_d, x = _xy(refs, robot.task_axes)[i_ref], _xy(msgs[x_topic], robot.task_axes)[i_pose]
     if msgs.get(c.COMMAND_STAMPED):  # paired by the state's stamp
         tau, tau_source = (
             torque_by_stamp(stamps, msgs[c.COMMAND_STAMPED], controller_joints(msgs.get(c.CONTROLLER_CONFIG))),
             c.COMMAND_STAMPED,
         )
     else:  # a bag from before the stamped command: by log order
-        tau, tau_source = torque_of_reference(refs, msgs.get(c.COMMANDS, []))[i_ref], c.COMMANDS
+        tau, tau_source = torque_of_reference(refs, msgs.get(c.COMMANDS, []), robot.n)[i_ref], c.COMMANDS
     diag = {r[0]: r[1:] for _, r in msgs.get(c.DIAGNOSTICS, [])}
     switching = None
-    if diag and stamps.size and all(len(diag.get(s, ())) == 2 for s in stamps.tolist()):
+    sw_axes = len(next(iter(diag.values()))) if diag else 0
+    if sw_axes >= 2 and stamps.size and all(len(diag.get(s, ())) == sw_axes for s in stamps.tolist()):
         switching = np.array([diag[s] for s in stamps.tolist()], float)
     return BagRun(str(path), t, x_d, x, x_topic, theta, tau, switching, counts, t0_ns, tau_source)

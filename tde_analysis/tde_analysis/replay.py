@@ -102,10 +102,12 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     wall clock, is not replayed."""
     from tde_core.controller import SAFETY_DEFAULTS, START_DEFAULTS, TDEController
     from tde_core.laws import default_params
+    from tde_core.laws.factory import PLANAR_ONLY, REDUNDANT_DEFAULTS
     from tde_core.plausibility import PLAUSIBILITY_DEFAULTS
     from tde_core.references import reference_of
     from tde_core.scenarios import make_scenario
     from tde_core.validation import require_choice
+    from tde_description import DESCRIPTIONS
     from tde_msgs_bridge.inputs import SYNCS, InputPairing
 
     msgs = open_bag(path).messages
@@ -115,6 +117,12 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     recorded = config[-1] if config else {}
     # The recorded gains when replaying the recorded variant, then the given overrides.
     params = {**(recorded.get("params") or {}), **params} if variant == recorded.get("variant") else dict(params)
+    robot = params.pop("robot", recorded.get("robot", "planar2"))
+    try:
+        description = DESCRIPTIONS[robot]
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from None
+    arm = robot != "planar2"
     setting = {
         k: params.pop(k, recorded.get(k, default))
         for k, default in (
@@ -143,30 +151,46 @@ def counterfactual(path, variant: str, params: dict) -> dict:
             *PLAUSIBILITY_DEFAULTS.items(),
         )
     }
-    unknown = sorted(set(params) - set(default_params(variant)))
+    gains = set(default_params(variant))
+    if arm:  # the gains of validate_params on an n-joint arm: no 2-link estimate, a redundant arm's own
+        gains = (gains - PLANAR_ONLY) | (
+            set(REDUNDANT_DEFAULTS) | {"home"} if variant != "joint_ntsm" and description.n > description.m else set()
+        )
+    unknown = sorted(set(params) - gains)
     if unknown:
         raise ValueError(
-            f"unknown parameter(s) {unknown} for {variant}; valid: its gains "
-            f"{sorted(default_params(variant))} and the settings {sorted({**setting, **policy})}"
+            f"unknown parameter(s) {unknown} for {variant} on {robot}; valid: its gains "
+            f"{sorted(gains)} and the settings {sorted({**setting, **policy, 'robot': robot})}"
         )
-    setting["joints"] = c.validate_joints(setting["joints"])
+    setting["joints"] = c.validate_joints(setting["joints"], description.n)
     require_choice("sync", setting["sync"], SYNCS)
     same_time = policy["trajectory_time"] == recorded.get("trajectory_time")
     try:  # every recorded value is checked where it is used; a value of the wrong kind is said so
-        core = TDEController(
-            variant,
-            params,
-            trajectory=reference_of(
+        if arm:  # the arm's estimate, as the node builds it (tde_core.arms.ArmEstimate)
+            from tde_core.arms import ArmEstimate, arm_scenario
+
+            estimate = ArmEstimate(robot, arm_scenario(robot, str(setting["case"])))
+            trajectory, lengths = None, None
+            params = estimate.law_params(variant, params)
+        else:
+            estimate = None
+            trajectory = reference_of(
                 setting["reference"],
                 setting["trajectory_centre"],
                 setting["trajectory_radius"],
                 setting["trajectory_omega"],
-            ),
-            hold_at_start=setting["reference"] in ("hold", "topic"),
-            estimated_lengths=make_scenario(
+            )
+            lengths = make_scenario(
                 str(setting["case"]), setting["reading"], cumulative=setting["cumulative"]
-            ).estimated_lengths(),
+            ).estimated_lengths()
+        core = TDEController(
+            variant,
+            params,
+            trajectory=trajectory,
+            hold_at_start=setting["reference"] in ("hold", "topic"),
+            estimated_lengths=lengths,
             time_origin=recorded.get("time_origin_ns") if same_time else None,
+            arm=estimate,
             **policy,
         )
     except TypeError as exc:
@@ -204,7 +228,13 @@ def counterfactual(path, variant: str, params: dict) -> dict:
             runs.append(run_id)
 
     inputs = InputPairing(
-        setting["joints"], variant != "joint_ntsm", setting["sync"], compute, reject, setting["pose_max_age_s"]
+        setting["joints"],
+        variant != "joint_ntsm",
+        setting["sync"],
+        compute,
+        reject,
+        setting["pose_max_age_s"],
+        task_axes=description.task_axes,
     )
     # The states as the live controller saw them: each with its pose (sync exact: the pose of its
     # stamp; latest: the newest pose stamped at or before it), not in the recorder's log order, in
@@ -247,7 +277,9 @@ def counterfactual(path, variant: str, params: dict) -> dict:
     else:
         refs = msgs.get(c.REFERENCE, [])
         recorded_tau = torque_of_reference(
-            refs, [(t, tuple(np.asarray(m.data, float).tolist())) for t, m in msgs.get(c.COMMANDS, [])]
+            refs,
+            [(t, tuple(np.asarray(m.data, float).tolist())) for t, m in msgs.get(c.COMMANDS, [])],
+            description.n,
         )
         recorded_of = {c.stamp_to_ns(m.header.stamp): tau for (_, m), tau in zip(refs, recorded_tau)}
     pairs = [

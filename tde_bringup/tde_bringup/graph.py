@@ -227,6 +227,8 @@ def run_graph(
     params_file=None,
     ros_args=(),
     namespace=None,
+    robot="planar2",
+    engine="auto",
 ) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
     `progress(fraction)` and `monitor({name: Popen})` are called while it runs. The simulator holds
@@ -241,7 +243,8 @@ def run_graph(
     disk is full already; a warning on stderr, and in "log_warnings", when it or the ROS log
     directory runs short of room during the run (log_space). `namespace` (e.g. /arm1): every node
     in it, its topics under it, and /clock remapped to <namespace>/clock, so two graphs run side by
-    side on one domain without hearing each other."""
+    side on one domain without hearing each other. `robot` (tde_description) and `engine` (native,
+    mujoco, auto) pick the arm and its physics."""
     env = workspace_env(env)
     ns = namespace_of(namespace)
     ros_args = namespace_args(ns) + list(ros_args)
@@ -281,6 +284,8 @@ def run_graph(
             for n in graph_nodes(
                 {
                     "variant": variant,
+                    "robot": robot,
+                    "engine": engine,
                     "case": str(case),
                     "reading": reading,
                     "cumulative": bool(cumulative),
@@ -354,6 +359,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="tde-graph", description=__doc__.split("\n\n")[0])
     arg = ARGUMENTS  # the defaults and meanings the launch file shares (tde_bringup.wiring)
     ap.add_argument("--variant", default=arg["variant"].default, help=arg["variant"].description)
+    ap.add_argument("--robot", default=arg["robot"].default, help=arg["robot"].description)
+    ap.add_argument("--engine", default=arg["engine"].default, help=arg["engine"].description)
     ap.add_argument("--case", default=arg["case"].default, help=arg["case"].description)
     ap.add_argument("--reading", default=arg["reading"].default, help=arg["reading"].description)
     ap.add_argument("--cumulative", action="store_true", help=arg["cumulative"].description)
@@ -402,11 +409,11 @@ def main(argv=None) -> int:
         cparams, sparams = _parse_params(args.param), _parse_params(args.sim_param)
     except argparse.ArgumentTypeError as exc:
         ap.error(str(exc))
-    out = Path(args.out or default_bag_dir(REPO_ROOT / "bags", args.variant, args.case))
+    out = Path(args.out or default_bag_dir(REPO_ROOT / "bags", args.variant, args.case, args.robot))
     if out.exists():
         ap.error(f"--out {out} exists already; give a new directory")
     print(
-        f"tde-graph: {args.variant}, case {args.case}, {args.duration:g} s, "
+        f"tde-graph: {args.robot}, {args.variant}, case {args.case}, {args.duration:g} s, "
         f"{'real-time' if args.realtime else 'lock-step'}{', composed' if args.composed else ''} ...",
         file=sys.stderr,
         flush=True,
@@ -431,6 +438,8 @@ def main(argv=None) -> int:
             ros_args=ros_args,
             log_dir=args.log_dir,
             namespace=args.namespace,
+            robot=args.robot,
+            engine=args.engine,
         )
         bar.close()
     except (FileNotFoundError, ValueError) as exc:

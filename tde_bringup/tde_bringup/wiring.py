@@ -60,6 +60,8 @@ def _arguments() -> dict[str, Argument]:
 
     return {
         "variant": Argument(controller["variant"].default, controller["variant"].description),
+        "robot": sim("robot"),
+        "engine": sim("engine"),
         "case": sim("case", "1"),
         "reading": sim("reading"),
         "cumulative": sim("cumulative"),
@@ -114,7 +116,7 @@ def graph_nodes(arguments: dict, out: str) -> tuple[NodeLaunch, ...]:
     """The graph's nodes in start order (`START_ORDER`) with their settings for `arguments`
     (parse_arguments' values) and the bag directory `out`."""
     a = parse_arguments(arguments)
-    scenario = {"case": str(a["case"]), "reading": a["reading"], "cumulative": a["cumulative"]}
+    scenario = {"robot": a["robot"], "case": str(a["case"]), "reading": a["reading"], "cumulative": a["cumulative"]}
     lockstep = a["lockstep"]
     nodes = {
         "recorder": NodeLaunch("recorder", "tde_msgs_bridge", "recorder", {"out": str(out), "use_sim_time": True}),
@@ -137,6 +139,7 @@ def graph_nodes(arguments: dict, out: str) -> tuple[NodeLaunch, ...]:
             "simulator",
             {
                 **scenario,
+                "engine": a["engine"],
                 "seed": a["seed"],
                 "duration_s": float(a["duration_s"]),
                 "lockstep": lockstep,
@@ -149,9 +152,11 @@ def graph_nodes(arguments: dict, out: str) -> tuple[NodeLaunch, ...]:
     return tuple(nodes[name] for name in START_ORDER)
 
 
-def default_bag_dir(parent, variant: str, case) -> Path:
-    """<parent>/<variant>_case<case>_<UTC time>: the bag of a run given no `out`."""
-    return Path(parent) / f"{variant}_case{case}_{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}"
+def default_bag_dir(parent, variant: str, case, robot: str = "planar2") -> Path:
+    """<parent>/[<robot>_]<variant>_case<case>_<UTC time>: the bag of a run given no `out` (the
+    robot named when it is not the paper's planar2)."""
+    arm = "" if robot == "planar2" else f"{robot}_"
+    return Path(parent) / f"{arm}{variant}_case{case}_{datetime.now(UTC).strftime('%Y%m%dT%H%M%SZ')}"
 
 
 def namespace_of(namespace) -> str:

@@ -17,7 +17,7 @@ import math
 import sys
 import time
 
-from tde_controller_node.parameters import PARAMETERS, law_parameters
+from tde_controller_node.parameters import PARAMETERS, ROBOT_DEFAULT, law_parameters, parameters_for
 from tde_core.controller import SAFETY_DEFAULTS, START_DEFAULTS
 from tde_core.plausibility import PLAUSIBILITY_DEFAULTS
 from tde_msgs_bridge.ros_env import apply_ros_defaults
@@ -65,6 +65,7 @@ from std_msgs.msg import Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
+import tde_description  # noqa: E402
 from tde_core.controller import (  # noqa: E402
     ON_BAD_INPUT,
     TORQUE_SOURCES,
@@ -84,6 +85,9 @@ from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, stea
 from tde_msgs_bridge.ownership import CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem, publisher_nodes  # noqa: E402
 from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
 
+# the references of an arm other than planar2 (the others' workspace checks are the 2-link arm's)
+ARM_REFERENCES = ("circle", "hold")
+
 
 class Controller(LifecycleNode):
     """A managed node (ROS 2 lifecycle), as a ros2_control controller is: built, it declares its
@@ -94,13 +98,17 @@ class Controller(LifecycleNode):
 
     def __init__(self):
         super().__init__("controller")
-        self.variant = declare(self, {"variant": PARAMETERS["variant"]})["variant"]
+        first = declare(self, {"variant": PARAMETERS["variant"], "robot": PARAMETERS["robot"]})
+        self.variant, self.robot = first["variant"], first["robot"]
         if self.variant not in VARIANTS:
             raise ValueError(f"unknown variant {self.variant!r}; valid variants: {', '.join(VARIANTS)}")
-        self.law_specs = law_parameters(self.variant)
+        require_choice("robot", self.robot, tde_description.ROBOTS)
+        # the arm's description gives the per-joint defaults and the law's Mbar
+        self.specs = parameters_for(self.robot)
+        self.law_specs = law_parameters(self.variant, self.robot)
         self.gains = declare(self, self.law_specs)
         # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
-        declare(self, {k: v for k, v in PARAMETERS.items() if k != "variant"})
+        declare(self, {k: v for k, v in self.specs.items() if k not in ("variant", "robot")})
         self.cpu_latency = hold_cpu_latency(self)  # on a real arm, the process that is sure to run
         self.counts = {
             "updates": 0,
@@ -281,7 +289,11 @@ class Controller(LifecycleNode):
             "on_bad_input": require_choice("on_bad_input", o["on_bad_input"], ON_BAD_INPUT),
             **validate_safety({k: o[k] for k in SAFETY_DEFAULTS}),
             **validate_start({k: o[k] for k in START_DEFAULTS}),
-            **as_settings(validate_plausibility({k: o[k] for k in PLAUSIBILITY_DEFAULTS})),
+            **as_settings(
+                validate_plausibility(
+                    {k: o[k] for k in PLAUSIBILITY_DEFAULTS}, tde_description.DESCRIPTIONS[self.robot].n
+                )
+            ),
         }
         self.state_timeout = require_nonnegative(
             "state_timeout_s", o["state_timeout_s"], PARAMETERS["state_timeout_s"].high
@@ -303,9 +315,28 @@ class Controller(LifecycleNode):
         self.diag_every = require_int(
             "diagnostics_decimation", o["diagnostics_decimation"], 1, PARAMETERS["diagnostics_decimation"].high
         )
-        self.joints = list(c.validate_joints(o["joints"]))
-        self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
-        self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
+        arm = self.robot != ROBOT_DEFAULT
+        description = tde_description.DESCRIPTIONS[self.robot]
+        self.joints = list(c.validate_joints(o["joints"], description.n))
+        if arm:
+            if self.reference_kind not in ARM_REFERENCES:
+                raise ValueError(
+                    f"reference {self.reference_kind} is for the paper's planar2 arm; on {self.robot} the "
+                    f"reference is one of {', '.join(ARM_REFERENCES)} (its circle, or the pose held)"
+                )
+            if o["cumulative"]:
+                raise ValueError(
+                    f"cumulative is the paper's planar2 scenarios' option; on {self.robot} each case stands alone"
+                )
+            from tde_core.arms import ArmEstimate, arm_scenario
+
+            self.arm = ArmEstimate(self.robot, arm_scenario(self.robot, case))
+            self.scenario = None
+            self.case, self.reading, self.cumulative = case, "estimate", False
+        else:
+            self.arm = None
+            self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
+            self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
         self.trajectory_params = {
             "reference": self.reference_kind,
             **{
@@ -313,18 +344,24 @@ class Controller(LifecycleNode):
                 for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")
             },
         }
+        trajectory_args = (o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"])
         self.core = TDEController(
             self.variant,
             self.gains,
-            trajectory=reference_of(
-                self.reference_kind, o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]
-            ),
-            estimated_lengths=self.scenario.estimated_lengths(),
+            trajectory=None if arm else reference_of(self.reference_kind, *trajectory_args),
+            estimated_lengths=None if arm else self.scenario.estimated_lengths(),
             hold_at_start=self.reference_kind in ("hold", "topic"),
+            arm=self.arm,
             **self.policy,
         )
         self.core.warm_up()  # load the compiled law before the first state arrives
-        if self.scenario.estimated_lengths() is not None:
+        if arm:
+            self.get_logger().info(
+                f"{self.robot}: kinematics from its URDF, length scales "
+                f"{self.arm.scenario.length_scale(0.0, self.arm.n).tolist()}"
+                + (" varying in time (case 1)" if self.arm.length_scale is not None else "")
+            )
+        elif self.scenario.estimated_lengths() is not None:
             self.get_logger().warn(
                 f"case {case}, reading {o['reading']}: the estimated lengths vary as "
                 f"{self.scenario.length_centre} + {self.scenario.length_amplitude} sin(2 pi t); "
@@ -341,6 +378,7 @@ class Controller(LifecycleNode):
             require_positive("pose_max_age_s", o["pose_max_age_s"], PARAMETERS["pose_max_age_s"].high),
             self.unmatched,
             max_joints,
+            description.task_axes,
         )
         self.last_state_wall = None
         q = c.data_qos()
@@ -358,11 +396,13 @@ class Controller(LifecycleNode):
         self.msg_ref, self.msg_cmd, self.msg_diag = PoseStamped(), Float64MultiArray(), JointState()
         self.msg_cmd_stamped = JointState()
         # /tde/diagnostics: the law's internals but the reference (on /tde/reference) and gamma (n x M)
-        names, self.diag_index = flat_internals(self.variant, exclude=("gamma", "x_d", "theta_d"))
+        names, self.diag_index = flat_internals(
+            self.variant, self.core.law.joints, self.core.law.axes, exclude=("gamma", "x_d", "theta_d")
+        )
         self.diag_names = names + ("compute_time_us",)
         self.publish_config()
         if not self.described:  # every check passed: the start-up parameters are fixed from now on
-            describe(self, {**PARAMETERS, **self.law_specs, "cpu_latency_us": CPU_LATENCY_SPEC})
+            describe(self, {**self.specs, **self.law_specs, "cpu_latency_us": CPU_LATENCY_SPEC})
             self.described = True
         # First the command topic is claimed: the command publisher is created only once no other
         # node publishes it (a second controller started by mistake waits here, and never commands).
@@ -462,6 +502,7 @@ class Controller(LifecycleNode):
             c.json_msg(
                 {
                     "variant": self.variant,
+                    "robot": self.robot,
                     "params": params,
                     "case": self.case,
                     "reading": self.reading,
@@ -755,7 +796,7 @@ class Controller(LifecycleNode):
         self.counts["updates"] += 1
         # Reference and diagnostics before the command: the command releases the simulator, whose
         # final status ends the recording, so everything about a state is out before its command.
-        ref = c.pose_msg(0, 1, self.core.reference[:2], self.msg_ref)
+        ref = c.pose_msg(0, 1, self.core.reference[: self.core.task_size], self.msg_ref)
         ref.header.stamp.sec, ref.header.stamp.nanosec = stamp.sec, stamp.nanosec  # values, not the object
         self.pub_ref.publish(ref)
         if self.counts["updates"] % self.diag_every == 1 % self.diag_every:

@@ -4,10 +4,19 @@ the bring-up and the docs read it without importing the node (which sets the ROS
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from tde_core.controller import EFFORT_LIMIT_MAX, SAFETY_DEFAULTS, SAFETY_RANGES, START_DEFAULTS, START_RANGES
-from tde_core.laws.factory import DESCRIPTIONS, default_params, parameter_range
+from tde_core.laws.factory import (
+    DESCRIPTIONS,
+    PLANAR_ONLY,
+    REDUNDANT_DESCRIPTIONS,
+    REDUNDANT_UPPER,
+    default_params,
+    parameter_range,
+    validate_params,
+)
 from tde_core.plausibility import PLAUSIBILITY_DEFAULTS, PLAUSIBILITY_RANGES
 from tde_core.scenarios import DEFAULT_READING
 from tde_core.trajectory import CIRCLE_MAX
@@ -34,21 +43,35 @@ _PLAUSIBILITY_MEANING = {
     "position_max": "the highest plausible joint angle [rad], per joint",
     "position_step_margin_rad": "a position step beyond 2 max|dtheta| dt plus this is implausible [rad]",
     "effort_reading_limit": "an effort reading beyond this is implausible [N m], per joint",
-    "pose_step_margin_m": "a pose beyond this from its constant-velocity prediction is implausible [m]",
+    "pose_step_margin_m": "a pose beyond this (+ pose_accel_max dt^2 / 2) from its constant-velocity prediction "
+    "is implausible [m]",
+    "pose_accel_max": "the end-effector acceleration the pose check allows over dt, the time since the last "
+    "plausible pose [m/s^2]",
 }
 M = CIRCLE_MAX
 
 # Every parameter of the controller but the law's gains (tde_msgs_bridge.parameters): all are fixed
 # at start-up. The range is the largest valid one: a typo is refused with it.
+ROBOT_DEFAULT = "planar2"
+# an arm's effort_reading_limit: this many times its description's effort limit
+EFFORT_READING_FACTOR = 2.0
+
 PARAMETERS = {
     "variant": Spec("afntsm", "the law: joint_ntsm (eq 46), task_ntsm (eq 15 with eq 47), afntsm (eq 22)"),
+    "robot": Spec(
+        ROBOT_DEFAULT,
+        "the arm (tde_description): planar2 (the paper's, closed-form kinematics), planar3, ur5e or panda "
+        "(kinematics from the URDF); the per-joint defaults and the law's Mbar follow its description",
+    ),
     "autostart": Spec(
         True, "configure and activate at start (as ros2_control's spawner does); false: wait for a lifecycle manager"
     ),
     "case": Spec(
         "nominal", "the scenario whose kinematic estimate the law takes: nominal, 1, 2 or 3", dynamic_typing=True
     ),
-    "joints": Spec(list(JOINT_NAMES), "the arm's 2 joints by name, in the order of the law's axes"),
+    "joints": Spec(
+        list(JOINT_NAMES), "the arm's joints by name, in the order of the law's axes (one per joint of robot)"
+    ),
     "reading": Spec(DEFAULT_READING, "case 1: whose link lengths vary, plant or estimate"),
     "cumulative": Spec(False, "cases 2 and 3 build on the case before"),
     "sync": Spec(
@@ -89,15 +112,61 @@ PARAMETERS = {
 }
 
 
-def law_parameters(variant: str) -> dict:
+def parameters_for(robot: str) -> dict:
+    """PARAMETERS with `robot`'s per-joint defaults: for planar2 the table as it is; for the other
+    arms the description's joint names, effort limits (effort_limit; effort_reading_limit
+    EFFORT_READING_FACTOR times them) and position limits (widened by
+    tde_core.arms.POSITION_LIMIT_MARGIN). ValueError naming the valid robots for an unknown one."""
+    if robot == ROBOT_DEFAULT:
+        return PARAMETERS
+    from tde_core.arms import joint_limits
+
+    limits = joint_limits(robot)
+    defaults = {
+        "joints": limits["joints"],
+        "effort_limit": limits["effort"],
+        "effort_reading_limit": [EFFORT_READING_FACTOR * v for v in limits["effort"]],
+        "position_min": limits["position_min"],
+        "position_max": limits["position_max"],
+    }
+    return {k: dataclasses.replace(v, default=defaults[k]) if k in defaults else v for k, v in PARAMETERS.items()}
+
+
+def _plain_value(value):
+    if hasattr(value, "tolist"):
+        return value.tolist()
+    return value
+
+
+def law_parameters(variant: str, robot: str = ROBOT_DEFAULT) -> dict:
     """The gains of `variant`'s law with the paper's defaults: the parameters that may change at
-    run time (a change is validated, then rebuilds the law)."""
+    run time (a change is validated, then rebuilds the law). On an arm other than planar2 the
+    vectors have its sizes (the paper's default on every axis), Mbar and a redundant arm's
+    null-space home are its own (tde_core.arms.ArmEstimate), and the 2-link arm's l1_hat,
+    l2_hat and elbow do not apply."""
+    if robot == ROBOT_DEFAULT:
+        values = default_params(variant)
+    else:
+        from tde_core.arms import ArmEstimate
+
+        estimate = ArmEstimate(robot)
+        checked = validate_params(variant, estimate.law_params(variant), estimate.n, estimate.m)
+        values = {k: _plain_value(v) for k, v in checked.items() if k not in PLANAR_ONLY}
+    described = {**DESCRIPTIONS, **REDUNDANT_DESCRIPTIONS}
     return {
         name: Spec(
             value,
-            DESCRIPTIONS[name],
-            None if isinstance(value, str) else parameter_range(name),
+            described[name],
+            None
+            if isinstance(value, str)
+            else ((-REDUNDANT_UPPER["home"], REDUNDANT_UPPER["home"]) if name == "home" else _range(name)),
             read_only=False,
         )
-        for name, value in default_params(variant).items()
+        for name, value in values.items()
     }
+
+
+def _range(name: str) -> tuple:
+    if name in REDUNDANT_UPPER:
+        return 0.0, REDUNDANT_UPPER[name]
+    return parameter_range(name)

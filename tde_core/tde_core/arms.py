@@ -346,11 +346,9 @@ class ArmPlant:
         self.n, self.task_axes = self.arm.n, tuple(self.description.task_axes)
         self.m = len(self.task_axes)
         self.kinematics = robot_kinematics(robot)  # the true arm's
-        home = np.asarray(self.description.home, float)
-        self.trajectory = arm_reference(robot, self.kinematics.position(home))
+        self.trajectory = arm_reference(robot, self.kinematics.position(np.asarray(self.description.home, float)))
         if initial_theta is None:
-            x0 = reference_samples(self.trajectory, [0.0])[0, : self.m]
-            initial_theta = inverse_kinematics(self.kinematics, x0, home)
+            initial_theta = start_posture(robot, self.kinematics)
         self.initial_theta = require_vector("initial_theta", np.atleast_1d(initial_theta), self.n)
         self.initial_dtheta = np.zeros(self.n)
         self.disturbance_peaks = scenario.disturbance_peaks(robot, self.kinematics.model.effortLimit)
@@ -399,27 +397,106 @@ class ArmPlant:
         """Nothing to load: MuJoCo and Pinocchio are compiled libraries."""
 
 
-def arm_law(plant: ArmPlant, variant: str, law_params: dict | None = None) -> object:
-    """The law `variant` for `plant`'s arm, with the estimated kinematics of its scenario (the
-    estimate's length scale at t, ArmScenario.length_scale): TaskKinematics for the task-space
-    laws, JointReference (closed-loop IK) for joint_ntsm. Defaults: Mbar from the estimated model
-    (`mbar_of` at the start posture), the plant's period, and for a redundant arm the start
-    posture as the null-space term's home. A TDELaw (laws.law)."""
+def start_posture(robot: str, model: object | None = None) -> np.ndarray:
+    """Where each arm starts, at rest on its reference (`arm_reference`): the inverse kinematics
+    of the reference's start from the home posture on the description's own kinematics (`model`,
+    or robot_kinematics(robot)); for the arms in space the home posture itself, since their
+    circle passes through it."""
+    from tde_description import DESCRIPTIONS
+
     from .robot import robot_kinematics
 
-    scenario, n = plant.scenario, plant.n
-    estimate = robot_kinematics(plant.robot, length_scale=scenario.length_scale(0.0, n))
-    signal = (lambda t: scenario.length_scale(t, n)) if scenario.scale_varies else None
-    params = dict(law_params or {})
-    params.setdefault("mbar", mbar_of(estimate, plant.initial_theta).tolist())
+    home = np.asarray(DESCRIPTIONS[robot].home, float)
+    model = robot_kinematics(robot) if model is None else model
+    x0 = reference_samples(arm_reference(robot, model.position(home)), [0.0])[0, : int(model.m)]
+    return inverse_kinematics(model, x0, home)
+
+
+POSITION_LIMIT_MARGIN = 0.1  # [rad]: a joint reading this far beyond its URDF limit is implausible
+
+
+def joint_limits(robot: str) -> dict:
+    """The description's per-joint values the nodes take as defaults on `robot`: "joints" (the
+    URDF's names), "effort" (its effort limits [N m]) and "position_min", "position_max" (its
+    position limits widened by POSITION_LIMIT_MARGIN [rad]), as lists."""
+    from tde_description import DESCRIPTIONS
+
+    from .robot import robot_kinematics
+
+    model = robot_kinematics(robot).model
+    return {
+        "joints": list(DESCRIPTIONS[robot].joint_names),
+        "effort": [float(v) for v in model.effortLimit],
+        "position_min": [float(v) - POSITION_LIMIT_MARGIN for v in model.lowerPositionLimit],
+        "position_max": [float(v) + POSITION_LIMIT_MARGIN for v in model.upperPositionLimit],
+    }
+
+
+class ArmEstimate:
+    """What a controller knows of an arm: its description's kinematics with case 1's length
+    scales (ArmScenario.length_scale, varying in time when the scenario says so), the reference
+    (`arm_reference`) and the start posture (`start_posture`) from which Mbar (`mbar_of`), the
+    closed-loop IK's first guess and a redundant arm's null-space home are taken. One model
+    object serves every kinematics made from it: each sets the scale of its time before use."""
+
+    def __init__(self, robot: str, scenario: ArmScenario = ArmScenario(), start: ArrayLike | None = None) -> None:
+        from tde_description import DESCRIPTIONS
+
+        from .robot import robot_kinematics
+
+        self.robot, self.scenario, self.description = robot, scenario, DESCRIPTIONS[robot]
+        self.n, self.m = self.description.n, self.description.m
+        n = self.n
+        self.model = robot_kinematics(robot, length_scale=scenario.length_scale(0.0, n))
+        self.length_scale = (lambda t: scenario.length_scale(t, n)) if scenario.scale_varies else None
+        nominal = robot_kinematics(robot)
+        self.trajectory = arm_reference(robot, nominal.position(np.asarray(self.description.home, float)))
+        self.start = start_posture(robot, nominal) if start is None else require_vector("start", start, n)
+        self.mbar = mbar_of(self.model, self.start)
+        pin_model = nominal.model
+        self.effort_limits = np.array(pin_model.effortLimit, float)  # [N m], the URDF's
+        self.position_limits = (np.array(pin_model.lowerPositionLimit), np.array(pin_model.upperPositionLimit))
+
+    def kinematics(self, variant: str) -> TaskKinematics | JointReference:
+        """A fresh kinematics of `variant`'s space: JointReference (closed-loop IK from the start
+        posture) for joint_ntsm, TaskKinematics for the task-space laws."""
+        if variant == "joint_ntsm":
+            return JointReference(self.model, self.start, self.length_scale)
+        return TaskKinematics(self.model, self.length_scale)
+
+    def law_params(self, variant: str, params: dict | None = None) -> dict:
+        """`params` over this arm's defaults: Mbar (`mbar_of` at the start posture) and, for a
+        redundant arm's task-space laws, the start posture as the null-space term's home."""
+        out = dict(params or {})
+        out.setdefault("mbar", self.mbar.tolist())
+        if variant != "joint_ntsm" and self.n > self.m:
+            out.setdefault("home", self.start.tolist())
+        return out
+
+    def scale_at(self, t: float) -> None:
+        """Set the model's length scales to those of time t (when they vary)."""
+        if self.length_scale is not None:
+            self.model.set_length_scale(self.length_scale(t))
+
+    def position(self, t: float, theta: ArrayLike) -> np.ndarray:
+        """The estimated end-effector position on the task axes at time t."""
+        self.scale_at(t)
+        return self.model.position(theta)
+
+    def task_velocity(self, t: float, theta: ArrayLike, dtheta: ArrayLike) -> np.ndarray:
+        """J_hat(theta) dtheta at time t."""
+        self.scale_at(t)
+        return self.model.jacobian(theta) @ np.asarray(dtheta, float)
+
+
+def arm_law(plant: ArmPlant, variant: str, law_params: dict | None = None) -> object:
+    """The law `variant` for `plant`'s arm, with the estimated kinematics of its scenario
+    (ArmEstimate from the plant's start posture) and the plant's period by default. A TDELaw
+    (laws.law)."""
+    estimate = ArmEstimate(plant.robot, plant.scenario, plant.initial_theta)
+    params = estimate.law_params(variant, law_params)
     params.setdefault("period", plant.period)
-    if variant == "joint_ntsm":
-        kinematics = JointReference(estimate, plant.initial_theta, signal)
-    else:
-        kinematics = TaskKinematics(estimate, signal)
-        if n > plant.m:
-            params.setdefault("home", plant.initial_theta.tolist())
-    return make_law(variant, trajectory=plant.trajectory, kinematics=kinematics, **params)
+    return make_law(variant, trajectory=plant.trajectory, kinematics=estimate.kinematics(variant), **params)
 
 
 def simulate_arm(

@@ -149,6 +149,11 @@ class Step:
     torque_source: str | None = None  # tau(t-L)'s source changed with this state, and how
 
 
+def _norm(v: ArrayLike) -> float:
+    """|v| of a 2- or 3-vector (math.hypot of its entries: for 2, the value the planar code had)."""
+    return math.hypot(*np.asarray(v, float).tolist())
+
+
 class TDEController:
     def __init__(
         self,
@@ -162,6 +167,7 @@ class TDEController:
         on_bad_input: str = "hold",
         time_origin: int | None = None,
         hold_at_start: bool = False,
+        arm: object | None = None,
         **limits,
     ) -> None:
         """`gains`: make_law's parameters of `variant` (validated there); `estimated_lengths`: the
@@ -170,16 +176,28 @@ class TDEController:
         first state sets it; `limits`: the fault limits (SAFETY_DEFAULTS), the safe start's
         settings (START_DEFAULTS) and the plausibility settings (plausibility.PLAUSIBILITY_DEFAULTS).
         `hold_at_start`: the reference is the pose where tracking starts, held (`trajectory` is
-        not used)."""
+        not used). `arm`: an n-joint arm's estimate (tde_core.arms.ArmEstimate) in place of the
+        paper's 2-link closed form: the law's kinematics come from it, `trajectory` defaults to
+        its reference, `estimated_lengths` does not apply, and `effort_limit` and the plausibility
+        vectors have one entry per joint."""
         self.variant = variant
+        self.arm = arm
+        if arm is not None:
+            if estimated_lengths is not None:
+                raise ValueError("an arm's estimate takes its length scales from its scenario, not estimated_lengths")
+            trajectory = arm.trajectory if trajectory is None else trajectory
+        self.joints = 2 if arm is None else arm.n
+        self.task_size = 2 if arm is None else arm.m
         self.trajectory, self.estimated_lengths = trajectory, estimated_lengths
-        self.effort_limit = require_vector("effort_limit", effort_limit, 2, positive=True, high=EFFORT_LIMIT_MAX)
+        self.effort_limit = require_vector(
+            "effort_limit", effort_limit, self.joints, positive=True, high=EFFORT_LIMIT_MAX
+        )
         self.trajectory_time = require_choice("trajectory_time", trajectory_time, TRAJECTORY_TIMES)
         self.use_measured_torque = require_choice("tde_torque_source", tde_torque_source, TORQUE_SOURCES) == "measured"
         self.hold_on_bad = require_choice("on_bad_input", on_bad_input, ON_BAD_INPUT) == "hold"
         self.gains = dict(gains)
         self.law = self._build(self.gains)
-        self.last_tau = np.zeros(2)
+        self.last_tau = np.zeros(self.joints)
         self.time_origin_ns = time_origin
         self.last_stamp_ns: int | None = None
         self.stale = False
@@ -192,7 +210,9 @@ class TDEController:
         self._start_pending = True  # the next usable state starts tracking (begin_tracking)
         self.started_once = False  # tracking started before (a start now is a restart)
         self.last_t: float | None = None  # the law's time of the last update
-        self.plausibility = validate_plausibility({k: v for k, v in limits.items() if k in PLAUSIBILITY_DEFAULTS})
+        self.plausibility = validate_plausibility(
+            {k: v for k, v in limits.items() if k in PLAUSIBILITY_DEFAULTS}, self.joints
+        )
         self.input_check = InputCheck(self.plausibility)
         self.torque_fallback = False  # tde_torque_source measured, but tau(t-L) from the command
         self.fault: str | None = None  # a protective stop, and why: no state is answered
@@ -207,6 +227,8 @@ class TDEController:
         g = dict(gains)
         if tau_init is not None:
             g["tau_init"] = list(tau_init)
+        if self.arm is not None:  # a fresh kinematics: joint_ntsm's IK starts again from the state
+            return make_law(self.variant, trajectory=self.trajectory, kinematics=self.arm.kinematics(self.variant), **g)
         return make_law(self.variant, trajectory=self.trajectory, estimated_lengths=self.estimated_lengths, **g)
 
     def set_gains(self, gains: dict) -> None:
@@ -219,7 +241,7 @@ class TDEController:
         """What to command when an input is rejected (`on_bad_input`); it becomes the last command,
         from which the next one is rate-limited and a ramp starts."""
         if not self.hold_on_bad:
-            self.last_tau = np.zeros(2)
+            self.last_tau = np.zeros(self.joints)
         return self.last_tau
 
     def reject(self, reason: str) -> str | None:
@@ -256,7 +278,7 @@ class TDEController:
         left = 1.0 - (now_s - start) / ramp if ramp > 0 else 0.0
         if left <= 0.0:
             self._ramp_done = True
-            self.last_tau = np.zeros(2)
+            self.last_tau = np.zeros(self.joints)
             return self.last_tau
         self.last_tau = tau0 * left  # what is commanded: a restart is rate-limited from it
         return self.last_tau
@@ -418,7 +440,7 @@ class TDEController:
         self._start_pending = False
         base = self.base_reference
         if self.hold_at_start:
-            base = hold(x if x is not None else forward_kinematics(self.law.estimated_lengths(t0)[:2], theta))
+            base = hold(x if x is not None else self.estimated_position(t0, theta))
         first = not self.started_once
         self.started_once = True
         # the point tracked next without an approach: on the first start x_d(t0), on trajectory_time's
@@ -429,8 +451,8 @@ class TDEController:
             distance = math.dist(np.asarray(x, float).tolist(), tracked.tolist())
             # the arm's velocity in the law's kinematics: an approach starts with it, so that a
             # moving arm (one that fell while no one commanded it) is taken from where it goes
-            v = jacobian(self.law.estimated_lengths(t0)[:2], theta) @ np.asarray(dtheta, float)
-            speed = math.hypot(*v)
+            v = self.estimated_velocity(t0, theta, dtheta)
+            speed = _norm(v)
             if distance > self.start["approach_min_distance_m"] or speed > APPROACH_MIN_SPEED:
                 s = self.start
                 # a moving start first needs its stopping distance v^2 / (2 a) more room; then the
@@ -440,8 +462,8 @@ class TDEController:
                 duration = approach_duration(room, s["max_speed"], s["max_accel"], s["approach_time_s"])
                 # no slower than what it starts from and joins: a reference may start faster
                 _, dx0, ddx0 = base.sample(0.0)
-                top_speed = max(s["max_speed"], speed, math.hypot(*dx0))
-                top_accel = max(s["max_accel"], math.hypot(*ddx0))
+                top_speed = max(s["max_speed"], speed, _norm(dx0))
+                top_accel = max(s["max_accel"], _norm(ddx0))
                 for _ in range(APPROACH_STRETCHES):
                     reference = approach(base, x, duration, v)
                     peak_speed, peak_accel = reference.segment.peaks()
@@ -458,8 +480,28 @@ class TDEController:
         """Track `reference` (in the law's time) from the next update on; the law goes on as it is."""
         self.trajectory = self.law.trajectory = reference
 
+    def estimated_position(self, t: float, theta: ArrayLike) -> np.ndarray:
+        """Where the estimated kinematics at time t put the end effector (the task axes)."""
+        if self.arm is not None:
+            return self.arm.position(t, theta)
+        return forward_kinematics(self.law.estimated_lengths(t)[:2], theta)
+
+    def estimated_velocity(self, t: float, theta: ArrayLike, dtheta: ArrayLike) -> np.ndarray:
+        """J_hat(theta) dtheta at time t: the end effector's velocity in the law's kinematics."""
+        if self.arm is not None:
+            return self.arm.task_velocity(t, theta, dtheta)
+        return jacobian(self.law.estimated_lengths(t)[:2], theta) @ np.asarray(dtheta, float)
+
+    def _require_planar(self, what: str) -> None:
+        if self.arm is not None:
+            raise ValueError(
+                f"{what} is for the paper's 2-link arm (its workspace check is the 2-link annulus); "
+                f"on {self.arm.robot} the reference is its circle or the pose held at the start"
+            )
+
     def lhat_now(self) -> np.ndarray:
         """The estimated link lengths at the last update (its time, or 0 before any)."""
+        self._require_planar("lhat_now")
         return np.asarray(self.law.estimated_lengths(self.last_t or 0.0), float)
 
     def _current_reference(self) -> tuple[float, np.ndarray]:
@@ -493,6 +535,7 @@ class TDEController:
         velocity and acceleration at the last update) to rest at x1 within max_speed and max_accel,
         every point of it inside the estimated workspace less `margin` [m]. Returns its duration
         [s]; ValueError (nothing changed) when there is no such path."""
+        self._require_planar("a target")
         t0, ref = self._current_reference()
         s = self.start
         path = plan_to_target(ref[0:2], ref[2:4], ref[4:6], x1, t0, s["max_speed"], s["max_accel"])
@@ -515,6 +558,7 @@ class TDEController:
         and max_accel all along. Returns the time of the last point; ValueError (nothing changed)
         for times that do not increase or lie before now, non-finite values, mismatched lengths,
         a path out of the workspace or beyond the limits."""
+        self._require_planar("a trajectory")
         t0, ref = self._current_reference()
         spline = quintic_spline(times, points, velocities, accelerations, start=(t0, ref[0:2], ref[2:4], ref[4:6]))
         problem = self._path_problem(spline, t0, spline.end, margin)
@@ -528,8 +572,8 @@ class TDEController:
         end-effector where the estimated kinematics put it."""
         ref = self.law.reference
         if x is None:
-            x = forward_kinematics(self.law.estimated_lengths(self.law.D[ly.T_PREV])[:2], theta)
-        return math.hypot(ref[0] - x[0], ref[1] - x[1])
+            x = self.estimated_position(self.law.D[ly.T_PREV], theta)
+        return math.hypot(*[ref[i] - x[i] for i in range(self.task_size)])
 
     @property
     def reference(self) -> np.ndarray | None:

@@ -138,7 +138,7 @@ def axis_metrics(t: ArrayLike, x_d: ArrayLike, x: ArrayLike, window: Sequence[fl
     e = (np.asarray(x_d, float) - np.asarray(x, float))[m]
     return {
         f"{key}_{axis}": float(fn(e[:, i]))
-        for i, axis in enumerate("xy")
+        for i, axis in enumerate("xyz"[: e.shape[1]])
         for key, fn in (("max_abs", lambda v: np.max(np.abs(v))), ("rms", lambda v: np.sqrt(np.mean(v * v))))
     }
 

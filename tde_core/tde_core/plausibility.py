@@ -8,8 +8,12 @@ Each state (theta, dtheta, effort, x) is checked against
   max |dtheta| dt);
 - an effort bound (`effort_reading_limit` [N m]): the effort field is the torque applied;
 - the end-effector position against its own recent motion, a constant-velocity prediction from
-  the last two plausible poses, within `pose_step_margin_m` (not against the kinematic
-  estimate: case 1's mismatch is 0.2-0.3 m by design).
+  the last two plausible poses, within `pose_step_margin_m` + `pose_accel_max` dt^2 / 2 on all
+  task axes, dt the time since the last plausible pose (not against the kinematic estimate:
+  case 1's mismatch is 0.2-0.3 m by design). The second term is what an acceleration can move
+  the pose off the prediction: 10 um over one period, but 0.17 m over a 130 ms stall of the
+  controller's process, after which the arm has moved on and a fixed margin would reject every
+  pose to come.
 
 A state that fails is rejected (the controller answers it with the safe command, and stops
 after hold_max_periods in a row); the next is compared with the last plausible one, so a
@@ -34,6 +38,9 @@ PLAUSIBILITY_DEFAULTS = {
     "position_step_margin_rad": 0.002,
     "effort_reading_limit": [1000.0, 1000.0],  # the simulator's actuator limit
     "pose_step_margin_m": 0.01,
+    # [m/s^2], 2 g: above the end-effector accelerations of every run (the safe start's 2 m/s^2,
+    # the circle's 0.24 m/s^2); a pose that jumps by 2 cm and stays is still rejected for 20 ms
+    "pose_accel_max": 20.0,
 }
 POSITION_LIMIT_MAX = 1000.0  # [rad], |position_min|, |position_max|
 # each setting's valid range (of each element, for the lists)
@@ -43,17 +50,24 @@ PLAUSIBILITY_RANGES = {
     "position_step_margin_rad": (0.0, 10.0),
     "effort_reading_limit": (0.0, 1e5),
     "pose_step_margin_m": (0.0, 10.0),
+    "pose_accel_max": (0.0, 1e4),
 }
 
 
-def validate_plausibility(settings: dict) -> dict:
-    """The plausibility settings over PLAUSIBILITY_DEFAULTS, each checked (ValueError names it)."""
+def validate_plausibility(settings: dict, joints: int = 2) -> dict:
+    """The plausibility settings over PLAUSIBILITY_DEFAULTS, each checked (ValueError names it).
+    The per-joint settings have `joints` entries; on an arm of other than 2 joints the 2-entry
+    defaults are broadcast from their first entry."""
     unknown = sorted(set(settings) - set(PLAUSIBILITY_DEFAULTS))
     if unknown:
         raise ValueError(f"unknown plausibility setting(s) {unknown}; valid: {sorted(PLAUSIBILITY_DEFAULTS)}")
     s = {**PLAUSIBILITY_DEFAULTS, **settings}
+    if joints != 2:
+        for name in ("position_min", "position_max", "effort_reading_limit"):
+            if name not in settings:
+                s[name] = [PLAUSIBILITY_DEFAULTS[name][0]] * joints
     out = {
-        name: require_vector(name, s[name], 2, low=PLAUSIBILITY_RANGES[name][0], high=PLAUSIBILITY_RANGES[name][1])
+        name: require_vector(name, s[name], joints, low=PLAUSIBILITY_RANGES[name][0], high=PLAUSIBILITY_RANGES[name][1])
         for name in ("position_min", "position_max")
     }
     if not np.all(out["position_min"] < out["position_max"]):
@@ -67,13 +81,12 @@ def validate_plausibility(settings: dict) -> dict:
     out["effort_reading_limit"] = require_vector(
         "effort_reading_limit",
         s["effort_reading_limit"],
-        2,
+        joints,
         positive=True,
         high=PLAUSIBILITY_RANGES["effort_reading_limit"][1],
     )
-    out["pose_step_margin_m"] = require_in_range(
-        "pose_step_margin_m", s["pose_step_margin_m"], *PLAUSIBILITY_RANGES["pose_step_margin_m"]
-    )
+    for name in ("pose_step_margin_m", "pose_accel_max"):
+        out[name] = require_in_range(name, s[name], *PLAUSIBILITY_RANGES[name])
     return out
 
 
@@ -123,11 +136,14 @@ class InputCheck:
             if len(self.poses) == 2:
                 (t0, x0), (t1, x1) = self.poses
                 predicted = x1 + (x1 - x0) * ((stamp_ns - t1) / (t1 - t0))
-            miss = math.hypot(x[0] - predicted[0], x[1] - predicted[1])
-            if miss > s["pose_step_margin_m"]:
+            miss = math.hypot(*[x[i] - predicted[i] for i in range(len(x))])
+            gap = (stamp_ns - self.poses[-1][0]) / 1e9
+            allowed = s["pose_step_margin_m"] + 0.5 * s["pose_accel_max"] * gap * gap
+            if miss > allowed:
                 return (
                     f"end-effector position {x.tolist()} m is {miss:.4g} m from where its recent motion "
-                    f"puts it (pose_step_margin_m = {s['pose_step_margin_m']} m)"
+                    f"puts it, more than {allowed:.4g} m (pose_step_margin_m = {s['pose_step_margin_m']} m "
+                    f"+ pose_accel_max = {s['pose_accel_max']} m/s^2 x {gap:.4g} s^2 / 2)"
                 )
         self.last = (stamp_ns, theta, dtheta)
         if x is not None:

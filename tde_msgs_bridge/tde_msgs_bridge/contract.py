@@ -196,7 +196,8 @@ def joint_state_msg(k, period_ns, theta, dtheta, effort, names=JOINT_NAMES, out=
 
 
 def pose_msg(k, period_ns, xy, out=None):
-    """A PoseStamped of step k at position (x, y) (`out` as in joint_state_msg)."""
+    """A PoseStamped of step k at position (x, y), or (x, y, z) for an arm in space (`out` as in
+    joint_state_msg)."""
     m = out
     if m is None:
         from geometry_msgs.msg import PoseStamped
@@ -204,6 +205,8 @@ def pose_msg(k, period_ns, xy, out=None):
         m = PoseStamped()
     _set_stamp(m.header, k, period_ns)
     m.pose.position.x, m.pose.position.y = float(xy[0]), float(xy[1])
+    if len(xy) > 2:
+        m.pose.position.z = float(xy[2])
     m.pose.orientation.w = 1.0
     return m
 
@@ -351,17 +354,17 @@ def health_counts(msg) -> dict:
 # ---- readers (validate; raise ValueError with what was wrong) --------------
 
 
-def validate_joints(names) -> tuple:
-    """The `joints` parameter of the simulator and the controller: the arm's 2 joints, by distinct,
+def validate_joints(names, n: int = 2) -> tuple:
+    """The `joints` parameter of the simulator and the controller: the arm's n joints, by distinct,
     non-empty names (ValueError saying what was given)."""
     shown = list(names) if isinstance(names, (list, tuple)) else names
     if not (
         isinstance(names, (list, tuple))
-        and len(names) == 2
-        and all(isinstance(n, str) and n for n in names)
-        and names[0] != names[1]
+        and len(names) == n
+        and all(isinstance(name, str) and name for name in names)
+        and len(set(names)) == n
     ):
-        raise ValueError(f"joints must name the arm's 2 joints, distinct and non-empty, got {shown!r}")
+        raise ValueError(f"joints must name the arm's {n} joints, distinct and non-empty, got {shown!r}")
     return tuple(names)
 
 
@@ -416,9 +419,12 @@ def joint_state_arrays(msg, names=JOINT_NAMES, max_joints: int = MAX_JOINTS):
     return theta, dtheta, effort
 
 
-def pose_xy(msg) -> np.ndarray:
+def pose_xy(msg, axes: tuple = (0, 1)) -> np.ndarray:
+    """The end-effector position on the task `axes` (0, 1, 2 = x, y, z: the planar arms' (0, 1),
+    the arms in space (0, 1, 2)); ValueError when it is not finite."""
     p = msg.pose.position
-    xy = np.array((p.x, p.y), float)
+    xyz = (p.x, p.y, p.z)
+    xy = np.array([xyz[a] for a in axes], float)
     if not all_finite(xy):
         raise ValueError(f"non-finite end-effector position {xy.tolist()}")
     return xy

@@ -21,6 +21,7 @@ class InputPairing:
         pose_max_age_s: float = 0.1,
         unmatched=None,
         max_joints: int = c.MAX_JOINTS,
+        task_axes: tuple = (0, 1),
     ):
         """`compute(stamp, theta, dtheta, effort, xy, pose_ns)` gets each state with its pose and
         the pose's stamp (both None when the law needs none); `reject(exc)` each message that cannot
@@ -29,18 +30,20 @@ class InputPairing:
         `pose_max_age_s` before or after it (a tracker that stopped must not leave the law on a
         frozen x, nor a pose of the run before pass for the new run's). `unmatched(ns)`, if given,
         hears of each state dropped unanswered because no pose of its stamp came (exact). A state
-        with more than `max_joints` names is rejected before any other work."""
+        with more than `max_joints` names is rejected before any other work. `task_axes`: the
+        pose's coordinates the law takes (contract.pose_xy)."""
         self.joints, self.needs_pose, self.sync = tuple(joints), needs_pose, sync
         self.compute, self.reject, self.unmatched = compute, reject, unmatched
         self.pose_max_age_ns = round(float(pose_max_age_s) * 1e9)
         self.max_joints = int(max_joints)
+        self.task_axes = tuple(task_axes)
         self.poses = {}  # stamp ns -> xy
         self.states = {}  # stamp ns -> (stamp, theta, dtheta, effort)
         self.latest_pose, self.latest_pose_ns = None, None
 
     def on_pose(self, msg) -> None:
         try:
-            xy = c.pose_xy(msg)
+            xy = c.pose_xy(msg, self.task_axes)
         except ValueError as exc:
             self.reject(exc)
             return

@@ -4,19 +4,36 @@ the ROS environment)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 from tde_msgs_bridge.contract import JOINT_NAMES
 from tde_msgs_bridge.parameters import Spec
+
+ROBOT_DEFAULT = "planar2"
+ENGINES = ("auto", "native", "mujoco")
 
 # Every parameter of the simulator (tde_msgs_bridge.parameters): default, meaning, range. All are
 # fixed once it has started. The range is the largest valid one: a typo is refused with it.
 PARAMETERS = {
+    "robot": Spec(
+        ROBOT_DEFAULT,
+        "the arm (tde_description): planar2 (the paper's), planar3, ur5e or panda; the per-joint defaults "
+        "(joints, actuator_effort_limit, initial_theta, initial_offset) follow its description",
+    ),
+    "engine": Spec(
+        "auto",
+        "the physics: native (the paper's closed-form model, planar2 only), mujoco (the URDF on MuJoCo), or auto "
+        "(native for planar2, mujoco for the other arms)",
+    ),
     "case": Spec("nominal", "the paper's scenario: nominal, 1, 2 or 3 (section 4.2)", dynamic_typing=True),
-    "reading": Spec("plant", "whose link lengths vary in case 1: plant or estimate"),
+    "reading": Spec(
+        "plant", "whose link lengths vary in case 1: plant or estimate (on MuJoCo always the estimate: ArmScenario)"
+    ),
     "cumulative": Spec(False, "cases 2 and 3 build on the case before (case 2 adds its disturbance to case 1's)"),
     "seed": Spec(0, "seed of all randomness of the scenario (case 3's noise)", (0, 2**32 - 1)),
     "duration_s": Spec(20.0, "length of the run [s]", (0.0, 1e6)),
     "period_s": Spec(0.001, "the control period [s]: one state per period", (0.0, 0.1)),
-    "substeps": Spec(10, "RK4 sub-steps per period", (1, 1000)),
+    "substeps": Spec(0, "RK4 sub-steps per period; 0: the engine's own (native 10, mujoco 1)", (0, 1000)),
     "lockstep": Spec(True, "true: step k -> k+1 only once the command of state k came; false: a 1 kHz wall clock"),
     "initial_theta": Spec(
         [0.0, 0.0], "the joint angles at the start [rad] (use_default_initial_state false)", (-100.0, 100.0)
@@ -43,7 +60,7 @@ PARAMETERS = {
     "actuator_effort_limit": Spec(
         [1000.0, 1000.0], "the actuator limit [N m], per joint: beyond it a command saturates", (0.0, 1e5)
     ),
-    "joints": Spec(list(JOINT_NAMES), "the arm's 2 joint names, as the controller's"),
+    "joints": Spec(list(JOINT_NAMES), "the arm's joint names (one per joint of robot), as the controller's"),
     "brake": Spec(
         False,
         "real time: while no valid command came for command_timeout_s (and before the first) the brakes hold "
@@ -54,3 +71,23 @@ PARAMETERS = {
         0.1, "real time: behind the wall clock by more than this, resync instead of catching up [s]", (0.0, 10.0)
     ),
 }
+
+
+def parameters_for(robot: str) -> dict:
+    """PARAMETERS with `robot`'s per-joint defaults: for planar2 the table as it is; for the other
+    arms the description's joint names and effort limits (tde_core.arms.joint_limits), its start
+    posture as initial_theta, and a zero initial_offset of its task's size. ValueError naming
+    the valid robots for an unknown one."""
+    if robot == ROBOT_DEFAULT:
+        return PARAMETERS
+    from tde_core.arms import joint_limits, start_posture
+    from tde_description import DESCRIPTIONS
+
+    limits, m = joint_limits(robot), DESCRIPTIONS[robot].m
+    defaults = {
+        "joints": limits["joints"],
+        "actuator_effort_limit": limits["effort"],
+        "initial_theta": start_posture(robot).tolist(),
+        "initial_offset": [0.0] * m,
+    }
+    return {k: dataclasses.replace(v, default=defaults[k]) if k in defaults else v for k, v in PARAMETERS.items()}

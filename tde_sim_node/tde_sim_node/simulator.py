@@ -20,7 +20,7 @@ import uuid
 import numpy as np
 
 from tde_msgs_bridge.ros_env import apply_ros_defaults
-from tde_sim_node.parameters import PARAMETERS
+from tde_sim_node.parameters import ENGINES, PARAMETERS, ROBOT_DEFAULT, parameters_for
 
 
 class TickStats:
@@ -87,14 +87,30 @@ from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem  # no
 from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
 
 
+def engine_of(robot: str, engine: str) -> str:
+    """The physics `engine` resolves to on `robot` (auto: native for planar2, mujoco for the
+    others); ValueError for native on an arm that has no closed-form model here."""
+    require_choice("engine", engine, ENGINES)
+    if engine == "auto":
+        return "native" if robot == ROBOT_DEFAULT else "mujoco"
+    if engine == "native" and robot != ROBOT_DEFAULT:
+        raise ValueError(f"engine native is the paper's planar2 model; {robot} runs on engine mujoco (or auto)")
+    return engine
+
+
 def validate_sim_params(g):
     """Every start-up parameter, with what was wrong and what is valid (ValueError)."""
     for name in ("duration_s", "period_s", "command_timeout_s", "startup_timeout_s", "max_lag_s"):
         require_positive(name, g[name], PARAMETERS[name].high)
-    for name, low in (("substeps", 1), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
+    for name, low in (("substeps", 0), ("clock_decimation", 1), ("expected_subscribers", 0), ("seed", 0)):
         require_int(name, g[name], low, PARAMETERS[name].high)
     require_nonnegative("startup_settle_s", g["startup_settle_s"], PARAMETERS["startup_settle_s"].high)
-    c.validate_joints(g["joints"])
+    c.validate_joints(g["joints"], tde_description.DESCRIPTIONS[g["robot"]].n)
+    if g["robot"] != ROBOT_DEFAULT and g["cumulative"]:
+        raise ValueError(
+            f"cumulative is the paper's planar2 scenarios' option; on {g['robot']} each case stands alone "
+            "(tde_core.arms.ArmScenario)"
+        )
     if float(g["command_timeout_s"]) < 2.0 * float(g["period_s"]):
         raise ValueError(
             f"command_timeout_s must be at least 2 periods ({2.0 * float(g['period_s'])} s): "
@@ -103,9 +119,32 @@ def validate_sim_params(g):
 
 
 STAMP_CLOCKS = ("sim", "wall")
-# The arm the node simulates (eqs 42-44 of the paper, its `tde_description`, whose kinematics and
-# inertias are Table 1's; the gravity of eq 43 differs from the URDF's rigid bodies': docs/arms.md).
-ROBOT = "planar2"
+NATIVE_SUBSTEPS = 10  # RK4 sub-steps per period of the native engine (the paper's runs)
+
+
+def arm_initial_theta(g) -> np.ndarray | None:
+    """initial_theta for an arm on MuJoCo: as given (use_default_initial_state false), or at rest
+    on its reference's start + initial_offset (inverse kinematics from its start posture on the
+    description's kinematics); None: on the reference's start (ArmPlant's default)."""
+    from tde_core.arms import arm_reference, inverse_kinematics, start_posture
+    from tde_core.robot import robot_kinematics
+    from tde_core.trajectory import reference_samples
+
+    d = tde_description.DESCRIPTIONS[g["robot"]]
+    if not g["use_default_initial_state"]:
+        high = PARAMETERS["initial_theta"].high
+        return require_vector("initial_theta", g["initial_theta"], d.n, low=-high, high=high)
+    high = PARAMETERS["initial_offset"].high
+    offset = require_vector("initial_offset", g["initial_offset"], d.m, low=-high, high=high)
+    if not offset.any():
+        return None
+    model = robot_kinematics(g["robot"])
+    start = start_posture(g["robot"], model)
+    x0 = reference_samples(arm_reference(g["robot"], model.position(np.asarray(d.home, float))), [0.0])[0, : d.m]
+    try:
+        return inverse_kinematics(model, x0 + offset, start)
+    except ValueError as exc:
+        raise ValueError(f"initial_offset {offset.tolist()} m puts the start out of reach: {exc}") from None
 
 
 def initial_theta(g, scenario) -> np.ndarray | None:
@@ -129,11 +168,13 @@ def initial_theta(g, scenario) -> np.ndarray | None:
         ) from None
 
 
-def robot_description(joints) -> str:
+def robot_description(joints, robot: str = ROBOT_DEFAULT) -> str:
     """The simulated arm's URDF with its movable joints named as /joint_states names them (the
-    `joints` parameter), so that a robot_state_publisher or a viewer matches them."""
-    text = tde_description.urdf_text(ROBOT)
-    for urdf_name, name in zip(tde_description.DESCRIPTIONS[ROBOT].joint_names, joints, strict=True):
+    `joints` parameter), so that a robot_state_publisher or a viewer matches them. planar2 on the
+    native engine is eqs 42-44 of the paper, whose kinematics and inertias are its URDF's (Table
+    1); the gravity of eq 43 differs from the URDF's rigid bodies' (docs/arms.md)."""
+    text = tde_description.urdf_text(robot)
+    for urdf_name, name in zip(tde_description.DESCRIPTIONS[robot].joint_names, joints, strict=True):
         text = text.replace(f'<joint name="{urdf_name}"', f'<joint name="{name}"')
     return text
 
@@ -141,31 +182,49 @@ def robot_description(joints) -> str:
 class Simulator(Node):
     def __init__(self):
         super().__init__("simulator")
+        # the arm first: the per-joint defaults of the other parameters are its description's
+        robot = declare(self, {"robot": PARAMETERS["robot"]})["robot"]
+        require_choice("robot", robot, tde_description.ROBOTS)
+        specs = parameters_for(robot)
         # `case` takes nominal, 1, 2, 3: typed dynamically so that `-p case:=1` works.
-        g = declare(self, PARAMETERS)
+        g = {"robot": robot, **declare(self, {k: v for k, v in specs.items() if k != "robot"})}
         case = g["case"] = str(g["case"])
         validate_sim_params(g)
-        scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
+        self.engine = engine_of(robot, g["engine"])
         self.stamp_clock = require_choice("stamp_clock", g["stamp_clock"], STAMP_CLOCKS)
-        self.plant = Plant(
-            ArmModel(),
-            scenario,
-            period=float(g["period_s"]),
-            substeps=int(g["substeps"]),
-            initial_theta=initial_theta(g, scenario),
-        )
+        substeps = int(g["substeps"]) or None  # 0: the engine's own
+        if self.engine == "native":
+            scenario = make_scenario(case, g["reading"], int(g["seed"]), cumulative=g["cumulative"])
+            self.plant = Plant(
+                ArmModel(),
+                scenario,
+                period=float(g["period_s"]),
+                substeps=substeps or NATIVE_SUBSTEPS,
+                initial_theta=initial_theta(g, scenario),
+            )
+        else:
+            from tde_core.arms import ArmPlant, arm_scenario
+
+            self.plant = ArmPlant(
+                robot,
+                arm_scenario(robot, case, int(g["seed"])),
+                period=float(g["period_s"]),
+                substeps=substeps,
+                initial_theta=arm_initial_theta(g),
+            )
         self.plant.warm_up()  # load the compiled integrator before the run starts
         self.g = g
+        self.n_joints = tde_description.DESCRIPTIONS[robot].n
         self.joints = list(g["joints"])
         self.effort_limit = require_vector(
             "actuator_effort_limit",
             g["actuator_effort_limit"],
-            2,
+            self.n_joints,
             positive=True,
             high=PARAMETERS["actuator_effort_limit"].high,
         )
         self.cpu_latency = hold_cpu_latency(self)  # -1: leave idle states alone; 0: keep CPUs polling
-        describe(self, {**PARAMETERS, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
+        describe(self, {**specs, "cpu_latency_us": CPU_LATENCY_SPEC})  # every check passed
         self.n_steps = int(round(float(g["duration_s"]) / self.plant.period))
         q = c.data_qos()
         self.pub_js = self.create_publisher(JointState, c.node_topic(c.JOINT_STATES), q)
@@ -176,15 +235,15 @@ class Simulator(Node):
         # the arm's URDF, once and latched, as a ROS driver publishes its robot's (robot_state_publisher
         # and visualisers take it from there)
         self.pub_description = self.create_publisher(String, c.node_topic(c.ROBOT_DESCRIPTION), c.status_qos())
-        self.pub_description.publish(String(data=robot_description(self.joints)))
+        self.pub_description.publish(String(data=robot_description(self.joints, robot)))
         self.create_subscription(Float64MultiArray, c.node_topic(c.COMMANDS), self.on_command, q)
         # lock-step: a controller's protective stop (it answers no state) ends the run
         self.create_subscription(DiagnosticArray, c.node_topic(c.HEALTH), self.on_health, c.status_qos())
         self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
         # one message per topic, filled again for every step (publish() serializes at once)
         self.msg_js, self.msg_pose, self.msg_true = JointState(), PoseStamped(), PoseStamped()
-        self.tau = np.zeros(2)  # command being applied
-        self.last_valid = np.zeros(2)
+        self.tau = np.zeros(self.n_joints)  # command being applied
+        self.last_valid = np.zeros(self.n_joints)
         self.counts = {
             "commands": 0,
             "rejected": 0,
@@ -272,6 +331,7 @@ class Simulator(Node):
             self.ready_since = None
         if not ready or time.monotonic() - self.ready_since < float(self.g["startup_settle_s"]):
             if time.monotonic() - self.t_start > float(self.g["startup_timeout_s"]):
+                self.wait_timer.cancel()
                 self.get_logger().error(f"no controller/recorder connected within {self.g['startup_timeout_s']} s")
                 self.finish("error", reason="start-up timeout")
             return
@@ -294,7 +354,10 @@ class Simulator(Node):
 
     def scenario_doc(self) -> dict:
         """What the run simulates, for the bag (a report's title names the seed)."""
-        return {k: self.g[k] for k in ("case", "reading", "cumulative", "seed")}
+        doc = {k: self.g[k] for k in ("case", "reading", "cumulative", "seed", "robot")} | {"engine": self.engine}
+        if self.engine == "mujoco":  # MuJoCo's arm keeps its URDF: case 1 varies the estimate (ArmScenario)
+            doc["reading"] = "estimate"
+        return doc
 
     def publish_state(self):
         try:
@@ -322,7 +385,7 @@ class Simulator(Node):
     # -- commands ----------------------------------------------------------
     def on_command(self, msg):
         try:
-            tau = c.command_array(msg, 2)
+            tau = c.command_array(msg, self.n_joints)
             limited = c.saturate(tau, self.effort_limit)  # actuator saturation
             if limited is not tau:
                 self.counts["clamped"] += 1
@@ -349,10 +412,15 @@ class Simulator(Node):
 
     def step(self, tau, braked=False):
         self.tau = np.asarray(tau, float)
-        if braked:
-            self.plant.hold()
-        else:
-            self.plant.advance(self.tau)
+        try:
+            if braked:
+                self.plant.hold()
+            else:
+                self.plant.advance(self.tau)
+        except FloatingPointError as exc:  # MuJoCo found the state diverged (tde_core.mujoco_engine)
+            self.get_logger().error(f"numerical blow-up at t = {self.plant.time(self.plant.k):.3f} s: {exc}")
+            self.finish("error", reason="numerical blow-up", t=self.plant.time(self.plant.k))
+            return
         if self.plant.k % self.progress_every == 0:
             self.get_logger().info(f"progress {self.plant.k}/{self.n_steps} steps")
         if not (c.all_finite(self.plant.state.theta) and c.all_finite(self.plant.state.dtheta)):

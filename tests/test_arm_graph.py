@@ -1,0 +1,157 @@
+"""The node graph on the arms in space: the simulator on MuJoCo (`robot`, `engine`), the controller
+on the arm's URDF (Pinocchio), lock-step over DDS. Each bag holds exactly one state, pose,
+reference, diagnostics row and command per step, and its numbers are the in-process loop's
+(tde_core.arms.simulate_arm, same seed) bit for bit."""
+
+import json
+import subprocess
+
+import numpy as np
+import pytest
+
+import tde_description
+from ros_helpers import exe
+from tde_analysis.bag import read_bag
+from tde_analysis.bag_run import load_run
+from tde_analysis.replay import counterfactual
+from tde_analysis.score import score_bag
+from tde_bringup.graph import run_graph
+from tde_core.arms import arm_scenario, simulate_arm
+from tde_core.laws.layout import flat_internals
+from tde_core.metrics import tracking_metrics
+from tde_msgs_bridge import contract as c
+
+GRAPH = exe("tde_bringup", "tde-graph")
+SIMULATOR = exe("tde_sim_node", "simulator")
+CONTROLLER = exe("tde_controller_node", "controller")
+PER_STEP = (c.JOINT_STATES, c.EE_POSE, c.EE_POSE_TRUE, c.REFERENCE, c.DIAGNOSTICS, c.COMMAND_STAMPED, c.COMMANDS)
+
+
+def _position(msg, m):
+    p = msg.pose.position
+    return (p.x, p.y, p.z)[:m]
+
+
+def _check_bag(bag, robot, variant, case, seed, duration):
+    d = tde_description.DESCRIPTIONS[robot]
+    msgs = read_bag(bag)
+    steps = int(round(duration / 1e-3)) + 1
+    counts = {t: len(msgs.get(t, ())) for t in PER_STEP}
+    assert counts == dict.fromkeys(PER_STEP, steps), counts
+    # the arm's description, with the names /joint_states uses
+    (_, description), *more = msgs[c.ROBOT_DESCRIPTION]
+    assert not more and all(f'<joint name="{name}"' in description.data for name in d.joint_names)
+    config = json.loads(msgs[c.CONTROLLER_CONFIG][-1][1].data)
+    assert (config["robot"], config["joints"]) == (robot, list(d.joint_names))
+    status = [json.loads(m.data) for _, m in msgs[c.SIM_STATUS]]
+    assert status[-1]["state"] == "finished", status[-1]
+    running = [doc for doc in status if doc["state"] == "running"]
+    assert running[-1]["scenario"] == {
+        "case": case,
+        "reading": "estimate",
+        "cumulative": False,
+        "seed": seed,
+        "robot": robot,
+        "engine": "mujoco",
+    }
+
+    log = simulate_arm(robot, variant, arm_scenario(robot, case, seed), duration)
+    states = [m for _, m in msgs[c.JOINT_STATES]]
+    assert all(tuple(s.name) == d.joint_names for s in states)
+    np.testing.assert_array_equal(np.array([s.position for s in states]), log.theta)
+    np.testing.assert_array_equal(np.array([s.velocity for s in states]), log.dtheta)
+    np.testing.assert_array_equal(np.array([m.data for _, m in msgs[c.COMMANDS]]), log.tau)
+    np.testing.assert_array_equal(np.array([_position(m, d.m) for _, m in msgs[c.EE_POSE_TRUE]]), log.x_true)
+    np.testing.assert_array_equal(np.array([_position(m, d.m) for _, m in msgs[c.EE_POSE]]), log.x_measured)
+    np.testing.assert_array_equal(np.array([_position(m, d.m) for _, m in msgs[c.REFERENCE]]), log.x_d)
+    # the bag as tde-score and replay read it (tde_analysis.bag_run): the arm's axes and joints
+    run = load_run(bag)
+    np.testing.assert_array_equal(run.theta, log.theta)
+    np.testing.assert_array_equal(run.tau, log.tau)
+    np.testing.assert_array_equal(run.x, log.x_true)
+    np.testing.assert_array_equal(run.x_d, log.x_d)
+    score = score_bag(bag)
+    assert not score["partial"] and score["tau_paired"] == steps, score["partial_reasons"]
+    window = (0.0, duration)
+    assert score["metrics"]["max"] == tracking_metrics(log.t, log.error_norm, window)["max"]
+    assert f"tau_rms_{d.n}" in score["metrics"] and "max_abs_z" in score["metrics"]
+    # counterfactual replay with the recorded variant and gains: the recorded commands, exactly
+    replay = counterfactual(bag, variant, {})
+    assert replay["compared"] == steps and replay["max_abs_diff"] == [0.0] * d.n, replay["max_abs_diff"]
+    # /tde/diagnostics: every internal under its name, equal to the in-process log's
+    n, axes = d.n, (d.n if variant == "joint_ntsm" else d.m)
+    names, _ = flat_internals(variant, n, axes, exclude=("gamma", "x_d", "theta_d"))
+    diag = [m for _, m in msgs[c.DIAGNOSTICS]]
+    assert list(diag[0].name) == list(names) + ["compute_time_us"]
+    values = np.array([m.position for m in diag])
+    for j, name in enumerate(names):
+        key, _, axis = name.rpartition("_")
+        np.testing.assert_array_equal(values[:, j], log.internals[key][:, int(axis)], err_msg=name)
+
+
+def test_a_lockstep_panda_run_has_exact_counts_and_the_in_process_numbers(ros_env, tmp_path):
+    """7 joints, 3 task axes, afntsm in case 1 (the estimate's lengths off by 8 % and varying)."""
+    res = run_graph("afntsm", "1", 2.0, tmp_path / "bag", seed=3, env=ros_env(), timeout=180, robot="panda")
+    assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
+    _check_bag(tmp_path / "bag", "panda", "afntsm", "1", 3, 2.0)
+
+
+def test_tde_graph_robot_ur5e_from_the_command_line(ros_env, tmp_path):
+    """`tde-graph --robot ur5e`: task_ntsm in case 3 (the pose's noise, seeded)."""
+    r = subprocess.run(
+        [GRAPH, "--robot", "ur5e", "--variant", "task_ntsm", "--case", "3", "--seed", "5", "--duration", "1"]
+        + ["--out", str(tmp_path / "bag")],
+        env=ros_env(),
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert r.stdout.strip().splitlines()[-1] == str(tmp_path / "bag")
+    _check_bag(tmp_path / "bag", "ur5e", "task_ntsm", "3", 5, 1.0)
+
+
+@pytest.mark.parametrize(
+    "node, args, message",
+    [
+        (SIMULATOR, ["robot:=kuka"], "robot must be one of planar2, planar3, ur5e, panda"),
+        (SIMULATOR, ["robot:=panda", "engine:=native"], "engine native is the paper's planar2 model"),
+        (SIMULATOR, ["robot:=panda", "engine:=bullet"], "engine must be one of auto, native, mujoco"),
+        (SIMULATOR, ["robot:=ur5e", "joints:=[a, b]"], "joints must name the arm's 6 joints"),
+        (SIMULATOR, ["robot:=ur5e", "actuator_effort_limit:=[1.0, 1.0]"], "actuator_effort_limit must have shape (6,)"),
+        (SIMULATOR, ["robot:=panda", "cumulative:=true"], "cumulative is the paper's planar2 scenarios' option"),
+        (CONTROLLER, ["robot:=kuka"], "robot must be one of planar2, planar3, ur5e, panda"),
+        (CONTROLLER, ["robot:=panda", "reference:=figure_eight"], "reference figure_eight is for the paper's planar2"),
+        (CONTROLLER, ["robot:=panda", "mbar:=[0.1, 0.1]"], "mbar must have shape (7,)"),
+        (CONTROLLER, ["robot:=panda", "l1_hat:=1.0"], "l1_hat"),
+        (CONTROLLER, ["robot:=planar3", "effort_limit:=[1.0, 1.0]"], "effort_limit must have shape (3,)"),
+    ],
+)
+def test_an_arm_parameter_that_does_not_fit_is_refused_by_name(ros_env, tmp_path, node, args, message):
+    cmd = [node, "--ros-args"] + [a for arg in args for a in ("-p", arg)]
+    r = subprocess.run(cmd, env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and message in r.stderr, r.stderr[-2000:]
+    assert "Traceback" not in r.stderr, r.stderr[-2000:]
+
+
+def test_the_arm_nodes_take_their_per_joint_defaults_from_the_description():
+    from tde_controller_node.parameters import law_parameters
+    from tde_controller_node.parameters import parameters_for as controller_parameters
+    from tde_core.arms import ArmEstimate, start_posture
+    from tde_sim_node.parameters import parameters_for as simulator_parameters
+
+    d = tde_description.DESCRIPTIONS["panda"]
+    ctl, sim = controller_parameters("panda"), simulator_parameters("panda")
+    assert ctl["joints"].default == sim["joints"].default == list(d.joint_names)
+    assert ctl["effort_limit"].default == sim["actuator_effort_limit"].default == [87.0] * 4 + [12.0] * 3
+    assert ctl["position_min"].default[3] == pytest.approx(-3.0718 - 0.1)  # the URDF limit less 0.1 rad
+    assert ctl["position_max"].default[3] == pytest.approx(-0.0698 + 0.1)
+    assert (
+        sim["initial_theta"].default == start_posture("panda").tolist() and sim["initial_offset"].default == [0.0] * 3
+    )
+    gains = law_parameters("afntsm", "panda")
+    assert gains["mbar"].default == ArmEstimate("panda").mbar.tolist() and gains["K"].default == [0.9] * 3
+    assert gains["home"].default == start_posture("panda").tolist() and "l1_hat" not in gains
+    # planar2 keeps the paper's tables
+    assert controller_parameters("planar2")["effort_limit"].default == [500.0, 500.0]
+    assert "l1_hat" in law_parameters("afntsm") and "home" not in law_parameters("afntsm")
