@@ -536,6 +536,7 @@ def _preemptions() -> int:
 
 # the Panda's lock-step rate against planar2's in the same run (issue 20's target)
 ARM_LOCKSTEP_RATIO = 0.8
+ARM_PAIRS = 3  # Panda runs, alternating with planar2 runs
 
 
 def bench_lockstep(duration=10.0) -> dict:
@@ -559,9 +560,16 @@ def bench_lockstep(duration=10.0) -> dict:
         per_step.append(("composed: " if composed else "") + cpu_per_step(res, rate))
         bag = bag or out
         rates.append(rate)
-    res, final, lost, _ = _graph_run(False, duration, robot="panda")
-    rate = final.get("timing", {}).get("rate_hz", 0.0)
-    ratio = rate / rates[0] if rates[0] else 0.0
+    # the ratio on a noisy machine: Panda and planar2 runs alternate, and the medians are compared
+    planar, panda = [rates[0]], []
+    for _ in range(ARM_PAIRS):
+        res, final, lost, _ = _graph_run(False, duration, robot="panda")
+        panda.append(final.get("timing", {}).get("rate_hz", 0.0))
+        if len(planar) < ARM_PAIRS:
+            _, other, _, _ = _graph_run(False, duration)
+            planar.append(other.get("timing", {}).get("rate_hz", 0.0))
+    rate, base = float(np.median(panda)), float(np.median(planar))
+    ratio = rate / base if base else 0.0
     rows.append(
         _row(
             "lock-step Panda (MuJoCo, 7 joints) / planar2 steps per second",
@@ -569,8 +577,9 @@ def bench_lockstep(duration=10.0) -> dict:
             round(ratio, 3),
             "ratio",
             ratio >= ARM_LOCKSTEP_RATIO,
-            f"{round(rate)} against {round(rates[0])} steps/s; {final['steps']} steps, "
-            f"{sum(lost.values())} messages lost",
+            f"medians of {len(panda)} alternating runs each: {round(rate)} against {round(base)} steps/s "
+            f"(Panda {', '.join(str(round(r)) for r in panda)}; planar2 {', '.join(str(round(r)) for r in planar)}); "
+            f"the last Panda run: {final['steps']} steps, {sum(lost.values())} messages lost",
         )
     )
     per_step.append("panda: " + cpu_per_step(res, rate))

@@ -790,6 +790,10 @@ class Circle3D:
         object.__setattr__(self, "normal", _unit_normal(self.normal))
         require_positive("radius", self.radius)
         require_positive("omega", self.omega)
+        # made once: a controller samples the circle at every period
+        u, v = (_freeze(a) for a in _plane_basis(self.normal))
+        object.__setattr__(self, "_basis", (u, v))
+        object.__setattr__(self, "_centre", _freeze(self.centre))
 
     @property
     def period(self) -> float:
@@ -798,17 +802,17 @@ class Circle3D:
     @property
     def basis(self) -> tuple[np.ndarray, np.ndarray]:
         """(u, v): orthonormal, in the circle's plane, u x v = normal (see _plane_basis)."""
-        return _plane_basis(self.normal)
+        return self._basis
 
     def rows(self, times: ArrayLike) -> np.ndarray:
         """(times.size, 9) rows (x_d, dx_d, ddx_d) at `times` (flattened)."""
         a = self.omega * np.ravel(np.asarray(times, float))[:, None]
-        u, v = self.basis
+        u, v = self._basis
         r, w = self.radius, self.omega
         c, s = np.cos(a), np.sin(a)
-        x = np.asarray(self.centre) + r * (c * u + s * v)
+        x = self._centre + r * (c * u + s * v)
         dx = r * w * (-s * u + c * v)
-        return np.concatenate([x, dx, -(w * w) * (x - np.asarray(self.centre))], axis=-1)
+        return np.concatenate([x, dx, -(w * w) * (x - self._centre)], axis=-1)
 
     def sample(self, t: ArrayLike) -> Sample:
         t = np.asarray(t, float)
@@ -849,6 +853,7 @@ class FigureEight3D(_Rows):
         object.__setattr__(self, "normal", _unit_normal(self.normal))
         object.__setattr__(self, "radius", require_positive("radius", self.radius))
         object.__setattr__(self, "omega", require_positive("omega", self.omega))
+        object.__setattr__(self, "_basis", tuple(_freeze(a) for a in _plane_basis(self.normal)))  # made once
 
     @property
     def period(self) -> float:
@@ -857,7 +862,7 @@ class FigureEight3D(_Rows):
     @property
     def basis(self) -> tuple[np.ndarray, np.ndarray]:
         """(u, v): orthonormal, in the figure's plane, u x v = normal (see _plane_basis)."""
-        return _plane_basis(self.normal)
+        return self._basis
 
     def sample(self, t: ArrayLike) -> Sample:
         """(x_d, dx_d, ddx_d) at t: (3,) each for a scalar t, t.shape + (3,) for an array."""
