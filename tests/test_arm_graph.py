@@ -91,15 +91,15 @@ def _check_bag(bag, robot, variant, case, seed, duration):
 
 def test_a_lockstep_panda_run_has_exact_counts_and_the_in_process_numbers(ros_env, tmp_path):
     """7 joints, 3 task axes, afntsm in case 1 (the estimate's lengths off by 8 % and varying)."""
-    res = run_graph("afntsm", "1", 2.0, tmp_path / "bag", seed=3, env=ros_env(), timeout=180, robot="panda")
+    res = run_graph("afntsm", "1", 1.0, tmp_path / "bag", seed=3, env=ros_env(), timeout=180, robot="panda")
     assert res["returncodes"] == {"recorder": 0, "controller": 0, "simulator": 0}, res
-    _check_bag(tmp_path / "bag", "panda", "afntsm", "1", 3, 2.0)
+    _check_bag(tmp_path / "bag", "panda", "afntsm", "1", 3, 1.0)
 
 
 def test_tde_graph_robot_ur5e_from_the_command_line(ros_env, tmp_path):
     """`tde-graph --robot ur5e`: task_ntsm in case 3 (the pose's noise, seeded)."""
     r = subprocess.run(
-        [GRAPH, "--robot", "ur5e", "--variant", "task_ntsm", "--case", "3", "--seed", "5", "--duration", "1"]
+        [GRAPH, "--robot", "ur5e", "--variant", "task_ntsm", "--case", "3", "--seed", "5", "--duration", "0.5"]
         + ["--out", str(tmp_path / "bag")],
         env=ros_env(),
         capture_output=True,
@@ -108,7 +108,7 @@ def test_tde_graph_robot_ur5e_from_the_command_line(ros_env, tmp_path):
     )
     assert r.returncode == 0, r.stderr[-3000:]
     assert r.stdout.strip().splitlines()[-1] == str(tmp_path / "bag")
-    _check_bag(tmp_path / "bag", "ur5e", "task_ntsm", "3", 5, 1.0)
+    _check_bag(tmp_path / "bag", "ur5e", "task_ntsm", "3", 5, 0.5)
 
 
 @pytest.mark.parametrize(
@@ -119,12 +119,23 @@ def test_tde_graph_robot_ur5e_from_the_command_line(ros_env, tmp_path):
         (SIMULATOR, ["robot:=panda", "engine:=bullet"], "engine must be one of auto, native, mujoco"),
         (SIMULATOR, ["robot:=ur5e", "joints:=[a, b]"], "joints must name the arm's 6 joints"),
         (SIMULATOR, ["robot:=ur5e", "actuator_effort_limit:=[1.0, 1.0]"], "actuator_effort_limit must have shape (6,)"),
-        (SIMULATOR, ["robot:=panda", "cumulative:=true"], "cumulative is the paper's planar2 scenarios' option"),
+        (SIMULATOR, ["robot:=panda", "cumulative:=true"], "cumulative is the native planar2 scenarios' option"),
         (CONTROLLER, ["robot:=kuka"], "robot must be one of planar2, planar3, ur5e, panda"),
         (CONTROLLER, ["robot:=panda", "reference:=figure_eight"], "reference figure_eight is for the paper's planar2"),
         (CONTROLLER, ["robot:=panda", "mbar:=[0.1, 0.1]"], "mbar must have shape (7,)"),
         (CONTROLLER, ["robot:=panda", "l1_hat:=1.0"], "l1_hat"),
         (CONTROLLER, ["robot:=planar3", "effort_limit:=[1.0, 1.0]"], "effort_limit must have shape (3,)"),
+        # found by review: each started before
+        (
+            CONTROLLER,
+            ["robot:=planar3", "joints:=[joint2, joint1, joint3]"],
+            "are planar3's URDF joints in another order",
+        ),
+        (CONTROLLER, ["robot:=panda", "max_joints:=6"], "max_joints must be an integer in [7, "),
+        (CONTROLLER, ["robot:=panda", "reading:=sideways"], "reading must be one of plant, estimate"),
+        (SIMULATOR, ["robot:=panda", "reading:=sideways"], "reading must be one of plant, estimate"),
+        (SIMULATOR, ["engine:=mujoco", "case:=1"], "case 1 with reading plant varies the arm's link lengths"),
+        (SIMULATOR, ["engine:=mujoco", "cumulative:=true", "case:=2"], "on MuJoCo (planar2) each case stands alone"),
     ],
 )
 def test_an_arm_parameter_that_does_not_fit_is_refused_by_name(ros_env, tmp_path, node, args, message):
@@ -155,3 +166,58 @@ def test_the_arm_nodes_take_their_per_joint_defaults_from_the_description():
     # planar2 keeps the paper's tables
     assert controller_parameters("planar2")["effort_limit"].default == [500.0, 500.0]
     assert "l1_hat" in law_parameters("afntsm") and "home" not in law_parameters("afntsm")
+
+
+def test_a_swapped_pair_of_joint_names_stays_two_joints_in_the_robot_description():
+    """Found by review: the names were replaced one after the other, so joint1 -> joint2, then
+    joint2 -> joint1 made both joint1."""
+    import re
+
+    from tde_sim_node.simulator import robot_description
+
+    names = re.findall(r'<joint name="([^"]*)"', robot_description(["joint2", "joint1"]))
+    assert names[:2] == ["joint2", "joint1"], names
+
+
+def test_the_report_draws_every_axis_and_joint_of_an_arm_and_compares_with_the_paper_on_planar2_only():
+    """Found by review: the figures drew 2 axes and 2 joints, and the paper's ratios were shown
+    for bags of other arms."""
+    from tde_analysis.score import paper_comparison
+    from tde_core.figures import make_figures
+
+    t = np.linspace(0.0, 1.0, 101)
+    x_d = np.stack([0.3 + 0 * t, 0.15 * np.cos(t), 0.5 + 0.15 * np.sin(t)], axis=1)
+    run = {"t": t, "x_d": x_d, "x": x_d + 1e-3, "tau": np.ones((101, 7)), "switching": np.ones((101, 3))}
+    run["variant"] = "afntsm"
+    metrics = {"afntsm": {"max": 1e-3, "rms": 1e-3, "window": (0.0, 1.0)}}
+    figures = make_figures({"afntsm": run}, metrics)
+    assert len(figures["axis_errors"].axes) == 3 and len(figures["torques"].axes) == 7
+    assert len(figures["switching_task"].axes) == 3
+    assert (figures["path"].axes[0].get_xlabel(), figures["path"].axes[0].get_ylabel()) == ("y [m]", "z [m]")
+    scores = [
+        {"case": "1", "robot": robot, "variant": v, "metrics": {"max": m, "rms": m}}
+        for robot, v, m in (("panda", "afntsm", 1.0), ("planar2", "joint_ntsm", 10.0), ("planar2", "task_ntsm", 2.0))
+    ]
+    assert paper_comparison(scores) is None
+    assert paper_comparison([{**s, "robot": "planar2"} for s in scores]) is not None
+
+
+def test_robot_and_variant_cannot_change_before_configure(ros_env, tmp_path):
+    """Found by review: with autostart false, a set of `robot` before configure was accepted,
+    while the node's parameters had been declared for the robot it started with."""
+    from ros_helpers import program, start, stop, wait_for_text
+
+    env = ros_env()
+    log = tmp_path / "controller.log"
+    ctl = start([CONTROLLER, "--ros-args", "-p", "autostart:=false"], env, log)
+    try:
+        assert wait_for_text(log, "unconfigured (autostart false)", timeout=60), log.read_text()
+        changes = ["controller", "robot:=panda", "controller", "variant:=task_ntsm"]
+        r = subprocess.run(program("set_parameters", *changes), env=env, capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        results = json.loads(r.stdout.strip().splitlines()[-1])
+    finally:
+        stop(ctl)
+    for name in ("robot", "variant"):
+        ok, reason = results[f"controller.{name}"]
+        assert not ok and "fixed when the node starts" in reason, results

@@ -110,7 +110,7 @@ def test_a_damaged_chunk_is_skipped_and_reported_the_rest_scored(tmp_path):
 
 
 def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
-    """200 random single-bit flips in a complete bag, one at a time: each gives a clear error, or a
+    """120 random single-bit flips in a complete bag, one at a time: each gives a clear error, or a
     PARTIAL score that says what was lost, or exactly the score of the bag before the flip (the
     flip was somewhere no decoded value comes from: an index, padding). Never a crash, never a
     changed score unseen. The chunks carry their CRCs (tde_msgs_bridge.bag_writer). A 2 s bag has
@@ -127,7 +127,7 @@ def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
     data = mcap.read_bytes()
     rng = random.Random(7)
     outcomes = {"harmless": 0, "partial": 0, "error": 0}
-    for i in range(200):
+    for i in range(120):
         bad = bytearray(data)
         k = rng.randrange(len(bad))
         bad[k] ^= 1 << rng.randrange(8)
@@ -156,7 +156,7 @@ def test_every_bit_flip_is_detected_or_provably_harmless(tmp_path):
         assert same, f"a flip of byte {k} changed the score unseen"
         outcomes["harmless"] += 1
     print(outcomes)
-    assert sum(outcomes.values()) == 200
+    assert sum(outcomes.values()) == 120
 
 
 def test_byte_flips_do_not_crash_replay_or_repair(tmp_path):

@@ -161,3 +161,20 @@ def test_the_pose_check_takes_every_task_axis():
         assert check.problem(k * 1_000_000, zero, zero, None, np.array([0.3, 0.0, 0.5])) is None
     problem = check.problem(10_000_000, zero, zero, None, np.array([0.3, 0.0, 0.55]))
     assert problem and "0.05 m from where its recent motion puts it" in problem, problem
+
+
+def test_replay_of_a_bag_from_before_pose_accel_max_keeps_its_fixed_margin(tmp_path):
+    """Found by review: a bag whose config has no pose_accel_max was made by a controller whose
+    pose margin was fixed; replay gave it 20 m/s^2 and so accepted a pose the live controller
+    had rejected (10.005 mm off its prediction against a 10 mm margin)."""
+    from synthetic_bags import known_error_records
+    from tde_analysis.bag import write_bag
+    from tde_analysis.replay import counterfactual
+    from tde_msgs_bridge import contract as c
+
+    recs, _ = known_error_records(duration=0.3, stamped_commands=True)
+    jumped = [r for r in recs if r[0] == c.EE_POSE][200][3]
+    jumped.pose.position.x += 0.010005
+    write_bag(tmp_path / "old", recs)
+    r = counterfactual(tmp_path / "old", "task_ntsm", {})
+    assert list(r["stamps_ns"]).count(None) == 1, "the jumped pose was not answered with the safe command"

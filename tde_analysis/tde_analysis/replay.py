@@ -148,7 +148,8 @@ def counterfactual(path, variant: str, params: dict) -> dict:
             ("on_bad_input", "hold"),
             *SAFETY_DEFAULTS.items(),
             *START_DEFAULTS.items(),
-            *PLAUSIBILITY_DEFAULTS.items(),
+            # pose_accel_max came with the margin's growth: before, the margin was fixed
+            *{**PLAUSIBILITY_DEFAULTS, "pose_accel_max": 0.0}.items(),
         )
     }
     gains = set(default_params(variant))

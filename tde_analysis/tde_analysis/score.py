@@ -173,6 +173,7 @@ def score_bag(
         "bag": str(Path(path)),
         "label": text("variant") or Path(path).name,
         "variant": text("variant"),
+        "robot": text("robot") or "planar2",  # bags before the robot was recorded ran planar2
         "case": text("case"),
         "reading": text("reading"),
         "seed": text("seed", scenario),
@@ -244,6 +245,16 @@ def format_table(scores) -> str:
             else "paired with the references by log order (a bag without /tde/command_stamped)"
         )
         lines.append(f"{s['label']}: torque for {s['tau_paired']} of {s['samples_total']} samples, {how}")
+        joints = sum(1 for k in s["metrics"] if k.startswith("tau_rms_"))
+        if joints > 2:  # the table's columns show joints 1 and 2
+            m = s["metrics"]
+            lines.append(
+                f"{s['label']}: {s['robot']}, every joint: tau rms "
+                + "/".join(f"{m[f'tau_rms_{j}']:.2f}" for j in range(1, joints + 1))
+                + " N m, chatter "
+                + "/".join(f"{m[f'chattering_per_s_{j}']:.0f}" for j in range(1, joints + 1))
+                + " N m/s"
+            )
         if s.get("controller_counts"):
             shown = ", ".join(f"{k} {v}" for k, v in s["controller_counts"].items() if k in REPORTED_COUNTS)
             lines.append(f"{s['label']}: controller (its last report): {shown}")
@@ -252,9 +263,10 @@ def format_table(scores) -> str:
 
 def paper_comparison(scores):
     """afntsm's MAX and RMS as fractions of the other two laws', beside the paper's, when the bags
-    are the three variants on one case the paper reports (1 or 2); None otherwise."""
+    are the three variants on one case the paper reports (1 or 2), on the paper's arm; None
+    otherwise."""
     cases = {s["case"] for s in scores}
-    if len(cases) != 1:
+    if len(cases) != 1 or any(s.get("robot", "planar2") != "planar2" for s in scores):
         return None
     case = cases.pop()
     rows = paper_ratio_rows({s["variant"]: s["metrics"] for s in scores if s["variant"]}, case)

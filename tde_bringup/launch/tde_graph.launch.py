@@ -33,7 +33,7 @@ def _text(value) -> str:
 def _nodes(context):
     """The graph's nodes for the arguments as given (their text, typed by parse_arguments)."""
     given = parse_arguments({name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS})
-    out = given["out"] or str(default_bag_dir("bags", given["variant"], given["case"]))
+    out = given["out"] or str(default_bag_dir("bags", given["variant"], given["case"], given["robot"]))
     ns = namespace_of(given["namespace"])
     actions = {
         node.name: Node(

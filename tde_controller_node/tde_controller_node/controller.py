@@ -77,7 +77,7 @@ from tde_core.laws import VARIANTS  # noqa: E402
 from tde_core.laws.layout import flat_internals  # noqa: E402
 from tde_core.plausibility import as_settings, validate_plausibility  # noqa: E402
 from tde_core.references import REFERENCES, reference_of, trajectory_problem, workspace_problem  # noqa: E402
-from tde_core.scenarios import make_scenario  # noqa: E402
+from tde_core.scenarios import READINGS, make_scenario  # noqa: E402
 from tde_core.validation import require_choice, require_int, require_nonnegative, require_positive  # noqa: E402
 from tde_msgs_bridge import contract as c  # noqa: E402
 from tde_msgs_bridge.inputs import SYNCS, InputPairing  # noqa: E402
@@ -318,6 +318,14 @@ class Controller(LifecycleNode):
         arm = self.robot != ROBOT_DEFAULT
         description = tde_description.DESCRIPTIONS[self.robot]
         self.joints = list(c.validate_joints(o["joints"], description.n))
+        require_choice("reading", o["reading"], READINGS)
+        urdf_order = list(description.joint_names)
+        if arm and sorted(self.joints) == sorted(urdf_order) and self.joints != urdf_order:
+            # the law's joint i is the URDF's: its own names in another order would swap torques
+            raise ValueError(
+                f"joints {self.joints} are {self.robot}'s URDF joints in another order; the law takes them in "
+                f"the URDF's order {urdf_order} (other names are a driver's, mapped in that order)"
+            )
         if arm:
             if self.reference_kind not in ARM_REFERENCES:
                 raise ValueError(
@@ -337,13 +345,17 @@ class Controller(LifecycleNode):
             self.arm = None
             self.scenario = make_scenario(case, o["reading"], cumulative=o["cumulative"])
             self.case, self.reading, self.cumulative = case, o["reading"], self.scenario.cumulative
-        self.trajectory_params = {
-            "reference": self.reference_kind,
-            **{
-                k: list(o[k]) if k == "trajectory_centre" else o[k]
-                for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")
-            },
-        }
+        self.trajectory_params = (
+            {"reference": self.reference_kind}
+            if arm
+            else {
+                "reference": self.reference_kind,
+                **{
+                    k: list(o[k]) if k == "trajectory_centre" else o[k]
+                    for k in ("trajectory_centre", "trajectory_radius", "trajectory_omega")
+                },
+            }
+        )
         trajectory_args = (o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"])
         self.core = TDEController(
             self.variant,
@@ -368,7 +380,7 @@ class Controller(LifecycleNode):
                 f"l1_hat, l2_hat ({self.gains['l1_hat']}, {self.gains['l2_hat']}) are not used"
             )
         self.needs_pose = self.variant != "joint_ntsm"
-        max_joints = require_int("max_joints", o["max_joints"], 2, PARAMETERS["max_joints"].high)
+        max_joints = require_int("max_joints", o["max_joints"], description.n, PARAMETERS["max_joints"].high)
         self.inputs = InputPairing(
             self.joints,
             self.needs_pose,
@@ -518,6 +530,12 @@ class Controller(LifecycleNode):
         )
 
     def on_set_parameters(self, params):
+        fixed = [p.name for p in params if p.name in ("variant", "robot")]
+        if fixed:  # the law's and the per-joint parameters were declared for them
+            return SetParametersResult(
+                successful=False,
+                reason=f"{', '.join(fixed)} are fixed when the node starts (its parameters follow them)",
+            )
         if self.core is None:  # unconfigured: configure validates what is there
             return SetParametersResult(successful=True)
         new = dict(self.gains)

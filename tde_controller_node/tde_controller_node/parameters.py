@@ -53,8 +53,6 @@ M = CIRCLE_MAX
 # Every parameter of the controller but the law's gains (tde_msgs_bridge.parameters): all are fixed
 # at start-up. The range is the largest valid one: a typo is refused with it.
 ROBOT_DEFAULT = "planar2"
-# an arm's effort_reading_limit: this many times its description's effort limit
-EFFORT_READING_FACTOR = 2.0
 
 PARAMETERS = {
     "variant": Spec("afntsm", "the law: joint_ntsm (eq 46), task_ntsm (eq 15 with eq 47), afntsm (eq 22)"),
@@ -114,21 +112,13 @@ PARAMETERS = {
 
 def parameters_for(robot: str) -> dict:
     """PARAMETERS with `robot`'s per-joint defaults: for planar2 the table as it is; for the other
-    arms the description's joint names, effort limits (effort_limit; effort_reading_limit
-    EFFORT_READING_FACTOR times them) and position limits (widened by
-    tde_core.arms.POSITION_LIMIT_MARGIN). ValueError naming the valid robots for an unknown one."""
+    arms the description's joint names and tde_core.arms.controller_limits (its URDF's effort and
+    position limits). ValueError naming the valid robots for an unknown one."""
     if robot == ROBOT_DEFAULT:
         return PARAMETERS
-    from tde_core.arms import joint_limits
+    from tde_core.arms import controller_limits, joint_limits
 
-    limits = joint_limits(robot)
-    defaults = {
-        "joints": limits["joints"],
-        "effort_limit": limits["effort"],
-        "effort_reading_limit": [EFFORT_READING_FACTOR * v for v in limits["effort"]],
-        "position_min": limits["position_min"],
-        "position_max": limits["position_max"],
-    }
+    defaults = {"joints": joint_limits(robot)["joints"], **controller_limits(robot)}
     return {k: dataclasses.replace(v, default=defaults[k]) if k in defaults else v for k, v in PARAMETERS.items()}
 
 

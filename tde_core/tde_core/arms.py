@@ -432,6 +432,22 @@ def joint_limits(robot: str) -> dict:
     }
 
 
+EFFORT_READING_FACTOR = 2.0  # an effort reading beyond this many times the URDF's limit is implausible
+
+
+def controller_limits(robot: str) -> dict:
+    """The controller's per-joint limits on `robot` by default: its URDF's effort limits
+    (`effort_limit`), position limits widened by POSITION_LIMIT_MARGIN (`position_min`,
+    `position_max`), and EFFORT_READING_FACTOR times the effort limits (`effort_reading_limit`)."""
+    limits = joint_limits(robot)
+    return {
+        "effort_limit": limits["effort"],
+        "position_min": limits["position_min"],
+        "position_max": limits["position_max"],
+        "effort_reading_limit": [EFFORT_READING_FACTOR * v for v in limits["effort"]],
+    }
+
+
 class ArmEstimate:
     """What a controller knows of an arm: its description's kinematics with case 1's length
     scales (ArmScenario.length_scale, varying in time when the scenario says so), the reference
@@ -453,9 +469,7 @@ class ArmEstimate:
         self.trajectory = arm_reference(robot, nominal.position(np.asarray(self.description.home, float)))
         self.start = start_posture(robot, nominal) if start is None else require_vector("start", start, n)
         self.mbar = mbar_of(self.model, self.start)
-        pin_model = nominal.model
-        self.effort_limits = np.array(pin_model.effortLimit, float)  # [N m], the URDF's
-        self.position_limits = (np.array(pin_model.lowerPositionLimit), np.array(pin_model.upperPositionLimit))
+        self.limits = controller_limits(robot)  # TDEController's defaults on this arm
 
     def kinematics(self, variant: str) -> TaskKinematics | JointReference:
         """A fresh kinematics of `variant`'s space: JointReference (closed-loop IK from the start

@@ -52,6 +52,7 @@ from .trajectory import LengthSignal, Trajectory
 from .validation import require_choice, require_in_range, require_vector
 
 TORQUE_SOURCES = ("measured", "commanded")
+PLANAR_EFFORT_LIMIT = (500.0, 500.0)  # [N m]: the paper's arm's effort_limit by default
 EFFORT_LIMIT_MAX = 1e4  # [N m]: the largest effort_limit (a typo such as 1e308 is refused)
 ON_BAD_INPUT = ("hold", "zero")
 
@@ -161,7 +162,7 @@ class TDEController:
         gains: dict,
         trajectory: Trajectory | None = None,
         estimated_lengths: LengthSignal | None = None,
-        effort_limit: ArrayLike = (500.0, 500.0),
+        effort_limit: ArrayLike | None = None,
         trajectory_time: str = "auto",
         tde_torque_source: str = "measured",
         on_bad_input: str = "hold",
@@ -188,6 +189,11 @@ class TDEController:
             trajectory = arm.trajectory if trajectory is None else trajectory
         self.joints = 2 if arm is None else arm.n
         self.task_size = 2 if arm is None else arm.m
+        if arm is not None:  # the arm's own limits where none are given (arms.controller_limits)
+            limits = {**{k: v for k, v in arm.limits.items() if k != "effort_limit"}, **limits}
+            effort_limit = arm.limits["effort_limit"] if effort_limit is None else effort_limit
+        elif effort_limit is None:
+            effort_limit = PLANAR_EFFORT_LIMIT
         self.trajectory, self.estimated_lengths = trajectory, estimated_lengths
         self.effort_limit = require_vector(
             "effort_limit", effort_limit, self.joints, positive=True, high=EFFORT_LIMIT_MAX

@@ -98,14 +98,37 @@ def _legend(fig, axes):
         fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4), fontsize=8)
 
 
+def _columns(selected, key) -> int:
+    """The most columns of `key` among the runs (2 for the paper's arm; joints or task axes of others)."""
+    return max(np.asarray(r[key], float).shape[1] for r in selected.values())
+
+
+def _axis_names(space, selected) -> list:
+    """The switching term's axes beyond the paper's two: x, y, z in task space, joints 1..n in joint space."""
+    n = _columns(selected, "switching")
+    return [f"joint {j + 1}" for j in range(n)] if space == "joint" else list("xyz"[:n])
+
+
 def _per_axis(plt, selected, key, ylabels, windows, colours, scale=1.0):
-    fig, axes = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True, layout="constrained")
-    for i in range(2):
+    """One panel per entry of `ylabels`; a run with fewer columns of `key` is left out of the rest."""
+    rows = len(ylabels)
+    fig, axes = plt.subplots(
+        rows,
+        1,
+        figsize=(8, 3.25 * min(rows, 2) + 1.3 * max(rows - 2, 0)),
+        sharex=True,
+        layout="constrained",
+        squeeze=False,
+    )
+    axes = axes[:, 0]
+    for i in range(rows):
         _shade(axes[i], windows, label=i == 0)
         for name, r in selected.items():
-            axes[i].plot(r["t"], np.asarray(r[key], float)[:, i] * scale, lw=0.8, label=name, color=colours[name])
+            values = np.asarray(r[key], float)
+            if i < values.shape[1]:
+                axes[i].plot(r["t"], values[:, i] * scale, lw=0.8, label=name, color=colours[name])
         axes[i].set_ylabel(ylabels[i]), axes[i].grid(True)
-    axes[1].set_xlabel("t [s]")
+    axes[-1].set_xlabel("t [s]")
     _legend(fig, axes)
     return fig
 
@@ -158,10 +181,16 @@ def make_figures(
 
     fig, ax = plt.subplots(figsize=(6, 6.5), layout="constrained")
     first = next(iter(runs.values()))
-    ax.plot(first["x_d"][:, 0], first["x_d"][:, 1], "k--", lw=1.5, label="desired (eq 45)")
+    x_d = np.asarray(first["x_d"], float)
+    # the plane of the path: x, y for the planar arms; for a path in space its two widest axes
+    a, b = sorted(np.argsort(np.ptp(x_d, axis=0))[-2:].tolist()) if x_d.shape[1] > 2 else (0, 1)
+    ax.plot(x_d[:, a], x_d[:, b], "k--", lw=1.5, label="desired (eq 45)" if x_d.shape[1] == 2 else "desired")
     for name, r in runs.items():
-        ax.plot(r["x"][:, 0], r["x"][:, 1], lw=1, label=name, color=colours[name])
-    ax.set_xlabel("x [m]"), ax.set_ylabel("y [m]"), ax.set_aspect("equal", adjustable="datalim"), ax.grid(True)
+        x = np.asarray(r["x"], float)
+        if x.shape[1] == x_d.shape[1]:
+            ax.plot(x[:, a], x[:, b], lw=1, label=name, color=colours[name])
+    ax.set_xlabel(f"{'xyz'[a]} [m]"), ax.set_ylabel(f"{'xyz'[b]} [m]"), ax.grid(True)
+    ax.set_aspect("equal", adjustable="datalim")
     _legend(fig, ax)
     figures["path"] = fig
 
@@ -180,8 +209,10 @@ def make_figures(
     figures["error_norm"] = fig
 
     errors = {n: {"t": r["t"], "e": np.asarray(r["x_d"], float) - np.asarray(r["x"], float)} for n, r in runs.items()}
-    figures["axis_errors"] = _per_axis(plt, errors, "e", ("e_x [mm]", "e_y [mm]"), windows, colours, scale=1e3)
-    figures["torques"] = _per_axis(plt, runs, "tau", ("tau_1 [N m]", "tau_2 [N m]"), windows, colours)
+    labels = [f"e_{a} [mm]" for a in "xyz"[: _columns(errors, "e")]]
+    figures["axis_errors"] = _per_axis(plt, errors, "e", labels, windows, colours, scale=1e3)
+    labels = [f"tau_{j + 1} [N m]" for j in range(_columns(runs, "tau"))]
+    figures["torques"] = _per_axis(plt, runs, "tau", labels, windows, colours)
     for space in ("task", "joint"):
         with_sw = {
             n: r
@@ -190,8 +221,9 @@ def make_figures(
         }
         if with_sw:
             unit = SWITCHING_UNIT[space]
+            names = AXES[space] if _columns(with_sw, "switching") == 2 else _axis_names(space, with_sw)
             figures[f"switching_{space}"] = _per_axis(
-                plt, with_sw, "switching", [f"switching term, {a} [{unit}]" for a in AXES[space]], windows, colours
+                plt, with_sw, "switching", [f"switching term, {a} [{unit}]" for a in names], windows, colours
             )
             shown[f"switching_{space}"] = list(with_sw)
 

@@ -12,6 +12,7 @@ instead and counts an overrun (MuJoCo's `simulate` viewer does the same).
 
 from __future__ import annotations
 
+import re
 import sys
 import threading
 import time
@@ -71,7 +72,7 @@ import tde_description  # noqa: E402
 from tde_core.kinematics import inverse_kinematics  # noqa: E402
 from tde_core.model import ArmModel  # noqa: E402
 from tde_core.plant import Plant  # noqa: E402
-from tde_core.scenarios import make_scenario  # noqa: E402
+from tde_core.scenarios import READINGS, make_scenario  # noqa: E402
 from tde_core.stepping import CATCH_UP, RealTimeStepping  # noqa: E402
 from tde_core.trajectory import circle  # noqa: E402
 from tde_core.validation import (  # noqa: E402
@@ -106,15 +107,28 @@ def validate_sim_params(g):
         require_int(name, g[name], low, PARAMETERS[name].high)
     require_nonnegative("startup_settle_s", g["startup_settle_s"], PARAMETERS["startup_settle_s"].high)
     c.validate_joints(g["joints"], tde_description.DESCRIPTIONS[g["robot"]].n)
-    if g["robot"] != ROBOT_DEFAULT and g["cumulative"]:
-        raise ValueError(
-            f"cumulative is the paper's planar2 scenarios' option; on {g['robot']} each case stands alone "
-            "(tde_core.arms.ArmScenario)"
-        )
+    require_choice("reading", g["reading"], READINGS)
     if float(g["command_timeout_s"]) < 2.0 * float(g["period_s"]):
         raise ValueError(
             f"command_timeout_s must be at least 2 periods ({2.0 * float(g['period_s'])} s): "
             f"a shorter one zeroes the torque between commands; got {g['command_timeout_s']}"
+        )
+
+
+def validate_engine_scenario(g, engine: str) -> None:
+    """What MuJoCo cannot simulate (ValueError): its arm keeps its URDF, so case 1's varying plant
+    lengths (reading plant) are the native planar2 model's; on MuJoCo each case stands alone
+    (tde_core.arms.ArmScenario), without `cumulative`."""
+    if engine != "mujoco":
+        return
+    if g["cumulative"]:
+        raise ValueError(
+            f"cumulative is the native planar2 scenarios' option; on MuJoCo ({g['robot']}) each case stands alone"
+        )
+    if g["robot"] == ROBOT_DEFAULT and g["case"] == "1" and g["reading"] == "plant":
+        raise ValueError(
+            "case 1 with reading plant varies the arm's link lengths, which only the native engine does; "
+            "planar2 on MuJoCo takes reading:=estimate (the controller's estimate varies)"
         )
 
 
@@ -173,10 +187,13 @@ def robot_description(joints, robot: str = ROBOT_DEFAULT) -> str:
     `joints` parameter), so that a robot_state_publisher or a viewer matches them. planar2 on the
     native engine is eqs 42-44 of the paper, whose kinematics and inertias are its URDF's (Table
     1); the gravity of eq 43 differs from the URDF's rigid bodies' (docs/arms.md)."""
-    text = tde_description.urdf_text(robot)
-    for urdf_name, name in zip(tde_description.DESCRIPTIONS[robot].joint_names, joints, strict=True):
-        text = text.replace(f'<joint name="{urdf_name}"', f'<joint name="{name}"')
-    return text
+    names = dict(zip(tde_description.DESCRIPTIONS[robot].joint_names, joints, strict=True))
+    # every joint at once: renaming one after the other would merge two names that trade places
+    return re.sub(
+        r'<joint name="([^"]*)"',
+        lambda m: f'<joint name="{names.get(m.group(1), m.group(1))}"',
+        tde_description.urdf_text(robot),
+    )
 
 
 class Simulator(Node):
@@ -191,6 +208,7 @@ class Simulator(Node):
         case = g["case"] = str(g["case"])
         validate_sim_params(g)
         self.engine = engine_of(robot, g["engine"])
+        validate_engine_scenario(g, self.engine)
         self.stamp_clock = require_choice("stamp_clock", g["stamp_clock"], STAMP_CLOCKS)
         substeps = int(g["substeps"]) or None  # 0: the engine's own
         if self.engine == "native":
@@ -355,8 +373,8 @@ class Simulator(Node):
     def scenario_doc(self) -> dict:
         """What the run simulates, for the bag (a report's title names the seed)."""
         doc = {k: self.g[k] for k in ("case", "reading", "cumulative", "seed", "robot")} | {"engine": self.engine}
-        if self.engine == "mujoco":  # MuJoCo's arm keeps its URDF: case 1 varies the estimate (ArmScenario)
-            doc["reading"] = "estimate"
+        if self.engine == "mujoco" and self.g["robot"] != ROBOT_DEFAULT:
+            doc["reading"] = "estimate"  # ArmScenario's case 1 varies the controller's estimate
         return doc
 
     def publish_state(self):
