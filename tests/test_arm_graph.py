@@ -199,6 +199,9 @@ def test_the_report_draws_every_axis_and_joint_of_an_arm_and_compares_with_the_p
         for robot, v, m in (("panda", "afntsm", 1.0), ("planar2", "joint_ntsm", 10.0), ("planar2", "task_ntsm", 2.0))
     ]
     assert paper_comparison(scores) is None
+    from tde_analysis.score import report_scenario
+
+    assert report_scenario([{**s, "seed": "0", "reading": "estimate"} for s in scores]).endswith("robot panda, planar2")
     assert paper_comparison([{**s, "robot": "planar2"} for s in scores]) is not None
 
 

@@ -278,7 +278,11 @@ def paper_comparison(scores):
 def report_scenario(scores) -> str:
     from tde_core.figures import scenario_text
 
-    return scenario_text((s["case"] for s in scores), (s["reading"] for s in scores), (_seed_text(s) for s in scores))
+    robots = sorted({s.get("robot", "planar2") for s in scores})
+    arm = "" if robots == ["planar2"] else "robot " + ", ".join(robots)  # the paper's arm goes unnamed
+    return scenario_text(
+        (s["case"] for s in scores), (s["reading"] for s in scores), (_seed_text(s) for s in scores), arm
+    )
 
 
 def _seed_text(score):
