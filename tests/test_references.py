@@ -29,8 +29,9 @@ def assert_derivatives_match(trajectory, times, rtol=1e-6, atol=1e-8):
 
 
 def dense_peaks(trajectory, t0, t1, n=200_001):
+    """Peak |dx_d| and |ddx_d| over n samples of [t0, t1], any number of task axes."""
     _, dx, ddx = trajectory.sample(np.linspace(t0, t1, n))
-    return np.max(np.linalg.norm(dx, axis=1)), np.max(np.linalg.norm(ddx, axis=1))
+    return np.max(np.linalg.norm(dx, axis=-1)), np.max(np.linalg.norm(ddx, axis=-1))
 
 
 def assert_states_equal(a, b, atol):

@@ -7,9 +7,12 @@ import hashlib
 
 import numpy as np
 import pytest
+from test_references import assert_derivatives_match, dense_peaks
 
 from tde_core import references as ref
 from tde_core.trajectory import circle, reference_samples
+
+DENSE = 400_001  # samples for the exact peaks' check of a 3-D segment
 
 # ---- 2-D: bit-identical to the 2-D-only code -------------------------------------------------------
 
@@ -121,7 +124,6 @@ def test_2d_values_recorded_from_the_2d_only_code():
 
 # ---- 3-D ---------------------------------------------------------------------------------------------
 
-H = 1e-5  # central-difference step (s)
 LIMITS = (0.5, 2.0)  # max_speed m/s, max_accel m/s^2
 X0, X1 = np.array([0.4, -0.1, 0.6]), np.array([0.55, 0.12, 0.48])
 
@@ -129,21 +131,6 @@ X0, X1 = np.array([0.4, -0.1, 0.6]), np.array([0.55, 0.12, 0.48])
 def assert_states_equal(a, b, atol):
     for u, v in zip(a, b):
         np.testing.assert_allclose(u, v, rtol=0, atol=atol)
-
-
-def assert_derivatives_match(trajectory, times, rtol=1e-6, atol=1e-8):
-    """dx_d and ddx_d against central differences of x_d and dx_d."""
-    for t in times:
-        _, dx, ddx = trajectory.sample(t)
-        xp, dxp, _ = trajectory.sample(t + H)
-        xm, dxm, _ = trajectory.sample(t - H)
-        np.testing.assert_allclose(dx, (xp - xm) / (2 * H), rtol=rtol, atol=atol)
-        np.testing.assert_allclose(ddx, (dxp - dxm) / (2 * H), rtol=rtol, atol=atol)
-
-
-def dense_peaks(trajectory, t0, t1, n=400_001):
-    _, dx, ddx = trajectory.sample(np.linspace(t0, t1, n))
-    return np.max(np.linalg.norm(dx, axis=-1)), np.max(np.linalg.norm(ddx, axis=-1))
 
 
 def random_states(seed):
@@ -228,7 +215,7 @@ def test_minimum_jerk_3d_meets_its_end_states(seed):
 def test_minimum_jerk_3d_peaks_match_dense_sampling(seed):
     x0, v0, a0, x1, v1, a1 = random_states(seed)
     m = ref.minimum_jerk(x0, v0, a0, x1, t0=0.3, duration=1.2, v1=v1, a1=a1)
-    speed, accel = dense_peaks(m, 0.3, 1.5)
+    speed, accel = dense_peaks(m, 0.3, 1.5, DENSE)
     peak_speed, peak_accel = m.peaks()
     assert peak_speed >= speed * (1 - 1e-12) and peak_accel >= accel * (1 - 1e-12)  # a maximum, not a sample
     assert (peak_speed, peak_accel) == pytest.approx((speed, accel), rel=1e-9)
@@ -251,7 +238,7 @@ def test_minimum_jerk_3d_rest_to_rest_peaks_and_hold():
 def test_plan_to_target_3d_within_the_limits(v0, a0):
     t0 = 4.0
     m = ref.plan_to_target(X0, v0, a0, X1, t0, *LIMITS)
-    speed, accel = dense_peaks(m, t0, m.end)
+    speed, accel = dense_peaks(m, t0, m.end, DENSE)
     assert speed <= LIMITS[0] * (1 + 1e-9) and accel <= LIMITS[1] * (1 + 1e-9)
     assert m.peaks() == pytest.approx((speed, accel), rel=1e-9)
     assert_states_equal(m.sample(t0), (X0, np.broadcast_to(v0, 3), np.broadcast_to(a0, 3)), atol=1e-12)

@@ -777,8 +777,10 @@ def _unit_normal(normal: ArrayLike) -> tuple[float, float, float]:
 
 
 @dataclasses.dataclass(frozen=True)
-class Circle3D:
-    """x_d = centre + radius (cos(omega t) u + sin(omega t) v), in the plane normal to `normal`."""
+class _PathInPlane:
+    """A periodic path in the plane through `centre` normal to `normal` (unit after checks), of
+    size `radius` at angular rate `omega`; its basis (u, v) of the plane (_plane_basis) is made
+    once: a controller samples the path at every period."""
 
     centre: tuple[float, float, float]
     normal: tuple[float, float, float]
@@ -788,11 +790,9 @@ class Circle3D:
     def __post_init__(self) -> None:
         object.__setattr__(self, "centre", tuple(require_vector("centre", self.centre, 3).tolist()))
         object.__setattr__(self, "normal", _unit_normal(self.normal))
-        require_positive("radius", self.radius)
-        require_positive("omega", self.omega)
-        # made once: a controller samples the circle at every period
-        u, v = (_freeze(a) for a in _plane_basis(self.normal))
-        object.__setattr__(self, "_basis", (u, v))
+        object.__setattr__(self, "radius", require_positive("radius", self.radius))
+        object.__setattr__(self, "omega", require_positive("omega", self.omega))
+        object.__setattr__(self, "_basis", tuple(_freeze(a) for a in _plane_basis(self.normal)))
         object.__setattr__(self, "_centre", _freeze(self.centre))
 
     @property
@@ -801,8 +801,13 @@ class Circle3D:
 
     @property
     def basis(self) -> tuple[np.ndarray, np.ndarray]:
-        """(u, v): orthonormal, in the circle's plane, u x v = normal (see _plane_basis)."""
+        """(u, v): orthonormal, in the path's plane, u x v = normal (see _plane_basis)."""
         return self._basis
+
+
+@dataclasses.dataclass(frozen=True)
+class Circle3D(_PathInPlane):
+    """x_d = centre + radius (cos(omega t) u + sin(omega t) v), in the plane normal to `normal`."""
 
     def rows(self, times: ArrayLike) -> np.ndarray:
         """(times.size, 9) rows (x_d, dx_d, ddx_d) at `times` (flattened)."""
@@ -839,39 +844,18 @@ def circle_3d(
 
 
 @dataclasses.dataclass(frozen=True)
-class FigureEight3D(_Rows):
+class FigureEight3D(_Rows, _PathInPlane):
     """The lemniscate of Gerono in space: x_d = centre + radius (sin a u + sin a cos a v), a =
     omega t, in the plane through `centre` normal to `normal`, (u, v) Circle3D's basis of it."""
-
-    centre: tuple[float, float, float]
-    normal: tuple[float, float, float]
-    radius: float
-    omega: float
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "centre", tuple(require_vector("centre", self.centre, 3).tolist()))
-        object.__setattr__(self, "normal", _unit_normal(self.normal))
-        object.__setattr__(self, "radius", require_positive("radius", self.radius))
-        object.__setattr__(self, "omega", require_positive("omega", self.omega))
-        object.__setattr__(self, "_basis", tuple(_freeze(a) for a in _plane_basis(self.normal)))  # made once
-
-    @property
-    def period(self) -> float:
-        return 2.0 * math.pi / self.omega
-
-    @property
-    def basis(self) -> tuple[np.ndarray, np.ndarray]:
-        """(u, v): orthonormal, in the figure's plane, u x v = normal (see _plane_basis)."""
-        return self._basis
 
     def sample(self, t: ArrayLike) -> Sample:
         """(x_d, dx_d, ddx_d) at t: (3,) each for a scalar t, t.shape + (3,) for an array."""
         r, w = self.radius, self.omega
         a = w * np.asarray(t, float)[..., None]
         s, c = np.sin(a), np.cos(a)
-        u, v = self.basis
+        u, v = self._basis
         return (
-            np.asarray(self.centre) + r * (s * u + s * c * v),
+            self._centre + r * (s * u + s * c * v),
             r * w * (c * u + (c * c - s * s) * v),
             -r * w * w * (s * u + 4.0 * s * c * v),
         )
