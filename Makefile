@@ -17,14 +17,14 @@ PIP := $(PY) -m pip --disable-pip-version-check
 PIP_FILTER := sed -u '/is ignored: it is neither a file nor a directory/d'
 STAMPS := $(VENV)/.stamps
 WS := ros2_ws
-PKGS := tde_description tde_core tde_msgs_bridge tde_sim_node tde_controller_node tde_analysis tde_bringup
+PKGS := tde_description tde_core tde_msgs_bridge tde_sim_node tde_controller_node tde_analysis tde_viz tde_bringup
 WS_STAMP := $(WS)/install/.tde-build-stamp
 
 PKG_META := $(foreach p,$(PKGS),$(p)/setup.py $(p)/setup.cfg $(p)/package.xml $(p)/resource/$(p))
 # colcon's --symlink-install links only the packages setup.py finds and the data files it lists
 # at build time, so a new top-level package or config/launch/URDF file needs a rebuild.
 PKG_TOPS = $(wildcard $(foreach p,$(PKGS),$(p)/$(p)/__init__.py))
-PKG_DATA = $(wildcard $(foreach p,$(PKGS),$(p)/config/*.yaml $(p)/launch/*.py $(p)/$(p)/urdf/*.urdf))
+PKG_DATA = $(wildcard $(foreach p,$(PKGS),$(p)/config/*.yaml $(p)/launch/*.py $(p)/$(p)/urdf/*.urdf $(p)/layouts/*))
 
 # Environment for running the workspace's installed executables (what install/setup.sh would add,
 # plus the venv's own ament index). Expanded when a recipe runs, i.e. after setup.
@@ -65,8 +65,12 @@ lint: $(STAMPS)/requirements
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
+# Two passes: the tests that start no ROS graph, and the quick refusals marked parallel_safe, on
+# both cores (pytest-xdist); then the graph tests one at a time, since a loaded CPU is what their
+# real-time parts must not see.
 test: setup
-	$(RUN_ENV) $(PY) -m pytest tests -q --durations=25
+	$(RUN_ENV) $(PY) -m pytest tests -q -n 2 -m "unit or parallel_safe" --durations=10
+	$(RUN_ENV) $(PY) -m pytest tests -q -m "graph and not parallel_safe" --durations=25
 
 # the tests that start no ROS process (a quick loop; `make test` runs them too)
 test-unit: setup

@@ -2,7 +2,7 @@
 
 Each node's parameters are written once, in its spec table (`PARAMETERS` of tde_sim_node.parameters
 and tde_controller_node.parameters, the law's gains of tde_core.laws.factory, `parameters()` of
-recorder.py, the graph's
+recorder.py, `PARAMETERS` of tde_msgs_bridge.markers and tde_viz.live, the graph's
 arguments of tde_bringup.wiring); this script writes them into docs/nodes.md between the markers
 `<!-- table:NAME -->` and `<!-- /table -->`. `make docs` runs it; with `--check` it only says
 whether the file is up to date (a test runs that).
@@ -48,6 +48,8 @@ def _arguments_table() -> str:
         "duration_s": ("--duration", ""),
         "lockstep": ("--realtime", " sets false"),
         "cumulative": ("--cumulative", " sets true"),
+        "markers": ("--no-markers", " sets false"),
+        "live": ("--live", " sets true"),
     }
     rows = ["| launch argument | tde-graph | default | meaning |", "|---|---|---|---|"]
     for name, arg in ARGUMENTS.items():
@@ -59,10 +61,12 @@ def _arguments_table() -> str:
 def tables() -> dict[str, str]:
     """{marker name: the table's Markdown}."""
     from tde_controller_node.parameters import PARAMETERS as CONTROLLER
+    from tde_msgs_bridge.markers import PARAMETERS as MARKERS
     from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC
     from tde_msgs_bridge.parameters import USE_SIM_TIME, markdown_table
     from tde_msgs_bridge.recorder import parameters as recorder_parameters
     from tde_sim_node.parameters import PARAMETERS as SIMULATOR
+    from tde_viz.live import PARAMETERS as LIVE
 
     common = {"cpu_latency_us": CPU_LATENCY_SPEC, "use_sim_time": USE_SIM_TIME}
     return {
@@ -70,6 +74,8 @@ def tables() -> dict[str, str]:
         "controller": markdown_table({**CONTROLLER, **common}),
         "gains": _gains_table(),
         "recorder": markdown_table({**recorder_parameters("<UTC time>"), "use_sim_time": USE_SIM_TIME}),
+        "markers": markdown_table({**MARKERS, "use_sim_time": USE_SIM_TIME}),
+        "live": markdown_table({**LIVE, "use_sim_time": USE_SIM_TIME}),
         "graph": _arguments_table(),
     }
 

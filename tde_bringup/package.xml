@@ -16,6 +16,7 @@
   <exec_depend>tde_sim_node</exec_depend>
   <exec_depend>tde_controller_node</exec_depend>
   <exec_depend>tde_analysis</exec_depend>
+  <exec_depend>tde_viz</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
 

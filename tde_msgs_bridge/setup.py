@@ -35,6 +35,7 @@ setup(
     entry_points={
         "console_scripts": [
             "recorder = tde_msgs_bridge.recorder:main",
+            "markers = tde_msgs_bridge.markers:main",
         ],
     },
 )

@@ -15,6 +15,7 @@ WS_PACKAGES = (
     "tde_sim_node",
     "tde_controller_node",
     "tde_analysis",
+    "tde_viz",
     "tde_bringup",
 )
 
@@ -138,18 +139,46 @@ def pytest_configure(config):
         raise pytest.UsageError(problem)
     config.addinivalue_line("markers", "graph: starts ROS processes (DDS, a domain of its own) or mounts a disk")
     config.addinivalue_line("markers", "unit: in this process, no ROS graph")
+    config.addinivalue_line(
+        "markers", "parallel_safe: a graph test that `make test` runs beside others (PARALLEL_SAFE)"
+    )
 
 
 # a test that takes one of these (or a fixture that does) starts processes
 GRAPH_FIXTURES = {"ros_env", "module_ros_env", "realtime_task_ntsm_run", "tmpfs_disk"}
 
 
+# Graph tests that may run beside another test (`make test`'s first pass, on both cores): each
+# starts processes that refuse their settings and exit, or runs a lock-step graph whose every
+# number is checked against the in-process loop's, which a loaded CPU slows but cannot change.
+# None of them times anything, runs in real time or needs a quiet machine.
+PARALLEL_SAFE = {
+    "test_unknown_variant_exits_non_zero_listing_valid_ones",
+    "test_invalid_startup_parameter_exits_with_reason",
+    "test_malformed_parameters_file_exits_2_with_the_reason",
+    "test_graph_cli_rejects_a_latency_bound_below_minus_one",
+    "test_graph_refuses_a_malformed_parameters_file",
+    "test_lockstep_run_matches_in_process_loop",
+    "test_an_arm_parameter_that_does_not_fit_is_refused_by_name",
+    "test_a_lockstep_panda_run_has_exact_counts_and_the_in_process_numbers",
+    "test_tde_graph_robot_ur5e_from_the_command_line",
+    "test_simulator_rejects_each_invalid_parameter",
+    "test_existing_out_is_refused",
+    "test_bad_recorder_parameters_are_refused_before_a_bag_exists",
+    "test_container_rejects_bad_component_lists",
+    "test_a_bad_parameter_of_one_node_stops_the_container_with_its_reason",
+    "test_bad_settings_are_refused_by_name",
+}
+
+
 def pytest_collection_modifyitems(config, items):
     """Mark each test `graph` or `unit` by what it uses, so `-m unit` is the quick loop and
-    `make test` runs both."""
+    `make test` runs both; and `parallel_safe` the graph tests of PARALLEL_SAFE."""
     for item in items:
         uses_graph = GRAPH_FIXTURES & set(getattr(item, "fixturenames", ()))
         item.add_marker(pytest.mark.graph if uses_graph else pytest.mark.unit)
+        if uses_graph and getattr(item, "originalname", item.name) in PARALLEL_SAFE:
+            item.add_marker(pytest.mark.parallel_safe)
 
 
 @pytest.fixture(scope="session")

@@ -32,6 +32,14 @@ def _position(msg, m):
     return (p.x, p.y, p.z)[:m]
 
 
+def _stamp(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _xyz(point):
+    return (point.x, point.y, point.z)
+
+
 def _check_bag(bag, robot, variant, case, seed, duration):
     d = tde_description.DESCRIPTIONS[robot]
     msgs = read_bag(bag)
@@ -54,6 +62,18 @@ def _check_bag(bag, robot, variant, case, seed, duration):
         "robot": robot,
         "engine": "mujoco",
     }
+
+    # the arm drawn (tde_viz's markers, 30 Hz of stamps): root, n joints, end effector; its tip on
+    # the true pose of the same stamp (the plant is the URDF's arm here), the trail ending there
+    true_by_stamp = {_stamp(m): _position(m, 3) for _, m in msgs[c.EE_POSE_TRUE]}
+    arrays = [m for _, m in msgs[c.MARKERS]]
+    assert len(arrays) >= int(duration * 30) - 1, len(arrays)
+    for arr in arrays[1:]:
+        by_ns = {m.ns: m for m in arr.markers}
+        x = true_by_stamp[_stamp(arr.markers[0])]
+        assert len(by_ns["arm"].points) == d.n + 2
+        np.testing.assert_allclose(_xyz(by_ns["arm"].points[-1]), x, atol=1e-6)
+        assert _xyz(by_ns["trail"].points[-1]) == tuple(x)
 
     log = simulate_arm(robot, variant, arm_scenario(robot, case, seed), duration)
     states = [m for _, m in msgs[c.JOINT_STATES]]

@@ -15,6 +15,12 @@ from tde_msgs_bridge import contract as c
 STEPS = 2001  # 2 s at 1 ms: states k = 0..2000
 
 
+def _missing_steps(series):
+    """The steps k of 0 .. STEPS - 1 (1 ms apart) that no message of `series` is stamped with."""
+    got = {(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) // 1_000_000 for _, m in series}
+    return sorted(set(range(STEPS)) - got)
+
+
 def test_a_namespace_must_be_a_ros_name():
     assert namespace_args(None) == [] and namespace_args("") == []
     assert namespace_args("/arm1") == ["-r", "__ns:=/arm1", "-r", "/clock:=/arm1/clock"]
@@ -64,9 +70,10 @@ def test_two_lockstep_graphs_in_two_namespaces_at_once(ros_env, tmp_path):
         topics = bag_info(tmp_path / ns)["topics"]
         assert all(t.startswith(f"/{ns}/") for t in topics), sorted(topics)  # its own topics only
         msgs = read_bag(tmp_path / ns)
-        counts = {t: len(v) for t, v in msgs.items()}
-        assert counts[c.JOINT_STATES] == counts[c.COMMANDS] == counts[c.EE_POSE] == STEPS, counts
-        assert counts[c.REFERENCE] == counts[c.COMMAND_STAMPED] == counts[c.EE_POSE_TRUE] == STEPS, counts
+        stamped = (c.JOINT_STATES, c.EE_POSE, c.EE_POSE_TRUE, c.REFERENCE, c.COMMAND_STAMPED)
+        missing = {t: _missing_steps(msgs[t]) for t in stamped}
+        assert not any(missing.values()), {t: (len(m), m[:3], m[-3:]) for t, m in missing.items() if m}
+        assert len(msgs[c.COMMANDS]) == STEPS and all(len(msgs[t]) == STEPS for t in stamped)
         config = json.loads(msgs[c.CONTROLLER_CONFIG][-1][1].data)
         assert config["variant"] == variant
         status = [json.loads(m.data) for _, m in msgs[c.SIM_STATUS]]

@@ -18,6 +18,7 @@ PACKAGES = (
     "tde_sim_node",
     "tde_controller_node",
     "tde_analysis",
+    "tde_viz",
     "tde_bringup",
 )
 # the rosdep key of each third-party module the packages import
@@ -46,6 +47,8 @@ MODULE_KEYS = {
     "builtin_interfaces": "builtin_interfaces",
     "lifecycle_msgs": "lifecycle_msgs",
     "trajectory_msgs": "trajectory_msgs",
+    "visualization_msgs": "visualization_msgs",
+    "foxglove": "python3-foxglove-sdk-pip",
 }
 
 

@@ -47,11 +47,12 @@ def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tm
             env,
             tmp_path / "recorder.log",
         ),
+        start([exe("tde_msgs_bridge", "markers")], env, tmp_path / "markers.log"),
     ]
     try:
         assert wait_for_text(tmp_path / "controller.log", "claimed", timeout=60)
         r = subprocess.run(
-            program("describe_parameters", "controller", "simulator", "recorder"),
+            program("describe_parameters", "controller", "simulator", "recorder", "markers"),
             env=env,
             capture_output=True,
             text=True,
@@ -71,7 +72,7 @@ def test_every_parameter_is_described_ranged_and_fixed_unless_a_gain(ros_env, tm
     problems = []
     for node, params in found.items():
         ours = {n: d for n, d in params.items() if not n.startswith("qos_overrides.")}
-        assert len(ours) >= 7, (node, sorted(ours))
+        assert len(ours) >= (6 if node == "markers" else 7), (node, sorted(ours))
         for name, d in ours.items():
             if not d["description"]:
                 problems.append(f"{node}.{name}: no description")

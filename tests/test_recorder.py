@@ -77,7 +77,10 @@ def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_pa
         assert qos, entry
         name = entry["topic_metadata"]["name"]
         assert qos[0]["reliability"] == "reliable"
-        assert qos[0]["durability"] == ("transient_local" if name in contract.LATCHED_TOPICS else "volatile")
+        # as the publishers offer (contract.data_qos); a topic never published is listed, volatile
+        published = name in contract.LATCHED_TOPICS or name in (contract.JOINT_STATES, contract.COMMANDS)
+        assert qos[0]["durability"] == ("transient_local" if published else "volatile"), name
+        assert published or entry["message_count"] == 0, entry
 
     from mcap.reader import make_reader
     from mcap.records import Chunk
@@ -98,6 +101,29 @@ def test_records_everything_and_stops_on_sim_finished(repo_root, ros_env, tmp_pa
     assert info["topics"][contract.JOINT_STATES] == {"type": "sensor_msgs/msg/JointState", "count": N}
     assert info["topics"][contract.COMMANDS]["count"] == N
     assert info["topics"][contract.CLOCK]["count"] == 0
+
+
+def test_a_recorder_that_matches_after_the_first_messages_still_records_them(repo_root, ros_env, tmp_path):
+    """DDS discovery is not symmetric: a writer may send to a reader that has not matched it yet,
+    which drops what comes (a lock-step bag of two graphs at once missed 108 references).
+    The data topics are transient local, so a reader that matches late gets them from the first;
+    here the recorder starts after the first messages were published (before: none of them)."""
+    env = ros_env()
+    out = tmp_path / "late"
+    pub = _publisher(env, 1000, "status", "early")
+    try:
+        assert pub.stdout.readline().strip() == "early"
+        rec = _start(repo_root, env, tmp_path, f"out:={out}", "drain_timeout_s:=3.0")
+        try:
+            rec_out, rec_err = rec.communicate(timeout=30)
+            pub.communicate(timeout=10)
+        finally:
+            rec.kill()
+    finally:
+        pub.kill()
+    assert rec.returncode == 0, rec_err
+    assert "drain timeout" not in rec_err, rec_err
+    _check_content(read_bag(out), 1000)  # every message, from index 0, in order
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])

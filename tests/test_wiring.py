@@ -120,7 +120,10 @@ def test_every_argument_has_a_default_and_a_meaning():
 def test_lockstep_and_real_time_differ_where_the_wiring_says():
     lockstep = {n.name: n.parameters for n in graph_nodes({}, "bag")}
     realtime = {n.name: n.parameters for n in graph_nodes({"lockstep": False}, "bag")}
-    assert [n.name for n in graph_nodes({}, "bag")] == list(START_ORDER)
+    assert [n.name for n in graph_nodes({}, "bag")] == [n for n in START_ORDER if n != "live"]
+    assert [n.name for n in graph_nodes({"live": True}, "bag")] == list(START_ORDER)
+    assert lockstep["recorder"]["draw_markers"] is True
+    assert {n.name: n.parameters for n in graph_nodes({"markers": False}, "bag")}["recorder"]["draw_markers"] is False
     assert lockstep["controller"]["state_timeout_s"] == 0.0 and realtime["controller"]["state_timeout_s"] == 0.25
     assert lockstep["simulator"]["lockstep"] is True and realtime["simulator"]["lockstep"] is False
     changed = {
@@ -139,6 +142,7 @@ def test_lockstep_and_real_time_differ_where_the_wiring_says():
         {},
         {"variant": "task_ntsm", "case": "3", "seed": "7", "duration_s": "2.5", "lockstep": "false"},
         {"reading": "estimate", "cumulative": "true", "cpu_latency_us": "-1", "namespace": "/arm1"},
+        {"markers": "false", "live": "true"},
     ],
 )
 def test_the_launch_file_starts_what_tde_graph_starts(monkeypatch, tmp_path, given):
@@ -160,6 +164,8 @@ def test_the_launch_file_starts_what_tde_graph_starts(monkeypatch, tmp_path, giv
         cumulative=a["cumulative"],
         cpu_latency_us=a["cpu_latency_us"],
         namespace=a["namespace"] or None,
+        markers=a["markers"],
+        live=a["live"],
     )
     assert [(n.kwargs["name"], n.kwargs["package"], n.kwargs["executable"]) for n in nodes] == [s[:3] for s in started]
     for node, (name, _, _, params, ros_args) in zip(nodes, started, strict=True):

@@ -9,7 +9,8 @@ EXECUTABLES = {
     "tde_core": ("tde-experiment", "tde-demo-swing"),
     "tde_sim_node": ("simulator",),
     "tde_controller_node": ("controller",),
-    "tde_msgs_bridge": ("recorder",),
+    "tde_msgs_bridge": ("recorder", "markers"),
+    "tde_viz": ("tde-live",),
 }
 
 

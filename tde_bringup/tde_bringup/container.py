@@ -26,6 +26,7 @@ COMPONENTS = {
     "simulator": "tde_sim_node.simulator",
     "controller": "tde_controller_node.controller",
     "recorder": "tde_msgs_bridge.recorder",
+    "markers": "tde_msgs_bridge.markers",
 }
 
 

@@ -1,8 +1,10 @@
 """tde-graph: start recorder, controller and simulator as three processes
 (the stand-in for `ros2 launch tde_bringup tde_graph.launch.py`, which
 this machine lacks), wait for the run to end, shut all down cleanly and print
-the bag path. `--composed`: the simulator and the controller in one process
-(tde_bringup's `container`), the recorder in its own. `--params-file FILE`: a
+the bag path. `--no-markers`: the recorder draws no markers of the arm; `--live`
+adds tde_viz's tde-live (Foxglove on ws://127.0.0.1:8765). `--composed`: the
+simulator and the controller in one process (tde_bringup's `container`), the
+recorder in its own. `--params-file FILE`: a
 ROS 2 parameters file for every process (a section per node: controller, simulator,
 recorder; `/**` for all), which replaces tde-graph's own settings (`--param` and
 `--sim-param` win over it); whatever follows `--ros-args` goes to every process
@@ -176,7 +178,7 @@ class Graph:
         return p.wait()
 
     def stop_all(self):
-        for name in ("container", "simulator", "controller", "recorder"):
+        for name in ("container", "simulator", "controller", "recorder", "live"):
             self.stop(name)
         for log in self.logs.values():
             log.close()
@@ -229,6 +231,8 @@ def run_graph(
     namespace=None,
     robot="planar2",
     engine="auto",
+    markers=True,
+    live=False,
 ) -> dict:
     """Run one experiment over ROS; returns {"bag": path, "returncodes": {...}}.
     `progress(fraction)` and `monitor({name: Popen})` are called while it runs. The simulator holds
@@ -244,7 +248,9 @@ def run_graph(
     directory runs short of room during the run (log_space). `namespace` (e.g. /arm1): every node
     in it, its topics under it, and /clock remapped to <namespace>/clock, so two graphs run side by
     side on one domain without hearing each other. `robot` (tde_description) and `engine` (native,
-    mujoco, auto) pick the arm and its physics."""
+    mujoco, auto) pick the arm and its physics. `markers`: the recorder draws the arm into the bag
+    and onto /tde/markers. `live`: tde_viz's tde-live too, serving the graph to Foxglove on
+    ws://127.0.0.1:8765."""
     env = workspace_env(env)
     ns = namespace_of(namespace)
     ros_args = namespace_args(ns) + list(ros_args)
@@ -286,6 +292,8 @@ def run_graph(
                     "variant": variant,
                     "robot": robot,
                     "engine": engine,
+                    "markers": bool(markers),
+                    "live": bool(live),
                     "case": str(case),
                     "reading": reading,
                     "cumulative": bool(cumulative),
@@ -299,8 +307,10 @@ def run_graph(
         }
         extra = {"controller": controller_params or {}, "simulator": sim_params or {}}
         params = {name: {**_without(n.parameters, sections, name), **extra.get(name, {})} for name, n in nodes.items()}
-        recorder = nodes["recorder"]
-        g.start("recorder", recorder.package, recorder.executable, params["recorder"], log_dir, **files)
+        for name in ("recorder", "live"):
+            if name in nodes:
+                n = nodes[name]
+                g.start(name, n.package, n.executable, params[name], log_dir, **files)
         if composed:
             params = write_params_file(
                 # a params file names nodes fully: in a namespace, "/arm1/controller"
@@ -383,6 +393,8 @@ def main(argv=None) -> int:
         metavar="US",
         help=f"{arg['cpu_latency_us'].description} (/dev/cpu_dma_latency)",
     )
+    ap.add_argument("--no-markers", action="store_true", help="the recorder draws no markers of the arm")
+    ap.add_argument("--live", action="store_true", help=arg["live"].description)
     ap.add_argument("--namespace", metavar="NS", help=arg["namespace"].description)
     ap.add_argument(
         "--log-dir",
@@ -440,6 +452,8 @@ def main(argv=None) -> int:
             namespace=args.namespace,
             robot=args.robot,
             engine=args.engine,
+            markers=not args.no_markers,
+            live=args.live,
         )
         bar.close()
     except (FileNotFoundError, ValueError) as exc:

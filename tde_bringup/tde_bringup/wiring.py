@@ -14,7 +14,10 @@ needs another value, its default (the nodes' own specs); the graph's own choices
 - real time: the watchdog guards the stream (0.25 s), /tde/diagnostics at 100 Hz, to leave CPU for
   the 1 kHz loop (docs/performance.md);
 - while it runs the simulator keeps the CPUs' wake-up latency at 0 us (idle CPUs poll; needs root,
-  else it says so and runs on); -1 leaves the system's idle states alone.
+  else it says so and runs on); -1 leaves the system's idle states alone;
+- the recorder draws the arm into the bag and onto /tde/markers (30 Hz of simulated time;
+  tde_msgs_bridge.markers), so every bag holds them; `markers` false leaves them out;
+- `live` adds tde_viz's tde-live, a Foxglove WebSocket server on ws://127.0.0.1:8765.
 """
 
 from __future__ import annotations
@@ -71,6 +74,8 @@ def _arguments() -> dict[str, Argument]:
         "cpu_latency_us": Argument(
             0, "while the run lasts, CPU wake-up latency <= this many us (needs root; 0: idle CPUs poll); -1: leave it"
         ),
+        "markers": Argument(True, "draw the arm, the desired path and the error into the bag and on /tde/markers"),
+        "live": Argument(False, "serve the graph to Foxglove on ws://127.0.0.1:8765 (tde_viz's tde-live)"),
         "namespace": Argument("", "run the graph in this namespace (e.g. /arm1), with its own /clock; '' the root"),
         "out": Argument("", "the bag directory to create (default: bags/<variant>_case<case>_<UTC time>)"),
         "params_file": Argument(
@@ -81,7 +86,7 @@ def _arguments() -> dict[str, Argument]:
 
 ARGUMENTS = _arguments()
 
-START_ORDER = ("recorder", "controller", "simulator")  # the readers first: nothing published is missed
+START_ORDER = ("recorder", "live", "controller", "simulator")  # the readers first: nothing published is missed
 CLOCK_DECIMATION = 10  # /clock every 10 simulated ms
 REALTIME_STATE_TIMEOUT_S = 0.25
 REALTIME_DIAGNOSTICS_DECIMATION = 10
@@ -113,13 +118,19 @@ def parse_arguments(values: dict) -> dict:
 
 
 def graph_nodes(arguments: dict, out: str) -> tuple[NodeLaunch, ...]:
-    """The graph's nodes in start order (`START_ORDER`) with their settings for `arguments`
-    (parse_arguments' values) and the bag directory `out`."""
+    """The graph's nodes in start order (`START_ORDER`; live only when `live` is true) with their
+    settings for `arguments` (parse_arguments' values) and the bag directory `out`."""
     a = parse_arguments(arguments)
     scenario = {"robot": a["robot"], "case": str(a["case"]), "reading": a["reading"], "cumulative": a["cumulative"]}
     lockstep = a["lockstep"]
     nodes = {
-        "recorder": NodeLaunch("recorder", "tde_msgs_bridge", "recorder", {"out": str(out), "use_sim_time": True}),
+        "recorder": NodeLaunch(
+            "recorder",
+            "tde_msgs_bridge",
+            "recorder",
+            {"out": str(out), "use_sim_time": True, "draw_markers": a["markers"]},
+        ),
+        "live": NodeLaunch("live", "tde_viz", "tde-live", {"use_sim_time": True}),
         "controller": NodeLaunch(
             "controller",
             "tde_controller_node",
@@ -149,7 +160,7 @@ def graph_nodes(arguments: dict, out: str) -> tuple[NodeLaunch, ...]:
             },
         ),
     }
-    return tuple(nodes[name] for name in START_ORDER)
+    return tuple(nodes[name] for name in START_ORDER if a["live"] or name != "live")
 
 
 def default_bag_dir(parent, variant: str, case, robot: str = "planar2") -> Path:

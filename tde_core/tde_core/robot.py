@@ -56,6 +56,19 @@ def require_ee_frame(urdf_text: str, ee_frame: str) -> None:
         raise ValueError(f"unknown ee_frame {ee_frame!r}: the URDF's links are {', '.join(links)}")
 
 
+def tip_link(urdf_text: str) -> str:
+    """The link of a serial URDF that is no joint's parent: its tip, the default end effector of a
+    URDF that comes without one (a real arm's robot_description). ValueError naming the tips when
+    the URDF branches."""
+    links = urdf_links(urdf_text)  # a ValueError if it is no URDF
+    joints = ET.fromstring(urdf_text).iter("joint")
+    parents = {j.find("parent").get("link") for j in joints if j.find("parent") is not None}
+    tips = [link for link in links if link not in parents]
+    if len(tips) != 1:
+        raise ValueError(f"the URDF has {len(tips)} tip links ({', '.join(tips)}): name the end effector's link")
+    return tips[0]
+
+
 def _task_axes(task_axes: Sequence[int]) -> tuple[int, ...]:
     try:
         axes = tuple(int(a) for a in task_axes)
@@ -140,6 +153,16 @@ class RobotKinematics:
         q = self._q("q", q)
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data, self.frame_id).translation[self._rows].copy()
+
+    def chain_points(self, q: ArrayLike) -> np.ndarray:
+        """The arm as a polyline, (n + 2, 3) world positions [m]: the root's origin, each joint's
+        origin from the base to the tip, and the ee frame's origin (what a drawing of the arm
+        joins: tde_viz's markers, tde_analysis's animation). All three axes, whatever task_axes."""
+        q = self._q("q", q)
+        pin.forwardKinematics(self.model, self.data, q)
+        ee = pin.updateFramePlacement(self.model, self.data, self.frame_id).translation
+        joints = [self.data.oMi[j].translation for j in range(1, self.model.njoints)]
+        return np.array([np.zeros(3), *joints, ee])
 
     def jacobian(self, q: ArrayLike) -> np.ndarray:
         """J(theta) of eq 5 (dx = J dtheta): the ee frame's linear Jacobian (LOCAL_WORLD_ALIGNED)

@@ -24,6 +24,10 @@ message <-> numpy conversions. Standard messages only.
                                                             a protective stop (transient local; on each change)
 /robot_description           std_msgs/String               the simulated arm's URDF (tde_description), once, transient
                                                             local, as a ROS driver publishes its robot's
+/tde/markers                  visualization_msgs/MarkerArray the arm, the desired path, the end effector's trail and
+                                                            the error, at 30 Hz of the states' stamps (tde_viz)
+/tde/tracking_error          sensor_msgs/JointState        e = x_d - x (named e_x, e_y, e_z, e_norm) with each array
+                                                            of /tde/markers
 """
 
 from __future__ import annotations
@@ -49,6 +53,8 @@ SIM_STATUS = "/sim/status"
 CONTROLLER_CONFIG = "/tde/controller_config"
 HEALTH = "/diagnostics"
 ROBOT_DESCRIPTION = "/robot_description"
+MARKERS = "/tde/markers"
+TRACKING_ERROR = "/tde/tracking_error"
 LATCHED_TOPICS = (SIM_STATUS, CONTROLLER_CONFIG, HEALTH, ROBOT_DESCRIPTION)
 
 
@@ -102,6 +108,8 @@ TOPIC_TYPES = {
     CONTROLLER_CONFIG: "std_msgs/msg/String",
     HEALTH: "diagnostic_msgs/msg/DiagnosticArray",
     ROBOT_DESCRIPTION: "std_msgs/msg/String",
+    MARKERS: "visualization_msgs/msg/MarkerArray",
+    TRACKING_ERROR: "sensor_msgs/msg/JointState",
 }
 
 
@@ -114,12 +122,23 @@ def msg_class(type_name: str):
 
 
 def data_qos():
-    """Reliable, keep-last 1000 (1 s at 1 kHz). Not keep-all: a keep-all writer blocks, then fails
-    to publish, when a reader dies without saying so (a killed controller), and the simulator must
-    survive that. A reader more than 1000 messages behind would lose the oldest."""
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+    """Reliable, keep-last 1000 (1 s at 1 kHz), transient local. Not keep-all: a keep-all writer
+    blocks, then fails to publish, when a reader dies without saying so (a killed controller), and
+    the simulator must survive that. A reader more than 1000 messages behind would lose the oldest.
 
-    return QoSProfile(history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE, depth=1000)
+    Transient local so that a transient-local reader (the recorder) that matches a writer after
+    its first messages still gets them, up to 1000: DDS discovery is not symmetric, and a writer
+    may count a reader as matched, and send to it, while that reader has not matched the writer
+    yet and drops what comes. A volatile reader (the controller's inputs, latest_qos) gets only
+    what is published after it matched, as before."""
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        depth=1000,
+    )
 
 
 def lossless_qos():
@@ -296,6 +315,8 @@ def final_status_problem(doc: dict, run_id) -> str | None:
 CONTROLLER_HARDWARE_ID = "tde_controller"
 SIMULATOR_HARDWARE_ID = "tde_simulator"
 RECORDER_HARDWARE_ID = "tde_recorder"
+MARKERS_HARDWARE_ID = "tde_markers"
+LIVE_HARDWARE_ID = "tde_live"
 HEALTH_PERIOD_S = 1.0  # every node reports once a second (and the controller on each change too)
 
 

@@ -1,9 +1,12 @@
 """The recorder node: write topics, serialized bytes untouched, to a rosbag2 (MCAP) bag.
 
-`topics` (default: the contract's, relative, so they follow the recorder's namespace) may name any topic: a
-contract topic is subscribed at once with
-its contract type; another once a publisher shows its type in the graph, as `ros2 bag record`
-does, with a QoS that matches its publishers (best effort if one is). It stops on SIGINT/SIGTERM,
+`topics` (default: the contract's, relative, so they follow the recorder's namespace) may name any topic.
+Each is subscribed once a publisher of it is in the graph, as `ros2 bag record` does, with a QoS
+that matches its publishers (best effort if one is, transient local if all are): a contract
+topic with its contract type, another with the type the graph shows. The contract's latched
+topics (/sim/status and the like) are subscribed at once. The data topics of the simulator and
+the controller are transient local (contract.data_qos), so a subscription that matches late
+still gets their first messages. It stops on SIGINT/SIGTERM,
 after `duration_s` (0: no limit), or (stop_on_sim_finished) once /sim/status says
 "finished"/"error" and every topic it records has received the "published" count that status
 reports, or drain_timeout_s passed. Only the simulator that started the run ends it: a final status
@@ -28,7 +31,7 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.serialization import deserialize_message  # noqa: E402
+from rclpy.serialization import deserialize_message, serialize_message  # noqa: E402
 from rosbags.rosbag2.enums import CompressionFormat, CompressionMode  # noqa: E402
 from rosbags.typesys import Stores, get_typestore  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
@@ -36,6 +39,8 @@ from std_msgs.msg import String  # noqa: E402
 from tde_msgs_bridge import contract  # noqa: E402
 from tde_msgs_bridge.bag_writer import bag_writer  # noqa: E402
 from tde_msgs_bridge.log_space import console  # noqa: E402
+from tde_msgs_bridge.markers import PARAMETERS as MARKER_PARAMETERS  # noqa: E402
+from tde_msgs_bridge.markers import MarkerMaker  # noqa: E402
 from tde_msgs_bridge.node_runner import StopFlag, run_nodes  # noqa: E402
 from tde_msgs_bridge.parameters import Spec, declare, describe  # noqa: E402
 
@@ -107,14 +112,18 @@ def parameters(stamp: str) -> dict:
         "out": Spec(f"bags/{stamp}", "the bag directory to create; it must not exist"),
         "topics": Spec(
             [contract.node_topic(t) for t in contract.TOPIC_TYPES],
-            "topics to record, each once (relative ones in the recorder's namespace); one outside the contract "
-            "once a publisher shows its type",
+            "topics to record, each once (relative ones in the recorder's namespace), each from when a publisher "
+            "of it is in the graph",
         ),
         "stop_on_sim_finished": Spec(True, "stop once the run's simulator finished and its messages arrived"),
         "drain_timeout_s": Spec(5.0, "the longest wait for those messages [s]", (0.0, 3600.0)),
         "duration_s": Spec(0.0, "stop after this long [s]; 0: no limit", (0.0, 1e6)),
         "min_free_mb": Spec(20.0, "below this much room on the bag's disk, close the bag and exit 1 [MB]", (0.0, 1e6)),
         "compression": Spec("zstd", "MCAP chunk compression: zstd or none"),
+        "draw_markers": Spec(
+            True, "draw the arm into the bag and onto /tde/markers and /tde/tracking_error (tde_msgs_bridge.markers)"
+        ),
+        **{f"markers.{name}": spec for name, spec in MARKER_PARAMETERS.items()},
     }
 
 
@@ -166,6 +175,13 @@ class Recorder(Node):
         )
         if problem:
             raise ValueError(problem)
+        drawn = (contract.MARKERS, contract.TRACKING_ERROR)  # what the maker writes, not recorded from the graph
+        maker = None
+        if p["draw_markers"] and {contract.JOINT_STATES, contract.MARKERS} <= set(keys):
+            try:
+                maker = MarkerMaker({name: p[f"markers.{name}"] for name in MARKER_PARAMETERS})
+            except ValueError as exc:  # a value out of its range, named
+                raise ValueError(f"markers.{exc}") from None
         describe(node, specs)  # every check passed: the ranges and read-only flags go on
 
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -211,44 +227,83 @@ class Recorder(Node):
                 log.error(f"{reason}; closing the bag with what it has")
             stop.set(reason)  # the node_runner's flag, through after_spin
 
+        def write(topic, conn, data):
+            try:
+                writer.write(conn, time.time_ns(), data)
+            except OSError as exc:  # ENOSPC and the like: what was written stays readable
+                fail(f"cannot write to {out}: {exc.strerror or exc}")
+                return False
+            counts[topic] += 1
+            return True
+
+        drawing = {}  # the maker's input topics -> its method; its outputs -> (connection, publisher)
+        if maker is not None:
+            drawing = {
+                contract.JOINT_STATES: maker.state_message,
+                contract.REFERENCE: maker.reference,
+                contract.EE_POSE_TRUE: maker.true_pose,
+                contract.ROBOT_DESCRIPTION: lambda data: maker.description(deserialize_message(data, String)),
+            }
+
         def make_callback(topic, conn):
+            draw = drawing.get(topic)
+
             def on_message(data):
                 if failure or closed:
                     return
-                try:
-                    writer.write(conn, time.time_ns(), data)
-                except OSError as exc:  # ENOSPC and the like: what was written stays readable
-                    fail(f"cannot write to {out}: {exc.strerror or exc}")
+                if not write(topic, conn, data):
                     return
-                counts[topic] += 1
                 if topic == contract.SIM_STATUS:
                     on_status(data)
+                if draw is not None:
+                    for drawn_topic, msg in draw(data):
+                        conn_out, pub = outputs[drawn_topic]
+                        if write(drawn_topic, conn_out, serialize_message(msg)):
+                            pub.publish(msg)
 
             return on_message
 
-        pending = {}  # topic -> when it was first looked for: not a contract topic, its type from the graph
+        pending = {}  # topic -> when it was last looked for; subscribed once a publisher is in the graph
 
-        def subscribe(topic, msgtype):
-            name = full_name[topic]
-            qos = _writable_qos(node, topic, name)
+        def connect(topic, msgtype, qos):
+            """The bag's connection for `topic`: None when rosbags' Jazzy store or this Python does
+            not know the type (logged, and the topic no longer counted)."""
             try:
-                conn = writer.add_connection(
-                    name,
+                contract.msg_class(msgtype)
+                return writer.add_connection(
+                    full_name[topic],
                     msgtype,
                     typestore=typestore,
                     serialization_format="cdr",
                     offered_qos_profiles=[rosbags_qos(qos)],
                 )
-                cls = contract.msg_class(msgtype)
-            except Exception as exc:  # a type rosbags' Jazzy store or this Python does not know
+            except Exception as exc:
                 log.error(f"cannot record {topic} ({msgtype}): {exc}")
                 counts.pop(topic, None)
+                return None
+
+        def subscribe(topic, msgtype):
+            name = full_name[topic]
+            qos = _writable_qos(node, topic, name)
+            conn = connect(topic, msgtype, qos)
+            if conn is None:
                 return
-            node.create_subscription(cls, name, make_callback(topic, conn), qos, raw=True)
+            node.create_subscription(contract.msg_class(msgtype), name, make_callback(topic, conn), qos, raw=True)
             log.info(f"recording {name} ({msgtype})")
 
+        outputs = {}  # the maker's topics: written and published by the recorder itself
+        if maker is not None:
+            qos = contract.latest_qos(10)
+            for topic in drawn:
+                msgtype = contract.TOPIC_TYPES[topic]
+                full_name.setdefault(topic, node.resolve_topic_name(contract.node_topic(topic)))
+                counts.setdefault(topic, 0)
+                conn = connect(topic, msgtype, qos)  # a known type: never None
+                outputs[topic] = (conn, node.create_publisher(contract.msg_class(msgtype), full_name[topic], qos))
         for topic in counts:
-            if topic in contract.TOPIC_TYPES:
+            if topic in outputs:
+                continue
+            if topic in contract.LATCHED_TOPICS:
                 subscribe(topic, contract.TOPIC_TYPES[topic])
             else:
                 pending[topic] = time.monotonic()
@@ -269,9 +324,11 @@ class Recorder(Node):
             warning = None
             if min_free_mb and free_mb < 2 * min_free_mb:
                 warning = f"{free_mb:.0f} MB free on the bag's disk (it stops below {min_free_mb:g} MB)"
-            elif pending:
-                warning = f"no publisher yet for {sorted(pending)}"
+            elif any(t not in contract.TOPIC_TYPES for t in pending):
+                warning = f"no publisher yet for {sorted(t for t in pending if t not in contract.TOPIC_TYPES)}"
             extra = {"free_mb": f"{free_mb:.0f}", "bag": str(out)}
+            if maker is not None:  # what the markers drew, and the last thing wrong with a state
+                extra.update(markers=maker.problem or maker.state, marker_arrays=maker.counts["arrays"])
             pub_health.publish(
                 health.msg(
                     node.get_clock().now().to_msg(),
@@ -291,7 +348,10 @@ class Recorder(Node):
         checked = {"free": 0.0, "health": 0.0}
 
         def find_pending():
-            """Topics not in the contract: subscribed once a publisher shows their type in the graph."""
+            """Subscribe to each topic once a publisher of it is in the graph, with the QoS its
+            publishers offer (_writable_qos): a contract topic with its contract type, another
+            with the type the graph shows. A topic outside the contract without a publisher is
+            warned about every 5 s; the contract's (/clock, /sim/ee_pose_true on a real arm) not."""
             if not pending:
                 return
             types = dict(node.get_topic_names_and_types())
@@ -299,12 +359,15 @@ class Recorder(Node):
                 found = types.get(full_name[topic])
                 if found and node.count_publishers(full_name[topic]):
                     del pending[topic]
+                    if topic in contract.TOPIC_TYPES:
+                        subscribe(topic, contract.TOPIC_TYPES[topic])
+                        continue
                     if len(found) > 1:
                         log.error(f"{topic} is published with {len(found)} types {found}: not recorded")
                         counts.pop(topic, None)
                         continue
                     subscribe(topic, found[0])
-                elif time.monotonic() - pending[topic] > 5.0:
+                elif topic not in contract.TOPIC_TYPES and time.monotonic() - pending[topic] > 5.0:
                     pending[topic] = time.monotonic()
                     log.warning(f"{full_name[topic]}: no publisher in the graph yet; recording it once one appears")
 
@@ -342,6 +405,8 @@ class Recorder(Node):
             closed.append(reason)
             reserve.unlink(missing_ok=True)
             try:
+                for topic in [t for t in pending if t in contract.TOPIC_TYPES]:  # never published: listed, 0 messages
+                    connect(topic, contract.TOPIC_TYPES[topic], contract.lossless_qos())
                 writer.close()
             except OSError as exc:
                 failure.append(f"cannot close {out}")

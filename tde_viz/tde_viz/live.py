@@ -1,0 +1,198 @@
+"""tde-live: the graph's topics served to Foxglove as the run goes, over a WebSocket.
+
+    ros2 run tde_viz tde-live                      # ws://127.0.0.1:8765
+    ros2 run tde_viz tde-live --ros-args -p port:=8766 -p live_rate_hz:=20
+    tde-graph --live ...                            # the same node beside the graph
+
+A Foxglove WebSocket server (foxglove-sdk; its protocol is `foxglove.sdk.v1`) on `host`:`port`,
+127.0.0.1:8765 by default: only this machine reaches it unless another host is given. Each topic of
+`topics` is subscribed, raw and best effort (it never holds a writer back, and its own process
+keeps it off the control loop), once a publisher of it is in the graph, and forwarded as its CDR
+bytes with its `ros2msg` schema (the message definition with its dependencies, as a bag holds it):
+no decode and re-encode. A topic is forwarded at most `live_rate_hz` times a wall-clock second
+(the 1 kHz ones are decimated; the newest message goes); the latched topics (/robot_description,
+/sim/status, /tde/controller_config, /diagnostics) whole, and their last message again to each
+client that subscribes later, as a transient-local reader would get it.
+
+Foxglove desktop: Open connection -> Foxglove WebSocket -> ws://127.0.0.1:8765.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+
+apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from rclpy.node import Node  # noqa: E402
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+
+from tde_msgs_bridge import contract as c  # noqa: E402
+from tde_msgs_bridge.node_runner import run_nodes, steady_timer  # noqa: E402
+from tde_msgs_bridge.parameters import Spec, declare, describe  # noqa: E402
+
+PARAMETERS = {
+    "host": Spec("127.0.0.1", "the address the WebSocket server binds (127.0.0.1: this machine only)"),
+    "port": Spec(8765, "its TCP port (0: one the system picks, logged)", (0, 65535)),
+    "live_rate_hz": Spec(50.0, "the most messages a topic forwards per wall-clock second [Hz]", (0.1, 1000.0)),
+    "topics": Spec(
+        [c.node_topic(t) for t in c.TOPIC_TYPES],
+        "topics to forward (relative ones in the node's namespace), each from when a publisher of it is in the graph",
+    ),
+}
+
+
+def ros2msg_schema(msgtype: str) -> bytes:
+    """The `ros2msg` schema of a message type: its definition and those of the types it holds, as
+    MCAP bags and Foxglove take it (rosbags' Jazzy type store writes the same into our bags).
+    ValueError for a type the store does not know."""
+    from rosbags.typesys import Stores, get_typestore
+
+    try:
+        text, _ = get_typestore(Stores.ROS2_JAZZY).generate_msgdef(msgtype, ros_version=2)
+    except Exception as exc:  # rosbags' TypesysError for an unknown type
+        raise ValueError(f"no message definition for {msgtype}: {exc}") from None
+    return text.encode()
+
+
+class Live(Node):
+    """The live view's node: the subscriptions, the server and its channels."""
+
+    def __init__(self):
+        super().__init__("live")
+        import foxglove
+
+        p = declare(self, PARAMETERS)
+        problem = (
+            (not 0 <= p["port"] <= 65535 and f"port must be in [0, 65535], got {p['port']}")
+            or (
+                not 0.1 <= p["live_rate_hz"] <= 1000.0
+                and f"live_rate_hz must be in [0.1, 1000], got {p['live_rate_hz']}"
+            )
+            or (not p["host"] and "host must be an address to bind, e.g. 127.0.0.1; got an empty string")
+        )
+        if problem:
+            raise ValueError(problem)
+        names = {}
+        for t in p["topics"]:
+            try:
+                names[t] = self.resolve_topic_name(t)
+            except Exception:
+                raise ValueError(f"topics: {t!r} is not a valid topic name") from None
+        describe(self, PARAMETERS)
+        self.min_gap_s = 1.0 / p["live_rate_hz"]
+        self.pending = dict(names)  # topic as given -> its full name, until a publisher shows up
+        self.channels: dict = {}  # full name -> (channel, latched, [last forward time], [last message])
+        self.counts = {"forwarded": 0, "decimated": 0}
+        listener = _listener(self)
+        try:
+            self.server = foxglove.start_server(
+                name="tde-live", host=p["host"], port=p["port"], server_listener=listener
+            )
+        except Exception as exc:  # an address in use, or one this machine does not have
+            raise ValueError(f"cannot serve on {p['host']}:{p['port']}: {exc}") from None
+        self.url = f"ws://{p['host']}:{self.server.port}"
+        self.get_logger().info(f"serving {self.url} (Foxglove WebSocket, foxglove.sdk.v1)")
+        self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
+        self.health = c.HealthReport(self.get_fully_qualified_name(), c.LIVE_HARDWARE_ID, rate_of="forwarded")
+        steady_timer(self, 0.2, self.find_publishers)
+        steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
+        self.find_publishers()
+
+    def find_publishers(self):
+        """Subscribe to each topic once a publisher shows its type in the graph."""
+        if not self.pending:
+            return
+        types = dict(self.get_topic_names_and_types())
+        for topic, name in list(self.pending.items()):
+            found = types.get(name)
+            if not found or not self.count_publishers(name):
+                continue
+            del self.pending[topic]
+            if len(found) > 1:
+                self.get_logger().error(f"{name} is published with {len(found)} types {found}: not forwarded")
+                continue
+            self.forward(topic, name, found[0])
+
+    def forward(self, topic, name, msgtype):
+        import foxglove
+
+        key = topic if topic.startswith("/") else "/" + topic
+        latched = key in c.LATCHED_TOPICS
+        try:
+            cls = c.msg_class(msgtype)
+            schema = foxglove.Schema(name=msgtype, encoding="ros2msg", data=ros2msg_schema(msgtype))
+        except Exception as exc:
+            self.get_logger().error(f"cannot forward {name} ({msgtype}): {exc}")
+            return
+        channel = foxglove.Channel(name, message_encoding="cdr", schema=schema)
+        entry = (channel, latched, [0.0], [None])
+        self.channels[name] = entry
+        qos = (
+            c.status_qos()
+            if latched
+            else QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+        )
+        self.create_subscription(cls, name, lambda data, e=entry: self.on_message(e, data), qos, raw=True)
+        self.get_logger().info(f"forwarding {name} ({msgtype})")
+
+    def on_message(self, entry, data):
+        channel, latched, last, held = entry
+        if latched:
+            held[0] = data
+        else:
+            now = time.monotonic()
+            if now - last[0] < self.min_gap_s:
+                self.counts["decimated"] += 1
+                return
+            last[0] = now
+        if channel.has_sinks():
+            channel.log(data, log_time=time.time_ns())
+            self.counts["forwarded"] += 1
+
+    def resend_latched(self, topic):
+        """A client subscribed to `topic`: a latched one's last message goes out again."""
+        entry = self.channels.get(topic)
+        if entry is not None and entry[1] and entry[3][0] is not None:
+            entry[0].log(entry[3][0], log_time=time.time_ns())
+
+    def publish_health(self):
+        extra = {"url": self.url, "channels": len(self.channels)}
+        state = f"serving {len(self.channels)} topic(s)"
+        self.pub_health.publish(
+            self.health.msg(self.get_clock().now().to_msg(), dict(self.counts), state=state, extra=extra)
+        )
+
+    def destroy_node(self):
+        server = getattr(self, "server", None)
+        if server is not None:
+            server.stop()
+        super().destroy_node()
+
+
+def _listener(node):
+    """The server's callbacks (foxglove.ServerListener; the others keep its defaults): a latched
+    topic's last message goes to a client that subscribes after it was published."""
+    import foxglove
+
+    class Listener(foxglove.ServerListener):
+        def on_subscribe(self, client, channel):
+            node.resend_latched(channel.topic)
+
+    return Listener()
+
+
+def make_node():
+    """The live node, with the parameters given to rclpy.init: for `main`, and for
+    tde_bringup.container."""
+    return Live()
+
+
+def main(args=None):
+    return run_nodes([("live", make_node)], args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
