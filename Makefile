@@ -65,11 +65,12 @@ lint: $(STAMPS)/requirements
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
 
-# Two passes: the tests that start no ROS graph, and the quick refusals marked parallel_safe, on
-# both cores (pytest-xdist); then the graph tests one at a time, since a loaded CPU is what their
+# Two passes: the tests that start no ROS graph, and the graph tests marked parallel_safe
+# (tests/conftest.py), on both cores (pytest-xdist; a file's tests on one worker, so a module's
+# fixture runs once); then the other graph tests one at a time, since a loaded CPU is what their
 # real-time parts must not see.
 test: setup
-	$(RUN_ENV) $(PY) -m pytest tests -q -n 2 -m "unit or parallel_safe" --durations=10
+	$(RUN_ENV) $(PY) -m pytest tests -q -n 2 --dist loadfile -m "unit or parallel_safe" --durations=10
 	$(RUN_ENV) $(PY) -m pytest tests -q -m "graph and not parallel_safe" --durations=25
 
 # the tests that start no ROS process (a quick loop; `make test` runs them too)

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-PARTS = ("inprocess", "arms", "lockstep", "graph", "score", "soak")
+PARTS = ("inprocess", "arms", "lockstep", "graph", "viz", "score", "soak")
 
 
 def _row(name, target, measured, unit, ok, note=""):
@@ -247,7 +247,14 @@ def kernel_profile() -> str:
 
 
 def _graph_run(
-    realtime: bool, duration: float, env=None, cpu_latency_us: int = 0, composed: bool = False, robot="planar2"
+    realtime: bool,
+    duration: float,
+    env=None,
+    cpu_latency_us: int = 0,
+    composed: bool = False,
+    robot="planar2",
+    markers=True,
+    live=False,
 ):
     from tde_analysis.bag import open_bag
     from tde_bringup.graph import run_graph
@@ -275,6 +282,8 @@ def _graph_run(
         cpu_latency_us=cpu_latency_us,
         composed=composed,
         robot=robot,
+        markers=markers,
+        live=live,
     )
     contents = open_bag(out, [c.SIM_STATUS])  # the other topics' counts need no decoding
     final = json.loads(contents.messages[c.SIM_STATUS][-1][1].data)
@@ -419,6 +428,30 @@ def bench_graph(duration=30.0) -> dict:
     }
 
 
+def bench_viz(duration=20.0, pairs=2) -> dict:
+    """Late commands of `tde-graph --realtime` without the markers, with them (the recorder draws
+    them, as shipped), and with them and tde-live serving (no client connected: its best-effort
+    readers of every topic), in alternating runs of `duration` s; the medians."""
+    settings = {"no markers": (False, False), "markers": (True, False), "markers + live view": (True, True)}
+    late = {name: [] for name in settings}
+    for _ in range(pairs):
+        for name, (markers, live) in settings.items():
+            _, final, _, _ = _graph_run(True, duration, markers=markers, live=live)
+            late[name].append(final["late"] / max(final["steps"] - 1, 1) * 100)
+    rows = [
+        _row(
+            f"late commands, {name}",
+            "<= 0.1 %",
+            round(float(np.median(v)), 3),
+            "%",
+            float(np.median(v)) <= 0.1,
+            f"median of {len(v)} real-time runs of {duration:g} s: " + ", ".join(f"{x:.3f}" for x in v),
+        )
+        for name, v in late.items()
+    ]
+    return {"rows": rows, "profiles": {}}
+
+
 _SUBSCRIBER = """
 import signal
 import rclpy
@@ -428,7 +461,7 @@ from tde_msgs_bridge.node_runner import make_executor
 rclpy.init()
 signal.signal(signal.SIGTERM, signal.SIG_DFL)
 node = rclpy.create_node("bench_sub")
-node.create_subscription(JointState, "/bench/js", lambda m: None, c.data_qos())
+node.create_subscription(JointState, "/bench/js", lambda m: None, c.data_reader_qos())
 executor = make_executor(node)   # as the nodes spin
 while True:
     executor.spin_once(timeout_sec=0.05)
@@ -782,6 +815,8 @@ def main(argv=None) -> int:
             results[part] = bench_arms()
         elif part == "graph":
             results[part] = bench_graph(args.graph_duration)
+        elif part == "viz":
+            results[part] = bench_viz()
         elif part == "lockstep":
             results[part] = bench_lockstep(20.0)
             bag = results[part].pop("bag")

@@ -19,6 +19,7 @@ setup(
             "tde-score = tde_analysis.score:main",
             "tde-replay = tde_analysis.replay:main",
             "tde-bag-repair = tde_analysis.bag_repair:main",
+            "tde-animate = tde_analysis.animate:main",
         ],
     },
 )

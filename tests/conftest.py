@@ -168,6 +168,16 @@ PARALLEL_SAFE = {
     "test_container_rejects_bad_component_lists",
     "test_a_bad_parameter_of_one_node_stops_the_container_with_its_reason",
     "test_bad_settings_are_refused_by_name",
+    "test_each_reference_is_reached_and_tracked",
+    "test_wall_clock_stamps_are_tracked_as_the_run_time",
+    "test_a_start_off_the_circle_is_approached_within_the_limits",
+    "test_without_the_approach_the_same_start_spikes_into_the_limits",
+    "test_composed_lockstep_run_matches_in_process_loop",
+    "test_the_bag_holds_the_markers_and_decodes_with_foxglove_libraries",
+    "test_the_foxglove_layout_shows_only_what_the_bag_holds",
+    "test_the_plotjuggler_layout_shows_only_what_the_bag_holds",
+    "test_the_animation_draws_the_arm_whose_tip_is_the_recorded_x",
+    "test_every_parameter_is_described_ranged_and_fixed_unless_a_gain",
 }
 
 

@@ -26,9 +26,10 @@ def _decoder(channel):
     return DecoderFactory().decoder_for("cdr", schema)
 
 
-async def _watch(url, seconds, late_topic):
+async def _watch(url, seconds, late_topic, enough=(60, 20)):
     """Connect, subscribe to WANTED as each is advertised (`late_topic` only after the first
-    /joint_states came), and decode every message with its channel's schema; {topic: [decoded]}."""
+    /joint_states came), and decode every message with its channel's schema, for `seconds` or
+    until `enough` joint states and marker arrays and the late topic came; {topic: [decoded]}."""
     import websockets
 
     got, subs, advertised, later = {}, {}, {}, []
@@ -44,6 +45,12 @@ async def _watch(url, seconds, late_topic):
             await ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": sid, "channelId": ch["id"]}]}))
 
         while time.monotonic() < end:
+            if (
+                len(got.get("/joint_states", ())) >= enough[0]
+                and len(got.get("/tde/markers", ())) >= enough[1]
+                and got.get(late_topic)
+            ):
+                break
             try:
                 msg = await asyncio.wait_for(ws.recv(), 0.5)
             except TimeoutError:
@@ -75,7 +82,7 @@ def test_a_foxglove_client_gets_the_graph_live_and_decodes_it(ros_env, tmp_path)
         url = re.search(r"serving (ws://\S+)", (tmp_path / "live.log").read_text()).group(1)
         assert url.startswith("ws://127.0.0.1:"), url  # loopback unless told otherwise
         graph = subprocess.Popen(
-            [exe("tde_bringup", "tde-graph"), "--duration", "6", "--out", str(tmp_path / "bag")],
+            [exe("tde_bringup", "tde-graph"), "--duration", "4", "--out", str(tmp_path / "bag")],
             env=env,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.PIPE,
@@ -94,7 +101,7 @@ def test_a_foxglove_client_gets_the_graph_live_and_decodes_it(ros_env, tmp_path)
     assert {"/joint_states", "/tde/markers", "/tde/reference", "/effort_controller/commands"} <= set(advertised)
     assert advertised["/joint_states"]["schemaName"] == "sensor_msgs/msg/JointState"
     states, markers = got.get("/joint_states", []), got.get("/tde/markers", [])
-    assert len(states) >= 20 and len(markers) >= 10, {t: len(v) for t, v in got.items()}
+    assert len(states) >= 60 and len(markers) >= 20, {t: len(v) for t, v in got.items()}
     assert all(list(s.name) == ["joint1", "joint2"] and len(s.position) == 2 for s in states)
     stamps = [s.header.stamp.sec * 10**9 + s.header.stamp.nanosec for s in states]
     assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)

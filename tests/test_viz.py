@@ -68,9 +68,11 @@ def test_the_bag_holds_the_markers_and_decodes_with_foxglove_libraries(bag, deco
         assert t in states and all(m.header.frame_id == "world" for m in arr.markers)
         arm = [(p.x, p.y, p.z) for p in by_ns["arm"].points]
         assert len(arm) == 4 and arm[0] == (0.0, 0.0, 0.0)  # root, joint 1, joint 2, end effector
-        q = states[t].position
-        np.testing.assert_allclose(arm[2][:2], (math.cos(q[0]), math.sin(q[0])), atol=1e-12)  # l1 = 1 m
         x = true[t]
+        # case 1, read by the plant: drawn with the plant's link lengths, so the tip is the true x
+        np.testing.assert_allclose(arm[-1], (x.x, x.y, 0.0), atol=1e-12)
+        q = states[t].position
+        assert 0.9 < math.hypot(*arm[2][:2]) < 1.5 and math.atan2(arm[2][1], arm[2][0]) == pytest.approx(q[0])
         trail = by_ns["trail"].points
         assert (trail[-1].x, trail[-1].y, trail[-1].z) == (x.x, x.y, x.z)
         assert len(trail) <= 3 * 30 + 1  # trail_s = 3 s at 30 arrays a second
@@ -165,3 +167,93 @@ def test_the_drawing_keeps_the_last_seconds_and_restarts_with_a_new_run():
     msg.header.stamp.sec, msg.header.stamp.nanosec = 3, 250
     assert stamp_ns(serialize_message(msg)) == 3_000_000_250
     assert stamp_ns(b"\x00\x00" + bytes(20)) is None  # big-endian CDR: not read
+
+
+def test_the_animation_draws_the_arm_whose_tip_is_the_recorded_x(bag, tmp_path):
+    import subprocess
+    import sys
+
+    from PIL import Image
+
+    from tde_analysis.animate import arm_kinematics, plant_length_scale
+    from tde_analysis.bag_run import load_run
+
+    out = tmp_path / "run.gif"
+    r = subprocess.run(
+        [sys.executable, "-m", "tde_analysis.animate", str(bag), str(out), "--window", "0.5", "2.0"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    with Image.open(out) as gif:
+        assert gif.n_frames == 15 and gif.size == (360, 360)
+    assert out.stat().st_size < 5e6
+    run, kin, scale = load_run(bag), arm_kinematics(bag), plant_length_scale(bag)
+    assert scale is not None and kin.n == 2  # case 1 read by the plant: its links vary
+    for i in (0, len(run.t) // 2, len(run.t) - 1):
+        kin.set_length_scale(scale(run.t[i] + run.t0_ns / 1e9))
+        np.testing.assert_allclose(kin.chain_points(run.theta[i])[-1][:2], run.x[i], atol=1e-12)
+    r = subprocess.run(
+        [sys.executable, "-m", "tde_analysis.animate", str(bag), str(tmp_path / "x.gif"), "--window", "5", "6"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2 and "no sample in the window 5..6 s (the run spans 0..2 s)" in r.stderr, r.stderr
+
+
+def _cdr(msg):
+    from rclpy.serialization import serialize_message
+
+    return serialize_message(msg)
+
+
+def _state(k, q, names=("joint1", "joint2")):
+    from sensor_msgs.msg import JointState
+
+    m = JointState(name=list(names), position=[float(v) for v in q])
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+    return _cdr(m)
+
+
+def _pose(k, xyz):
+    from geometry_msgs.msg import PoseStamped
+
+    m = PoseStamped()
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = xyz
+    return _cdr(m)
+
+
+def test_the_maker_pairs_by_stamp_and_never_raises_on_what_it_cannot_read():
+    from std_msgs.msg import String
+
+    from tde_description import urdf_text
+    from tde_msgs_bridge.markers import PARAMETERS, MarkerMaker
+
+    maker = MarkerMaker({name: spec.default for name, spec in PARAMETERS.items()})
+    assert maker.state_message(_state(0, (0, 0))) == []  # no URDF yet: nothing drawn
+    maker.description(String(data=urdf_text("planar2")))
+    # state 0 with no reference flowing yet: drawn at once, on the URDF's tip, without an error
+    ((topic, arr),) = maker.state_message(_state(0, (0.0, 0.0)))
+    assert topic == c.MARKERS and {m.ns for m in arr.markers} == NAMESPACES - {"error"}
+    maker.reference(_pose(0, (1.0, 1.0, 0.0)))
+    # the next array (34 ms) waits for its own x_d and x, then takes them, not the newest
+    assert maker.state_message(_state(34, (0.1, 0.2))) == []
+    maker.reference(_pose(35, (9.0, 9.0, 0.0)))  # a later one: not this state's
+    assert maker.true_pose(_pose(34, (1.5, 0.5, 0.0))) == []  # the reference of 34 still missing
+    out = dict(maker.reference(_pose(34, (1.6, 0.7, 0.0))))
+    assert list(out[c.TRACKING_ERROR].position) == pytest.approx([0.1, 0.2, 0.0, math.hypot(0.1, 0.2)])
+    arrow = next(m for m in out[c.MARKERS].markers if m.ns == "error").points
+    assert [(p.x, p.y) for p in arrow] == [(1.5, 0.5), (1.6, 0.7)]
+    # a state without the URDF's joints, one with a NaN, and bytes that are no JointState
+    for k, data in ((67, _state(67, (0.0,), names=("joint1",))), (100, _state(100, (math.nan, 0.0)))):
+        assert maker.take(maker.state_message, data) == []  # waits for its x_d and x
+        assert maker.reference(_pose(k, (1.0, 1.0, 0.0))) == maker.true_pose(_pose(k, (1.0, 1.0, 0.0))) == []
+    assert maker.counts["bad_states"] == 2 and "not finite" in maker.problem
+    broken = bytearray(_state(134, (0.0, 0.0)))
+    broken[20:] = b"\xff" * (len(broken) - 20)  # the name array's length runs past the message
+    maker.refs.newest = maker.trues.newest = None  # no pose flowing: drawn at once
+    assert maker.take(maker.state_message, bytes(broken)) == []
+    assert maker.counts["unreadable"] == 1 and maker.problem.startswith("cannot draw from a message")

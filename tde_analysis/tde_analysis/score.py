@@ -338,8 +338,32 @@ def write_report(scores, out_dir) -> dict:
         for s in scores
     ]
     md += [""] + [f"![{name}]({near(p)})" for name, p in figures.items()]
+    animated = write_animation(scores, out)
+    if animated:
+        figures["animation"] = str(out / "animation.gif")
+        md += ["", f"![the arm over the scoring window, {animated}](animation.gif)"]
     (out / "report.md").write_text("\n".join(md) + "\n")
     return figures
+
+
+REPORT_ANIMATION_S = 5.0  # the report's GIF plays the scoring window in at most this long
+
+
+def write_animation(scores, out: Path) -> str | None:
+    """`out`/animation.gif: the arm, the desired path and the trail of one run over its scoring
+    window (tde_analysis.animate) in at most REPORT_ANIMATION_S, afntsm's when the report holds one,
+    else the first run with joint states; the run's label, or None when no run has them."""
+    from .animate import animate, arm_kinematics, plant_length_scale
+
+    runs = [s for s in scores if s["_run"].theta is not None]
+    if not runs:
+        return None
+    s = next((s for s in runs if s["variant"] == "afntsm"), runs[0])
+    kin, scale = arm_kinematics(s["bag"]), plant_length_scale(s["bag"])
+    window = s["metrics"]["window"]
+    speed = max(1.0, (window[1] - window[0]) / REPORT_ANIMATION_S)
+    animate(s["_run"], kin, out / "animation.gif", window, title=s["label"], length_scale=scale, speed=speed)
+    return s["label"]
 
 
 def main(argv=None) -> int:

@@ -161,6 +161,15 @@ class Graph:
         except subprocess.TimeoutExpired:
             return None
 
+    def interrupt(self, name):
+        """SIGINT to `name` if it runs, without waiting for it (stop() waits)."""
+        p = self.procs.get(name)
+        if p is not None and p.poll() is None:
+            try:
+                p.send_signal(signal.SIGINT)
+            except ProcessLookupError:
+                pass
+
     def stop(self, name, timeout=5.0):
         """SIGINT, then SIGTERM, then SIGKILL: no orphans."""
         p = self.procs.get(name)
@@ -348,6 +357,7 @@ def run_graph(
             time.sleep(0.25)
         if not interrupted:
             g.wait(host, 10.0)  # the simulator sends its final status, then exits
+            g.interrupt("controller")  # nothing more to answer: it stops while the recorder drains
             g.wait("recorder", 30.0)  # it drains and closes by itself after that status
     finally:
         g.stop_all()

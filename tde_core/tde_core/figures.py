@@ -167,6 +167,13 @@ def _ratio_panel(ax, ratios):
     ax.set_ylabel("afntsm as % of the other law [%]"), ax.grid(True, axis="y")
 
 
+def path_plane(x_d) -> tuple[int, int]:
+    """The two axes a path is drawn in: x, y for the planar arms; for a path in space (n, 3) its
+    two widest axes, in order (a circle in y-z: 1, 2)."""
+    x_d = np.asarray(x_d, float)
+    return tuple(sorted(np.argsort(np.ptp(x_d, axis=0))[-2:].tolist())) if x_d.shape[1] > 2 else (0, 1)
+
+
 def make_figures(
     runs: Mapping[str, Mapping], metrics: Mapping[str, Mapping], about: str = "", ratios: Sequence = ()
 ) -> dict[str, object]:
@@ -182,8 +189,7 @@ def make_figures(
     fig, ax = plt.subplots(figsize=(6, 6.5), layout="constrained")
     first = next(iter(runs.values()))
     x_d = np.asarray(first["x_d"], float)
-    # the plane of the path: x, y for the planar arms; for a path in space its two widest axes
-    a, b = sorted(np.argsort(np.ptp(x_d, axis=0))[-2:].tolist()) if x_d.shape[1] > 2 else (0, 1)
+    a, b = path_plane(x_d)
     ax.plot(x_d[:, a], x_d[:, b], "k--", lw=1.5, label="desired (eq 45)" if x_d.shape[1] == 2 else "desired")
     for name, r in runs.items():
         x = np.asarray(r["x"], float)

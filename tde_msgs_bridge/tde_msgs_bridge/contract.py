@@ -141,6 +141,17 @@ def data_qos():
     )
 
 
+def data_reader_qos():
+    """What a reader of a data topic asks for: data_qos but volatile. A transient-local request
+    would match no volatile publisher (another vendor's controller or driver): DDS refuses the
+    pair. The recorder asks for transient local only where every publisher offers it."""
+    from rclpy.qos import DurabilityPolicy
+
+    qos = data_qos()
+    qos.durability = DurabilityPolicy.VOLATILE
+    return qos
+
+
 def lossless_qos():
     """Reliable, keep-all: for the recorder's subscriptions (it then never drops what reaches it)
     and for tde-replay's publishers (a burst waits for the readers instead of overwriting). Not for

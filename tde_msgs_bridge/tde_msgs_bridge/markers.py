@@ -16,9 +16,10 @@ makes, stamped like that state:
 /tde/tracking_error (sensor_msgs/JointState, named fields as /tde/diagnostics): e_x, e_y, e_z
     and e_norm = |e| [m], for plots.
 
-x is /sim/ee_pose_true when the simulator publishes it (in case 1 the plant's links are not the
-URDF's, and the drawn arm's tip is then off the true x by their difference), else the URDF's end
-effector (a real arm). x_d and x are those stamped like the state: the array waits for them
+x is /sim/ee_pose_true when the simulator publishes it, else the URDF's end effector (a real
+arm). Where the plant's links vary (the paper's case 1 read by the plant, which the simulator's
+"running" /sim/status names), the arm is drawn with the plant's lengths of the state's time, so
+its tip is the true x. x_d and x are those stamped like the state: the array waits for them
 (for at most until the next array is due) while they come. The end effector is `ee_frame`, or
 the URDF's tip link when that is empty. A state stamped earlier than the last one (a new run)
 clears the path and the trail. Only the messages of an array are deserialized: the others cost a
@@ -174,6 +175,30 @@ class _Recent:
         return self.newest is not None and abs(t_ns - self.newest) <= within_ns
 
 
+def plant_length_scale(scenario: dict):
+    """t [s of stamps] -> the plant's link lengths over the URDF's (RobotKinematics'
+    set_length_scale) for a run of the paper's arm whose plant's links vary (case 1, reading
+    plant), from the scenario a simulator's "running" /sim/status names; None otherwise: the
+    plant is the URDF's arm."""
+    import numpy as np
+
+    from tde_core.model import ArmModel
+    from tde_core.scenarios import make_scenario
+
+    if scenario.get("robot", "planar2") != "planar2" or scenario.get("engine", "native") != "native":
+        return None
+    try:
+        s = make_scenario(
+            scenario.get("case", "nominal"), scenario.get("reading", "plant"), 0, bool(scenario.get("cumulative"))
+        )
+    except (TypeError, ValueError):
+        return None
+    if not (s.kinematic_uncertainty and s.reading == "plant"):
+        return None
+    nominal = np.asarray(ArmModel().link_lengths, float)
+    return lambda t: s.plant_lengths(t, nominal) / nominal
+
+
 def validate(p: dict) -> None:
     """ValueError naming the first of the PARAMETERS' values `p` that is out of its range."""
     for name in ("rate_hz", "trail_s", "path_s"):
@@ -185,12 +210,14 @@ def validate(p: dict) -> None:
 
 
 class MarkerMaker:
-    """The drawing of a run from its serialized messages, as they come: `description(msg)` with the
-    URDF (a std_msgs/String), then `state(data)`, `reference(data)` and `true_pose(data)` with
-    the CDR bytes of /joint_states, /tde/reference and /sim/ee_pose_true. Each returns what is due
-    to go out, [(topic, message)]: a MarkerArray on /tde/markers and, with an x_d, the error on
-    /tde/tracking_error. `p`: the PARAMETERS' values. `counts`, `state` and `problem` (None, or
-    what was last wrong) are for a health report."""
+    """The drawing of a run from its messages, as they come: `description(msg)` with the URDF and
+    `status(msg)` with /sim/status (std_msgs/String), `state_message(data)`, `reference(data)`
+    and `true_pose(data)` with the CDR bytes of /joint_states, /tde/reference and
+    /sim/ee_pose_true. Each returns what is due to go out, [(topic, message)]: a MarkerArray on
+    /tde/markers and, with an x_d, the error on /tde/tracking_error. `take(method, msg)` calls one
+    and never raises: what it cannot read is counted and said in `problem`. `p`: the
+    PARAMETERS' values. `counts`, `state` and `problem` (None, or what was last wrong) are for a
+    health report."""
 
     def __init__(self, p: dict):
         validate(p)
@@ -201,9 +228,19 @@ class MarkerMaker:
         self.order = None  # JointState names -> indexes of the URDF's joints, for the last names seen
         self.refs, self.trues = _Recent(), _Recent()  # /tde/reference, /sim/ee_pose_true by stamp
         self.due = None  # (stamp, serialized state) of the array waiting for its x_d and x
-        self.counts = {"arrays": 0, "bad_states": 0}
+        self.counts = {"arrays": 0, "bad_states": 0, "unreadable": 0}
         self.state, self.problem = "waiting for /robot_description", None
         self.msg_error = JointState(name=list(ERROR_FIELDS))
+        self.length_scale = None  # t -> the plant's link scale (plant_length_scale), or None
+
+    def take(self, method, msg) -> list:
+        """`method(msg)`, or [] when it raised (a message it cannot read: counted, and said)."""
+        try:
+            return method(msg)
+        except Exception as exc:  # a malformed message must not stop a recorder
+            self.counts["unreadable"] += 1
+            self.problem = f"cannot draw from a message ({type(exc).__name__}: {exc})"
+            return []
 
     def description(self, msg) -> list:
         try:
@@ -213,6 +250,17 @@ class MarkerMaker:
             return []
         self.order, self.next_ns, self.due, self.problem = None, None, None, None
         self.state = f"drawing {len(self.drawing.joint_names)} joints to {self.drawing.kin.ee_frame}"
+        return []
+
+    def status(self, msg) -> list:
+        """A /sim/status (std_msgs/String): a "running" one names the run's scenario, whose plant
+        links (case 1) the arm is drawn with."""
+        try:
+            doc = c.json_doc(msg.data)
+        except ValueError:
+            return []
+        if doc.get("state") == "running" and isinstance(doc.get("scenario"), dict):
+            self.length_scale = plant_length_scale(doc["scenario"])
         return []
 
     def reference(self, data) -> list:
@@ -252,6 +300,8 @@ class MarkerMaker:
         if q is None:
             return []
         x_d, x = (_position(r.by_stamp.get(t_ns)) for r in (self.refs, self.trues))
+        if self.length_scale is not None:
+            self.drawing.kin.set_length_scale(self.length_scale(t_ns / 1e9))
         chain, x = self.drawing.add(t_ns, q, x_d, x)
         stamp = msg.header.stamp
         out = [(c.MARKERS, self.drawing.markers(chain, x, x_d, self.p["frame_id"], stamp))]
@@ -303,9 +353,12 @@ class Markers(Node):
             c.TRACKING_ERROR: self.create_publisher(JointState, c.node_topic(c.TRACKING_ERROR), 10),
         }
         self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
-        self.health = c.HealthReport(self.get_fully_qualified_name(), c.MARKERS_HARDWARE_ID, warn_on=("bad_states",))
+        self.health = c.HealthReport(
+            self.get_fully_qualified_name(), c.MARKERS_HARDWARE_ID, warn_on=("bad_states", "unreadable")
+        )
         m = self.maker
         self.create_subscription(String, c.node_topic(c.ROBOT_DESCRIPTION), self._take(m.description), c.status_qos())
+        self.create_subscription(String, c.node_topic(c.SIM_STATUS), self._take(m.status), c.status_qos())
         for topic, msgtype, take in (
             (c.JOINT_STATES, JointState, m.state_message),
             (c.REFERENCE, PoseStamped, m.reference),
@@ -314,9 +367,9 @@ class Markers(Node):
             self.create_subscription(msgtype, c.node_topic(topic), self._take(take), inputs, raw=True)
         steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
 
-    def _take(self, take):
+    def _take(self, method):
         def callback(msg):
-            for topic, out in take(msg):
+            for topic, out in self.maker.take(method, msg):
                 self.pubs[topic].publish(out)
 
         return callback

@@ -243,6 +243,7 @@ class Recorder(Node):
                 contract.REFERENCE: maker.reference,
                 contract.EE_POSE_TRUE: maker.true_pose,
                 contract.ROBOT_DESCRIPTION: lambda data: maker.description(deserialize_message(data, String)),
+                contract.SIM_STATUS: lambda data: maker.status(deserialize_message(data, String)),
             }
 
         def make_callback(topic, conn):
@@ -256,7 +257,7 @@ class Recorder(Node):
                 if topic == contract.SIM_STATUS:
                     on_status(data)
                 if draw is not None:
-                    for drawn_topic, msg in draw(data):
+                    for drawn_topic, msg in maker.take(draw, data):
                         conn_out, pub = outputs[drawn_topic]
                         if write(drawn_topic, conn_out, serialize_message(msg)):
                             pub.publish(msg)

@@ -254,7 +254,7 @@ class Simulator(Node):
         # and visualisers take it from there)
         self.pub_description = self.create_publisher(String, c.node_topic(c.ROBOT_DESCRIPTION), c.status_qos())
         self.pub_description.publish(String(data=robot_description(self.joints, robot)))
-        self.create_subscription(Float64MultiArray, c.node_topic(c.COMMANDS), self.on_command, q)
+        self.create_subscription(Float64MultiArray, c.node_topic(c.COMMANDS), self.on_command, c.data_reader_qos())
         # lock-step: a controller's protective stop (it answers no state) ends the run
         self.create_subscription(DiagnosticArray, c.node_topic(c.HEALTH), self.on_health, c.status_qos())
         self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())

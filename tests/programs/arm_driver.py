@@ -34,7 +34,9 @@ def main():
     pjs = node.create_publisher(JointState, c.JOINT_STATES, c.data_qos())
     pps = node.create_publisher(PoseStamped, c.EE_POSE, c.data_qos())
     commands = []
-    node.create_subscription(Float64MultiArray, c.COMMANDS, lambda m: commands.append(np.array(m.data)), c.data_qos())
+    node.create_subscription(
+        Float64MultiArray, c.COMMANDS, lambda m: commands.append(np.array(m.data)), c.data_reader_qos()
+    )
     while pjs.get_subscription_count() < 2 or pps.get_subscription_count() < 2 or node.count_publishers(c.COMMANDS) < 1:
         rclpy.spin_once(node, timeout_sec=0.05)
     time.sleep(1.0)

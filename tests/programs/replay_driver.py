@@ -29,7 +29,9 @@ def main():
     pjs = node.create_publisher(JointState, c.JOINT_STATES, c.data_qos())
     pps = node.create_publisher(PoseStamped, c.EE_POSE, c.data_qos())
     commands = []
-    node.create_subscription(Float64MultiArray, c.COMMANDS, lambda m: commands.append(list(m.data)), c.data_qos())
+    node.create_subscription(
+        Float64MultiArray, c.COMMANDS, lambda m: commands.append(list(m.data)), c.data_reader_qos()
+    )
     while (
         pjs.get_subscription_count() < readers
         or pps.get_subscription_count() < readers
