@@ -69,9 +69,12 @@ lint: $(STAMPS)/requirements
 # (tests/conftest.py), on both cores (pytest-xdist; a file's tests on one worker, so a module's
 # fixture runs once); then the other graph tests one at a time, since a loaded CPU is what their
 # real-time parts must not see.
+# Both passes run whatever the first gives; the exit code is the first failing pass's.
 test: setup
-	$(RUN_ENV) $(PY) -m pytest tests -q -n 2 --dist loadfile -m "unit or parallel_safe" --durations=10
-	$(RUN_ENV) $(PY) -m pytest tests -q -m "graph and not parallel_safe" --durations=25
+	@rc1=0; rc2=0; \
+	$(RUN_ENV) $(PY) -m pytest tests -q -n 2 --dist loadfile -m "unit or parallel_safe" --durations=10 || rc1=$$?; \
+	$(RUN_ENV) $(PY) -m pytest tests -q -m "graph and not parallel_safe" --durations=25 || rc2=$$?; \
+	[ $$rc1 = 0 ] || exit $$rc1; exit $$rc2
 
 # the tests that start no ROS process (a quick loop; `make test` runs them too)
 test-unit: setup

@@ -167,7 +167,7 @@ def _ratio_panel(ax, ratios):
     ax.set_ylabel("afntsm as % of the other law [%]"), ax.grid(True, axis="y")
 
 
-def path_plane(x_d) -> tuple[int, int]:
+def path_plane(x_d: np.ndarray) -> tuple[int, int]:
     """The two axes a path is drawn in: x, y for the planar arms; for a path in space (n, 3) its
     two widest axes, in order (a circle in y-z: 1, 2)."""
     x_d = np.asarray(x_d, float)
