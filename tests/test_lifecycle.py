@@ -134,8 +134,8 @@ def test_tde_lifecycle_gets_and_sets_states(ros_env, tmp_path):
 
 def test_a_lockstep_run_pauses_while_the_controller_is_inactive(ros_env, tmp_path):
     """Lock-step: the simulator waits for each state's command, so a deactivated controller pauses
-    the run; activated again, it answers the state that waited, and the run ends complete. 15 s:
-    the pause comes after progress 1000 and the probe's start-up, well before the end."""
+    the run; activated again, it answers the state that waited, and the run ends complete. 8 s:
+    the pause comes after progress 1000 and the probe's start-up (about 2 s), before the end."""
     env = ros_env()
     ctl = start(
         [exe("tde_controller_node", "controller"), "--ros-args", "-p", "variant:=afntsm", "-p", "state_timeout_s:=0.0"],
@@ -143,7 +143,7 @@ def test_a_lockstep_run_pauses_while_the_controller_is_inactive(ros_env, tmp_pat
         tmp_path / "controller.log",
     )
     sim = start(
-        [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=15.0"],
+        [exe("tde_sim_node", "simulator"), "--ros-args", "-p", "duration_s:=8.0"],
         env,
         tmp_path / "simulator.log",
     )
@@ -168,7 +168,7 @@ def test_a_lockstep_run_pauses_while_the_controller_is_inactive(ros_env, tmp_pat
     # lock-step) stop for as long as the controller is inactive
     times = [float(line.split("] [")[1]) for line in final.splitlines() if "]: progress " in line]
     assert max(np.diff(times)) > 1.2, np.diff(times)
-    assert "finished: 15001 states published" in final and "'commands': 15001" in final, final[-1500:]
+    assert "finished: 8001 states published" in final and "'commands': 8001" in final, final[-1500:]
 
 
 def test_rejected_states_get_no_command_while_inactive_and_a_latched_fault_blocks_cleanup(ros_env, tmp_path):

@@ -27,7 +27,7 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from tde_msgs_bridge import contract as c  # noqa: E402
 from tde_msgs_bridge.node_runner import run_nodes, steady_timer  # noqa: E402
@@ -84,7 +84,14 @@ class Live(Node):
         describe(self, PARAMETERS)
         self.min_gap_s = 1.0 / p["live_rate_hz"]
         self.pending = dict(names)  # topic as given -> its full name, until a publisher shows up
-        self.channels: dict = {}  # full name -> (channel, latched, [last forward time], [last message])
+        self.channels: dict = {}  # full name -> (channel, latched, [last forward time], [last message], type)
+        # The contract's topics are advertised from the start: a channel made while a client is
+        # connected can be advertised to it before the server takes a subscription to it
+        # (foxglove-sdk 0.30.3 answers "unknown channel"), and the client would not ask again.
+        for topic, name in names.items():
+            key = topic if topic.startswith("/") else "/" + topic
+            if key in c.TOPIC_TYPES:
+                self.channel(key, name, c.TOPIC_TYPES[key])
         self.counts = {"forwarded": 0, "decimated": 0}
         listener = _listener(self)
         try:
@@ -116,30 +123,44 @@ class Live(Node):
                 continue
             self.forward(topic, name, found[0])
 
-    def forward(self, topic, name, msgtype):
+    def channel(self, key, name, msgtype):
+        """The Foxglove channel of topic `name` (contract spelling `key`), made once; None (logged)
+        for a type this Python or rosbags' store does not know."""
         import foxglove
 
+        if name not in self.channels:
+            try:
+                c.msg_class(msgtype)
+                schema = foxglove.Schema(name=msgtype, encoding="ros2msg", data=ros2msg_schema(msgtype))
+            except Exception as exc:
+                self.get_logger().error(f"cannot forward {name} ({msgtype}): {exc}")
+                return None
+            channel = foxglove.Channel(name, message_encoding="cdr", schema=schema)
+            self.channels[name] = (channel, key in c.LATCHED_TOPICS, [0.0], [None], msgtype)
+        return self.channels[name]
+
+    def forward(self, topic, name, msgtype):
         key = topic if topic.startswith("/") else "/" + topic
-        latched = key in c.LATCHED_TOPICS
-        try:
-            cls = c.msg_class(msgtype)
-            schema = foxglove.Schema(name=msgtype, encoding="ros2msg", data=ros2msg_schema(msgtype))
-        except Exception as exc:
-            self.get_logger().error(f"cannot forward {name} ({msgtype}): {exc}")
+        entry = self.channel(key, name, msgtype)
+        if entry is None:
             return
-        channel = foxglove.Channel(name, message_encoding="cdr", schema=schema)
-        entry = (channel, latched, [0.0], [None])
-        self.channels[name] = entry
-        qos = (
-            c.status_qos()
-            if latched
-            else QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
-        )
+        if entry[4] != msgtype:
+            self.get_logger().error(
+                f"{name} is published as {msgtype}, not its contract type {entry[4]}: not forwarded"
+            )
+            return
+        cls, latched = c.msg_class(msgtype), entry[1]
+        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+        if latched:  # reliable; transient local when every publisher offers it, so the last one comes
+            qos = c.status_qos()
+            infos = self.get_publishers_info_by_topic(name)
+            if not all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos):
+                qos.durability = DurabilityPolicy.VOLATILE
         self.create_subscription(cls, name, lambda data, e=entry: self.on_message(e, data), qos, raw=True)
         self.get_logger().info(f"forwarding {name} ({msgtype})")
 
     def on_message(self, entry, data):
-        channel, latched, last, held = entry
+        channel, latched, last, held, _ = entry
         if latched:
             held[0] = data
         else:
