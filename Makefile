@@ -69,10 +69,13 @@ lint: $(STAMPS)/requirements
 # (tests/conftest.py), on both cores (pytest-xdist; a file's tests on one worker, so a module's
 # fixture runs once); then the other graph tests one at a time, since a loaded CPU is what their
 # real-time parts must not see.
-# Both passes run whatever the first gives; the exit code is the first failing pass's.
+# Both passes run whatever the first gives; the exit code is the first failing pass's. The
+# second counts its tests' domains from ROS_DOMAIN_ID + 116, so that no domain the first pass
+# used minutes before (about 80 of them) serves a second graph.
 test: setup
 	@rc1=0; rc2=0; \
 	$(RUN_ENV) $(PY) -m pytest tests -q -n 2 --dist loadfile -m "unit or parallel_safe" --durations=10 || rc1=$$?; \
+	ROS_DOMAIN_ID=$$(( ($(ROS_DOMAIN_ID) + 116) % 233 )) \
 	$(RUN_ENV) $(PY) -m pytest tests -q -m "graph and not parallel_safe" --durations=25 || rc2=$$?; \
 	[ $$rc1 = 0 ] || exit $$rc1; exit $$rc2
 

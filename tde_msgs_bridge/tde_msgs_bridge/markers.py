@@ -20,7 +20,7 @@ x is /sim/ee_pose_true when the simulator publishes it, else the URDF's end effe
 arm). Where the plant's links vary (the paper's case 1 read by the plant, which the simulator's
 "running" /sim/status names), the arm is drawn with the plant's lengths of the state's time, so
 its tip is the true x. x_d and x are those stamped like the state: the array waits for them
-(for at most until the next array is due) while they come. The end effector is `ee_frame`, or
+while their topics flow (at most MAX_WAITING arrays wait). The end effector is `ee_frame`, or
 the URDF's tip link when that is empty. A state stamped earlier than the last one (a new run)
 clears the path and the trail. Only the messages of an array are deserialized: the others cost a
 look at their stamp.
@@ -72,6 +72,11 @@ ARM, JOINTS, PATH, TRAIL, ERROR = (
 )
 LINK_WIDTH, JOINT_SIZE, LINE_WIDTH, ARROW_SHAFT, ARROW_HEAD = 0.03, 0.06, 0.008, 0.006, 0.015
 ERROR_FIELDS = ("e_x", "e_y", "e_z", "e_norm")  # /tde/tracking_error's names [m]
+# An array waits for the x_d and x of its state's stamp while their topics flow (a message of
+# theirs stamped within FLOWING_NS), and at most MAX_WAITING arrays wait: the recorder reads its
+# topics in turn, and under load one topic's backlog can run some periods behind another's.
+FLOWING_NS = 10_000_000_000
+MAX_WAITING = 10
 
 
 def stamp_ns(data: bytes) -> int | None:
@@ -157,7 +162,7 @@ class ArmDrawing:
 class _Recent:
     """The last messages of a topic by stamp (serialized), and the stamp of the newest."""
 
-    def __init__(self, size=64):
+    def __init__(self, size=2048):  # 2 s at 1 kHz: more than MAX_WAITING arrays span
         self.by_stamp: dict = {}
         self.order: deque = deque()
         self.size, self.newest = size, None
@@ -170,7 +175,7 @@ class _Recent:
         self.by_stamp[t_ns] = data
         self.newest = t_ns
 
-    def flowing(self, t_ns, within_ns=100_000_000):
+    def flowing(self, t_ns, within_ns=FLOWING_NS):
         """A message came stamped within `within_ns` of `t_ns`: one stamped `t_ns` is expected."""
         return self.newest is not None and abs(t_ns - self.newest) <= within_ns
 
@@ -227,7 +232,7 @@ class MarkerMaker:
         self.drawing = None
         self.order = None  # JointState names -> indexes of the URDF's joints, for the last names seen
         self.refs, self.trues = _Recent(), _Recent()  # /tde/reference, /sim/ee_pose_true by stamp
-        self.due = None  # (stamp, serialized state) of the array waiting for its x_d and x
+        self.due: deque = deque()  # (stamp, serialized state) of each array waiting for its x_d and x
         self.counts = {"arrays": 0, "bad_states": 0, "unreadable": 0}
         self.state, self.problem = "waiting for /robot_description", None
         self.msg_error = JointState(name=list(ERROR_FIELDS))
@@ -248,7 +253,8 @@ class MarkerMaker:
         except Exception as exc:  # Pinocchio's parser raises its own errors
             self.drawing, self.problem = None, f"cannot draw the robot_description: {exc}"
             return []
-        self.order, self.next_ns, self.due, self.problem = None, None, None, None
+        self.order, self.next_ns, self.problem = None, None, None
+        self.due.clear()
         self.state = f"drawing {len(self.drawing.joint_names)} joints to {self.drawing.kin.ee_frame}"
         return []
 
@@ -274,7 +280,7 @@ class MarkerMaker:
         if t_ns is None:
             return []
         recent.add(t_ns, data)
-        return self._if_complete() if self.due is not None and self.due[0] == t_ns else []
+        return self._drain()
 
     def state_message(self, data) -> list:
         t_ns = stamp_ns(data)
@@ -283,18 +289,22 @@ class MarkerMaker:
         if self.next_ns is not None and self.next_ns - self.period_ns <= t_ns < self.next_ns:
             return []  # within the period of the last array
         self.next_ns = (t_ns // self.period_ns + 1) * self.period_ns
-        out = self._draw(*self.due) if self.due is not None else []  # its x_d or x never came
-        self.due = (t_ns, data)
-        return out + self._if_complete()
+        self.due.append((t_ns, data))
+        return self._drain()
 
-    def _if_complete(self):
-        t_ns = self.due[0]
-        if all(t_ns in r.by_stamp or not r.flowing(t_ns) for r in (self.refs, self.trues)):
-            return self._draw(*self.due)
-        return []
+    def _drain(self):
+        """Draw the waiting arrays, oldest first, each once its x_d and x came (or their topics do
+        not flow), or with what there is once more than MAX_WAITING wait."""
+        out = []
+        while self.due:
+            t_ns = self.due[0][0]
+            complete = all(t_ns in r.by_stamp or not r.flowing(t_ns) for r in (self.refs, self.trues))
+            if not complete and len(self.due) <= MAX_WAITING:
+                break
+            out += self._draw(*self.due.popleft())
+        return out
 
     def _draw(self, t_ns, data):
-        self.due = None
         msg = deserialize_message(data, JointState)
         q = self._positions(msg)
         if q is None:
