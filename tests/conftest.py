@@ -177,6 +177,7 @@ PARALLEL_SAFE = {
     "test_the_foxglove_layout_shows_only_what_the_bag_holds",
     "test_the_plotjuggler_layout_shows_only_what_the_bag_holds",
     "test_the_animation_draws_the_arm_whose_tip_is_the_recorded_x",
+    "test_the_report_holds_the_animation_of_the_afntsm_run",
     "test_every_parameter_is_described_ranged_and_fixed_unless_a_gain",
 }
 

@@ -152,7 +152,7 @@ def test_report_links_are_relative_and_survive_a_move(tmp_path, capsys):
     shutil.move(str(tmp_path), str(tmp_path.parent / (tmp_path.name + "_moved")))
     moved = tmp_path.parent / (tmp_path.name + "_moved") / "out" / "report"
     links = [part.split(")")[0] for part in text.split("](")[1:]]
-    assert len(links) == 3 + 7
+    assert len(links) == 3 + 7 + 1  # the bags, the figures and the animation
     for link in links:
         assert not os.path.isabs(link) and (moved / link).exists(), link
     import json

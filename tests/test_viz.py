@@ -257,3 +257,20 @@ def test_the_maker_pairs_by_stamp_and_never_raises_on_what_it_cannot_read():
     maker.refs.newest = maker.trues.newest = None  # no pose flowing: drawn at once
     assert maker.take(maker.state_message, bytes(broken)) == []
     assert maker.counts["unreadable"] == 1 and maker.problem.startswith("cannot draw from a message")
+
+
+def test_the_report_holds_the_animation_of_the_afntsm_run(bag, tmp_path):
+    """tde-score scores without the joints; the report's animation reads them (make demo's
+    report had none before)."""
+    from PIL import Image
+
+    from tde_analysis.score import score_bag, write_report
+
+    score = score_bag(bag)
+    assert score["_run"].theta is None  # scored without /joint_states
+    figures = write_report([score], tmp_path / "report")
+    gif = tmp_path / "report" / "animation.gif"
+    assert figures["animation"] == str(gif) and gif.stat().st_size < 5e6
+    with Image.open(gif) as im:
+        assert im.n_frames >= 2
+    assert "](animation.gif)" in (tmp_path / "report" / "report.md").read_text()

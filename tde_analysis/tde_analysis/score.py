@@ -351,18 +351,24 @@ REPORT_ANIMATION_S = 5.0  # the report's GIF plays the scoring window in at most
 
 def write_animation(scores, out: Path) -> str | None:
     """`out`/animation.gif: the arm, the desired path and the trail of one run over its scoring
-    window (tde_analysis.animate) in at most REPORT_ANIMATION_S, afntsm's when the report holds one,
-    else the first run with joint states; the run's label, or None when no run has them."""
+    window (tde_analysis.animate) in at most REPORT_ANIMATION_S, of afntsm's run when the report
+    holds one, else of the first; its label, or None when that bag has no joint states."""
     from .animate import animate, arm_kinematics, plant_length_scale
+    from .bag_run import load_run
 
-    runs = [s for s in scores if s["_run"].theta is not None]
-    if not runs:
+    s = next((s for s in scores if s["variant"] == "afntsm"), scores[0]) if scores else None
+    if s is None:
         return None
-    s = next((s for s in runs if s["variant"] == "afntsm"), runs[0])
-    kin, scale = arm_kinematics(s["bag"]), plant_length_scale(s["bag"])
+    try:
+        run = s["_run"] if s["_run"].theta is not None else load_run(s["bag"])  # scored without the joints
+        kin, scale = arm_kinematics(s["bag"]), plant_length_scale(s["bag"])
+    except ValueError:  # a bag the scoring read but whose joints or arm cannot be (the table stands)
+        return None
+    if run.theta is None:  # a bag without /joint_states
+        return None
     window = s["metrics"]["window"]
     speed = max(1.0, (window[1] - window[0]) / REPORT_ANIMATION_S)
-    animate(s["_run"], kin, out / "animation.gif", window, title=s["label"], length_scale=scale, speed=speed)
+    animate(run, kin, out / "animation.gif", window, title=s["label"], length_scale=scale, speed=speed)
     return s["label"]
 
 
