@@ -141,6 +141,18 @@ def data_qos():
     )
 
 
+def clock_qos():
+    """/clock's writer: data_qos but volatile. Transient local, /clock lost its last 230 ms of a
+    run to the recorder in two of four fresh-clone runs, the cause not found (the recorder's
+    reader of it shares its participant with rclpy's own /clock reader, use_sim_time). Volatile,
+    as before, no run on record lost any."""
+    from rclpy.qos import DurabilityPolicy
+
+    qos = data_qos()
+    qos.durability = DurabilityPolicy.VOLATILE
+    return qos
+
+
 def data_reader_qos():
     """What a reader of a data topic asks for: data_qos but volatile. A transient-local request
     would match no volatile publisher (another vendor's controller or driver): DDS refuses the

@@ -248,7 +248,7 @@ class Simulator(Node):
         self.pub_js = self.create_publisher(JointState, c.node_topic(c.JOINT_STATES), q)
         self.pub_pose = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE), q)
         self.pub_true = self.create_publisher(PoseStamped, c.node_topic(c.EE_POSE_TRUE), q)
-        self.pub_clock = self.create_publisher(Clock, c.node_topic(c.CLOCK), q)
+        self.pub_clock = self.create_publisher(Clock, c.node_topic(c.CLOCK), c.clock_qos())
         self.pub_status = self.create_publisher(String, c.node_topic(c.SIM_STATUS), c.status_qos())
         # the arm's URDF, once and latched, as a ROS driver publishes its robot's (robot_state_publisher
         # and visualisers take it from there)
