@@ -179,6 +179,7 @@ PARALLEL_SAFE = {
     "test_the_animation_draws_the_arm_whose_tip_is_the_recorded_x",
     "test_the_report_holds_the_animation_of_the_afntsm_run",
     "test_every_parameter_is_described_ranged_and_fixed_unless_a_gain",
+    "test_types_and_qos_are_taken_from_the_publishers_by_one_rule",
 }
 
 

@@ -2,6 +2,7 @@
 is a fault in the controller and the simulator, naming the nodes; a second controller started
 by mistake never commands."""
 
+import signal
 import subprocess
 import time
 from pathlib import Path
@@ -57,9 +58,12 @@ def _named_fault(tmp_path, fault, names):
     the names."""
     sim_log = (tmp_path / "sim.log").read_text()
     assert f"fault: {fault}" in sim_log, sim_log[-2000:]
-    assert wait_for_text(tmp_path / "ctl.log", f"protective stop: {fault}", timeout=10), (
-        tmp_path / "ctl.log"
-    ).read_text()[-2000:]
+    # The stop's cause is the second publisher, or, when the rogue's commands reached the arm
+    # before discovery showed the rogue, the following error they caused; either way the
+    # controller names the rogue.
+    assert wait_for_text(tmp_path / "ctl.log", "protective stop: ", timeout=10), (tmp_path / "ctl.log").read_text()[
+        -2000:
+    ]
     assert wait_for_text(tmp_path / "ctl.log", f"{fault}{names}", timeout=10), (tmp_path / "ctl.log").read_text()[
         -2000:
     ]
@@ -89,6 +93,30 @@ def test_a_rogue_state_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
     finally:
         for p in (rogue, ctl, sim):
             stop(p)
+
+
+def test_a_rogue_command_publisher_during_a_protective_stop_is_named(ros_env, tmp_path):
+    """A controller stopped for another cause (here its watchdog, the simulator killed) still
+    names a second command publisher when it appears: the operator learns of both causes."""
+    env = ros_env()
+    sim, ctl = _graph(env, tmp_path)
+    rogue = None
+    try:
+        sim.send_signal(signal.SIGKILL)
+        sim.wait(10)
+        assert wait_for_text(tmp_path / "ctl.log", "protective stop: no fresh state", timeout=10), (
+            tmp_path / "ctl.log"
+        ).read_text()[-2000:]
+        rogue = _rogue(env, "/effort_controller/commands", tmp_path / "rogue.log")
+        # the rogue's endpoint may be discovered before its node's name, which then follows
+        during = "during the protective stop (no fresh state for 0.25 s (state_timeout_s)): 2 publishers on "
+        named = "2 publishers on /effort_controller/commands (nodes /controller, /rogue)"
+        for text in (during, named):
+            assert wait_for_text(tmp_path / "ctl.log", text, timeout=15), (tmp_path / "ctl.log").read_text()[-2000:]
+    finally:
+        for p in (rogue, ctl, sim):
+            if p is not None:
+                stop(p)
 
 
 def test_a_controller_does_not_claim_a_command_topic_another_node_publishes(ros_env, tmp_path):

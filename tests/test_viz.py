@@ -99,9 +99,23 @@ def _resolve(msg, path):
     return value
 
 
-def test_the_foxglove_layout_shows_only_what_the_bag_holds(decoded):
+@pytest.fixture(scope="module")
+def log_times(bag):
+    """{topic: [log time, ns]} in the bag's order, and the bag's first and last log time."""
+    from mcap_ros2.reader import read_ros2_messages
+
+    (mcap,) = bag.glob("*.mcap")
+    out = {}
+    for m in read_ros2_messages(str(mcap)):
+        out.setdefault(m.channel.topic, []).append(m.log_time_ns)
+    every = [t for times in out.values() for t in times]
+    return out, min(every), max(every)
+
+
+def test_the_foxglove_layout_shows_only_what_the_bag_holds(decoded, log_times):
     layout = json.loads((LAYOUTS / "tde.foxglove.json").read_text())
     panels = layout["configById"]
+    times, first, last = log_times
 
     def leaves(node):
         return [node] if isinstance(node, str) else leaves(node["first"]) + leaves(node["second"])
@@ -115,7 +129,14 @@ def test_the_foxglove_layout_shows_only_what_the_bag_holds(decoded):
         for series in config.get("paths", []):
             topic, path = re.match(r"(/[\w/]+?)(\..*)", series["value"]).groups()
             assert topic in decoded, series
-            for msg in decoded[topic][-5:]:
+            # A plot's x is its time base minus the bag's first log time; the log times are the
+            # recorder's wall clock, a lock-step bag's header stamps sim time from 0, so only the
+            # receive time puts the points inside the bag's time range (with header stamps
+            # Foxglove plots them decades before it, and shows empty axes).
+            method = series.get("timestampMethod", "receiveTime")
+            for msg, log_ns in list(zip(decoded[topic], times[topic], strict=True))[-5:]:
+                x_ns = (_stamp(msg) if method == "headerStamp" else log_ns) - first
+                assert 0 <= x_ns <= last - first, (series, method, x_ns / 1e9)
                 value = _resolve(msg, path)
                 assert isinstance(value, float) and math.isfinite(value), series
                 field, index = re.fullmatch(r"\.(position|effort)\[(\d+)\]", path).groups()

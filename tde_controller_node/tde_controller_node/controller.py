@@ -655,7 +655,9 @@ class Controller(LifecycleNode):
 
     def check_ownership(self):
         """A second command or state publisher: a protective stop at once, naming the nodes.
-        When a name was not known yet (discovery), it is logged once it is."""
+        When a name was not known yet (discovery), it is logged once it is. During a protective
+        stop of another cause (a rogue's commands can drive the arm into a following-error stop
+        before discovery shows the rogue), a second publisher is still named in the log."""
         if self.pub_cmd is None:
             return
         if self.core.fault is None:
@@ -663,7 +665,12 @@ class Controller(LifecycleNode):
             if problem:
                 self.ownership_fault = problem
                 self.start_protective_stop(problem)
-        elif self.ownership_fault and UNNAMED in self.ownership_fault:
+        elif self.ownership_fault is None:
+            problem = ownership_problem(self, self.owned_topics)
+            if problem:
+                self.ownership_fault = problem
+                self.get_logger().error(f"during the protective stop ({self.core.fault}): {problem}")
+        elif UNNAMED in self.ownership_fault:
             problem = ownership_problem(self, self.owned_topics)
             if problem and UNNAMED not in problem:
                 self.ownership_fault = problem
@@ -714,6 +721,7 @@ class Controller(LifecycleNode):
         if self.core.reset():
             self.cancel_ramp()
             self.fault_reported = False
+            self.ownership_fault = None
             self.last_state_wall = None
             self.get_logger().warn("reset: re-armed; the next state restarts the law")
             self.publish_health()

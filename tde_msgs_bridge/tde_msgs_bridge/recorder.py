@@ -38,6 +38,7 @@ from std_msgs.msg import String  # noqa: E402
 
 from tde_msgs_bridge import contract  # noqa: E402
 from tde_msgs_bridge.bag_writer import bag_writer  # noqa: E402
+from tde_msgs_bridge.discovery import matching_qos, published  # noqa: E402
 from tde_msgs_bridge.log_space import console  # noqa: E402
 from tde_msgs_bridge.markers import PARAMETERS as MARKER_PARAMETERS  # noqa: E402
 from tde_msgs_bridge.markers import MarkerMaker  # noqa: E402
@@ -90,20 +91,11 @@ RESERVE_BYTES = 4 * 1024 * 1024
 
 
 def _writable_qos(node, topic, name):
-    """The QoS to record `topic` (full name `name`) with, from its publishers as `ros2 bag record` does: reliable
-    keep-all unless a publisher is best effort (a reliable reader would match none of those),
-    transient local when every publisher is."""
-    from rclpy.qos import DurabilityPolicy, ReliabilityPolicy
-
+    """The QoS to record `topic` (full name `name`) with: a latched topic's, subscribed before its
+    publisher is known; another reliable keep-all, matched to its publishers (discovery)."""
     if topic in contract.LATCHED_TOPICS:
         return contract.status_qos()
-    qos = contract.lossless_qos()
-    infos = node.get_publishers_info_by_topic(name)
-    if any(i.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for i in infos):
-        qos.reliability = ReliabilityPolicy.BEST_EFFORT
-    if infos and all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos):
-        qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
-    return qos
+    return matching_qos(node, name, contract.lossless_qos())
 
 
 def parameters(stamp: str) -> dict:
@@ -349,26 +341,22 @@ class Recorder(Node):
         checked = {"free": 0.0, "health": 0.0}
 
         def find_pending():
-            """Subscribe to each topic once a publisher of it is in the graph, with the QoS its
-            publishers offer (_writable_qos): a contract topic with its contract type, another
-            with the type the graph shows. A topic outside the contract without a publisher is
-            warned about every 5 s; the contract's (/clock, /sim/ee_pose_true on a real arm) not."""
+            """Subscribe to each topic once a publisher of it is in the graph, with the type and
+            QoS its publishers give (discovery). A topic outside the contract without a publisher
+            is warned about every 5 s; the contract's (/clock, /sim/ee_pose_true on a real arm) not."""
             if not pending:
                 return
-            types = dict(node.get_topic_names_and_types())
-            for topic in list(pending):
-                found = types.get(full_name[topic])
-                if found and node.count_publishers(full_name[topic]):
-                    del pending[topic]
-                    if topic in contract.TOPIC_TYPES:
-                        subscribe(topic, contract.TOPIC_TYPES[topic])
-                        continue
-                    if len(found) > 1:
-                        log.error(f"{topic} is published with {len(found)} types {found}: not recorded")
-                        counts.pop(topic, None)
-                        continue
-                    subscribe(topic, found[0])
-                elif topic not in contract.TOPIC_TYPES and time.monotonic() - pending[topic] > 5.0:
+            for topic, (msgtype, problem) in published(node, {t: full_name[t] for t in pending}).items():
+                del pending[topic]
+                if msgtype is None:
+                    log.error(f"{problem}: not recorded")
+                    counts.pop(topic, None)
+                    continue
+                if problem:
+                    log.error(f"{problem}: recorded as {msgtype} only")
+                subscribe(topic, msgtype)
+            for topic in pending:
+                if topic not in contract.TOPIC_TYPES and time.monotonic() - pending[topic] > 5.0:
                     pending[topic] = time.monotonic()
                     log.warning(f"{full_name[topic]}: no publisher in the graph yet; recording it once one appears")
 

@@ -27,9 +27,10 @@ from tde_msgs_bridge.ros_env import apply_ros_defaults
 apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.node import Node  # noqa: E402
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
 
 from tde_msgs_bridge import contract as c  # noqa: E402
+from tde_msgs_bridge.discovery import matching_qos, published  # noqa: E402
 from tde_msgs_bridge.node_runner import run_nodes, steady_timer  # noqa: E402
 from tde_msgs_bridge.parameters import Spec, declare, describe  # noqa: E402
 
@@ -109,19 +110,17 @@ class Live(Node):
         self.find_publishers()
 
     def find_publishers(self):
-        """Subscribe to each topic once a publisher shows its type in the graph."""
+        """Subscribe to each topic once a publisher shows its type in the graph (discovery)."""
         if not self.pending:
             return
-        types = dict(self.get_topic_names_and_types())
-        for topic, name in list(self.pending.items()):
-            found = types.get(name)
-            if not found or not self.count_publishers(name):
+        for topic, (msgtype, problem) in published(self, self.pending).items():
+            name = self.pending.pop(topic)
+            if msgtype is None:
+                self.get_logger().error(f"{problem}: not forwarded")
                 continue
-            del self.pending[topic]
-            if len(found) > 1:
-                self.get_logger().error(f"{name} is published with {len(found)} types {found}: not forwarded")
-                continue
-            self.forward(topic, name, found[0])
+            if problem:
+                self.get_logger().error(f"{problem}: forwarded as {msgtype} only")
+            self.forward(topic, name, msgtype)
 
     def channel(self, key, name, msgtype):
         """The Foxglove channel of topic `name` (contract spelling `key`), made once; None (logged)
@@ -144,18 +143,10 @@ class Live(Node):
         entry = self.channel(key, name, msgtype)
         if entry is None:
             return
-        if entry[4] != msgtype:
-            self.get_logger().error(
-                f"{name} is published as {msgtype}, not its contract type {entry[4]}: not forwarded"
-            )
-            return
         cls, latched = c.msg_class(msgtype), entry[1]
         qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
         if latched:  # reliable; transient local when every publisher offers it, so the last one comes
-            qos = c.status_qos()
-            infos = self.get_publishers_info_by_topic(name)
-            if not all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for i in infos):
-                qos.durability = DurabilityPolicy.VOLATILE
+            qos = matching_qos(self, name, c.status_qos())
         self.create_subscription(cls, name, lambda data, e=entry: self.on_message(e, data), qos, raw=True)
         self.get_logger().info(f"forwarding {name} ({msgtype})")
 
