@@ -68,7 +68,7 @@ def test_ros_defaults_load_the_project_fastdds_profile_unless_one_is_set():
     assert mine["FASTRTPS_DEFAULT_PROFILES_FILE"] == "/etc/my_profiles.xml"
 
 
-def test_the_profile_sets_only_the_default_writer_nack_suppression_and_the_lease():
+def test_the_profile_sets_only_the_default_writer_timings_and_the_lease():
     ns = {"f": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
     root = ET.parse(FASTDDS_PROFILE).getroot()
     assert [child.tag.split("}")[1] for child in root] == ["participant", "data_writer"]
@@ -78,8 +78,11 @@ def test_the_profile_sets_only_the_default_writer_nack_suppression_and_the_lease
     assert int(builtin.find("f:discovery_config/f:leaseDuration/f:sec", ns).text) == 5
     writer = root.find("f:data_writer", ns)
     assert writer.get("is_default_profile") == "true"
+    assert [e.tag.split("}")[1] for e in writer.find("f:times", ns)] == ["heartbeatPeriod", "nackSupressionDuration"]
     nack = writer.find("f:times/f:nackSupressionDuration", ns)
     assert int(nack.find("f:sec", ns).text) == 0 and int(nack.find("f:nanosec", ns).text) == 10_000_000
+    beat = writer.find("f:times/f:heartbeatPeriod", ns)
+    assert int(beat.find("f:sec", ns).text) == 0 and int(beat.find("f:nanosec", ns).text) == 100_000_000
 
 
 @pytest.mark.parametrize("name", ["FASTDDS_PROFILE", "FASTDDS_LOOPBACK_PROFILE"])

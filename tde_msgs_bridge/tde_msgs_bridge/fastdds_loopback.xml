@@ -52,6 +52,10 @@
   </participant>
   <data_writer profile_name="tde_default_data_writer" is_default_profile="true">
     <times>
+      <heartbeatPeriod>
+        <sec>0</sec>
+        <nanosec>100000000</nanosec>
+      </heartbeatPeriod>
       <nackSupressionDuration>
         <sec>0</sec>
         <nanosec>10000000</nanosec>

@@ -3,7 +3,7 @@
   Fast DDS profile the project's processes load by default (FASTRTPS_DEFAULT_PROFILES_FILE, set by
   tde_msgs_bridge.ros_env.apply_ros_defaults unless already set) for a discovery range other than
   LOCALHOST, which loads fastdds_loopback.xml instead (this writer timing, and every socket on
-  127.0.0.1). It sets one writer timing and the participants' lease, nothing about how
+  127.0.0.1). It sets two writer timings and the participants' lease, nothing about how
   discovery finds peers or about transports.
 
   nackSupressionDuration: Fast DDS's default is 0, so after every sample sent to a reliable reader
@@ -12,6 +12,12 @@
   timer stays armed and the event thread wakes at most 100 times a second per reader. The cost: a
   NACK for a sample sent less than 10 ms ago is ignored, and answered at the next heartbeat, so a
   lost sample is repaired up to 10 ms later; none is dropped (the QoS stays reliable).
+
+  heartbeatPeriod 100 ms (Fast DDS's default: 3 s). A reader acknowledges what it has when a
+  heartbeat asks, and a writer repairs a loss the reader reports then. With 3 s, a node's
+  shutdown (node_runner.shutdown, which waits until its reliable messages are acknowledged) waited
+  about 2 s for the last messages of a run, every one of them delivered. The cost: each reliable
+  writer sends each matched reader a heartbeat 10 times a second, next to 1 kHz of data.
 
   leaseDuration 5 s (Fast DDS's default: 20 s), announced every second: a killed process's
   participant, and its publishers, leave every other node's graph within 5 s. The controller
@@ -33,6 +39,10 @@
   </participant>
   <data_writer profile_name="tde_default_data_writer" is_default_profile="true">
     <times>
+      <heartbeatPeriod>
+        <sec>0</sec>
+        <nanosec>100000000</nanosec>
+      </heartbeatPeriod>
       <nackSupressionDuration>
         <sec>0</sec>
         <nanosec>10000000</nanosec>

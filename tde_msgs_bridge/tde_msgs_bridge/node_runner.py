@@ -228,7 +228,8 @@ def hold_cpu_latency(node, name: str = "cpu_latency_us"):
 def shutdown(executor, nodes, ack_timeout_s: float = 2.0) -> None:
     """Stop cleanly. Reliable messages still unacknowledged by a live reader would be lost with
     the writer, so first wait (bounded, across all publishers of all `nodes`, a node or a list)
-    until they are acknowledged."""
+    until they are acknowledged. A reader acknowledges when a heartbeat asks: the project's Fast
+    DDS profiles send one every 100 ms (fastdds_profile.xml), so the wait is short."""
     import rclpy
     from rclpy.duration import Duration
 

@@ -55,7 +55,7 @@ PARAMETERS = {
         0.1, "real time: no valid command for that long -> zero torque [s], >= 2 periods", (0.0, 60.0)
     ),
     "startup_timeout_s": Spec(30.0, "the longest wait for the expected readers [s]", (0.0, 3600.0)),
-    "startup_settle_s": Spec(1.0, "how long the readers must stay matched before the run starts [s]", (0.0, 60.0)),
+    "startup_settle_s": Spec(0.3, "how long the readers must stay matched before the run starts [s]", (0.0, 60.0)),
     "clock_decimation": Spec(1, "/clock every N steps", (1, 1_000_000)),
     "actuator_effort_limit": Spec(
         [1000.0, 1000.0], "the actuator limit [N m], per joint: beyond it a command saturates", (0.0, 1e5)
