@@ -126,6 +126,33 @@ def test_a_recorder_that_matches_after_the_first_messages_still_records_them(rep
     _check_content(read_bag(out), 1000)  # every message, from index 0, in order
 
 
+def test_a_recorder_stalled_for_2_s_loses_nothing(repo_root, ros_env, tmp_path):
+    """A recorder starved of CPU stops reading; what its writers keep for it is what it gets
+    once it reads again. With a writer history of 1000 a stall of over 1 s at 1 kHz lost a
+    contiguous run of messages (two lock-step graphs at once on 2 cores lost 17 steps from every
+    topic); the writers keep contract.DATA_HISTORY (10 s at 1 kHz). The recorder is stopped
+    (SIGSTOP) for 2 s while 4000 messages a topic go out at 1 kHz."""
+    env = ros_env()
+    out = tmp_path / "stalled"
+    rec = _start(repo_root, env, tmp_path, f"out:={out}", "drain_timeout_s:=5.0")
+    pub = _publisher(env, 4000, "status")
+    try:
+        assert pub.stdout.readline().strip() == "publishing"
+        time.sleep(0.5)
+        rec.send_signal(signal.SIGSTOP)
+        time.sleep(2.0)
+        rec.send_signal(signal.SIGCONT)
+        rec_out, rec_err = rec.communicate(timeout=60)
+        pub.communicate(timeout=30)
+    finally:
+        rec.send_signal(signal.SIGCONT)
+        rec.kill()
+        pub.kill()
+    assert rec.returncode == 0, rec_err
+    assert "drain timeout" not in rec_err, rec_err
+    _check_content(read_bag(out), 4000)  # every message, in order
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_while_recording_still_closes_the_bag(repo_root, ros_env, tmp_path, sig):
     env = ros_env()

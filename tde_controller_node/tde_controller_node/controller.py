@@ -82,7 +82,16 @@ from tde_core.validation import require_choice, require_int, require_nonnegative
 from tde_msgs_bridge import contract as c  # noqa: E402
 from tde_msgs_bridge.inputs import SYNCS, InputPairing  # noqa: E402
 from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer  # noqa: E402
-from tde_msgs_bridge.ownership import CLAIM_SETTLE_S, OWNERSHIP_CHECK_S, UNNAMED, ownership_problem, publisher_nodes  # noqa: E402
+from tde_msgs_bridge.ownership import (  # noqa: E402
+    CLAIM_SETTLE_S,
+    OWNERSHIP_CHECK_S,
+    UNNAMED,
+    conflict,
+    named,
+    ownership_problem,
+    problem_text,
+    publisher_nodes,
+)
 from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
 
 # the references of an arm other than planar2 (the others' workspace checks are the 2-link arm's)
@@ -655,26 +664,28 @@ class Controller(LifecycleNode):
 
     def check_ownership(self):
         """A second command or state publisher: a protective stop at once, naming the nodes.
-        When a name was not known yet (discovery), it is logged once it is. During a protective
-        stop of another cause (a rogue's commands can drive the arm into a following-error stop
-        before discovery shows the rogue), a second publisher is still named in the log."""
+        When a name was not known yet (discovery), it is logged once it is, even after the other
+        publisher has left the graph. During a protective stop of another cause (a rogue's
+        commands or states can stop the controller before discovery shows the rogue), a second
+        publisher is still named in the log."""
         if self.pub_cmd is None:
             return
-        if self.core.fault is None:
-            problem = ownership_problem(self, self.owned_topics)
-            if problem:
-                self.ownership_fault = problem
-                self.start_protective_stop(problem)
-        elif self.ownership_fault is None:
-            problem = ownership_problem(self, self.owned_topics)
-            if problem:
-                self.ownership_fault = problem
-                self.get_logger().error(f"during the protective stop ({self.core.fault}): {problem}")
-        elif UNNAMED in self.ownership_fault:
-            problem = ownership_problem(self, self.owned_topics)
-            if problem and UNNAMED not in problem:
-                self.ownership_fault = problem
-                self.get_logger().error(f"the publishers, named: {problem}")
+        if self.core.fault is None or self.ownership_fault is None:
+            found = conflict(self, self.owned_topics)
+            if not found:
+                return
+            self.ownership_fault = found
+            if self.core.fault is None:
+                self.start_protective_stop(problem_text(*found))
+            else:
+                self.get_logger().error(f"during the protective stop ({self.core.fault}): {problem_text(*found)}")
+        elif any(UNNAMED in name for name in self.ownership_fault[1]):
+            topic, names = self.ownership_fault
+            now = named(self, topic, names)
+            if now != names:
+                self.ownership_fault = (topic, now)
+                if not any(UNNAMED in name for name in now):
+                    self.get_logger().error(f"the publishers, named: {problem_text(topic, now)}")
 
     # -- protective stop and reset ----------------------------------------------
     def start_protective_stop(self, reason):

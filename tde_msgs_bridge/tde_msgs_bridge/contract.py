@@ -121,23 +121,31 @@ def msg_class(type_name: str):
     return getattr(importlib.import_module(f"{pkg}.msg"), name)
 
 
+# A data writer's history: what a reader that stalls (a recorder starved of CPU) can still get
+# once it reads again. 1000 (1 s at 1 kHz, under 1 s in lock-step) lost a contiguous run of
+# steps from every topic when a recorder stalled longer (CI: two lock-step graphs at once, 17
+# steps; tests/test_recorder.py stops a recorder for 1.5 s).
+DATA_HISTORY = 10_000
+
+
 def data_qos():
-    """Reliable, keep-last 1000 (1 s at 1 kHz), transient local. Not keep-all: a keep-all writer
-    blocks, then fails to publish, when a reader dies without saying so (a killed controller), and
-    the simulator must survive that. A reader more than 1000 messages behind would lose the oldest.
+    """Reliable, keep-last DATA_HISTORY (10 s at 1 kHz), transient local. Not keep-all: a
+    keep-all writer blocks, then fails to publish, when a reader dies without saying so (a killed
+    controller), and the simulator must survive that. A reader more than DATA_HISTORY messages
+    behind loses the oldest.
 
     Transient local so that a transient-local reader (the recorder) that matches a writer after
-    its first messages still gets them, up to 1000: DDS discovery is not symmetric, and a writer
-    may count a reader as matched, and send to it, while that reader has not matched the writer
-    yet and drops what comes. A volatile reader (the controller's inputs, latest_qos) gets only
-    what is published after it matched, as before."""
+    its first messages still gets them: DDS discovery is not symmetric, and a writer may count a
+    reader as matched, and send to it, while that reader has not matched the writer yet and drops
+    what comes. A volatile reader (the controller's inputs, latest_qos) gets only what is
+    published after it matched."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     return QoSProfile(
         history=HistoryPolicy.KEEP_LAST,
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
-        depth=1000,
+        depth=DATA_HISTORY,
     )
 
 

@@ -237,6 +237,10 @@ class MarkerMaker:
         self.state, self.problem = "waiting for /robot_description", None
         self.msg_error = JointState(name=list(ERROR_FIELDS))
         self.length_scale = None  # t -> the plant's link scale (plant_length_scale), or None
+        # What plant_length_scale imports (numba among it), now: imported at a run's "running"
+        # status, it stalled the recorder for 0.4 s or more while the run's first messages came.
+        import tde_core.model  # noqa: F401
+        import tde_core.scenarios  # noqa: F401
 
     def take(self, method, msg) -> list:
         """`method(msg)`, or [] when it raised (a message it cannot read: counted, and said)."""

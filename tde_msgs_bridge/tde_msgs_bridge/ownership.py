@@ -23,28 +23,51 @@ UNKNOWN_NAME = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint whose node is
 UNNAMED = "an unnamed node"
 
 
+def _endpoints(node, topic: str) -> list:
+    """(endpoint gid as hex, fully qualified node name or None while unknown) of each publisher."""
+    from .contract import node_topic
+
+    out = []
+    for info in node.get_publishers_info_by_topic(node.resolve_topic_name(node_topic(topic))):
+        gid = bytes(info.endpoint_gid[:16]).hex()
+        known = info.node_name != UNKNOWN_NAME
+        out.append((gid, f"{info.node_namespace.rstrip('/')}/{info.node_name}" if known else None))
+    return out
+
+
 def publisher_nodes(node, topic: str) -> list:
     """The fully qualified node name of each publisher of `topic` (a node with two publishers
     appears twice), sorted. An endpoint is discovered a moment before its node's name: such a
-    publisher is "an unnamed node (gid ...)"."""
-    from .contract import node_topic
+    publisher is "an unnamed node (endpoint gid)"."""
+    return sorted(name or f"{UNNAMED} (endpoint {gid})" for gid, name in _endpoints(node, topic))
 
-    names = []
-    for info in node.get_publishers_info_by_topic(node.resolve_topic_name(node_topic(topic))):
-        if info.node_name == UNKNOWN_NAME:
-            gid = bytes(info.endpoint_gid[:16]).hex()
-            names.append(f"{UNNAMED} (endpoint {gid})")
-        else:
-            names.append(f"{info.node_namespace.rstrip('/')}/{info.node_name}")
-    return sorted(names)
+
+def named(node, topic: str, names: list) -> list:
+    """`names` (of publisher_nodes) with each unnamed endpoint named where the graph knows its node
+    now, sorted: also once the other publisher has left the graph."""
+    known = {gid: name for gid, name in _endpoints(node, topic) if name}
+    out = []
+    for name in names:
+        gid = name[len(f"{UNNAMED} (endpoint ") : -1] if name.startswith(UNNAMED) else None
+        out.append(known.get(gid, name))
+    return sorted(out)
+
+
+def problem_text(topic: str, names: list) -> str:
+    """What a second publisher of `topic` is, naming the publishers."""
+    return f"{len(names)} publishers on {topic} (nodes {', '.join(names)}); one owner per command and state topic"
+
+
+def conflict(node, topics) -> tuple | None:
+    """(topic, publisher_nodes) of the first of `topics` with more than one publisher, or None."""
+    for topic in topics:
+        names = publisher_nodes(node, topic)
+        if len(names) > 1:
+            return topic, names
+    return None
 
 
 def ownership_problem(node, topics) -> str | None:
     """Why one of `topics` has more than one publisher, naming them, or None."""
-    for topic in topics:
-        names = publisher_nodes(node, topic)
-        if len(names) > 1:
-            return (
-                f"{len(names)} publishers on {topic} (nodes {', '.join(names)}); one owner per command and state topic"
-            )
-    return None
+    found = conflict(node, topics)
+    return problem_text(*found) if found else None
