@@ -37,7 +37,7 @@ WS_PYTHONPATH = $(foreach p,$(PKGS),$(CURDIR)/$(WS)/build/$(p)) \
 RUN_ENV = AMENT_PREFIX_PATH="$(call pathjoin,$(WS_PREFIXES) $(CURDIR)/$(VENV))$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}" \
 	PYTHONPATH="$(call pathjoin,$(WS_PYTHONPATH))$${PYTHONPATH:+:$$PYTHONPATH}"
 
-.PHONY: setup test test-unit lint docs demo bench clean distclean env lock
+.PHONY: setup test test-parallel test-serial test-unit lint docs demo bench clean distclean env lock
 
 setup: $(STAMPS)/editable $(WS_STAMP)
 
@@ -67,17 +67,23 @@ lint: $(STAMPS)/requirements
 
 # Two passes: the tests that start no ROS graph, and the graph tests marked parallel_safe
 # (tests/conftest.py), on both cores (pytest-xdist; a file's tests on one worker, so a module's
-# fixture runs once); then the other graph tests one at a time, since a loaded CPU is what their
-# real-time parts must not see.
+# fixture runs once): test-parallel; then the other graph tests one at a time, since a loaded CPU
+# is what their real-time parts must not see: test-serial.
 # Both passes run whatever the first gives; the exit code is the first failing pass's. The
 # second counts its tests' domains from ROS_DOMAIN_ID + 116, so that no domain the first pass
 # used minutes before (about 80 of them) serves a second graph.
 test: setup
 	@rc1=0; rc2=0; \
-	$(RUN_ENV) $(PY) -m pytest tests -q -n 2 --dist loadfile -m "unit or parallel_safe" --durations=10 || rc1=$$?; \
-	ROS_DOMAIN_ID=$$(( ($(ROS_DOMAIN_ID) + 116) % 233 )) \
-	$(RUN_ENV) $(PY) -m pytest tests -q -m "graph and not parallel_safe" --durations=25 || rc2=$$?; \
+	$(MAKE) --no-print-directory test-parallel || rc1=$$?; \
+	$(MAKE) --no-print-directory test-serial || rc2=$$?; \
 	[ $$rc1 = 0 ] || exit $$rc1; exit $$rc2
+
+test-parallel: setup
+	$(RUN_ENV) $(PY) -m pytest tests -q -n 2 --dist loadfile -m "unit or parallel_safe" --durations=10
+
+test-serial: setup
+	ROS_DOMAIN_ID=$$(( ($(ROS_DOMAIN_ID) + 116) % 233 )) \
+	$(RUN_ENV) $(PY) -m pytest tests -q -m "graph and not parallel_safe" --durations=25
 
 # the tests that start no ROS process (a quick loop; `make test` runs them too)
 test-unit: setup

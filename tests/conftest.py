@@ -180,6 +180,17 @@ PARALLEL_SAFE = {
     "test_the_report_holds_the_animation_of_the_afntsm_run",
     "test_every_parameter_is_described_ranged_and_fixed_unless_a_gain",
     "test_types_and_qos_are_taken_from_the_publishers_by_one_rule",
+    "test_graph_takes_a_parameters_file_and_ros_args_for_every_process",
+    "test_runtime_gain_change_is_validated",
+    "test_parameter_file_loads_and_command_line_wins",
+    "test_installed_controller_reports_its_variant",
+    "test_estimate_reading_says_the_constant_estimate_is_not_used",
+    "test_each_node_takes_its_own_section_of_the_params_file",
+    "test_the_recorder_composes_with_the_other_two",
+    "test_a_recorder_whose_neighbour_fails_to_start_closes_its_bag",
+    "test_a_composed_graph_in_a_namespace_takes_its_settings",
+    "test_robot_and_variant_cannot_change_before_configure",
+    "test_simulator_without_controller_gives_up_with_a_reason",
 }
 
 

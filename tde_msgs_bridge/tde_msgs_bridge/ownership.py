@@ -16,7 +16,7 @@ reads can be missed, which is why this is a guard against mistakes, not a securi
 from __future__ import annotations
 
 OWNERSHIP_CHECK_S = 0.1  # how often the graph is read [s]
-CLAIM_SETTLE_S = 0.5  # a controller claims the command topic once nobody published it this long [s]
+CLAIM_SETTLE_S = 1.0  # a controller claims the command topic once nobody published it this long [s]
 
 
 UNKNOWN_NAME = "_NODE_NAME_UNKNOWN_"  # rmw's name for an endpoint whose node is not yet known

@@ -9,8 +9,10 @@ A Foxglove WebSocket server (foxglove-sdk; its protocol is `foxglove.sdk.v1`) on
 `topics` is subscribed, raw and best effort (it never holds a writer back, and its own process
 keeps it off the control loop), once a publisher of it is in the graph, and forwarded as its CDR
 bytes with its `ros2msg` schema (the message definition with its dependencies, as a bag holds it):
-no decode and re-encode. A topic is forwarded at most `live_rate_hz` times a wall-clock second
-(the 1 kHz ones are decimated; the newest message goes); the latched topics (/robot_description,
+no decode and re-encode. A topic is forwarded at most `live_rate_hz` times a wall-clock second:
+its reader keeps the newest message, and a timer takes it at that rate, so the 1 kHz topics wake
+no Python code between two forwards (their readers sit on a second node, `live_taps`, that no
+executor spins). The latched topics (/robot_description,
 /sim/status, /tde/controller_config, /diagnostics) whole, and their last message again to each
 client that subscribes later, as a transient-local reader would get it.
 
@@ -25,6 +27,7 @@ import time
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 
 apply_ros_defaults()  # before rclpy is imported: the ROS environment defaults
+import rclpy  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -85,7 +88,7 @@ class Live(Node):
         describe(self, PARAMETERS)
         self.min_gap_s = 1.0 / p["live_rate_hz"]
         self.pending = dict(names)  # topic as given -> its full name, until a publisher shows up
-        self.channels: dict = {}  # full name -> (channel, latched, [last forward time], [last message], type)
+        self.channels: dict = {}  # full name -> (channel, latched, [last message], type)
         # The contract's topics are advertised from the start: a channel made while a client is
         # connected can be advertised to it before the server takes a subscription to it
         # (foxglove-sdk 0.30.3 answers "unknown channel"), and the client would not ask again.
@@ -93,7 +96,20 @@ class Live(Node):
             key = topic if topic.startswith("/") else "/" + topic
             if key in c.TOPIC_TYPES:
                 self.channel(key, name, c.TOPIC_TYPES[key])
-        self.counts = {"forwarded": 0, "decimated": 0}
+        self.counts = {"forwarded": 0}
+        # The non-latched topics' readers belong to a node no executor spins: their messages wake
+        # no Python callback (1 kHz each, most of them not forwarded), and a timer takes the
+        # newest of each at live_rate_hz (keep-last 1).
+        # (The names it reads are resolved, remapped, by this node: no arguments of its own.)
+        self.taps = rclpy.create_node(
+            "live_taps",
+            namespace=self.get_namespace(),
+            context=self.context,
+            use_global_arguments=False,
+            enable_rosout=False,
+            start_parameter_services=False,
+        )
+        self.polled: list = []  # (subscription, entry)
         listener = _listener(self)
         try:
             self.server = foxglove.start_server(
@@ -106,6 +122,7 @@ class Live(Node):
         self.pub_health = self.create_publisher(DiagnosticArray, c.node_topic(c.HEALTH), c.status_qos())
         self.health = c.HealthReport(self.get_fully_qualified_name(), c.LIVE_HARDWARE_ID, rate_of="forwarded")
         steady_timer(self, 0.2, self.find_publishers)
+        steady_timer(self, self.min_gap_s, self.poll)
         steady_timer(self, c.HEALTH_PERIOD_S, self.publish_health)
         self.find_publishers()
 
@@ -135,7 +152,7 @@ class Live(Node):
                 self.get_logger().error(f"cannot forward {name} ({msgtype}): {exc}")
                 return None
             channel = foxglove.Channel(name, message_encoding="cdr", schema=schema)
-            self.channels[name] = (channel, key in c.LATCHED_TOPICS, [0.0], [None], msgtype)
+            self.channels[name] = (channel, key in c.LATCHED_TOPICS, [None], msgtype)
         return self.channels[name]
 
     def forward(self, topic, name, msgtype):
@@ -144,22 +161,26 @@ class Live(Node):
         if entry is None:
             return
         cls, latched = c.msg_class(msgtype), entry[1]
-        qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
         if latched:  # reliable; transient local when every publisher offers it, so the last one comes
             qos = matching_qos(self, name, c.status_qos())
-        self.create_subscription(cls, name, lambda data, e=entry: self.on_message(e, data), qos, raw=True)
+            self.create_subscription(cls, name, lambda data, e=entry: self.on_message(e, data), qos, raw=True)
+        else:  # best effort, the newest only: it never holds a writer back
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
+            self.polled.append((self.taps.create_subscription(cls, name, lambda _: None, qos, raw=True), entry))
         self.get_logger().info(f"forwarding {name} ({msgtype})")
 
+    def poll(self):
+        """Forward the newest message of each polled topic, where one came since the last poll."""
+        for sub, entry in self.polled:
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is not None:
+                self.on_message(entry, taken[0])
+
     def on_message(self, entry, data):
-        channel, latched, last, held, _ = entry
+        channel, latched, held, _ = entry
         if latched:
             held[0] = data
-        else:
-            now = time.monotonic()
-            if now - last[0] < self.min_gap_s:
-                self.counts["decimated"] += 1
-                return
-            last[0] = now
         if channel.has_sinks():
             channel.log(data, log_time=time.time_ns())
             self.counts["forwarded"] += 1
@@ -167,8 +188,8 @@ class Live(Node):
     def resend_latched(self, topic):
         """A client subscribed to `topic`: a latched one's last message goes out again."""
         entry = self.channels.get(topic)
-        if entry is not None and entry[1] and entry[3][0] is not None:
-            entry[0].log(entry[3][0], log_time=time.time_ns())
+        if entry is not None and entry[1] and entry[2][0] is not None:
+            entry[0].log(entry[2][0], log_time=time.time_ns())
 
     def publish_health(self):
         extra = {"url": self.url, "channels": len(self.channels)}
@@ -181,6 +202,9 @@ class Live(Node):
         server = getattr(self, "server", None)
         if server is not None:
             server.stop()
+        taps = getattr(self, "taps", None)
+        if taps is not None:
+            taps.destroy_node()
         super().destroy_node()
 
 
