@@ -20,6 +20,7 @@ Call `apply_ros_defaults()` before importing this module's users' rclpy.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import time
@@ -148,10 +149,33 @@ def _spin(nodes, stop: StopFlag) -> int:
             executor.spin_once(timeout_sec=0.05)
     finally:
         nodes[0].destroy_timer(log_timer)
+        guard = _teardown_guard(max(int(getattr(node, "exit_code", 0)) for node in nodes))
         shutdown(executor, nodes)
         for node in nodes:
             _release(node)
+        guard.cancel()
     return max(int(getattr(node, "exit_code", 0)) for node in nodes)
+
+
+TEARDOWN_LIMIT_S = 10.0  # the longest a process waits for its DDS teardown once its work is done [s]
+
+
+def _teardown_guard(code: int):
+    """A started timer that ends the process with `code` should its teardown (acknowledgments,
+    then destroying the nodes and the DDS participant) outlast TEARDOWN_LIMIT_S. Every result is
+    out by then (the recorder's bag is closed); a recorder once hung there for 30 s, in Fast DDS,
+    after its bag was complete, and was killed."""
+    import threading
+
+    def hung():
+        print(f"teardown still running after {TEARDOWN_LIMIT_S:g} s: exiting with {code}", file=sys.stderr, flush=True)
+        sys.stdout.flush()
+        os._exit(code)
+
+    guard = threading.Timer(TEARDOWN_LIMIT_S, hung)
+    guard.daemon = True
+    guard.start()
+    return guard
 
 
 def _hook(node, name):

@@ -170,7 +170,8 @@ class Live(Node):
         self.get_logger().info(f"forwarding {name} ({msgtype})")
 
     def poll(self):
-        """Forward the newest message of each polled topic, where one came since the last poll."""
+        """Forward the newest message of each polled topic, where one came since the last poll.
+        It takes it as rclpy's executor does before a callback (Executor._take_subscription)."""
         for sub, entry in self.polled:
             with sub.handle:
                 taken = sub.handle.take_message(sub.msg_type, sub.raw)
