@@ -149,9 +149,10 @@ GRAPH_FIXTURES = {"ros_env", "module_ros_env", "realtime_task_ntsm_run", "tmpfs_
 
 
 # Graph tests that may run beside another test (`make test`'s first pass, on both cores): each
-# starts processes that refuse their settings and exit, or runs a lock-step graph whose every
-# number is checked against the in-process loop's, which a loaded CPU slows but cannot change.
-# None of them times anything, runs in real time or needs a quiet machine.
+# starts processes that refuse their settings and exit, checks what nodes say of their settings,
+# of a full disk or of their memory, or runs a lock-step graph whose every number is checked
+# against the in-process loop's, which a loaded CPU slows but cannot change. None of them times
+# anything, runs in real time or needs a quiet machine.
 PARALLEL_SAFE = {
     "test_unknown_variant_exits_non_zero_listing_valid_ones",
     "test_invalid_startup_parameter_exits_with_reason",

@@ -28,6 +28,7 @@ MODULE_KEYS = {
     "pinocchio": "pinocchio",
     "mujoco": "python3-mujoco-pip",
     "matplotlib": "python3-matplotlib",
+    "PIL": "python3-pil",
     "rosbags": "python3-rosbags-pip",
     "mcap": "python3-mcap-pip",
     "zstandard": "python3-zstandard",

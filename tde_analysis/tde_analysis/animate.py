@@ -75,7 +75,7 @@ def animate(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from PIL import Image
 
     from tde_core.figures import path_plane
 
@@ -129,7 +129,17 @@ def animate(
 
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    FuncAnimation(fig, draw, frames=len(frames)).save(out, writer=PillowWriter(fps=fps))
+    # One draw per frame: the layout is made once, on the first, and then kept (the frames move
+    # the artists only). matplotlib's FuncAnimation with PillowWriter draws each frame three
+    # times, laying it out again each time: 0.2 s a frame here against 0.07 s.
+    fig.canvas.draw()
+    fig.set_layout_engine("none")
+    images = []
+    for k in range(len(frames)):
+        draw(k)
+        fig.canvas.draw()
+        images.append(Image.frombuffer("RGBA", fig.canvas.get_width_height(), bytes(fig.canvas.buffer_rgba())))
+    images[0].save(out, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
     plt.close(fig)
     return {"frames": len(frames), "bytes": out.stat().st_size, "window": [t0, t1]}
 
