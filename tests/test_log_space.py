@@ -79,7 +79,8 @@ def test_tde_graph_warns_when_the_log_disk_fills_during_the_run(ros_env, tmp_pat
     def monitor(procs):  # once the run is going, the disk fills up
         if not filled and time.monotonic() - started > 3.0:
             filled.append(True)
-            with open(disk / "filler", "wb") as f:
+            # unbuffered: a write cut short by the full disk leaves nothing for close() to flush
+            with open(disk / "filler", "wb", buffering=0) as f:
                 try:
                     while True:
                         f.write(bytes(1 << 20))
