@@ -123,14 +123,15 @@ def bench_inprocess(quick=False) -> dict:
 
 def bench_arms() -> dict:
     """The Panda on MuJoCo in-process (tde_core.arms.simulate_arm, afntsm, case 1: the estimate's
-    lengths varying in time), median of 3 after a warm-up run, and where a step's time goes: each
-    part alone over the same 20 001 steps (MuJoCo's step on the run's torques; Pinocchio's
-    kinematics with the varying length scale on the run's states; the compiled law step on the
-    kinematics those gave), the rest being the Python loop around them."""
-    from tde_core.arms import arm_scenario, simulate_arm
+    lengths varying in time), median of 3 after a warm-up run, and where a step's time goes: the
+    loop's parts, each alone in a loop of its own over the same 20 001 steps (MuJoCo's kinematics
+    and step on the run's torques; Pinocchio's length scale and kinematics on the run's states;
+    the compiled loop step, `arms.arm_loop_step`, on the kinematics those gave) and an empty loop
+    of as many steps; the rest of the run's time is the loop's own Python."""
+    import mujoco
+
+    from tde_core.arms import ArmPlant, arm_law, arm_loop_step, arm_scenario, simulate_arm
     from tde_core.laws import layout as ly
-    from tde_core.laws.law import law_step
-    from tde_core.mujoco_engine import mujoco_arm
     from tde_core.robot import robot_kinematics
     from tde_core.trajectory import reference_samples
 
@@ -155,17 +156,20 @@ def bench_arms() -> dict:
             f"{duration / wall:.0f}x real time; case 1; {_spread(walls)}",
         )
     ]
-    arm = mujoco_arm("panda")
+    plant = ArmPlant("panda", scenario)
+    arm, n, m = plant.arm, plant.n, plant.m
+    md, dd = arm.model, arm.data
     arm.reset(log.theta[0], log.dtheta[0])
+    ctrl, kinematics_of, step = dd.ctrl, mujoco.mj_kinematics, mujoco.mj_step
     t0 = time.perf_counter()
-    for tau in log.tau[:-1]:
-        arm.step(tau)
+    for tau in log.tau:
+        kinematics_of(md, dd)
+        ctrl[:] = tau
+        step(md, dd)
     mj = time.perf_counter() - t0
-    kin_model = robot_kinematics("panda", length_scale=scenario.length_scale(0.0, 7))
-    scales = scenario.length_scale(log.t, 7)
+    kin_model = robot_kinematics("panda", length_scale=scenario.length_scale(0.0, n))
+    scales = scenario.length_scale(log.t, n)
     kin = np.zeros((steps, ly.N_KIN))
-    m, n = 3, 7
-    x = np.zeros(m)
     t0 = time.perf_counter()
     for k in range(steps):
         kin_model.set_length_scale(scales[k])
@@ -173,38 +177,42 @@ def bench_arms() -> dict:
         kin_model.update(
             log.theta[k],
             log.dtheta[k],
-            x,
+            None,
             row[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n),
             row[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m],
         )
     pin_s = time.perf_counter() - t0
-    from tde_core.arms import arm_reference
-    from tde_core.laws import make_law
-    from tde_description import DESCRIPTIONS
-
-    class _Fixed:
-        joints, task_size, space = n, m, "task"
-
-    law = make_law(
-        "afntsm",
-        trajectory=arm_reference("panda", robot_kinematics("panda").position(DESCRIPTIONS["panda"].home)),
-        kinematics=_Fixed(),
-        mbar=[0.1] * n,
-        home=list(log.theta[0]),
-    )
+    law = arm_law(plant, "afntsm")
     ref = np.ascontiguousarray(reference_samples(law.trajectory, log.t))
-    O = np.zeros(ly.N_OUT)
-    xm = np.ascontiguousarray(log.x_measured)
+    order, axes, site = np.arange(n), np.arange(m), np.zeros(3)
+    diverged = np.zeros(0, dtype=np.int64)
+    noise, dist = np.zeros((steps, m)), np.zeros((steps, n))
+    out = {k: np.zeros((steps, w)) for k, w in (("theta", n), ("dtheta", n), ("x", m), ("xm", m), ("tau", n))}
+    O = np.zeros((steps, ly.N_OUT))
+    P, D, times = law.P, law.D, log.t.tolist()
+    warnings = dd.warning.number  # the run's own argument types: no compilation in the timing
+
+    def loop_step(k, D):
+        return arm_loop_step(
+            P, D, times[k], log.theta[k], log.dtheta[k], order, order, site, axes, noise[k], ref[k], kin[k], dist[k],
+            warnings, diverged, out["theta"][k], out["dtheta"][k], out["x"][k], out["xm"][k], O[k], out["tau"][k], ctrl,
+        )  # fmt: skip
+
+    loop_step(0, D.copy())  # loads the kernel for these types
     t0 = time.perf_counter()
-    for k in range(steps):
-        law_step(law.P, law.D, log.t[k], log.theta[k], log.dtheta[k], xm[k], log.t[k], ref[k], kin[k], O)
-    law_s = time.perf_counter() - t0
+    codes = [loop_step(k, D) for k in range(steps)]
+    loop_s = time.perf_counter() - t0
+    assert set(codes) == {ly.OK}, set(codes)
+    t0 = time.perf_counter()
+    for _k in range(steps):
+        pass
+    empty = time.perf_counter() - t0
     us = 1e6 / steps
-    glue = wall - mj - pin_s - law_s
+    rest = wall - mj - pin_s - loop_s + 2 * empty  # each part's loop counted an empty loop's time
     profile = (
-        f"per step of the {steps}-step run ({wall * us:.1f} us in all): MuJoCo step {mj * us:.1f} us, "
-        f"Pinocchio kinematics (length scale + update) {pin_s * us:.1f} us, law step {law_s * us:.1f} us, "
-        f"the Python loop around them {glue * us:.1f} us"
+        f"per step of the {steps}-step run ({wall * us:.1f} us in all): MuJoCo's kinematics and step "
+        f"{mj * us:.1f} us, Pinocchio's length scale and kinematics {pin_s * us:.1f} us, the compiled loop "
+        f"step (logs, law, torque) {loop_s * us:.1f} us, the loop's own Python {rest * us:.1f} us"
     )
     rows[0]["note"] += "; " + profile
     return {"rows": rows, "profiles": {"arms": profile}}

@@ -157,3 +157,26 @@ def test_stepping_plant_and_law_one_by_one_gives_simulate_arm_bit_for_bit(robot,
             plant.advance(tau)
     np.testing.assert_array_equal(np.array(taus), log.tau)
     np.testing.assert_array_equal(np.array(xs), log.x_true)
+
+
+def test_simulate_arm_stops_where_mujoco_resets_a_diverged_arm():
+    """MuJoCo resets a state that blows up and carries on from there; the in-process loop stops
+    at that step and says so (the warning counters, read by the compiled loop step)."""
+    with pytest.raises(FloatingPointError, match=r"task_ntsm on ur5e: the arm diverged in the step from t = 0\.002 s"):
+        simulate_arm("ur5e", "task_ntsm", arm_scenario("ur5e", "nominal"), 1.0, law_params={"mbar": [1000.0] * 6})
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_length_scale_signal_gives_the_length_scales_bit_for_bit(robot):
+    """ArmScenario.length_scale_signal (one time, what a controller takes each period) equals
+    length_scale on the time grid (what simulate_arm takes), and is None where nothing varies."""
+    n = robot_kinematics(robot).n
+    scenario = arm_scenario(robot, "1")
+    signal = scenario.length_scale_signal(n)
+    t = np.arange(2001) * 1e-3
+    grid = scenario.length_scale(t, n)
+    assert np.ptp(grid, axis=0).min() > 0.0  # every link varies
+    for k in range(0, t.size, 3):
+        np.testing.assert_array_equal(signal(t[k]), grid[k])
+        np.testing.assert_array_equal(signal(t[k]), scenario.length_scale(t[k], n))
+    assert arm_scenario(robot, "2").length_scale_signal(n) is None

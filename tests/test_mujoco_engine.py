@@ -6,6 +6,8 @@ paper's arm MuJoCo follows the native model (tde_core.integrator) to stated boun
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import mujoco
 import numpy as np
@@ -15,7 +17,7 @@ import pytest
 from tde_core.integrator import ArmState, rk4_step
 from tde_core.model import ArmModel
 from tde_core.model import gravity as paper_gravity
-from tde_core.mujoco_engine import DEFAULT_SUBSTEPS, MujocoArm, mujoco_arm, urdf_joint_order
+from tde_core.mujoco_engine import DEFAULT_SUBSTEPS, UNUSED_STAGES, MujocoArm, mujoco_arm, urdf_joint_order
 from tde_core.robot import RobotKinematics, robot_kinematics
 from tde_description import DESCRIPTIONS, ROBOTS, urdf_text
 
@@ -275,3 +277,48 @@ def test_a_diverged_step_raises_instead_of_starting_over(tmp_path, monkeypatch):
     arm.step(np.zeros(arm.n))
     assert arm.time == pytest.approx(arm.period)
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_the_stages_switched_off_leave_the_motion_the_same_bit_for_bit(robot):
+    """UNUSED_STAGES and the energy computed only on demand: the arm moves as with MuJoCo's whole
+    pipeline on, bit for bit, over 1 s of random torques with friction and joint limits."""
+    arm, full = mujoco_arm(robot), mujoco_arm(robot)
+    assert int(arm.model.opt.disableflags) & UNUSED_STAGES == UNUSED_STAGES
+    assert not int(arm.model.opt.enableflags) & int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    full.model.opt.disableflags = int(full.model.opt.disableflags) & ~UNUSED_STAGES
+    full.model.opt.enableflags = int(full.model.opt.enableflags) | int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    effort = robot_kinematics(robot).model.effortLimit
+    torques = 0.3 * effort * np.random.default_rng(1).uniform(-1.0, 1.0, (1000, arm.n))
+    home = np.array(DESCRIPTIONS[robot].home)
+    for a in (arm, full):
+        a.reset(home, np.zeros(arm.n))
+    for tau in torques:
+        arm.step(tau)
+        full.step(tau)
+    np.testing.assert_array_equal(arm.data.qpos, full.data.qpos)
+    np.testing.assert_array_equal(arm.data.qvel, full.data.qvel)
+    assert np.abs(arm.q - home).max() > 0.1  # it moved
+    assert arm.energy() == full.energy()
+
+
+PROFILER = (
+    "import mujoco, numpy as np{before}; from tde_core.mujoco_engine import mujoco_arm; arm = mujoco_arm('panda');"
+    "[arm.step(np.zeros(7)) for _ in range(10)]; s = arm.data.timer[mujoco.mjtTimer.mjTIMER_STEP];"
+    "print(s.number, s.duration, mujoco.get_mjcb_time() is {check})"
+)
+
+
+def test_mujocos_profiler_reads_no_clock_unless_the_process_set_a_timer():
+    """Importing tde_core.mujoco_engine sets a timer callback that returns 0 (MuJoCo's profiler
+    then counts the steps and times none), and keeps one that the process set first."""
+    ours = PROFILER.format(before="", check="not None")
+    out = subprocess.run([sys.executable, "-c", ours], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["10", "0.0", "True"]
+    theirs = PROFILER.format(
+        before="; import time; mujoco.set_mjcb_time(own := lambda: time.perf_counter() * 1e3)", check="own"
+    )
+    number, duration, kept = subprocess.run(
+        [sys.executable, "-c", theirs], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert (number, kept) == ("10", "True") and float(duration) > 0.0

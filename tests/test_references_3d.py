@@ -368,3 +368,15 @@ def test_sizes_other_than_2_or_3_and_mixed_sizes_are_refused(make, match):
 def test_the_2_link_workspace_refuses_3d_points(make, match):
     with pytest.raises(ValueError, match="the 2-link workspace check takes 2-D points .*" + match):
         make()
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCES_3D))
+def test_one_time_gives_the_grids_rows_bit_for_bit(name):
+    """A controller samples its reference at one time each period, simulate_arm on the whole
+    time grid at once; a lock-step graph equals the in-process loop only if both give the same
+    numbers."""
+    trajectory = REFERENCES_3D[name]
+    t = np.arange(7001) * 1e-3
+    grid = reference_samples(trajectory, t)
+    for k in range(0, t.size, 7):
+        np.testing.assert_array_equal(reference_samples(trajectory, [t[k]])[0], grid[k])

@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike
 
 from .closed_loop import Log
 from .integrator import ArmState
+from .jit import njit
 from .laws import layout as ly
 from .laws import make_law
 from .laws.law import law_step, raise_for
@@ -86,9 +87,8 @@ class ArmScenario:
         """The estimate's link lengths vary in time (case 1 with an amplitude)."""
         return self.case == "1" and bool(np.any(np.asarray(self.scale_amplitude) > 0.0))
 
-    def length_scale(self, t: ArrayLike, links: int) -> np.ndarray:
-        """The estimate's length scale of each link at t: shape t.shape + (links,)."""
-        t = np.asarray(t, float)
+    def _scale_parts(self, links: int) -> tuple[np.ndarray, np.ndarray | None]:
+        """The centre of each link's length scale and, when it varies (case 1), its amplitude."""
         if self.scale_centre is None:
             centre = 1.0 + np.where(np.arange(links) % 2 == 0, 1.0, -1.0) * self.scale_offset
         elif len(self.scale_centre) != links:
@@ -96,14 +96,31 @@ class ArmScenario:
         else:
             centre = np.asarray(self.scale_centre)
         if self.case != "1":
-            return np.broadcast_to(centre, t.shape + (links,)).copy()
+            return centre, None
         amplitude = np.atleast_1d(np.asarray(self.scale_amplitude, float))
         if amplitude.size not in (1, links):
             raise ValueError(
                 f"scale_amplitude has {amplitude.size} entries for an arm of {links} links: give one, or one per link"
             )
+        return centre, amplitude
+
+    def length_scale(self, t: ArrayLike, links: int) -> np.ndarray:
+        """The estimate's length scale of each link at t: shape t.shape + (links,)."""
+        t = np.asarray(t, float)
+        centre, amplitude = self._scale_parts(links)
+        if amplitude is None:
+            return np.broadcast_to(centre, t.shape + (links,)).copy()
         wave = np.sin(2.0 * math.pi * self.scale_frequency * t)[..., None]
         return centre + amplitude * wave
+
+    def length_scale_signal(self, links: int) -> Callable[[float], np.ndarray] | None:
+        """length_scale(t, links) as a function of one time t, its parts made once (a controller
+        takes the scales at every period), with the same numbers; None when they do not vary."""
+        if not self.scale_varies:
+            return None
+        centre, amplitude = self._scale_parts(links)
+        rate, sin = 2.0 * math.pi * self.scale_frequency, np.sin
+        return lambda t: centre + amplitude * sin(rate * t)
 
     def disturbance(self, t: ArrayLike, peaks: ArrayLike) -> np.ndarray:
         """tau_d [N m] at t on each joint, the paper's case-2 pattern of joint j mod 2 scaled to
@@ -158,7 +175,6 @@ class TaskKinematics:
         ly.require_sizes(self.joints, self.task_size)
         self.length_scale = length_scale
         n, m = self.joints, self.task_size
-        self._x = np.zeros(m)
         self._kin_views = None
         self._shape = (m, n)
 
@@ -173,7 +189,7 @@ class TaskKinematics:
         if self.length_scale is not None:
             self.model.set_length_scale(self.length_scale(t))
         J, jdq = self._views(kin)
-        self.model.update(theta, dtheta, self._x, J, jdq)
+        self.model.update(theta, dtheta, None, J, jdq)
         return True
 
 
@@ -464,7 +480,7 @@ class ArmEstimate:
         self.n, self.m = self.description.n, self.description.m
         n = self.n
         self.model = robot_kinematics(robot, length_scale=scenario.length_scale(0.0, n))
-        self.length_scale = (lambda t: scenario.length_scale(t, n)) if scenario.scale_varies else None
+        self.length_scale = scenario.length_scale_signal(n)
         nominal = robot_kinematics(robot)
         self.trajectory = arm_reference(robot, nominal.position(np.asarray(self.description.home, float)))
         self.start = start_posture(robot, nominal) if start is None else require_vector("start", start, n)
@@ -513,6 +529,66 @@ def arm_law(plant: ArmPlant, variant: str, law_params: dict | None = None) -> ob
     return make_law(variant, trajectory=plant.trajectory, kinematics=estimate.kinematics(variant), **params)
 
 
+DIVERGED = -1  # arm_loop_step: MuJoCo reset a diverged state in the previous step
+
+
+@njit
+def arm_loop_step(
+    P: np.ndarray,
+    D: np.ndarray,
+    t: float,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    qadr: np.ndarray,
+    dadr: np.ndarray,
+    site: np.ndarray,
+    axes: np.ndarray,
+    noise: np.ndarray,
+    ref: np.ndarray,
+    kin: np.ndarray,
+    dist: np.ndarray,
+    warnings: np.ndarray,
+    diverged: np.ndarray,
+    theta: np.ndarray,
+    dtheta: np.ndarray,
+    x_true: np.ndarray,
+    x_meas: np.ndarray,
+    O: np.ndarray,
+    tau: np.ndarray,
+    ctrl: np.ndarray,
+) -> int:
+    """One step of `simulate_arm` at time t, on MuJoCo's data between its kinematics and its
+    step, with the estimated kinematics (kin) at this state filled:
+
+    - DIVERGED if any of MuJoCo's warning counters `warnings[diverged]` is set (it reset a
+      diverged state in the step to t), and nothing else;
+    - the sensors logged: theta = qpos[qadr], dtheta = qvel[dadr], x_true = the ee site's world
+      position on the task axes, x_meas = x_true + noise (case 3);
+    - law_step (tau and the internals into O), its code returned when it is not OK;
+    - tau logged; NON_FINITE if it is not finite, else ctrl = tau + dist (tau_d adds to the motors'
+      torque, eq 1; the motors are in q's order) and OK."""
+    for i in range(diverged.shape[0]):
+        if warnings[diverged[i]] != 0:
+            return DIVERGED
+    n, m = theta.shape[0], x_true.shape[0]
+    for i in range(n):
+        theta[i], dtheta[i] = qpos[qadr[i]], qvel[dadr[i]]
+    for i in range(m):
+        x_true[i] = site[axes[i]]
+        x_meas[i] = x_true[i] + noise[i]
+    code = law_step(P, D, t, theta, dtheta, x_meas, t, ref, kin, O)
+    if code != ly.OK:
+        return code
+    for i in range(n):
+        tau[i] = O[ly.TAU + i]
+    for i in range(n):
+        if not np.isfinite(tau[i]):
+            return ly.NON_FINITE
+    for i in range(n):
+        ctrl[i] = tau[i] + dist[i]
+    return ly.OK
+
+
 def simulate_arm(
     robot: str,
     variant: str,
@@ -532,6 +608,8 @@ def simulate_arm(
     arm."""
     import mujoco
 
+    from .mujoco_engine import DIVERGED_WARNINGS
+
     plant = ArmPlant(robot, scenario, period, substeps, friction=friction)
     law = arm_law(plant, variant, law_params)
     arm, n, m, axes = plant.arm, plant.n, plant.m, plant.task_axes
@@ -549,48 +627,48 @@ def simulate_arm(
     x_true, x_meas = np.zeros((steps + 1, m)), np.zeros((steps + 1, m))
     O = np.zeros((steps + 1, ly.N_OUT))
     P, D, kin = law.P, law.D, law._kin
-    # The loop below is the in-process path's hot loop (about 20 000 steps a run): it calls MuJoCo
-    # and Pinocchio directly on preallocated rows, which is what MujocoArm.step and
-    # TaskKinematics.fill do with their argument checks, at a third of the Python overhead.
-    rows = slice(axes[0], axes[-1] + 1) if list(axes) == list(range(axes[0], axes[0] + m)) else list(axes)
+    # The loop below is the in-process path's hot loop (about 20 000 steps a run). Per step it
+    # makes five calls: MuJoCo's kinematics (the site at the new state), the estimate's length
+    # scale and kinematics (Pinocchio, in place), `arm_loop_step` (compiled: logs, the law, the
+    # motors' torque) and MuJoCo's step. That is what ArmPlant.output/advance, TaskKinematics.fill
+    # and TDELaw.update do with their argument checks, at a third of the Python overhead.
     thetas, dthetas, taus = log["theta"], log["dtheta"], log["tau"]
     md, dd = arm.model, arm.data
     qpos, qvel, ctrl, site = dd.qpos, dd.qvel, dd.ctrl, dd.site_xpos[arm.site_id]
-    qadr, dadr = arm._qadr, arm._dadr
-    warnings = arm.diverged_warnings
+    qadr = np.arange(n)[arm._qadr] if isinstance(arm._qadr, slice) else arm._qadr
+    dadr = np.arange(n)[arm._dadr] if isinstance(arm._dadr, slice) else arm._dadr
+    in_order = isinstance(arm._qadr, slice) and isinstance(arm._dadr, slice)  # qpos, qvel are q, dq
+    axes_idx = np.array(axes, dtype=np.int64)
+    warnings, diverged = dd.warning.number, np.array(DIVERGED_WARNINGS, dtype=np.int64)
     kinematics_of, step, substeps = mujoco.mj_kinematics, mujoco.mj_step, arm.substeps
     direct = isinstance(kinematics, TaskKinematics)
     J, jdq = kin[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n), kin[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m]
-    xh = np.zeros(m)
     times = t.tolist()
     for k in range(steps + 1):
-        tk, theta, dtheta, tau = times[k], thetas[k], dthetas[k], taus[k]
-        theta[:], dtheta[:] = qpos[qadr], qvel[dadr]
+        tk = times[k]
         kinematics_of(md, dd)
-        x_true[k] = site[rows]
-        xm = x_meas[k]
-        np.add(x_true[k], noise[k], out=xm)
+        q, dq = (qpos, qvel) if in_order else (qpos[qadr], qvel[dadr])
         if direct:
             if varying:
                 estimate.set_length_scale(scales[k])
-            estimate.update(theta, dtheta, xh, J, jdq)
-        elif not kinematics.fill(tk, theta, dtheta, ref[k], kin):
+            estimate.update(q, dq, None, J, jdq)
+        elif not kinematics.fill(tk, q, dq, ref[k], kin):
             raise_for(ly.OUT_OF_REACH, tk, times[k - 1] if k else math.nan, None)
-        o = O[k]
-        code = law_step(P, D, tk, theta, dtheta, xm, tk, ref[k], kin, o)
+        code = arm_loop_step(
+            P, D, tk, qpos, qvel, qadr, dadr, site, axes_idx, noise[k], ref[k], kin, dist[k], warnings, diverged,
+            thetas[k], dthetas[k], x_true[k], x_meas[k], O[k], taus[k], ctrl,
+        )  # fmt: skip
         if code != ly.OK:
-            raise_for(code, tk, times[k - 1] if k else math.nan, None)
-        tau[:] = o[ly.TAU : ly.TAU + n]
-        if not math.isfinite(tau.sum()):
-            raise FloatingPointError(f"{variant} on {robot}: non-finite torque at t = {tk:.3f} s")
-        if k < steps:
-            np.add(tau, dist[k], out=ctrl)  # tau_d adds to the motors' torque (eq 1); ctrl is in q's order
-            step(md, dd, nstep=substeps)
-            if any(w.number for w in warnings):
+            if code == ly.NON_FINITE:
+                raise FloatingPointError(f"{variant} on {robot}: non-finite torque at t = {tk:.3f} s")
+            if code == DIVERGED:
                 raise FloatingPointError(
-                    f"{variant} on {robot}: the arm diverged in the step from t = {tk:.3f} s (MuJoCo found its "
-                    "state or torque non-finite or beyond 1e10 and reset it)"
+                    f"{variant} on {robot}: the arm diverged in the step from t = {times[k - 1]:.3f} s (MuJoCo "
+                    "found its state or torque non-finite or beyond 1e10 and reset it)"
                 )
+            raise_for(code, tk, times[k - 1] if k else math.nan, None)
+        if k < steps:
+            step(md, dd, nstep=substeps)
     return Log(
         variant,
         scenario,
@@ -613,6 +691,7 @@ __all__ = [
     "JointReference",
     "TaskKinematics",
     "arm_law",
+    "arm_loop_step",
     "arm_reference",
     "arm_scenario",
     "inverse_kinematics",

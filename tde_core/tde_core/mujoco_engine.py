@@ -10,10 +10,18 @@ and completed here:
   (`dof_damping`, `dof_frictionloss`), or none (`friction=False`);
 - a site at the origin of `ee_frame`'s link, added to that link's body before compiling, so it
   survives MuJoCo's fusing of fixed links into their parents;
-- gravity from the caller (a URDF has none), `timestep = period / substeps`, and the energy
-  computation on (`mjENBL_ENERGY`) for `energy()`.
+- gravity from the caller (a URDF has none) and `timestep = period / substeps`;
+- the pipeline's stages that such an arm has no use for switched off (`UNUSED_STAGES`: contacts,
+  equality constraints, sensors, springs, island discovery), and the energy computed only when
+  `energy()` asks (`mjENBL_ENERGY` on for that call). Each of these leaves the arm's motion the
+  same bit for bit (tests/test_mujoco_engine.py) and saves about 10 % of a Panda step.
 The URDF has no collision geometry, so nothing collides; joint limits act as MuJoCo's limit
 constraints.
+
+MuJoCo's profiler: the Python bindings time each stage of every step (`mjData.timer`) with a
+clock read, about 20 reads a Panda step and 10 % of its cost. Unless the process has set a timer
+callback of its own, importing this module sets one that returns 0 (a compiled function, when
+numba is installed): `mjData.timer` then counts calls but no time.
 
 Joint order: q, dq and tau are in Pinocchio's order of the URDF's joints (tde_core.robot,
 `RobotKinematics.joint_names`: base to tip) or in the order `joint_names` gives, and mapped to
@@ -29,11 +37,10 @@ RK4. In a free swing without friction RK4 holds the energy to 1.4e-7 of the larg
 energy at 1 substep (4th order in the step, tests/test_mujoco_engine.py) where implicitfast
 drifts by 3 to 12 %.
 
-Cost (Panda, mujoco 3.17.0, this project's 2-core machine, best of several runs): `step()` takes
-17 us at rest and 23 us in motion (7 friction constraints solved at each of RK4's 4 stages), so
-a 20 s run at 1 kHz spends 0.46 s in MuJoCo. While other sessions loaded both cores the same
-runs took up to 29 us a step (CPU time) and 0.5 to 0.85 s (wall time) for the 20 s. implicitfast
-takes 6 to 9 us a step.
+Cost (Panda, mujoco 3.17.0, this project's 2-core machine): `step()` took 17 us at rest and
+23 us in motion (7 friction constraints solved at each of RK4's 4 stages) in the quietest runs,
+before the stages and the profiler above were switched off; on a busier day 35 us, and 27 us
+with them off. implicitfast takes 6 to 11 us a step.
 """
 
 from __future__ import annotations
@@ -47,6 +54,7 @@ from numpy.typing import ArrayLike
 
 import tde_description
 
+from . import jit
 from .limits import all_finite
 from .robot import require_ee_frame
 from .validation import require_int, require_positive, require_vector
@@ -54,6 +62,20 @@ from .validation import require_int, require_positive, require_vector
 DEFAULT_SUBSTEPS = 1
 EE_SITE = "tde_ee"  # the site added at ee_frame
 
+
+# What an arm of a URDF does not use (MujocoArm): contacts (the URDF has no collision geometry;
+# with them go the collision pipeline's mid-phase and parent filter), equality constraints,
+# sensors, springs (a URDF has none) and island discovery (one kinematic tree is one island).
+UNUSED_STAGES = int(
+    mujoco.mjtDisableBit.mjDSBL_CONTACT
+    | mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+    | mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
+    | mujoco.mjtDisableBit.mjDSBL_EQUALITY
+    | mujoco.mjtDisableBit.mjDSBL_SENSOR
+    | mujoco.mjtDisableBit.mjDSBL_SPRING
+    | mujoco.mjtDisableBit.mjDSBL_ISLAND
+)
+_ENERGY = int(mujoco.mjtEnableBit.mjENBL_ENERGY)
 
 _log = logging.getLogger("mujoco")
 
@@ -68,8 +90,17 @@ def _log_warning(message: str) -> None:
 if mujoco.get_mju_user_warning() is None:
     mujoco.set_mju_user_warning(_log_warning)
 
+if jit.COMPILED and mujoco.get_mjcb_time() is None:
+
+    @jit.numba.cfunc("float64()", cache=True)
+    def _no_time() -> float:
+        """MuJoCo's timer callback that reads no clock (the module docstring)."""
+        return 0.0
+
+    mujoco.set_mjcb_time(_no_time.ctypes)
+
 # MuJoCo's warnings that it has reset the state (mj_step's checks of qpos, qvel, qacc and ctrl)
-_DIVERGED = tuple(
+DIVERGED_WARNINGS = tuple(
     int(w)
     for w in (
         mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -96,7 +127,8 @@ class MujocoArm:
     friction (False: none, for tests); joint_names: the order of q, dq and tau (default: the
     URDF's movable joints in Pinocchio's order).
 
-    Attributes: model, data (MuJoCo's MjModel, MjData), n, joint_names, period, substeps, site_id.
+    Attributes: model, data (MuJoCo's MjModel, MjData), n, joint_names, period, substeps, site_id,
+    warnings (MuJoCo's warning counters, a view of data.warning.number).
     """
 
     def __init__(
@@ -140,11 +172,12 @@ class MujocoArm:
         spec.option.gravity = gravity
         spec.option.timestep = self.period / self.substeps
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
-        spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_ENERGY
+        spec.option.disableflags |= UNUSED_STAGES
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
-        # MuJoCo's counts of the warnings that it reset a diverged state (live views into data)
-        self.diverged_warnings = tuple(self.data.warning[w] for w in _DIVERGED)
+        # MuJoCo's warning counters (a live view into data) and those that say it reset a
+        # diverged state
+        self.warnings, self._diverged = self.data.warning.number, list(DIVERGED_WARNINGS)
         self.n = len(joint_names)
         self.joint_names = joint_names
         self.friction = bool(friction)
@@ -181,7 +214,7 @@ class MujocoArm:
             raise ValueError(f"tau must be finite, got {np.asarray(tau).tolist()}")
         t0 = self.data.time
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
-        if any(w.number for w in self.diverged_warnings):
+        if self.warnings[self._diverged].any():
             raise FloatingPointError(
                 f"the arm diverged in the step from t = {t0:.4f} s: MuJoCo found a position, velocity, "
                 "acceleration or torque non-finite or beyond 1e10 (mjMAXVAL) and reset its state"
@@ -217,8 +250,13 @@ class MujocoArm:
 
     def energy(self) -> float:
         """Potential (gravity) plus kinetic energy [J] at the current state (MuJoCo's
-        mjENBL_ENERGY, recomputed by `mj_forward`)."""
-        mujoco.mj_forward(self.model, self.data)
+        mjENBL_ENERGY, on for one `mj_forward`; data.energy holds the two parts after)."""
+        opt = self.model.opt
+        opt.enableflags |= _ENERGY
+        try:
+            mujoco.mj_forward(self.model, self.data)
+        finally:
+            opt.enableflags &= ~_ENERGY
         return float(self.data.energy[0] + self.data.energy[1])
 
 

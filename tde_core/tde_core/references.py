@@ -49,6 +49,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .jit import FloatOrArray
 from .signals import sample_on_grid
 from .trajectory import Sample, Trajectory, circle, reference_samples
 from .validation import (
@@ -794,6 +795,8 @@ class _PathInPlane:
         object.__setattr__(self, "omega", require_positive("omega", self.omega))
         object.__setattr__(self, "_basis", tuple(_freeze(a) for a in _plane_basis(self.normal)))
         object.__setattr__(self, "_centre", _freeze(self.centre))
+        u, v = self._basis
+        object.__setattr__(self, "_uv", tuple((float(u[i]), float(v[i])) for i in range(3)))  # per axis
 
     @property
     def period(self) -> float:
@@ -805,19 +808,33 @@ class _PathInPlane:
         return self._basis
 
 
+def circle_axis_kernel(
+    centre: float, u: float, v: float, r: float, w: float, c: FloatOrArray, s: FloatOrArray
+) -> tuple:
+    """One world axis of Circle3D at cos(omega t) = c, sin(omega t) = s: (x_d, dx_d, ddx_d) for
+    the axis's components centre, u, v of the centre and the basis. Plain arithmetic, so the
+    numbers are the same whether c and s are floats (one time) or arrays (a time grid)."""
+    x = centre + r * (c * u + s * v)
+    return x, r * w * (-s * u + c * v), -(w * w) * (x - centre)
+
+
 @dataclasses.dataclass(frozen=True)
 class Circle3D(_PathInPlane):
     """x_d = centre + radius (cos(omega t) u + sin(omega t) v), in the plane normal to `normal`."""
 
     def rows(self, times: ArrayLike) -> np.ndarray:
-        """(times.size, 9) rows (x_d, dx_d, ddx_d) at `times` (flattened)."""
-        a = self.omega * np.ravel(np.asarray(times, float))[:, None]
-        u, v = self._basis
-        r, w = self.radius, self.omega
+        """(times.size, 9) rows (x_d, dx_d, ddx_d) at `times` (flattened). One time (a controller's
+        period) takes floats through circle_axis_kernel, a grid takes its arrays."""
+        times = np.ravel(np.asarray(times, float))
+        a = self.omega * times
         c, s = np.cos(a), np.sin(a)
-        x = self._centre + r * (c * u + s * v)
-        dx = r * w * (-s * u + c * v)
-        return np.concatenate([x, dx, -(w * w) * (x - self._centre)], axis=-1)
+        one = times.size == 1
+        if one:
+            c, s = float(c[0]), float(s[0])
+        r, w = self.radius, self.omega
+        axes = [circle_axis_kernel(self.centre[i], *self._uv[i], r, w, c, s) for i in range(3)]
+        columns = [axes[i][d] for d in range(3) for i in range(3)]  # x_d, then dx_d, then ddx_d
+        return np.array([columns]) if one else np.stack(columns, axis=-1)
 
     def sample(self, t: ArrayLike) -> Sample:
         t = np.asarray(t, float)

@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike
 
 import tde_description
 
+from .jit import njit
 from .validation import require_vector
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -120,23 +121,24 @@ class RobotKinematics:
         self.length_scale = require_vector("length_scale", scale, self.n, positive=True)
         self.gravity = require_vector("gravity", (0.0, 0.0, -9.81) if gravity is None else gravity, 3)
         _scale_links(model, self.length_scale)
-        # the placements a length scale moves (set_length_scale), as references into the model,
-        # with their link and their URDF translation: the joints' with a parent link and a
-        # non-zero offset, and the ee frame's
+        # the placements a length scale moves (set_length_scale): the joints' with a parent link and
+        # a non-zero offset, and the ee frame's; for each its link, its URDF translation and a
+        # numpy view of the translation inside the model, written in place (valid while the model
+        # lives and gains no joints or frames)
         unscaled = 1.0 / self.length_scale
-        self._unscaled = [
-            (
-                model.jointPlacements[j],
-                model.parents[j] - 1,
-                model.jointPlacements[j].translation * unscaled[model.parents[j] - 1],
-            )
+        moved = [
+            (model.parents[j] - 1, model.jointPlacements[j])
             for j in range(1, model.njoints)
             if model.parents[j] > 0 and np.any(model.jointPlacements[j].translation != 0.0)
         ]
         ee = model.frames[self.frame_id]
         if ee.parentJoint > 0:
-            link = ee.parentJoint - 1
-            self._unscaled.append((ee.placement, link, ee.placement.translation * unscaled[link]))
+            moved.append((ee.parentJoint - 1, ee.placement))
+        self._moved_views = tuple(placement.translation for _, placement in moved)
+        self._moved_links = np.array([link for link, _ in moved], dtype=np.int64)
+        self._moved_unscaled = np.array(
+            [placement.translation * unscaled[link] for link, placement in moved], dtype=float
+        ).reshape(len(moved), 3)
         model.gravity.linear = self.gravity
         self.model = model
         self.data = model.createData()
@@ -170,27 +172,30 @@ class RobotKinematics:
         q = self._q("q", q)
         return pin.computeFrameJacobian(self.model, self.data, q, self.frame_id, LWA)[self._rows].copy()
 
-    def update(self, q: np.ndarray, dq: np.ndarray, x_out: np.ndarray, J_out: np.ndarray, jdq_out: np.ndarray) -> None:
-        """Fill x_out (m,) with h(q) (eq 3), J_out (m, n) with J(q) (eq 5) and jdq_out (m,) with
-        Jdot(q, dq) dq (eq 6: ddx = J ddq + Jdot dq), in place, at one forward-kinematics pass.
+    def update(
+        self, q: np.ndarray, dq: np.ndarray, x_out: np.ndarray | None, J_out: np.ndarray, jdq_out: np.ndarray
+    ) -> None:
+        """Fill x_out (m,) with h(q) (eq 3; skipped when x_out is None), J_out (m, n) with J(q)
+        (eq 5) and jdq_out (m,) with Jdot(q, dq) dq (eq 6: ddx = J ddq + Jdot dq), in place, at
+        one forward-kinematics pass.
 
         Jdot dq is the ee frame's classical (not spatial) linear acceleration at ddq = 0, what
         `pin.getFrameClassicalAcceleration` gives after `pin.forwardKinematics(model, data, q,
         dq, 0)`: the Coriolis and centripetal part of the point's acceleration.
 
         The control loop's fast path: q and dq must be float arrays of shape (n,) (not checked;
-        `position` and `jacobian` check theirs). Five Pinocchio calls: forward kinematics
+        `position` and `jacobian` check theirs). Four or five Pinocchio calls: forward kinematics
         (positions, velocities, accelerations at once), the joint Jacobians from its placements,
-        the frame's placement, its Jacobian and its classical acceleration. Measured on the
-        Panda (n = 7, m = 3; pin 4.1.0, this project's 2-core machine): 4.2 us a call in the
-        quietest runs, 5 to 7 us while other sessions loaded both cores (in the quiet run,
-        computeFrameJacobian in place of the joint Jacobians, a second placement pass, took
-        4.8 us).
+        the frame's Jacobian and its classical acceleration (each places the frame itself), and
+        the frame's placement for x. Measured on the Panda (n = 7, m = 3; pin 4.1.0, this
+        project's 2-core machine): 4.2 us a call with x in the quietest runs, 5 to 8 us on busier
+        days.
         """
         model, data, fid = self.model, self.data, self.frame_id
         pin.forwardKinematics(model, data, q, dq, self._zero)
         pin.computeJointJacobians(model, data)
-        x_out[:] = pin.updateFramePlacement(model, data, fid).translation[self._rows]
+        if x_out is not None:
+            x_out[:] = pin.updateFramePlacement(model, data, fid).translation[self._rows]
         J_out[:] = pin.getFrameJacobian(model, data, fid, LWA)[self._rows]
         jdq_out[:] = pin.getFrameClassicalAcceleration(model, data, fid, LWA).linear[self._rows]
 
@@ -199,9 +204,10 @@ class RobotKinematics:
         paper's case 1). Only what `update`, `position` and `jacobian` use moves: the joints'
         placements and the ee frame's (other frames keep the scale the model was built with).
         The control loop's fast path: length_scale must be a float array of shape (n,) (not
-        checked); about 1.4 us per moved placement (5 on the Panda)."""
-        for placement, link, translation in self._unscaled:
-            placement.translation = translation * length_scale[link]
+        checked), which `scale_translations` writes into the moved placements in place (5 on the
+        Panda)."""
+        if self._moved_views:
+            scale_translations(self._moved_views, self._moved_unscaled, self._moved_links, length_scale)
         self.length_scale = length_scale
 
     def mass_matrix(self, q: ArrayLike) -> np.ndarray:
@@ -217,6 +223,17 @@ class RobotKinematics:
     def gravity_torque(self, q: ArrayLike) -> np.ndarray:
         """G(theta) of eq 1, (n,): the torque that holds the arm still at q."""
         return pin.computeGeneralizedGravity(self.model, self.data, self._q("q", q)).copy()
+
+
+@njit
+def scale_translations(views: tuple, unscaled: np.ndarray, links: np.ndarray, length_scale: np.ndarray) -> None:
+    """views[j][:] = unscaled[j] * length_scale[links[j]] for each placement j that a length scale
+    moves (RobotKinematics.set_length_scale): views are the placements' translations (3,) inside
+    Pinocchio's model, unscaled their URDF translations (J, 3)."""
+    for j in range(len(views)):
+        view, factor = views[j], length_scale[links[j]]
+        for i in range(3):
+            view[i] = unscaled[j, i] * factor
 
 
 def _contiguous(axes: tuple[int, ...]) -> bool:
