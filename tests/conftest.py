@@ -196,6 +196,8 @@ PARALLEL_SAFE = {
     "test_a_node_whose_log_folder_is_full_says_so_and_runs_on",
     "test_tde_graph_refuses_a_run_whose_log_folder_is_full",
     "test_tde_graph_warns_when_the_log_disk_fills_during_the_run",
+    "test_a_drain_that_times_out_closes_the_bag_and_exits_1",
+    "test_sigint_again_while_stopping_leaves_the_exit_code",
 }
 
 

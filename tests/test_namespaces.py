@@ -64,7 +64,8 @@ def test_two_lockstep_graphs_in_two_namespaces_at_once(ros_env, tmp_path):
     }
     outputs = {ns: p.communicate(timeout=240) for ns, p in procs.items()}
     for ns, p in procs.items():
-        assert p.returncode == 0, (ns, outputs[ns][1][-3000:])
+        failed = [ln for ln in outputs[ns][1].splitlines() if "failed" in ln or "still running" in ln]
+        assert p.returncode == 0, (ns, failed, outputs[ns][1][-1500:])
     run_ids = set()
     for ns, variant in variants.items():
         topics = bag_info(tmp_path / ns)["topics"]

@@ -153,6 +153,30 @@ def test_a_recorder_stalled_for_2_s_loses_nothing(repo_root, ros_env, tmp_path):
     _check_content(read_bag(out), 4000)  # every message, in order
 
 
+def test_a_drain_that_times_out_closes_the_bag_and_exits_1(repo_root, ros_env, tmp_path):
+    """A final status that counts messages the bag never got (lost on the way, or sent before the
+    recorder listened): after drain_timeout_s the recorder closes the bag with what it has, names
+    the short topics, reports the fault and exits 1, so that whoever ran it (tde-graph, a test,
+    CI) learns the bag is incomplete. Here the status counts 5 commands more than were sent."""
+    env = ros_env()
+    out = tmp_path / "short"
+    rec = _start(repo_root, env, tmp_path, f"out:={out}", "drain_timeout_s:=1.0")
+    pub = _publisher(env, 500, "status", "overcount")
+    try:
+        rec_out, rec_err = rec.communicate(timeout=30)
+        pub.communicate(timeout=10)
+    finally:
+        rec.kill(), pub.kill()
+    assert rec.returncode == 1, rec_err
+    (error,) = [ln for ln in rec_err.splitlines() if "[ERROR]" in ln]
+    assert "drain timeout (1 s): the bag lacks messages the run published" in error, error
+    assert error.endswith(
+        f"short topics (received, published): {contract.COMMANDS} (500, 505); closing the bag with what it has"
+    ), error
+    assert _bag_line(rec_out) == str(out)
+    _check_content(read_bag(out), 500)  # what came is all there, the bag closed
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_signal_while_recording_still_closes_the_bag(repo_root, ros_env, tmp_path, sig):
     env = ros_env()

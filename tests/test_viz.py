@@ -33,15 +33,22 @@ def bag(module_ros_env, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def decoded(bag):
-    """{topic: [message]} of the whole bag as mcap_ros2 decodes it from the bag's own schemas."""
+def messages(bag):
+    """{topic: [(log time ns, message)]} of the whole bag in its order, as mcap_ros2 decodes it
+    from the bag's own schemas (read once for the module)."""
     from mcap_ros2.reader import read_ros2_messages
 
     (mcap,) = bag.glob("*.mcap")
     out = {}
     for m in read_ros2_messages(str(mcap)):
-        out.setdefault(m.channel.topic, []).append(m.ros_msg)
+        out.setdefault(m.channel.topic, []).append((m.log_time_ns, m.ros_msg))
     return out
+
+
+@pytest.fixture(scope="module")
+def decoded(messages):
+    """{topic: [message]}."""
+    return {topic: [msg for _, msg in rows] for topic, rows in messages.items()}
 
 
 def test_the_bag_holds_the_markers_and_decodes_with_foxglove_libraries(bag, decoded):
@@ -100,14 +107,9 @@ def _resolve(msg, path):
 
 
 @pytest.fixture(scope="module")
-def log_times(bag):
+def log_times(messages):
     """{topic: [log time, ns]} in the bag's order, and the bag's first and last log time."""
-    from mcap_ros2.reader import read_ros2_messages
-
-    (mcap,) = bag.glob("*.mcap")
-    out = {}
-    for m in read_ros2_messages(str(mcap)):
-        out.setdefault(m.channel.topic, []).append(m.log_time_ns)
+    out = {topic: [t for t, _ in rows] for topic, rows in messages.items()}
     every = [t for times in out.values() for t in times]
     return out, min(every), max(every)
 

@@ -138,6 +138,7 @@ class Graph:
         self.procs: dict = {}
         self.quiet = quiet
         self.logs: dict = {}
+        self.interrupted: set = set()  # the processes sent SIGINT by `interrupt`
 
     def start(self, name, pkg, exe, params, log_dir: Path, args=(), params_file=None, ros_args=()):
         """`params` as -p (they win over the file), `params_file` as --params-file, `ros_args`
@@ -168,21 +169,24 @@ class Graph:
         if p is not None and p.poll() is None:
             try:
                 p.send_signal(signal.SIGINT)
+                self.interrupted.add(name)
             except ProcessLookupError:
                 pass
 
     def stop(self, name, timeout=TEARDOWN_LIMIT_S + 2.0):
-        """SIGINT, then SIGTERM, then SIGKILL: no orphans. The first wait outlasts a node's own
-        bound on its teardown (node_runner.TEARDOWN_LIMIT_S), so a process whose DDS teardown hangs
-        ends with its own exit code, and says so in its log, before it is killed."""
+        """SIGINT (unless `interrupt` sent it), then SIGTERM, then SIGKILL: no orphans. The first
+        wait outlasts a node's own bound on its teardown (node_runner.TEARDOWN_LIMIT_S), so a
+        process whose DDS teardown hangs ends with its own exit code, and says so in its log,
+        before it is killed."""
         p = self.procs.get(name)
         if p is None or p.poll() is not None:
             return None if p is None else p.returncode
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            try:
-                p.send_signal(sig)
-            except ProcessLookupError:
-                break
+            if not (sig == signal.SIGINT and name in self.interrupted):  # once is enough: it is stopping
+                try:
+                    p.send_signal(sig)
+                except ProcessLookupError:
+                    break
             try:
                 return p.wait(timeout)
             except subprocess.TimeoutExpired:

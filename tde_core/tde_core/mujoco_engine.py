@@ -37,10 +37,9 @@ RK4. In a free swing without friction RK4 holds the energy to 1.4e-7 of the larg
 energy at 1 substep (4th order in the step, tests/test_mujoco_engine.py) where implicitfast
 drifts by 3 to 12 %.
 
-Cost (Panda, mujoco 3.17.0, this project's 2-core machine): `step()` took 17 us at rest and
-23 us in motion (7 friction constraints solved at each of RK4's 4 stages) in the quietest runs,
-before the stages and the profiler above were switched off; on a busier day 35 us, and 27 us
-with them off. implicitfast takes 6 to 11 us a step.
+Cost (Panda, mujoco 3.17.0, this project's 2-core machine): `step()` takes 16 to 30 us in motion,
+with the machine's load (7 friction constraints solved at each of RK4's 4 stages); implicitfast
+takes 6 to 11 us.
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """How every node of the project starts, spins and stops.
 
 - rclpy.init with our own SIGINT/SIGTERM handlers that only set a flag, so a
-  node always leaves its loop and cleans up (closes its bag, logs its counts).
+  node always leaves its loop and cleans up (closes its bag, logs its counts);
+  from its teardown on, SIGINT is ignored (a second Ctrl-C cannot kill it while it exits).
 - EventsExecutor driven in chunks (spin_until): with the PyPI wheels its spin()
   busy-loops at 100 % CPU and does not return on shutdown.
 - The free space of the ROS log directory is watched (log_space): a full disk is said on stderr.
@@ -149,6 +150,11 @@ def _spin(nodes, stop: StopFlag) -> int:
             executor.spin_once(timeout_sec=0.05)
     finally:
         nodes[0].destroy_timer(log_timer)
+        # The stop is under way: SIGINT is ignored from here on. Python gives the signal back its
+        # default action while the interpreter exits, and a second Ctrl-C, or a launcher's stop
+        # after its own SIGINT, then killed the process (exit code -2, lost, nothing logged).
+        # The teardown is bounded anyway (_teardown_guard); SIGTERM and SIGKILL still end it.
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         guard = _teardown_guard(max(int(getattr(node, "exit_code", 0)) for node in nodes))
         shutdown(executor, nodes)
         for node in nodes:

@@ -9,9 +9,11 @@ the controller are transient local (contract.data_qos), so a subscription that m
 still gets their first messages. It stops on SIGINT/SIGTERM,
 after `duration_s` (0: no limit), or (stop_on_sim_finished) once /sim/status says
 "finished"/"error" and every topic it records has received the "published" count that status
-reports, or drain_timeout_s passed. Only the simulator that started the run ends it: a final status
-must carry the run id of the first status heard and the message counts
-(contract.final_status_problem); any other is logged and ignored, and recording goes on.
+reports, or drain_timeout_s passed (then the bag lacks messages the run published: it is closed
+with what it has, the short topics are logged, and the exit code is 1). Only the simulator that
+started the run ends it: a final status must carry the run id of the first status heard and the
+message counts (contract.final_status_problem); any other is logged and ignored, and recording
+goes on.
 
 A disk that fills ends the recording with exit code 1 and the reason logged: below `min_free_mb`
 free (checked every second), or at a failed write. A reserve of RESERVE_BYTES, taken at start and
@@ -108,7 +110,11 @@ def parameters(stamp: str) -> dict:
             "of it is in the graph",
         ),
         "stop_on_sim_finished": Spec(True, "stop once the run's simulator finished and its messages arrived"),
-        "drain_timeout_s": Spec(5.0, "the longest wait for those messages [s]", (0.0, 3600.0)),
+        "drain_timeout_s": Spec(
+            5.0,
+            "the longest wait for those messages [s]; then close the bag with what it has and exit 1",
+            (0.0, 3600.0),
+        ),
         "duration_s": Spec(0.0, "stop after this long [s]; 0: no limit", (0.0, 1e6)),
         "min_free_mb": Spec(20.0, "below this much room on the bag's disk, close the bag and exit 1 [MB]", (0.0, 1e6)),
         "compression": Spec("zstd", "MCAP chunk compression: zstd or none"),
@@ -189,7 +195,7 @@ class Recorder(Node):
         counts = {key[t]: 0 for t in topics}
         drain = {"expected": None, "deadline": None}
         run = {}  # 'id': the run id of the first status heard
-        failure = []  # why recording stopped short (a full disk): the exit code is 1
+        failure = []  # why recording stopped short (a full disk, a drain timeout): the exit code is 1
         closed = []  # the bag is closed: what still arrives is not written
 
         def on_status(data):
@@ -383,11 +389,10 @@ class Recorder(Node):
                 if now - drain["complete"] >= DRAIN_LINGER_S:
                     stop.set("sim finished, all published messages received")
             elif now > drain["deadline"]:
-                log.warning(
-                    "drain timeout; short topics (received, published): "
-                    + ", ".join(f"{t} ({got}, {n})" for t, (got, n) in short.items())
+                fail(
+                    f"drain timeout ({drain_timeout_s:g} s): the bag lacks messages the run published; short "
+                    "topics (received, published): " + ", ".join(f"{t} ({got}, {n})" for t, (got, n) in short.items())
                 )
-                stop.set("sim finished, drain timeout")
 
         def close(reason):
             """The end: the bag closed with its metadata, the counts logged, the last health said."""

@@ -5,15 +5,17 @@ Prints "publishing" before the first and "rate R Hz" after the last.
 Flags: "status" sends a final /sim/status at the end (state finished, with the counts);
 "early" publishes the first EARLY pairs before any reader is there, then prints "early";
 "spoof" gives the run an id, sends a "running" status first and, half-way, two final statuses
-from another node ("spoofer"): one without counts, one of another run.
+from another node ("spoofer"): one without counts, one of another run; "overcount" makes the final
+status count LOST commands more than were sent.
 
-    python contract_publisher.py N [status] [spoof] [early]
+    python contract_publisher.py N [status] [spoof] [early] [overcount]
 """
 
 import sys
 import time
 
 EARLY = 300
+LOST = 5
 
 
 def main():
@@ -60,7 +62,8 @@ def main():
         publish(k)
     print(f"rate {(n - first) / (time.monotonic() - t0):.0f} Hz", flush=True)
     if send_status:
-        st.publish(c.status_msg("finished", published={c.JOINT_STATES: n, c.COMMANDS: n}, **run))
+        lost = LOST if "overcount" in sys.argv[2:] else 0
+        st.publish(c.status_msg("finished", published={c.JOINT_STATES: n, c.COMMANDS: n + lost}, **run))
     deadline = time.monotonic() + 30
     while st.get_subscription_count() > 0 and time.monotonic() < deadline:
         time.sleep(0.05)
