@@ -226,6 +226,9 @@ def test_replay_republishes_exactly_the_recorded_messages(ros_env, tmp_path, wit
     b[c.HEALTH] = [(t, m) for t, m in b[c.HEALTH] if m.status[0].hardware_id != c.RECORDER_HARDWARE_ID]
     b = {t: v for t, v in b.items() if v}
     log = (tmp_path / "rec.log").read_text()[-2000:]
+    # without commands the replayed final status counts commands that no publisher sent here
+    unseen = f"drain timeout (5 s); no publisher of {c.COMMANDS} in this graph: not recorded"
+    assert (unseen in log) != with_commands, log
     assert set(a) == set(b), (sorted(a), sorted(b), log)
     for topic in a:
         assert len(a[topic]) == len(b[topic]), (topic, len(a[topic]), len(b[topic]), log)

@@ -9,8 +9,10 @@ the controller are transient local (contract.data_qos), so a subscription that m
 still gets their first messages. It stops on SIGINT/SIGTERM,
 after `duration_s` (0: no limit), or (stop_on_sim_finished) once /sim/status says
 "finished"/"error" and every topic it records has received the "published" count that status
-reports, or drain_timeout_s passed (then the bag lacks messages the run published: it is closed
-with what it has, the short topics are logged, and the exit code is 1). Only the simulator that
+reports, or drain_timeout_s passed. Then, if a topic whose publisher it saw is short, the bag
+lacks messages the run published: it is closed with what it has, the short topics are logged
+and the exit code is 1 (a topic no publisher of which came into the graph, as the commands of a
+replay without them, is only logged). Only the simulator that
 started the run ends it: a final status must carry the run id of the first status heard and the
 message counts (contract.final_status_problem); any other is logged and ignored, and recording
 goes on.
@@ -389,10 +391,20 @@ class Recorder(Node):
                 if now - drain["complete"] >= DRAIN_LINGER_S:
                     stop.set("sim finished, all published messages received")
             elif now > drain["deadline"]:
-                fail(
-                    f"drain timeout ({drain_timeout_s:g} s): the bag lacks messages the run published; short "
-                    "topics (received, published): " + ", ".join(f"{t} ({got}, {n})" for t, (got, n) in short.items())
-                )
+                # short where the recorder saw a publisher: messages lost to the bag; short where it
+                # never did: published to a graph it was not in (a replay without its commands)
+                lost = {t: v for t, v in short.items() if t not in pending}
+                absent = sorted(t for t in short if t in pending)
+                listed = ", ".join(f"{t} ({got}, {n})" for t, (got, n) in lost.items())
+                unseen = f"; no publisher of {', '.join(absent)} in this graph" if absent else ""
+                if lost:
+                    fail(
+                        f"drain timeout ({drain_timeout_s:g} s): the bag lacks messages the run published; "
+                        f"short topics (received, published): {listed}{unseen}"
+                    )
+                else:
+                    log.warning(f"drain timeout ({drain_timeout_s:g} s){unseen}: not recorded")
+                    stop.set("sim finished, drain timeout")
 
         def close(reason):
             """The end: the bag closed with its metadata, the counts logged, the last health said."""

@@ -500,9 +500,12 @@ class Simulator(Node):
             c.ROBOT_DESCRIPTION: 1,
             c.COMMANDS: self.counts["commands"],
         }
-        # For the recorder's drain: our own topics exactly; the controller's (one command and one
-        # reference per state) at least as many as we received.
-        published[c.REFERENCE] = published[c.COMMAND_STAMPED] = self.counts["commands"]
+        # For the recorder's drain: our own topics and the commands we received, exactly. In
+        # lock-step every command answers one state, after its reference and stamped command, so
+        # those count as many; in real time the controller also commands without a state (its
+        # watchdog's ramp to zero), so nothing is claimed for them.
+        if self.g["lockstep"]:
+            published[c.REFERENCE] = published[c.COMMAND_STAMPED] = self.counts["commands"]
         timing = self.tick_stats.summary()
         held = self.cpu_latency is not None and self.cpu_latency.held
         # the last health report goes out before the final status: the recorder stops once that
