@@ -623,7 +623,7 @@ def bench_lockstep(duration=10.0) -> dict:
             f"the last Panda run: {final['steps']} steps, {sum(lost.values())} messages lost",
         )
     )
-    per_step.append("panda: " + cpu_per_step(res, rate))
+    per_step.append("panda (its last run): " + cpu_per_step(res, panda[-1]))  # that run's CPU over its own rate
     return {
         "rows": rows,
         "bag": str(bag),
