@@ -12,10 +12,9 @@ after `duration_s` (0: no limit), or (stop_on_sim_finished) once /sim/status say
 reports, or drain_timeout_s passed. Then, if a topic whose publisher it saw is short, the bag
 lacks messages the run published: it is closed with what it has, the short topics are logged
 and the exit code is 1 (a topic no publisher of which came into the graph, as the commands of a
-replay without them, is only logged). Only the simulator that
-started the run ends it: a final status must carry the run id of the first status heard and the
-message counts (contract.final_status_problem); any other is logged and ignored, and recording
-goes on.
+replay without them, is only logged). Only the simulator that started the run ends it: a final
+status must carry the run id of the first status heard and the message counts
+(contract.final_status_problem); any other is logged and ignored, and recording goes on.
 
 A disk that fills ends the recording with exit code 1 and the reason logged: below `min_free_mb`
 free (checked every second), or at a failed write. A reserve of RESERVE_BYTES, taken at start and
@@ -114,7 +113,7 @@ def parameters(stamp: str) -> dict:
         "stop_on_sim_finished": Spec(True, "stop once the run's simulator finished and its messages arrived"),
         "drain_timeout_s": Spec(
             5.0,
-            "the longest wait for those messages [s]; then close the bag with what it has and exit 1",
+            "the longest wait for those messages [s]; then, short on a topic seen published, close the bag and exit 1",
             (0.0, 3600.0),
         ),
         "duration_s": Spec(0.0, "stop after this long [s]; 0: no limit", (0.0, 1e6)),
