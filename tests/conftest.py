@@ -198,6 +198,9 @@ PARALLEL_SAFE = {
     "test_tde_graph_warns_when_the_log_disk_fills_during_the_run",
     "test_a_drain_that_times_out_closes_the_bag_and_exits_1",
     "test_sigint_again_while_stopping_leaves_the_exit_code",
+    "test_a_destructor_stuck_in_finalization_does_not_keep_a_node_from_exiting",
+    "test_sigterm_ends_a_teardown_stuck_with_the_gil",
+    "test_a_teardown_stuck_with_the_gil_is_ended_by_the_backstop_with_its_stacks",
 }
 
 

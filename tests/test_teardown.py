@@ -1,4 +1,6 @@
-"""A process whose work is done does not hang in its DDS teardown (node_runner._teardown_guard)."""
+"""A process whose work is done does not hang in its DDS teardown (node_runner._teardown_guard) nor
+in the interpreter's finalization (node_runner.end_process), and a second signal while it stops
+neither kills it by that signal (SIGINT) nor waits on a stuck teardown (SIGTERM)."""
 
 import subprocess
 import sys
@@ -60,3 +62,97 @@ def test_sigint_again_while_stopping_leaves_the_exit_code(ros_env, tmp_path):
         p.kill()
     assert again > 0 and "stopping (SIGINT)" in log.read_text()
     print(f"SIGINT {again} more times while it stopped")
+
+
+# A node whose work is done at once; C++ code deadlocked with the GIL held, in its teardown or in
+# the interpreter's finalization (where Fast DDS's and rclpy's destructors run), is modelled by a
+# mutex locked twice by its own thread: no signal handler, no Python thread runs, nothing ends it.
+STUCK_NODE = """
+import ctypes, sys
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+apply_ros_defaults()
+from rclpy.node import Node
+from tde_msgs_bridge import node_runner
+
+WHERE, node_runner.TEARDOWN_LIMIT_S = sys.argv[1], float(sys.argv[2])
+
+
+def deadlock():
+    libc = ctypes.PyDLL(None)  # a PyDLL call keeps the GIL
+    mutex = ctypes.create_string_buffer(64)  # a pthread_mutex_t, all zero: a default mutex
+    libc.pthread_mutex_lock(mutex)
+    libc.pthread_mutex_lock(mutex)
+
+
+class Done(Node):
+    exit_code = 3
+
+    def __init__(self):
+        super().__init__("done")
+
+    def after_spin(self, executor, stop):
+        stop.set("work done")
+
+    def destroy_node(self):
+        if WHERE == "teardown":
+            print("teardown deadlocked", flush=True)
+            deadlock()
+        return super().destroy_node()
+
+
+class LeftForFinalization:
+    def __del__(self):
+        deadlock()
+
+
+if WHERE == "finalization":
+    LEFT = LeftForFinalization()  # destroyed as the interpreter clears its modules
+sys.exit(node_runner.run_nodes([("done", Done)]))
+"""
+
+
+def _run_stuck(ros_env, where, limit_s=10.0, signal_on=None, wait_s=20.0):
+    """Run STUCK_NODE; send `signal_on` once it says its teardown is stuck. (exit code or None if it
+    still ran after `wait_s`, output)."""
+    import time
+
+    p = subprocess.Popen(
+        [sys.executable, "-c", STUCK_NODE, where, str(limit_s)],
+        env=ros_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        if signal_on is not None:
+            assert p.stdout.readline() == "teardown deadlocked\n"
+            time.sleep(0.2)
+            p.send_signal(signal_on)
+        try:
+            out, _ = p.communicate(timeout=wait_s)
+            return p.returncode, out
+        except subprocess.TimeoutExpired:
+            return None, ""
+    finally:
+        p.kill()
+        p.wait()
+
+
+def test_a_destructor_stuck_in_finalization_does_not_keep_a_node_from_exiting(ros_env):
+    code, out = _run_stuck(ros_env, "finalization")
+    assert code == 3, (code, out)  # the nodes' exit code, as soon as the teardown is done
+
+
+def test_sigterm_ends_a_teardown_stuck_with_the_gil(ros_env):
+    import signal
+
+    code, out = _run_stuck(ros_env, "teardown", signal_on=signal.SIGTERM, wait_s=5.0)
+    assert code == -signal.SIGTERM, (code, out)
+
+
+def test_a_teardown_stuck_with_the_gil_is_ended_by_the_backstop_with_its_stacks(ros_env):
+    from tde_msgs_bridge.node_runner import BACKSTOP_S
+
+    code, out = _run_stuck(ros_env, "teardown", limit_s=2.0, wait_s=2.0 + BACKSTOP_S + 10.0)
+    assert code == 1, (code, out)  # the guard thread could not run: faulthandler's native thread did
+    assert "Timeout (0:00:04)!" in out and "in deadlock" in out and "in destroy_node" in out, out

@@ -357,11 +357,13 @@ def main(argv=None) -> int:
                 )
             return 0
         counts = republish(args.bag, args.rate, args.topics, args.wait_subscribers, with_commands=args.with_commands)
-        print("published " + ", ".join(f"{t}={n}" for t, n in counts.items()))
-        return 0
     except ValueError as exc:
         print(f"tde-replay: {exc}", file=sys.stderr)
         return 2
+    print("published " + ", ".join(f"{t}={n}" for t, n in counts.items()))
+    from tde_msgs_bridge.node_runner import end_process
+
+    end_process(0)  # rclpy has run: as a node's process ends (no finalization of its objects)
 
 
 if __name__ == "__main__":

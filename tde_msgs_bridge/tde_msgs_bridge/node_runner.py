@@ -2,7 +2,12 @@
 
 - rclpy.init with our own SIGINT/SIGTERM handlers that only set a flag, so a
   node always leaves its loop and cleans up (closes its bag, logs its counts);
-  from its teardown on, SIGINT is ignored (a second Ctrl-C cannot kill it while it exits).
+  from its teardown on, SIGINT is ignored (a second Ctrl-C cannot kill it while it exits)
+  and SIGTERM has its default action (it ends the process at once).
+- The teardown is bounded (TEARDOWN_LIMIT_S, then BACKSTOP_S), and the process then ends
+  without the interpreter's finalization (end_process), where the C++ destructors of rclpy's and
+  Fast DDS's objects run with the GIL held: about 1 s of every exit, and a deadlock there is
+  beyond any signal handler or guard.
 - EventsExecutor driven in chunks (spin_until): with the PyPI wheels its spin()
   busy-loops at 100 % CPU and does not return on shutdown.
 - The free space of the ROS log directory is watched (log_space): a full disk is said on stderr.
@@ -21,11 +26,14 @@ Call `apply_ros_defaults()` before importing this module's users' rclpy.
 
 from __future__ import annotations
 
+import faulthandler
+import logging
 import os
 import signal
 import sys
 import time
 from collections.abc import Callable
+from typing import NoReturn
 
 
 class StopFlag:
@@ -71,10 +79,11 @@ def make_executor(*nodes):
 def run_nodes(builders, args=None) -> int:
     """Build the nodes of `builders`, [(label, factory)], in order, spin them on one executor until
     a signal or a node's `after_spin` sets the stop flag, then shut all down (see the hooks above).
-    Returns the exit code: 2 when ROS_DOMAIN_ID is out of range, the arguments or a parameters file
-    are malformed, a node could not be built (its label and why are printed, the nodes already built
+    The exit code is 2 when ROS_DOMAIN_ID is out of range, the arguments or a parameters file are
+    malformed, a node could not be built (its label and why are printed, the nodes already built
     are destroyed) or a parameter given is one no node declares; else the highest of the nodes'
-    `exit_code`s."""
+    `exit_code`s. It is returned while rclpy has not started; once it has, the process ends with it
+    (end_process): this runs a process's nodes, as its `main`."""
     import rclpy
 
     from .ros_env import domain_id_problem
@@ -98,13 +107,30 @@ def run_nodes(builders, args=None) -> int:
             break
     problem = problem or unknown_overrides(nodes)
     if problem is None:
-        return _spin(nodes, stop)
+        end_process(_spin(nodes, stop))
     print(problem, file=sys.stderr)
     for node in nodes:
         node.destroy_node()
         _release(node)
     rclpy.try_shutdown()
-    return 2
+    end_process(2)
+
+
+def end_process(code: int) -> NoReturn:
+    """End the process with `code` once its nodes are destroyed and rclpy is shut down (its log
+    files closed), after Python's logging and stdout/stderr are flushed, without the interpreter's
+    finalization. That finalization collects what is left of rclpy's and Fast DDS's objects and
+    runs their C++ destructors with the GIL held, where no signal handler and no guard thread can
+    run: it takes about 1 s of a node's exit, and a deadlock there keeps a process whose run is
+    over alive until SIGKILL. Nothing the project writes waits for it: a bag is closed in its
+    node's teardown, before this."""
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # closed, or a full disk: the code still goes out
+            pass
+    os._exit(code)
 
 
 def unknown_overrides(nodes) -> str | None:
@@ -150,11 +176,12 @@ def _spin(nodes, stop: StopFlag) -> int:
             executor.spin_once(timeout_sec=0.05)
     finally:
         nodes[0].destroy_timer(log_timer)
-        # The stop is under way: SIGINT is ignored from here on. Python gives the signal back its
-        # default action while the interpreter exits, and a second Ctrl-C, or a launcher's stop
-        # after its own SIGINT, then killed the process (exit code -2, lost, nothing logged).
-        # The teardown is bounded anyway (_teardown_guard); SIGTERM and SIGKILL still end it.
+        # The stop is under way: SIGINT is ignored from here on. A second Ctrl-C, or a launcher's
+        # stop after its own SIGINT, must not kill the process by the signal (exit code -2, lost,
+        # nothing logged). SIGTERM ends it at once (its default action: a launcher's next step),
+        # even where the teardown is stuck in C++ and no Python handler could run.
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
         guard = _teardown_guard(max(int(getattr(node, "exit_code", 0)) for node in nodes))
         shutdown(executor, nodes)
         for node in nodes:
@@ -166,22 +193,38 @@ def _spin(nodes, stop: StopFlag) -> int:
 TEARDOWN_LIMIT_S = 10.0  # the longest a process waits for its DDS teardown once its work is done [s]
 
 
-def _teardown_guard(code: int):
-    """A started timer that ends the process with `code` should its teardown (acknowledgments,
-    then destroying the nodes and the DDS participant) outlast TEARDOWN_LIMIT_S. Every result is
-    out by then (the recorder's bag is closed); a recorder once hung there for 30 s, in Fast DDS,
-    after its bag was complete, and was killed."""
+BACKSTOP_S = 2.0  # after TEARDOWN_LIMIT_S, how long the guard may take before faulthandler ends it [s]
+
+
+class _TeardownGuard:
+    def __init__(self, timer):
+        self.timer = timer
+
+    def cancel(self) -> None:
+        self.timer.cancel()
+        faulthandler.cancel_dump_traceback_later()
+
+
+def _teardown_guard(code: int) -> _TeardownGuard:
+    """A started guard that ends the process with `code` should its teardown (acknowledgments,
+    then destroying the nodes and the DDS participant) outlast TEARDOWN_LIMIT_S, after printing
+    where each thread was. Every result is out by then (the recorder's bag is closed); a recorder
+    once hung there for 30 s, in Fast DDS, after its bag was complete, and was killed.
+    The guard is a Python thread, which cannot run while C++ code holds the GIL: BACKSTOP_S later,
+    faulthandler's own native thread prints the Python stacks and ends the process with code 1."""
     import threading
 
     def hung():
         print(f"teardown still running after {TEARDOWN_LIMIT_S:g} s: exiting with {code}", file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(all_threads=True)
         sys.stdout.flush()
         os._exit(code)
 
-    guard = threading.Timer(TEARDOWN_LIMIT_S, hung)
-    guard.daemon = True
-    guard.start()
-    return guard
+    timer = threading.Timer(TEARDOWN_LIMIT_S, hung)
+    timer.daemon = True
+    faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + BACKSTOP_S, exit=True)
+    timer.start()
+    return _TeardownGuard(timer)
 
 
 def _hook(node, name):
