@@ -577,12 +577,14 @@ def _preemptions() -> int:
 
 # the Panda's lock-step rate against planar2's in the same run (issue 20's target)
 ARM_LOCKSTEP_RATIO = 0.8
-ARM_PAIRS = 3  # Panda runs, alternating with planar2 runs
+ARM_PAIRS = 5  # (planar2, Panda) pairs of runs, back to back
+ARM_PAIR_S = 5.0  # each run's duration [s]
 
 
 def bench_lockstep(duration=10.0) -> dict:
-    """Lock-step as shipped (three processes), then `--composed`, then the Panda on MuJoCo (three
-    processes), whose rate is compared with the first's. The bag of the first is scored."""
+    """Lock-step as shipped (three processes), then `--composed`, then ARM_PAIRS pairs of a planar2
+    and a Panda-on-MuJoCo run (three processes each), whose rates are compared pair by pair. The
+    bag of the first is scored."""
     rows, per_step, bag, rates = [], [], None, []
     for composed in (False, True):
         res, final, lost, out = _graph_run(False, duration, composed=composed)
@@ -601,16 +603,17 @@ def bench_lockstep(duration=10.0) -> dict:
         per_step.append(("composed: " if composed else "") + cpu_per_step(res, rate))
         bag = bag or out
         rates.append(rate)
-    # the ratio on a noisy machine: Panda and planar2 runs alternate, and the medians are compared
-    planar, panda = [rates[0]], []
+    # The ratio on a noisy machine, whose rates drift by 2x within minutes: each Panda run follows a
+    # planar2 run at once, and the median of the pairs' ratios is taken, so that a slow minute
+    # slows both runs of its pair rather than one side of the comparison.
+    planar, panda = [], []
     for _ in range(ARM_PAIRS):
-        res, final, lost, _ = _graph_run(False, duration, robot="panda")
+        _, other, _, _ = _graph_run(False, ARM_PAIR_S)
+        planar.append(other.get("timing", {}).get("rate_hz", 0.0))
+        res, final, lost, _ = _graph_run(False, ARM_PAIR_S, robot="panda")
         panda.append(final.get("timing", {}).get("rate_hz", 0.0))
-        if len(planar) < ARM_PAIRS:
-            _, other, _, _ = _graph_run(False, duration)
-            planar.append(other.get("timing", {}).get("rate_hz", 0.0))
-    rate, base = float(np.median(panda)), float(np.median(planar))
-    ratio = rate / base if base else 0.0
+    ratios = [a / b if b else 0.0 for a, b in zip(panda, planar)]
+    ratio = float(np.median(ratios))
     rows.append(
         _row(
             "lock-step Panda (MuJoCo, 7 joints) / planar2 steps per second",
@@ -618,9 +621,9 @@ def bench_lockstep(duration=10.0) -> dict:
             round(ratio, 3),
             "ratio",
             ratio >= ARM_LOCKSTEP_RATIO,
-            f"medians of {len(panda)} alternating runs each: {round(rate)} against {round(base)} steps/s "
-            f"(Panda {', '.join(str(round(r)) for r in panda)}; planar2 {', '.join(str(round(r)) for r in planar)}); "
-            f"the last Panda run: {final['steps']} steps, {sum(lost.values())} messages lost",
+            f"median of {len(ratios)} pairs of {ARM_PAIR_S:g} s runs back to back, planar2 then Panda: "
+            + "; ".join(f"{round(b)} then {round(a)} steps/s ({r:.2f})" for a, b, r in zip(panda, planar, ratios))
+            + f"; the last Panda run: {final['steps']} steps, {sum(lost.values())} messages lost",
         )
     )
     per_step.append("panda (its last run): " + cpu_per_step(res, panda[-1]))  # that run's CPU over its own rate

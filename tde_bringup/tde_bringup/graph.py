@@ -28,7 +28,7 @@ from pathlib import Path
 from tde_analysis.progress import ProgressLine
 from tde_msgs_bridge.cpu_latency import latency_setting
 from tde_msgs_bridge.log_space import LogSpaceWatch, log_space_problem, ros_log_dir
-from tde_msgs_bridge.node_runner import TEARDOWN_LIMIT_S
+from tde_msgs_bridge.node_runner import BACKSTOP_S, TEARDOWN_LIMIT_S
 from tde_msgs_bridge.ros_env import apply_ros_defaults, domain_id_problem
 
 from .wiring import ARGUMENTS, default_bag_dir, graph_nodes, namespace_of
@@ -173,11 +173,11 @@ class Graph:
             except ProcessLookupError:
                 pass
 
-    def stop(self, name, timeout=TEARDOWN_LIMIT_S + 2.0):
+    def stop(self, name, timeout=TEARDOWN_LIMIT_S + BACKSTOP_S + 2.0):
         """SIGINT (unless `interrupt` sent it), then SIGTERM, then SIGKILL: no orphans. The first
-        wait outlasts a node's own bound on its teardown (node_runner.TEARDOWN_LIMIT_S), so a
-        process whose DDS teardown hangs ends with its own exit code, and says so in its log,
-        before it is killed."""
+        wait outlasts a node's own bounds on its teardown (node_runner.TEARDOWN_LIMIT_S, and
+        BACKSTOP_S after it), so a process whose DDS teardown hangs ends by itself, and says so in
+        its log with where it hung, before it is killed."""
         p = self.procs.get(name)
         if p is None or p.poll() is not None:
             return None if p is None else p.returncode
