@@ -39,7 +39,7 @@ RUN_ENV = AMENT_PREFIX_PATH="$(call pathjoin,$(WS_PREFIXES) $(CURDIR)/$(VENV))$$
 
 .PHONY: setup test test-parallel test-serial test-unit lint docs demo bench clean distclean env lock
 
-setup: $(STAMPS)/editable $(WS_STAMP)
+setup: $(STAMPS)/editable $(WS_STAMP) $(STAMPS)/kernels
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -54,6 +54,14 @@ $(STAMPS)/requirements: requirements.txt constraints.txt | $(PY)
 $(STAMPS)/editable: $(STAMPS)/requirements $(PKG_META)
 	$(PIP) install -q --no-deps --no-build-isolation --config-settings editable_mode=compat \
 		$(addprefix -e ./,$(PKGS)) 2>&1 | $(PIP_FILTER)
+	@touch $@
+
+# numba's cache of the compiled kernels (tde_core.precompile), filled once per version of the
+# sources in two processes at once, so that no test worker or node compiles them (~20 s each).
+KERNEL_SOURCES = $(wildcard tde_core/tde_core/*.py tde_core/tde_core/*/*.py)
+$(STAMPS)/kernels: $(STAMPS)/editable $(KERNEL_SOURCES)
+	$(PY) -m tde_core.precompile planar & planar=$$!; \
+	$(PY) -m tde_core.precompile arms; wait $$planar
 	@touch $@
 
 $(WS_STAMP): $(STAMPS)/requirements $(PKG_META) $(PKG_TOPS) $(PKG_DATA)
@@ -114,7 +122,7 @@ lock:
 	rm -rf .lock-venv
 
 clean:
-	rm -rf $(WS)/build $(WS)/install $(WS)/log tde_core/tde_core/__pycache__/numba-*
+	rm -rf $(WS)/build $(WS)/install $(WS)/log tde_core/tde_core/__pycache__/numba-* $(STAMPS)/kernels
 
 distclean: clean
 	rm -rf $(VENV)

@@ -60,3 +60,23 @@ def test_cache_folder_follows_every_source_file(tmp_path):
     model = tmp_path / "tde_core" / "model.py"
     model.write_text(model.read_text() + "\n# an edit\n")
     assert folder() != before
+
+
+@pytest.mark.skipif(not jit.COMPILED, reason="needs numba")
+def test_precompile_fills_the_cache_that_the_loops_load(tmp_path):
+    """`make setup` compiles the kernels once (tde_core.precompile): its `arms` part leaves the
+    n-joint loop's and the law's machine code in the cache of this version of the sources."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    res = subprocess.run(
+        [sys.executable, "-m", "tde_core.precompile", "arms"], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert res.returncode == 0 and "tde_core.precompile: arms in " in res.stdout, res.stderr
+    (folder,) = tmp_path.iterdir()
+    assert folder.name == f"tde_core-numba-{jit.sources_digest()}"
+    indexes = {p.name.split("-")[0] for p in folder.rglob("*.nbi")}
+    assert {"arms.arm_loop_step", "law.law_step"} <= indexes, sorted(indexes)
+
+
+def test_precompile_names_an_unknown_part():
+    res = subprocess.run([sys.executable, "-m", "tde_core.precompile", "armz"], capture_output=True, text=True)
+    assert res.returncode == 2 and res.stderr == "tde_core.precompile: unknown part(s) armz; valid: planar, arms\n"
