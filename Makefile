@@ -60,8 +60,8 @@ $(STAMPS)/editable: $(STAMPS)/requirements $(PKG_META)
 # sources in two processes at once, so that no test worker or node compiles them (~20 s each).
 KERNEL_SOURCES = $(wildcard tde_core/tde_core/*.py tde_core/tde_core/*/*.py)
 $(STAMPS)/kernels: $(STAMPS)/editable $(KERNEL_SOURCES)
-	$(PY) -m tde_core.precompile planar & planar=$$!; \
-	$(PY) -m tde_core.precompile arms; wait $$planar
+	$(PY) -m tde_core.precompile planar >&2 & planar=$$!; \
+	$(PY) -m tde_core.precompile arms >&2; wait $$planar
 	@touch $@
 
 $(WS_STAMP): $(STAMPS)/requirements $(PKG_META) $(PKG_TOPS) $(PKG_DATA)

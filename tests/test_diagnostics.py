@@ -52,10 +52,16 @@ def test_every_node_reports_once_a_second_in_a_lockstep_bag(ros_env, tmp_path):
         names = {st.name for _, st in reports}
         assert names == {NODES[hardware_id]}, names
         assert len(reports) >= 3, (hardware_id, len(reports))
-        # once a second (the controller also on each change of its state)
+        # once a second, and also on each change of its state (the simulator as its run starts and
+        # ends, the controller as it activates, claims, ...): those fall anywhere between two of
+        # the timer's, so only the gaps between two reports of one state away from a change are
+        # the timer's period
         assert gaps.max() <= 1.5, (hardware_id, gaps)
+        messages = [st.message for _, st in reports]
+        changes = {i for i in range(1, len(messages)) if messages[i] != messages[i - 1]}
+        timer_gaps = [g for i, g in enumerate(gaps, 1) if not {i - 1, i} & changes]
         if hardware_id != c.CONTROLLER_HARDWARE_ID:
-            assert 0.8 <= np.median(gaps) <= 1.25, (hardware_id, gaps)
+            assert len(timer_gaps) >= 2 and 0.8 <= np.median(timer_gaps) <= 1.25, (hardware_id, gaps, messages)
         assert all(st.level == 0 for _, st in reports), [(st.level, st.message) for _, st in reports]
         keys = {kv.key for kv in reports[-1][1].values}
         assert "since_last_report" in keys, keys

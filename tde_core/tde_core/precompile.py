@@ -58,7 +58,7 @@ def arms() -> None:
             TDEController(variant, {"period": 0.001, **arm.law_params(variant, None)}, arm=arm).warm_up()
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     parts = list(sys.argv[1:] if argv is None else argv) or list(PARTS)
     unknown = [p for p in parts if p not in PARTS]
     if unknown:
