@@ -1,12 +1,12 @@
 """Compile the kernels into numba's cache (jit.cache_dir) before anything needs them:
 ``python -m tde_core.precompile [planar] [arms]``.
 
-A process that finds a kernel missing from the cache compiles it itself (~20 s for the planar
-loop's kernels, ~10 s more for the arms'), and processes started at once each compile the same
-kernels: the simulator and the controller of a graph, two test workers. `make kernels` runs the
-two parts below in two processes beside the colcon build; afterwards every process loads the
-machine code in well under a second. What is not reached here still compiles where it is first
-called, as it would without this.
+A process that finds a kernel missing from the cache compiles it itself (~24 s for the planar
+loop's kernels, ~8 s more for the arms'), and processes started at once each compile the same
+kernels: the simulator and the controller of a graph, two test workers. `make setup` runs the
+two parts below in two processes at once, once per version of the sources; afterwards every
+process loads the machine code in well under a second. What is not reached here still compiles
+where it is first called, as it would without this.
 
 - planar: the in-process loop (simulate, a batch of two), the simulator's plant and the
   controller's law for the paper's arm, every variant, case and reading;
