@@ -150,9 +150,27 @@ def test_sigterm_ends_a_teardown_stuck_with_the_gil(ros_env):
     assert code == -signal.SIGTERM, (code, out)
 
 
-def test_a_teardown_stuck_with_the_gil_is_ended_by_the_backstop_with_its_stacks(ros_env):
+def test_a_teardown_stuck_with_the_gil_is_ended_by_the_backstop_with_its_exit_code_and_stacks(ros_env):
+    """As Fast DDS once deadlocked in a controller's destroy_publisher, after its run was done: the
+    guard thread cannot run, the native backstop ends the process, with the nodes' exit code (not
+    a failure of the run), after faulthandler printed the stacks."""
     from tde_msgs_bridge.node_runner import BACKSTOP_S
 
+    assert BACKSTOP_S == 2.0  # the header below
     code, out = _run_stuck(ros_env, "teardown", limit_s=2.0, wait_s=2.0 + BACKSTOP_S + 10.0)
-    assert code == 1, (code, out)  # the guard thread could not run: faulthandler's native thread did
-    assert "Timeout (0:00:04)!" in out and "in deadlock" in out and "in destroy_node" in out, out
+    assert code == 3, (code, out)
+    assert "Timeout (0:00:03)!" in out and "in deadlock" in out and "in destroy_node" in out, out
+    assert "teardown still running" not in out  # the guard thread never ran
+
+
+def test_tde_graph_names_the_processes_whose_teardown_hung(tmp_path):
+    from tde_bringup.graph import hung_teardowns
+
+    (tmp_path / "recorder.log").write_text(
+        "[INFO] [1.0] [recorder]: stopped\nteardown still running after 10 s: exiting with 0\n"
+    )
+    (tmp_path / "controller.log").write_text(
+        "[INFO] [1.0] [controller]: stopping\nTimeout (0:00:11)!\nThread 0x1 (most recent call first):\n"
+    )
+    (tmp_path / "simulator.log").write_text("[INFO] [1.0] [simulator]: finished; Timeout (0:00:11)! in a message\n")
+    assert hung_teardowns(tmp_path, ["recorder", "controller", "simulator", "live"]) == ["recorder", "controller"]

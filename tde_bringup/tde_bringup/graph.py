@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -200,6 +201,21 @@ class Graph:
             log.close()
 
 
+def hung_teardowns(log_dir: Path, names) -> list:
+    """The processes whose teardown, after their run, outlasted node_runner.TEARDOWN_LIMIT_S and
+    was ended by its guard (which says so in the log) or, the GIL held, by the native backstop
+    (after faulthandler's "Timeout (...)!" and the stacks)."""
+    hung = []
+    for name in names:
+        try:
+            text = (log_dir / f"{name}.log").read_text(errors="replace")
+        except OSError:
+            continue
+        if "teardown still running after" in text or re.search(r"^Timeout \([0-9:.]+\)!$", text, re.M):
+            hung.append(name)
+    return hung
+
+
 def sim_progress(log_path: Path) -> float:
     """Fraction of the run done, from the simulator's "progress k/n steps" log lines."""
     try:
@@ -374,6 +390,7 @@ def run_graph(
     return {
         "bag": str(out),
         "returncodes": rc,
+        "hung_teardowns": hung_teardowns(log_dir, g.procs),
         "interrupted": interrupted[0] if interrupted else None,
         "logs": str(log_dir),
         "log_warnings": log_warnings,
@@ -479,6 +496,12 @@ def main(argv=None) -> int:
     bad = {n: c for n, c in res["returncodes"].items() if c not in (0, None)}
     if res["log_warnings"]:
         print(f"tde-graph: the logs may be incomplete: {'; '.join(res['log_warnings'])}", file=sys.stderr)
+    for name in res["hung_teardowns"]:
+        print(
+            f"tde-graph: the {name}'s teardown hung after its run (in DDS); its guard ended it, exit code "
+            f"{res['returncodes'].get(name)}; where it hung: {Path(res['logs']) / f'{name}.log'}",
+            file=sys.stderr,
+        )
     if res["interrupted"]:
         print(f"tde-graph: interrupted ({res['interrupted']}); all processes stopped", file=sys.stderr)
     if bad and not res["interrupted"]:

@@ -193,25 +193,31 @@ def _spin(nodes, stop: StopFlag) -> int:
 TEARDOWN_LIMIT_S = 10.0  # the longest a process waits for its DDS teardown once its work is done [s]
 
 
-BACKSTOP_S = 2.0  # after TEARDOWN_LIMIT_S, how long the guard may take before faulthandler ends it [s]
+BACKSTOP_S = 2.0  # after TEARDOWN_LIMIT_S, when the native backstop ends a process the guard thread could not [s]
 
 
 class _TeardownGuard:
-    def __init__(self, timer):
-        self.timer = timer
+    def __init__(self, timer, native):
+        self.timer, self.native = timer, native
 
     def cancel(self) -> None:
         self.timer.cancel()
         faulthandler.cancel_dump_traceback_later()
+        if self.native is not None:
+            self.native.cancel()
 
 
 def _teardown_guard(code: int) -> _TeardownGuard:
     """A started guard that ends the process with `code` should its teardown (acknowledgments,
-    then destroying the nodes and the DDS participant) outlast TEARDOWN_LIMIT_S, after printing
-    where each thread was. Every result is out by then (the recorder's bag is closed); a recorder
-    once hung there for 30 s, in Fast DDS, after its bag was complete, and was killed.
-    The guard is a Python thread, which cannot run while C++ code holds the GIL: BACKSTOP_S later,
-    faulthandler's own native thread prints the Python stacks and ends the process with code 1."""
+    then destroying the nodes' publishers, subscriptions and timers) outlast TEARDOWN_LIMIT_S,
+    after printing where each thread was. Every result is out by then (the recorder's bag is
+    closed). Fast DDS has been seen to deadlock there: a recorder hung for 30 s after its bag was
+    complete, and a controller in `destroy_publisher`, in a run of two graphs at once.
+    The guard is a Python thread, which cannot run while C++ code holds the GIL (as rclpy's
+    destroy calls do). So BACKSTOP_S / 2 after TEARDOWN_LIMIT_S faulthandler's own native thread
+    prints every thread's Python stack ("Timeout (0:00:11)!"), and BACKSTOP_S after it a native
+    timer (`_NativeExit`) ends the process with the same code. Where there is no such timer,
+    faulthandler ends the process itself, BACKSTOP_S after TEARDOWN_LIMIT_S, with exit code 1."""
     import threading
 
     def hung():
@@ -220,11 +226,76 @@ def _teardown_guard(code: int) -> _TeardownGuard:
         sys.stdout.flush()
         os._exit(code)
 
+    for stream in (sys.stdout, sys.stderr):  # the native exit flushes nothing
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
     timer = threading.Timer(TEARDOWN_LIMIT_S, hung)
     timer.daemon = True
-    faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + BACKSTOP_S, exit=True)
+    native = _NativeExit.start(TEARDOWN_LIMIT_S + BACKSTOP_S, code)
+    if native is None:
+        faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + BACKSTOP_S, exit=True)
+    else:
+        faulthandler.dump_traceback_later(TEARDOWN_LIMIT_S + BACKSTOP_S / 2, exit=False)
     timer.start()
-    return _TeardownGuard(timer)
+    return _TeardownGuard(timer, native)
+
+
+class _NativeExit:
+    """A POSIX timer (timer_create with SIGEV_THREAD) whose thread, started by the C library, calls
+    `_exit(code)` once `delay_s` has passed: no Python code and no GIL is involved, so it ends a
+    process whose main thread is stuck in C++ with the GIL held. The timer passes its value to the
+    function as a `union sigval`, which the 64-bit Linux calling conventions (x86-64, AArch64)
+    pass in the register where `_exit` reads its int."""
+
+    CLOCK_MONOTONIC, SIGEV_THREAD = 1, 2
+
+    def __init__(self, libc, timer_id):
+        self.libc, self.timer_id = libc, timer_id
+
+    @classmethod
+    def start(cls, delay_s: float, code: int):
+        """The started timer; None off 64-bit Linux, or where the C library lacks timer_create."""
+        import ctypes
+
+        class SigEvent(ctypes.Structure):  # struct sigevent, Linux: 64 bytes
+            _fields_ = [
+                ("value", ctypes.c_void_p),
+                ("signo", ctypes.c_int),
+                ("notify", ctypes.c_int),
+                ("function", ctypes.c_void_p),
+                ("attribute", ctypes.c_void_p),
+                ("pad", ctypes.c_int * 8),
+            ]
+
+        class TimeSpec(ctypes.Structure):
+            _fields_ = [("sec", ctypes.c_long), ("nsec", ctypes.c_long)]
+
+        class ITimerSpec(ctypes.Structure):
+            _fields_ = [("interval", TimeSpec), ("value", TimeSpec)]
+
+        if not sys.platform.startswith("linux") or ctypes.sizeof(ctypes.c_void_p) != 8:
+            return None
+        try:
+            libc = ctypes.CDLL(None)
+            create, settime = libc.timer_create, libc.timer_settime  # glibc >= 2.34 has them in libc
+            exit_fn = ctypes.cast(libc._exit, ctypes.c_void_p).value
+        except (AttributeError, OSError):
+            return None
+        event = SigEvent(value=code & 0xFF, notify=cls.SIGEV_THREAD, function=exit_fn)
+        timer_id = ctypes.c_void_p()
+        if create(cls.CLOCK_MONOTONIC, ctypes.byref(event), ctypes.byref(timer_id)) != 0:
+            return None
+        sec = int(delay_s)
+        spec = ITimerSpec(value=TimeSpec(sec, int(round((delay_s - sec) * 1e9))))
+        if settime(timer_id, 0, ctypes.byref(spec), None) != 0:
+            libc.timer_delete(timer_id)
+            return None
+        return cls(libc, timer_id)
+
+    def cancel(self) -> None:
+        self.libc.timer_delete(self.timer_id)
 
 
 def _hook(node, name):
