@@ -577,14 +577,14 @@ def _preemptions() -> int:
 
 # the Panda's lock-step rate against planar2's in the same run (issue 20's target)
 ARM_LOCKSTEP_RATIO = 0.8
-ARM_PAIRS = 5  # (planar2, Panda) pairs of runs, back to back
+ARM_PAIRS = 6  # (planar2, Panda) pairs of runs, back to back, an even number: each order as often
 ARM_PAIR_S = 5.0  # each run's duration [s]
 
 
 def bench_lockstep(duration=10.0) -> dict:
     """Lock-step as shipped (three processes), then `--composed`, then ARM_PAIRS pairs of a planar2
-    and a Panda-on-MuJoCo run (three processes each), whose rates are compared pair by pair. The
-    bag of the first is scored."""
+    and a Panda-on-MuJoCo run (three processes each, in alternating order), whose rates are
+    compared pair by pair. The bag of the first is scored."""
     rows, per_step, bag, rates = [], [], None, []
     for composed in (False, True):
         res, final, lost, out = _graph_run(False, duration, composed=composed)
@@ -603,15 +603,22 @@ def bench_lockstep(duration=10.0) -> dict:
         per_step.append(("composed: " if composed else "") + cpu_per_step(res, rate))
         bag = bag or out
         rates.append(rate)
-    # The ratio on a noisy machine, whose rates drift by 2x within minutes: each Panda run follows a
-    # planar2 run at once, and the median of the pairs' ratios is taken, so that a slow minute
-    # slows both runs of its pair rather than one side of the comparison.
-    planar, panda = [], []
-    for _ in range(ARM_PAIRS):
-        _, other, _, _ = _graph_run(False, ARM_PAIR_S)
-        planar.append(other.get("timing", {}).get("rate_hz", 0.0))
-        res, final, lost, _ = _graph_run(False, ARM_PAIR_S, robot="panda")
-        panda.append(final.get("timing", {}).get("rate_hz", 0.0))
+    # The ratio on a noisy machine, whose rates drift by 2x within minutes: the two runs of a pair
+    # follow each other at once, so that a slow minute slows both rather than one side of the
+    # comparison, in alternating order (planar2 first, then the Panda first: a drift within the
+    # minute favours neither), and the median of the pairs' ratios is taken.
+    planar, panda, order = [], [], []
+    for k in range(ARM_PAIRS):
+        robots = ("planar2", "panda") if k % 2 == 0 else ("panda", "planar2")
+        for robot in robots:
+            res_k, final_k, lost_k, _ = _graph_run(False, ARM_PAIR_S, robot=robot)
+            rate = final_k.get("timing", {}).get("rate_hz", 0.0)
+            if robot == "panda":
+                res, final, lost = res_k, final_k, lost_k
+                panda.append(rate)
+            else:
+                planar.append(rate)
+        order.append(robots[0])
     ratios = [a / b if b else 0.0 for a, b in zip(panda, planar)]
     ratio = float(np.median(ratios))
     rows.append(
@@ -621,8 +628,12 @@ def bench_lockstep(duration=10.0) -> dict:
             round(ratio, 3),
             "ratio",
             ratio >= ARM_LOCKSTEP_RATIO,
-            f"median of {len(ratios)} pairs of {ARM_PAIR_S:g} s runs back to back, planar2 then Panda: "
-            + "; ".join(f"{round(b)} then {round(a)} steps/s ({r:.2f})" for a, b, r in zip(panda, planar, ratios))
+            f"median of {len(ratios)} pairs of {ARM_PAIR_S:g} s runs back to back, in alternating order; "
+            "planar2 and Panda steps/s (the pair's ratio): "
+            + "; ".join(
+                f"{round(b)} and {round(a)} ({r:.2f}{', Panda first' if first == 'panda' else ''})"
+                for a, b, r, first in zip(panda, planar, ratios, order)
+            )
             + f"; the last Panda run: {final['steps']} steps, {sum(lost.values())} messages lost",
         )
     )
