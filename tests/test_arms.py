@@ -166,6 +166,24 @@ def test_simulate_arm_stops_where_mujoco_resets_a_diverged_arm():
         simulate_arm("ur5e", "task_ntsm", arm_scenario("ur5e", "nominal"), 1.0, law_params={"mbar": [1000.0] * 6})
 
 
+def test_simulate_arm_names_a_diverged_initial_state_as_such(monkeypatch):
+    """A warning counter set before the first step (MuJoCo reset the initial state) is named as
+    the initial state's, not as a step's."""
+    from tde_core import arms
+    from tde_core.mujoco_engine import DIVERGED_WARNINGS
+
+    made = arms.ArmPlant
+
+    def plant_whose_initial_state_diverged(*args, **kwargs):
+        plant = made(*args, **kwargs)
+        plant.arm.warnings[DIVERGED_WARNINGS[0]] = 1
+        return plant
+
+    monkeypatch.setattr(arms, "ArmPlant", plant_whose_initial_state_diverged)
+    with pytest.raises(FloatingPointError, match=r"afntsm on ur5e: the arm diverged in its initial state"):
+        simulate_arm("ur5e", "afntsm", arm_scenario("ur5e", "nominal"), 0.1)
+
+
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_the_length_scale_signal_gives_the_length_scales_bit_for_bit(robot):
     """ArmScenario.length_scale_signal (one time, what a controller takes each period) equals

@@ -635,9 +635,7 @@ def simulate_arm(
     thetas, dthetas, taus = log["theta"], log["dtheta"], log["tau"]
     md, dd = arm.model, arm.data
     qpos, qvel, ctrl, site = dd.qpos, dd.qvel, dd.ctrl, dd.site_xpos[arm.site_id]
-    qadr = np.arange(n)[arm._qadr] if isinstance(arm._qadr, slice) else arm._qadr
-    dadr = np.arange(n)[arm._dadr] if isinstance(arm._dadr, slice) else arm._dadr
-    in_order = isinstance(arm._qadr, slice) and isinstance(arm._dadr, slice)  # qpos, qvel are q, dq
+    qadr, dadr, in_order = arm.qpos_index, arm.qvel_index, arm.in_order
     axes_idx = np.array(axes, dtype=np.int64)
     warnings, diverged = dd.warning.number, np.array(DIVERGED_WARNINGS, dtype=np.int64)
     kinematics_of, step, substeps = mujoco.mj_kinematics, mujoco.mj_step, arm.substeps
@@ -662,9 +660,10 @@ def simulate_arm(
             if code == ly.NON_FINITE:
                 raise FloatingPointError(f"{variant} on {robot}: non-finite torque at t = {tk:.3f} s")
             if code == DIVERGED:
+                where = f"in the step from t = {times[k - 1]:.3f} s" if k else "in its initial state"
                 raise FloatingPointError(
-                    f"{variant} on {robot}: the arm diverged in the step from t = {times[k - 1]:.3f} s (MuJoCo "
-                    "found its state or torque non-finite or beyond 1e10 and reset it)"
+                    f"{variant} on {robot}: the arm diverged {where} (MuJoCo found its state or torque "
+                    "non-finite or beyond 1e10 and reset it)"
                 )
             raise_for(code, tk, times[k - 1] if k else math.nan, None)
         if k < steps:

@@ -127,7 +127,9 @@ class MujocoArm:
     URDF's movable joints in Pinocchio's order).
 
     Attributes: model, data (MuJoCo's MjModel, MjData), n, joint_names, period, substeps, site_id,
-    warnings (MuJoCo's warning counters, a view of data.warning.number).
+    warnings (MuJoCo's warning counters, a view of data.warning.number), qpos_index and qvel_index
+    (joint_names' places in data.qpos and data.qvel), in_order (data.qpos and data.qvel are q and
+    dq in joint_names' order).
     """
 
     def __init__(
@@ -184,9 +186,13 @@ class MujocoArm:
         qadr = [int(self.model.joint(name).qposadr[0]) for name in joint_names]
         dadr = [int(self.model.joint(name).dofadr[0]) for name in joint_names]
         identity = list(range(self.n))
-        # MuJoCo's own order when it is the caller's (a serial chain): slices, no gather
-        self._qadr = slice(0, self.n) if qadr == identity and self.model.nq == self.n else np.array(qadr)
-        self._dadr = slice(0, self.n) if dadr == identity and self.model.nv == self.n else np.array(dadr)
+        # where joint_names' positions and velocities are in data.qpos and data.qvel
+        self.qpos_index, self.qvel_index = np.array(qadr, dtype=np.int64), np.array(dadr, dtype=np.int64)
+        # data.qpos and data.qvel are q and dq themselves (a serial chain in joint_names' order)
+        self.in_order = qadr == identity and dadr == identity and self.model.nq == self.model.nv == self.n
+        # MuJoCo's own order when it is the caller's: slices, no gather
+        self._qadr = slice(0, self.n) if self.in_order else self.qpos_index
+        self._dadr = slice(0, self.n) if self.in_order else self.qvel_index
         self._jacp = np.zeros((3, self.model.nv))
         self.reset(np.zeros(self.n), np.zeros(self.n))
 
