@@ -57,11 +57,19 @@ $(STAMPS)/editable: $(STAMPS)/requirements $(PKG_META)
 	@touch $@
 
 # numba's cache of the compiled kernels (tde_core.precompile), filled once per version of the
-# sources in two processes at once, so that no test worker or node compiles them (~20 s each).
+# sources, so that no test worker or node compiles them (~20 s each). numba files a kernel's
+# machine code under the path its module was imported from, and tde_core is imported from two:
+# the workspace (ros2_ws/build: the nodes, the demo, the tests, `make env`) and the editable
+# install in .venv (`.venv/bin/tde-experiment` run as it is). Both are filled, the two parts of
+# each in four processes at once.
 KERNEL_SOURCES = $(wildcard tde_core/tde_core/*.py tde_core/tde_core/*/*.py)
-$(STAMPS)/kernels: $(STAMPS)/editable $(KERNEL_SOURCES)
-	$(PY) -m tde_core.precompile planar >&2 & planar=$$!; \
-	$(PY) -m tde_core.precompile arms >&2; wait $$planar
+$(STAMPS)/kernels: $(STAMPS)/editable $(WS_STAMP) $(KERNEL_SOURCES) Makefile
+	@pids=""; rc=0; \
+	for part in planar arms; do \
+	  $(RUN_ENV) $(PY) -m tde_core.precompile $$part >&2 & pids="$$pids $$!"; \
+	  env -u PYTHONPATH $(PY) -m tde_core.precompile $$part >&2 & pids="$$pids $$!"; \
+	done; \
+	for p in $$pids; do wait $$p || rc=1; done; exit $$rc
 	@touch $@
 
 $(WS_STAMP): $(STAMPS)/requirements $(PKG_META) $(PKG_TOPS) $(PKG_DATA)

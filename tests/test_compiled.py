@@ -77,6 +77,47 @@ def test_precompile_fills_the_cache_that_the_loops_load(tmp_path):
     assert {"arms.arm_loop_step", "law.law_step"} <= indexes, sorted(indexes)
 
 
+# where a process that imports tde_core as this one does finds the machine code of two kernels,
+# and when each was first compiled: {name: [folder, oldest mtime or None]}
+FIRST_COMPILED = """
+import json
+from pathlib import Path
+from tde_core.arms import arm_loop_step
+from tde_core.laws.law import law_step
+out = {}
+for kernel in (law_step, arm_loop_step):
+    folder = Path(kernel._cache._cache_path)
+    files = list(folder.glob(f"*.{kernel.py_func.__qualname__}-*.nbc"))  # <module>.<name>-<line>.py311.<k>.nbc
+    out[kernel.py_func.__qualname__] = [str(folder), min((f.stat().st_mtime for f in files), default=None)]
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.skipif(not jit.COMPILED, reason="needs numba")
+@pytest.mark.parametrize("importing", ["from the workspace", "from the editable install"])
+def test_make_setup_compiled_the_kernels_where_each_import_path_loads_them(importing):
+    """numba files a kernel's machine code under the path its module was imported from. The
+    nodes, the demo and the tests (this process) import tde_core from the workspace
+    (ros2_ws/build), `.venv/bin/tde-experiment` from the editable install: the same files by two
+    paths. The law's and the n-joint loop's machine code must be in each path's cache since `make
+    setup` ran the precompile (its stamp), not compiled by the first node or test that needed it."""
+    from pathlib import Path
+
+    stamp = Path(__file__).resolve().parents[1] / ".venv" / ".stamps" / "kernels"
+    if not stamp.exists():
+        pytest.skip("make setup has not compiled the kernels here")
+    env = dict(os.environ)
+    if importing == "from the editable install":
+        env.pop("PYTHONPATH", None)
+    elif "ros2_ws/build/tde_core" not in env.get("PYTHONPATH", ""):
+        pytest.skip("not run with the workspace's PYTHONPATH (make test, make env)")
+    res = subprocess.run([sys.executable, "-c", FIRST_COMPILED], env=env, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    for name, (folder, oldest) in json.loads(res.stdout).items():
+        assert oldest is not None, f"{name}: no machine code in {folder}"
+        assert oldest <= stamp.stat().st_mtime, f"{name}: first compiled after make setup, in {folder}"
+
+
 def test_precompile_names_an_unknown_part():
     res = subprocess.run([sys.executable, "-m", "tde_core.precompile", "armz"], capture_output=True, text=True)
     assert res.returncode == 2 and res.stderr == "tde_core.precompile: unknown part(s) armz; valid: planar, arms\n"

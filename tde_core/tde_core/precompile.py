@@ -5,8 +5,12 @@ A process that finds a kernel missing from the cache compiles it itself (~24 s f
 loop's kernels, ~8 s more for the arms'), and processes started at once each compile the same
 kernels: the simulator and the controller of a graph, two test workers. `make setup` runs the
 two parts below in two processes at once, once per version of the sources; afterwards every
-process loads the machine code in well under a second. What is not reached here still compiles
-where it is first called, as it would without this.
+process loads the machine code in well under a second. numba files the machine code under the
+path a kernel's module was imported from, so the cache serves processes that import tde_core as
+this one did: `make setup` runs both parts with the workspace's PYTHONPATH (ros2_ws/build: the
+nodes, the demo, the tests, `make env`) and both without it (the editable install in .venv:
+`.venv/bin/tde-experiment`). What is not reached here still compiles where it is first called,
+as it would without this.
 
 - planar: the in-process loop (simulate, a batch of two), the simulator's plant and the
   controller's law for the paper's arm, every variant, case and reading;
