@@ -163,6 +163,40 @@ def test_the_pose_check_takes_every_task_axis():
     assert problem and "0.05 m from where its recent motion puts it" in problem, problem
 
 
+TRACKER_PERIOD = 30  # [control periods] a motion-capture tracker at ~33 Hz, paired by sync latest
+
+
+def test_a_tracker_at_its_own_rate_is_checked_on_its_own_stamps():
+    """Found by review: the pose check predicted each pose at the state's stamp. With a tracker
+    at 33 Hz whose newest pose serves 30 states (sync latest), the arm on the paper's circle
+    (0.38 m/s) moves 11 mm between poses: each new pose was 11 mm off a prediction from two
+    states that carried one pose (zero velocity), over the 1 cm margin, and so was every state
+    after it, a protective stop after hold_max_periods. On the poses' own stamps it is none."""
+    log = simulate("afntsm", Scenario("nominal"), 0.5)
+    core = TDEController("afntsm", default_params("afntsm"), trajectory=circle())
+    rejected = []
+    for k in range(len(log.t)):
+        j = k - k % TRACKER_PERIOD  # the newest pose: the tracker's sample at step j
+        step = core.update(
+            k * 1_000_000, log.theta[k], log.dtheta[k], log.tau[k - 1] if k else np.zeros(2),
+            log.x_true[j].copy(), j * 1_000_000,
+        )  # fmt: skip
+        if step.rejected:
+            rejected.append((k, step.rejected))
+    assert not rejected, rejected[:3]
+
+
+def test_a_pose_stamped_before_the_last_plausible_one_or_one_stamp_twice_is_rejected():
+    check = InputCheck(validate_plausibility({}))
+    zero = np.zeros(2)
+    for k in range(10):
+        assert check.problem(k * 1_000_000, zero, zero, None, np.array([1.0, 1.0]), (k - k % 5) * 1_000_000) is None
+    older = check.problem(10_000_000, zero, zero, None, np.array([1.0, 1.0]), 4_000_000)
+    assert older and "stamped 0.001 s before the last plausible one" in older, older
+    moved = check.problem(10_000_000, zero, zero, None, np.array([1.001, 1.0]), 5_000_000)
+    assert moved and "with the stamp of the last plausible pose" in moved, moved
+
+
 def test_replay_of_a_bag_from_before_pose_accel_max_keeps_its_fixed_margin(tmp_path):
     """Found by review: a bag whose config has no pose_accel_max was made by a controller whose
     pose margin was fixed; replay gave it 20 m/s^2 and so accepted a pose the live controller

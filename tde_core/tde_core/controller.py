@@ -365,7 +365,7 @@ class TDEController:
         fresh = self.stale or went_back  # the law restarts with this state
         if fresh:
             self.input_check.forget()
-        implausible = self.input_check.problem(stamp_ns, theta, dtheta, effort, x)
+        implausible = self.input_check.problem(stamp_ns, theta, dtheta, effort, x, x_stamp_ns)
         measured = effort is not None and all_finite(effort) and implausible is None
         if fresh:
             restarted = (

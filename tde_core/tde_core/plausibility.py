@@ -9,7 +9,9 @@ Each state (theta, dtheta, effort, x) is checked against
 - an effort bound (`effort_reading_limit` [N m]): the effort field is the torque applied;
 - the end-effector position against its own recent motion, a constant-velocity prediction from
   the last two plausible poses, within `pose_step_margin_m` + `pose_accel_max` dt^2 / 2 on all
-  task axes, dt the time since the last plausible pose (not against the kinematic estimate:
+  task axes, dt the time since the last plausible pose, all by the poses' own stamps (a tracker
+  at its own rate, whose newest pose serves several states, is checked once per pose, and a pose
+  stamped before the last plausible one is rejected) (not against the kinematic estimate:
   case 1's mismatch is 0.2-0.3 m by design). The second term is what an acceleration can move
   the pose off the prediction: 10 um over one period, but 0.17 m over a 130 ms stall of the
   controller's process, after which the arm has moved on and a fixed margin would reject every
@@ -108,10 +110,20 @@ class InputCheck:
         self.poses = []  # up to two (stamp ns, x) of plausible states, oldest first
 
     def problem(
-        self, stamp_ns: int, theta: np.ndarray, dtheta: np.ndarray, effort: np.ndarray | None, x: np.ndarray | None
+        self,
+        stamp_ns: int,
+        theta: np.ndarray,
+        dtheta: np.ndarray,
+        effort: np.ndarray | None,
+        x: np.ndarray | None,
+        x_stamp_ns: int | None = None,
     ) -> str | None:
-        """Why the state is implausible, or None (then it is remembered as the last plausible)."""
+        """Why the state is implausible, or None (then it is remembered as the last plausible).
+        `x_stamp_ns`: the stamp of the pose x when it is not the state's (a tracker at its own
+        rate, paired by `sync` latest): the pose is checked on its own time line, and a pose seen
+        before (its stamp again, with its position) is not checked again."""
         s = self.s
+        pose_ns = stamp_ns if x_stamp_ns is None else int(x_stamp_ns)
         out = (theta < s["position_min"]) | (theta > s["position_max"])
         if out.any():
             return (
@@ -131,13 +143,26 @@ class InputCheck:
                     f"allows ({allowed.tolist()} rad with position_step_margin_rad = "
                     f"{s['position_step_margin_rad']})"
                 )
-        if x is not None and self.poses:
+        new_pose = x is not None and (not self.poses or pose_ns != self.poses[-1][0])
+        if x is not None and self.poses and pose_ns <= self.poses[-1][0]:
+            t_last, x_last = self.poses[-1]
+            if pose_ns < t_last:
+                return (
+                    f"end-effector pose stamped {(t_last - pose_ns) / 1e9:.6g} s before the last plausible one "
+                    f"({pose_ns / 1e9:.6f} s against {t_last / 1e9:.6f} s)"
+                )
+            if not np.array_equal(x, x_last):
+                return (
+                    f"end-effector position {x.tolist()} m with the stamp of the last plausible pose, "
+                    f"which was at {x_last.tolist()} m"
+                )
+        elif x is not None and self.poses:
             predicted = self.poses[-1][1]
             if len(self.poses) == 2:
                 (t0, x0), (t1, x1) = self.poses
-                predicted = x1 + (x1 - x0) * ((stamp_ns - t1) / (t1 - t0))
+                predicted = x1 + (x1 - x0) * ((pose_ns - t1) / (t1 - t0))
             miss = math.hypot(*[x[i] - predicted[i] for i in range(len(x))])
-            gap = (stamp_ns - self.poses[-1][0]) / 1e9
+            gap = (pose_ns - self.poses[-1][0]) / 1e9
             allowed = s["pose_step_margin_m"] + 0.5 * s["pose_accel_max"] * gap * gap
             if miss > allowed:
                 return (
@@ -146,6 +171,6 @@ class InputCheck:
                     f"+ pose_accel_max = {s['pose_accel_max']} m/s^2 x {gap:.4g} s^2 / 2)"
                 )
         self.last = (stamp_ns, theta, dtheta)
-        if x is not None:
-            self.poses = (self.poses + [(stamp_ns, x)])[-2:]
+        if new_pose:
+            self.poses = (self.poses + [(pose_ns, x)])[-2:]
         return None
