@@ -164,7 +164,7 @@ def test_a_teardown_stuck_with_the_gil_is_ended_by_the_backstop_with_its_exit_co
 
 
 def test_tde_graph_names_the_processes_whose_teardown_hung(tmp_path):
-    from tde_bringup.graph import hung_teardowns
+    from tde_bringup.graph import hung_teardown_notes, hung_teardowns
 
     (tmp_path / "recorder.log").write_text(
         "[INFO] [1.0] [recorder]: stopped\nteardown still running after 10 s: exiting with 0\n"
@@ -174,3 +174,8 @@ def test_tde_graph_names_the_processes_whose_teardown_hung(tmp_path):
     )
     (tmp_path / "simulator.log").write_text("[INFO] [1.0] [simulator]: finished; Timeout (0:00:11)! in a message\n")
     assert hung_teardowns(tmp_path, ["recorder", "controller", "simulator", "live"]) == ["recorder", "controller"]
+    (note,) = hung_teardown_notes({"hung_teardowns": ["controller"], "returncodes": {"controller": 0}, "logs": "L"})
+    assert note == (
+        "the controller's teardown hung after its run (in DDS); its guard ended it, exit code 0; "
+        "where it hung: L/controller.log"
+    )

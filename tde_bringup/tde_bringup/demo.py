@@ -19,7 +19,7 @@ from tde_analysis.score import format_table, score_bag, write_report
 from tde_core.laws import VARIANTS
 from tde_msgs_bridge.ros_env import domain_id_problem
 
-from .graph import REPO_ROOT, run_graph, workspace_env
+from .graph import REPO_ROOT, hung_teardown_notes, run_graph, workspace_env
 
 
 def main(argv=None) -> int:
@@ -57,6 +57,8 @@ def main(argv=None) -> int:
         if not (bad or res["interrupted"]):
             show(1.0)  # a failed run is never shown as done
         bar.close()
+        for note in hung_teardown_notes(res):
+            print(f"tde-demo: {variant}: {note}", file=sys.stderr)
         if bad or res["interrupted"]:
             print(
                 f"tde-demo: {variant} run failed {bad or res['interrupted']}; logs in {out / 'logs' / variant}",

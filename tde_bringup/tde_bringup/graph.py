@@ -216,6 +216,15 @@ def hung_teardowns(log_dir: Path, names) -> list:
     return hung
 
 
+def hung_teardown_notes(res: dict) -> list:
+    """What to say of each process of a run_graph result whose teardown hung."""
+    return [
+        f"the {name}'s teardown hung after its run (in DDS); its guard ended it, exit code "
+        f"{res['returncodes'].get(name)}; where it hung: {Path(res['logs']) / f'{name}.log'}"
+        for name in res["hung_teardowns"]
+    ]
+
+
 def sim_progress(log_path: Path) -> float:
     """Fraction of the run done, from the simulator's "progress k/n steps" log lines."""
     try:
@@ -496,12 +505,8 @@ def main(argv=None) -> int:
     bad = {n: c for n, c in res["returncodes"].items() if c not in (0, None)}
     if res["log_warnings"]:
         print(f"tde-graph: the logs may be incomplete: {'; '.join(res['log_warnings'])}", file=sys.stderr)
-    for name in res["hung_teardowns"]:
-        print(
-            f"tde-graph: the {name}'s teardown hung after its run (in DDS); its guard ended it, exit code "
-            f"{res['returncodes'].get(name)}; where it hung: {Path(res['logs']) / f'{name}.log'}",
-            file=sys.stderr,
-        )
+    for note in hung_teardown_notes(res):
+        print(f"tde-graph: {note}", file=sys.stderr)
     if res["interrupted"]:
         print(f"tde-graph: interrupted ({res['interrupted']}); all processes stopped", file=sys.stderr)
     if bad and not res["interrupted"]:
