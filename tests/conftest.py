@@ -193,6 +193,7 @@ PARALLEL_SAFE = {
     "test_robot_and_variant_cannot_change_before_configure",
     "test_simulator_without_controller_gives_up_with_a_reason",
     "test_too_many_joint_names_are_rejected_and_memory_stays_bounded",
+    "test_a_second_publisher_the_simulator_reports_is_a_fault_of_the_controller",
     "test_a_node_whose_log_folder_is_full_says_so_and_runs_on",
     "test_tde_graph_refuses_a_run_whose_log_folder_is_full",
     "test_tde_graph_warns_when_the_log_disk_fills_during_the_run",

@@ -2,8 +2,10 @@
 is a fault in the controller and the simulator, naming the nodes; a second controller started
 by mistake never commands."""
 
+import json
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -93,6 +95,50 @@ def test_a_rogue_state_publisher_is_a_fault_in_both_nodes(ros_env, tmp_path):
     finally:
         for p in (rogue, ctl, sim):
             stop(p)
+
+
+# A controller node in a process of its own, fed /sim/status documents through its handler: the
+# run's start, then its end as the simulator reports it. Prints the fault it took (or null).
+REPORTED = """
+import json, sys
+from tde_msgs_bridge.ros_env import apply_ros_defaults
+apply_ros_defaults()
+import rclpy
+from std_msgs.msg import String
+rclpy.init(args=["--ros-args", "-p", "variant:=task_ntsm"])
+from tde_controller_node.controller import make_node
+node = make_node()
+for doc in json.loads(sys.argv[1]):
+    node.on_sim_status(String(data=json.dumps(doc)))
+print(json.dumps(node.core.fault))
+"""
+
+
+def _fault_after(ros_env, final: dict):
+    run = {"state": "running", "run_id": "r1"}
+    end = {"run_id": "r1", "published": {"/joint_states": 234}, **final}
+    res = subprocess.run(
+        [sys.executable, "-c", REPORTED, json.dumps([run, end])], env=ros_env(), capture_output=True, text=True,
+        timeout=120,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    return json.loads(res.stdout.strip().splitlines()[-1]), res.stderr
+
+
+def test_a_second_publisher_the_simulator_reports_is_a_fault_of_the_controller(ros_env):
+    """Seen in CI: the simulator saw a rogue /joint_states publisher, ended its run and left the
+    graph before the controller's discovery showed the rogue; the controller then never saw two
+    publishers and took no fault. The simulator's final status names them, and the controller
+    stops on that report."""
+    owned = {"topic": "/joint_states", "nodes": ["/rogue", "/simulator"]}
+    fault, log = _fault_after(ros_env, {"state": "error", "reason": "2 publishers", "ownership": owned})
+    assert fault and "2 publishers on /joint_states (nodes /rogue, /simulator)" in fault, (fault, log[-1500:])
+    assert "(the simulator's report)" in fault
+    fault, _ = _fault_after(ros_env, {"state": "error", "reason": "stopped by SIGINT"})
+    assert fault is None  # a run that ended otherwise: no state is expected, and no fault
+    other = {"topic": "/some/other_topic", "nodes": ["/a", "/b"]}
+    fault, _ = _fault_after(ros_env, {"state": "error", "reason": "2 publishers", "ownership": other})
+    assert fault is None  # not a topic the controller depends on
 
 
 def test_a_rogue_command_publisher_during_a_protective_stop_is_named(ros_env, tmp_path):

@@ -687,6 +687,26 @@ class Controller(LifecycleNode):
                 if not any(UNNAMED in name for name in now):
                     self.get_logger().error(f"the publishers, named: {problem_text(topic, now)}")
 
+    def take_reported_ownership_fault(self, owned) -> None:
+        """The simulator ended its run on a second publisher of a topic this node depends on (its
+        final status's `ownership`: topic and nodes): a protective stop naming them, as this
+        node's own check takes. The simulator may see the second publisher first and leave the
+        graph before this node's discovery shows it (a rogue of /joint_states), so its report
+        is what tells this node."""
+        if self.core is None or not (isinstance(owned, dict) and owned.get("topic") in self.owned_topics):
+            return
+        nodes = owned.get("nodes")
+        if not (isinstance(nodes, list) and len(nodes) > 1):
+            return
+        found = (owned["topic"], sorted(str(n) for n in nodes))
+        text = f"{problem_text(*found)} (the simulator's report)"
+        if self.ownership_fault is None:
+            self.ownership_fault = found
+        if self.core.fault is None:
+            self.start_protective_stop(text)
+        else:
+            self.get_logger().error(f"during the protective stop ({self.core.fault}): {text}")
+
     # -- protective stop and reset ----------------------------------------------
     def start_protective_stop(self, reason):
         """The torque being applied ramps to zero over safe_ramp_s at the control rate, then
@@ -778,6 +798,7 @@ class Controller(LifecycleNode):
             if c.final_status_problem(doc, self.run_id) is None and not self.run_ended:
                 self.run_ended = True
                 self.get_logger().info(f"simulator run {run_id} {doc['state']}: no more states expected")
+                self.take_reported_ownership_fault(doc.get("ownership"))
                 self.publish_health()
             return
         if doc.get("state") != "running" or not isinstance(run_id, str):

@@ -84,7 +84,7 @@ from tde_core.validation import (  # noqa: E402
 )
 from tde_msgs_bridge import contract as c  # noqa: E402
 from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer  # noqa: E402
-from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, ownership_problem  # noqa: E402
+from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, conflict, problem_text  # noqa: E402
 from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
 
 
@@ -307,10 +307,13 @@ class Simulator(Node):
     def check_ownership(self):
         if self.done.is_set():
             return
-        problem = ownership_problem(self, (c.COMMANDS, c.JOINT_STATES))
-        if problem:
+        found = conflict(self, (c.COMMANDS, c.JOINT_STATES))
+        if found:
+            problem = problem_text(*found)
             self.get_logger().error(f"fault: {problem}; the run ends")
-            self.finish("error", reason=problem)
+            # named in the final status too: the controller, whose discovery may show the second
+            # publisher only after this node has left the graph, stops on the report
+            self.finish("error", reason=problem, ownership={"topic": found[0], "nodes": found[1]})
 
     def publish_health(self):
         """/diagnostics once a second: the run's state, steps and counters (rate: steps/s)."""
