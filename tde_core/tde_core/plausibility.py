@@ -143,34 +143,35 @@ class InputCheck:
                     f"allows ({allowed.tolist()} rad with position_step_margin_rad = "
                     f"{s['position_step_margin_rad']})"
                 )
-        new_pose = x is not None and (not self.poses or pose_ns != self.poses[-1][0])
-        if x is not None and self.poses and pose_ns <= self.poses[-1][0]:
+        seen = False  # the pose of the last plausible state again (a tracker slower than the states)
+        if x is not None and self.poses:
             t_last, x_last = self.poses[-1]
             if pose_ns < t_last:
                 return (
                     f"end-effector pose stamped {(t_last - pose_ns) / 1e9:.6g} s before the last plausible one "
                     f"({pose_ns / 1e9:.6f} s against {t_last / 1e9:.6f} s)"
                 )
-            if not np.array_equal(x, x_last):
+            seen = pose_ns == t_last
+            if seen and not np.array_equal(x, x_last):
                 return (
                     f"end-effector position {x.tolist()} m with the stamp of the last plausible pose, "
                     f"which was at {x_last.tolist()} m"
                 )
-        elif x is not None and self.poses:
-            predicted = self.poses[-1][1]
-            if len(self.poses) == 2:
-                (t0, x0), (t1, x1) = self.poses
-                predicted = x1 + (x1 - x0) * ((pose_ns - t1) / (t1 - t0))
-            miss = math.hypot(*[x[i] - predicted[i] for i in range(len(x))])
-            gap = (pose_ns - self.poses[-1][0]) / 1e9
-            allowed = s["pose_step_margin_m"] + 0.5 * s["pose_accel_max"] * gap * gap
-            if miss > allowed:
-                return (
-                    f"end-effector position {x.tolist()} m is {miss:.4g} m from where its recent motion "
-                    f"puts it, more than {allowed:.4g} m (pose_step_margin_m = {s['pose_step_margin_m']} m "
-                    f"+ pose_accel_max = {s['pose_accel_max']} m/s^2 x {gap:.4g} s^2 / 2)"
-                )
+            if not seen:
+                predicted = x_last
+                if len(self.poses) == 2:
+                    (t0, x0), (t1, x1) = self.poses
+                    predicted = x1 + (x1 - x0) * ((pose_ns - t1) / (t1 - t0))
+                miss = math.hypot(*[x[i] - predicted[i] for i in range(len(x))])
+                gap = (pose_ns - t_last) / 1e9
+                allowed = s["pose_step_margin_m"] + 0.5 * s["pose_accel_max"] * gap * gap
+                if miss > allowed:
+                    return (
+                        f"end-effector position {x.tolist()} m is {miss:.4g} m from where its recent motion "
+                        f"puts it, more than {allowed:.4g} m (pose_step_margin_m = {s['pose_step_margin_m']} m "
+                        f"+ pose_accel_max = {s['pose_accel_max']} m/s^2 x {gap:.4g} s^2 / 2)"
+                    )
         self.last = (stamp_ns, theta, dtheta)
-        if new_pose:
+        if x is not None and not seen:
             self.poses = (self.poses + [(pose_ns, x)])[-2:]
         return None

@@ -125,12 +125,17 @@ def end_process(code: int) -> NoReturn:
     over alive until SIGKILL. Nothing the project writes waits for it: a bag is closed in its
     node's teardown, before this."""
     logging.shutdown()
+    _flush_output()
+    os._exit(code)
+
+
+def _flush_output() -> None:
+    """Flush stdout and stderr before an exit that flushes nothing (os._exit, _exit)."""
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
         except (OSError, ValueError):  # closed, or a full disk: the code still goes out
             pass
-    os._exit(code)
 
 
 def unknown_overrides(nodes) -> str | None:
@@ -223,14 +228,10 @@ def _teardown_guard(code: int) -> _TeardownGuard:
     def hung():
         print(f"teardown still running after {TEARDOWN_LIMIT_S:g} s: exiting with {code}", file=sys.stderr, flush=True)
         faulthandler.dump_traceback(all_threads=True)
-        sys.stdout.flush()
+        _flush_output()
         os._exit(code)
 
-    for stream in (sys.stdout, sys.stderr):  # the native exit flushes nothing
-        try:
-            stream.flush()
-        except (OSError, ValueError):
-            pass
+    _flush_output()  # what is written by now, before a native exit could cut it off
     timer = threading.Timer(TEARDOWN_LIMIT_S, hung)
     timer.daemon = True
     native = _NativeExit.start(TEARDOWN_LIMIT_S + BACKSTOP_S, code)
