@@ -67,14 +67,12 @@ def test_sigint_again_while_stopping_leaves_the_exit_code(ros_env, tmp_path):
 # A node whose work is done at once; C++ code deadlocked with the GIL held, in its teardown or in
 # the interpreter's finalization (where Fast DDS's and rclpy's destructors run), is modelled by a
 # mutex locked twice by its own thread: no signal handler, no Python thread runs, nothing ends it.
-STUCK_NODE = """
+PRELUDE = """
 import ctypes, sys
 from tde_msgs_bridge.ros_env import apply_ros_defaults
 apply_ros_defaults()
 from rclpy.node import Node
 from tde_msgs_bridge import node_runner
-
-WHERE, node_runner.TEARDOWN_LIMIT_S = sys.argv[1], float(sys.argv[2])
 
 
 def deadlock():
@@ -82,6 +80,11 @@ def deadlock():
     mutex = ctypes.create_string_buffer(64)  # a pthread_mutex_t, all zero: a default mutex
     libc.pthread_mutex_lock(mutex)
     libc.pthread_mutex_lock(mutex)
+"""
+STUCK_NODE = (
+    PRELUDE
+    + """
+WHERE, node_runner.TEARDOWN_LIMIT_S = sys.argv[1], float(sys.argv[2])
 
 
 class Done(Node):
@@ -109,6 +112,7 @@ if WHERE == "finalization":
     LEFT = LeftForFinalization()  # destroyed as the interpreter clears its modules
 sys.exit(node_runner.run_nodes([("done", Done)]))
 """
+)
 
 
 def _run_stuck(ros_env, where, limit_s=10.0, signal_on=None, wait_s=20.0):
@@ -179,3 +183,89 @@ def test_tde_graph_names_the_processes_whose_teardown_hung(tmp_path):
         "the controller's teardown hung after its run (in DDS); its guard ended it, exit code 0; "
         "where it hung: L/controller.log"
     )
+
+
+# A process of two nodes whose teardown deadlocks in the first node's destroy_node, as Fast DDS's
+# did: what the other node writes and the exit code must be settled before the teardown starts,
+# since the backstop ends the process with the code it was armed with, from wherever it hangs.
+BESIDE_A_STUCK_NODE = (
+    PRELUDE
+    + """
+MODE, OUT = sys.argv[1], sys.argv[2]
+node_runner.TEARDOWN_LIMIT_S = 1.0
+
+
+class Stuck(Node):
+    exit_code = 0
+
+    def __init__(self):
+        super().__init__("stuck")
+
+    def after_spin(self, executor, stop):
+        if MODE == "crash":
+            raise RuntimeError("a bug in a hook")
+        stop.set("run ended")
+
+    def destroy_node(self):
+        print("teardown deadlocked", flush=True)
+        deadlock()
+
+
+class ClosesWithAFailure(Node):
+    def __init__(self):
+        super().__init__("writer")
+        self.failed = False
+
+    def before_teardown(self):
+        self.failed = True  # its output could not be closed
+
+    @property
+    def exit_code(self):
+        return 1 if self.failed else 0
+
+
+if MODE == "recorder":
+    from tde_msgs_bridge.recorder import make_node as second
+else:
+    second = ClosesWithAFailure
+args = ["x", "--ros-args", "-p", f"out:={OUT}"] if MODE == "recorder" else None
+sys.exit(node_runner.run_nodes([("stuck", Stuck), ("second", second)], args))
+"""
+)
+
+
+def _run_beside_stuck(ros_env, mode, out):
+    r = subprocess.run(
+        [sys.executable, "-c", BESIDE_A_STUCK_NODE, mode, str(out)],
+        env=ros_env(),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    return r.returncode, r.stdout + r.stderr
+
+
+def test_a_composed_recorder_closes_its_bag_before_a_neighbour_teardown_hangs(ros_env, tmp_path):
+    """The recorder stopped by a neighbour (a composed simulator whose run ended) closed its bag
+    in its own destroy_node, after that neighbour's: a deadlock there left the bag without its
+    summary and metadata while the backstop said exit 0."""
+    from tde_analysis.bag import open_bag
+
+    bag = tmp_path / "bag"
+    code, out = _run_beside_stuck(ros_env, "recorder", bag)
+    assert code == 0 and "teardown deadlocked" in out, (code, out)
+    assert (bag / "metadata.yaml").is_file(), out
+    assert not open_bag(bag).partial, out
+
+
+def test_an_exit_code_set_while_closing_results_is_the_one_the_backstop_exits_with(ros_env, tmp_path):
+    code, out = _run_beside_stuck(ros_env, "close_fails", tmp_path / "unused")
+    assert code == 1 and "teardown deadlocked" in out, (code, out)
+
+
+def test_an_exception_in_a_node_fails_the_process_and_is_printed_even_if_the_teardown_hangs(ros_env, tmp_path):
+    """A bug that raises out of the spin skipped the nodes' stop hooks and armed the backstop with
+    exit code 0; the traceback, printed only after the teardown, never came out."""
+    code, out = _run_beside_stuck(ros_env, "crash", tmp_path / "unused")
+    assert code == 1, (code, out)
+    assert "RuntimeError: a bug in a hook" in out and "teardown deadlocked" in out, out

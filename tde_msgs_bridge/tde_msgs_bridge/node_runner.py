@@ -17,8 +17,12 @@
   A node may define these hooks; all are optional:
     after_spin(executor, stop)  called every 20 ms of spinning; may set `stop` (the run ended)
                                 or run a loop of its own on the executor (real time)
-    before_shutdown(reason)     once `stop` is set, before the drain
+    before_shutdown(reason)     once `stop` is set, before the drain (also after an exception
+                                out of the spin, which fails the process: exit code >= 1)
     drain_s                     seconds to keep spinning after that (final messages out)
+    before_teardown()           after the drain, before the DDS teardown: close what the node
+                                writes (a bag) and settle `exit_code`; the teardown may hang, and
+                                the guard then ends the process with the code read after this
     exit_code                   the process's exit code as far as this node goes (0)
     cpu_latency                 a request of `hold_cpu_latency`, released after the node is destroyed
 Call `apply_ros_defaults()` before importing this module's users' rclpy.
@@ -32,6 +36,7 @@ import os
 import signal
 import sys
 import time
+import traceback
 from collections.abc import Callable
 from typing import NoReturn
 
@@ -109,10 +114,12 @@ def run_nodes(builders, args=None) -> int:
     if problem is None:
         end_process(_spin(nodes, stop))
     print(problem, file=sys.stderr)
+    guard = _teardown_guard(2)
     for node in nodes:
         node.destroy_node()
         _release(node)
     rclpy.try_shutdown()
+    guard.cancel()
     end_process(2)
 
 
@@ -172,6 +179,7 @@ def _spin(nodes, stop: StopFlag) -> int:
             if not stop:
                 hook(executor, stop)
 
+    failed = False
     try:
         spin_until(executor, stop, check)
         for node in nodes:
@@ -179,20 +187,45 @@ def _spin(nodes, stop: StopFlag) -> int:
         deadline = time.monotonic() + max([getattr(node, "drain_s", 0.0) for node in nodes])
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
-    finally:
-        nodes[0].destroy_timer(log_timer)
-        # The stop is under way: SIGINT is ignored from here on. A second Ctrl-C, or a launcher's
-        # stop after its own SIGINT, must not kill the process by the signal (exit code -2, lost,
-        # nothing logged). SIGTERM ends it at once (its default action: a launcher's next step),
-        # even where the teardown is stuck in C++ and no Python handler could run.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        guard = _teardown_guard(max(int(getattr(node, "exit_code", 0)) for node in nodes))
+    except Exception:  # a bug in a callback or a hook: printed now, the nodes still stop
+        traceback.print_exc()
+        failed = True
+        failed |= _call_hooks(nodes, "before_shutdown", "an exception (above)")
+    # The stop is under way: SIGINT is ignored from here on. A second Ctrl-C, or a launcher's
+    # stop after its own SIGINT, must not kill the process by the signal (exit code -2, lost,
+    # nothing logged). SIGTERM ends it at once (its default action: a launcher's next step), even
+    # where the teardown is stuck in C++ and no Python handler could run.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    nodes[0].destroy_timer(log_timer)
+    # Every result is closed and the exit code settled before the DDS teardown, which may hang:
+    # the guard ends the process with the code it is armed with, from wherever it hangs.
+    failed |= _call_hooks(nodes, "before_teardown")
+    code = max([1 if failed else 0] + [int(getattr(node, "exit_code", 0)) for node in nodes])
+    guard = _teardown_guard(code)
+    try:
         shutdown(executor, nodes)
+    except Exception:
+        traceback.print_exc()
+        code = max(code, 1)
+    finally:
         for node in nodes:
             _release(node)
         guard.cancel()
-    return max(int(getattr(node, "exit_code", 0)) for node in nodes)
+    return code
+
+
+def _call_hooks(nodes, name: str, *args) -> bool:
+    """Call each node's hook `name` (if it has one), each whatever the others raise: whether one
+    raised (printed)."""
+    raised = False
+    for node in nodes:
+        try:
+            _hook(node, name)(*args)
+        except Exception:
+            traceback.print_exc()
+            raised = True
+    return raised
 
 
 TEARDOWN_LIMIT_S = 10.0  # the longest a process waits for its DDS teardown once its work is done [s]

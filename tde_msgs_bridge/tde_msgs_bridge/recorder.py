@@ -430,15 +430,21 @@ class Recorder(Node):
     def before_shutdown(self, reason):
         """Close at once for its own reasons or a signal. Stopped by another node of its process
         (a composed simulator whose run ended), it records NEIGHBOUR_DRAIN_S longer, the node
-        runner's drain, so that the run's last messages reach the bag, and closes when destroyed."""
+        runner's drain, so that the run's last messages reach the bag, and closes after it
+        (before_teardown)."""
         if self.stop_request or reason in ("SIGINT", "SIGTERM"):
             self.close(self.stop_request.reason or reason)
         else:
             self.drain_s, self.stopped_by = NEIGHBOUR_DRAIN_S, reason
 
+    def before_teardown(self):
+        """Closed before any node of the process is destroyed: a teardown that hangs in DDS (in
+        a neighbour's destroy_node) is ended with the exit code read after this, bag closed."""
+        if hasattr(self, "closed") and not self.closed:
+            self.close(getattr(self, "stopped_by", None) or "shutdown")
+
     def destroy_node(self):
-        """A recorder not closed yet (stopped by a neighbour, or one that failed to start) closes
-        its bag here."""
+        """A recorder not closed yet (one that failed to start) closes its bag here."""
         if hasattr(self, "closed") and not self.closed:
             self.close(getattr(self, "stopped_by", "destroyed before the run"))
         super().destroy_node()
