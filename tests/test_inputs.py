@@ -97,3 +97,23 @@ def test_bad_messages_are_rejected_with_the_reason(message, text):
     p = sink.pairing()
     (p.on_pose if hasattr(message, "pose") else p.on_joint_state)(message)
     assert len(sink.rejected) == 1 and text in str(sink.rejected[0]) and not sink.computed
+
+
+def test_latest_keeps_the_new_runs_own_pose_across_the_restart():
+    """Found by review: a new run (time went back) made the controller forget the unmatched
+    inputs after its first state had paired with the new run's pose, and that pose went too: the
+    states until the tracker's next pose were dropped without an answer. A pose within
+    pose_max_age_s of the state that restarted stays; the old run's newest pose does not."""
+    sink = Sink()
+    p = sink.pairing("latest")
+    p.on_pose(pose(5_000_000_000))
+    p.on_joint_state(js(5_000_000_000))
+    p.on_pose(pose(0))
+    p.on_joint_state(js(0))  # the new run's first state: the controller restarts on it
+    p.forget_unmatched(0)
+    for k in range(1, 5):
+        p.on_joint_state(js(k * 1_000_000))
+    assert [ns for ns, _ in sink.computed] == [5_000_000_000, 0, 1_000_000, 2_000_000, 3_000_000, 4_000_000]
+    p.forget_unmatched(10_000_000_000)  # a restart far from the newest pose: it is the old run's
+    p.on_joint_state(js(10_000_000_000))
+    assert len(sink.computed) == 6 and not sink.rejected

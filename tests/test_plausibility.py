@@ -212,3 +212,56 @@ def test_replay_of_a_bag_from_before_pose_accel_max_keeps_its_fixed_margin(tmp_p
     write_bag(tmp_path / "old", recs)
     r = counterfactual(tmp_path / "old", "task_ntsm", {})
     assert list(r["stamps_ns"]).count(None) == 1, "the jumped pose was not answered with the safe command"
+
+
+def _at_rest(check, states=120, pose=(1.0, 1.0)):
+    """A tracker at TRACKER_PERIOD of an arm at rest, paired by sync latest: states 0..states-1."""
+    zero = np.zeros(2)
+    for k in range(states):
+        j = k - k % TRACKER_PERIOD
+        assert check.problem(k * 1_000_000, zero, zero, None, np.array(pose), j * 1_000_000) is None, k
+
+
+def test_a_pose_stamped_ahead_of_its_states_gets_no_wider_margin():
+    """Found by review: the margin grew with the gap between the poses' own stamps alone, so one
+    tracker sample 8 cm off, stamped 95 ms ahead (within sync latest's pose_max_age_s of its
+    state), got 0.17 m and was taken, then served the law for a tracker period. The margin's
+    time is at most the states' time since the last plausible pose."""
+    check = InputCheck(validate_plausibility({}))
+    _at_rest(check)
+    zero = np.zeros(2)
+    ahead = check.problem(120_000_000, zero, zero, None, np.array([1.08, 1.0]), 215_000_000)
+    assert ahead and "0.08 m from where its recent motion puts it" in ahead, ahead
+    assert check.problem(121_000_000, zero, zero, None, np.array([1.0, 1.0]), 120_000_000) is None
+
+
+@pytest.mark.parametrize("which", ["theta", "dtheta", "x"])
+def test_a_non_finite_state_is_rejected_and_not_remembered(which):
+    """Found by review: NaN passed every comparison, so a NaN state was remembered as plausible
+    and the next outliers were judged against it (a 5 cm pose jump was taken)."""
+    check = InputCheck(validate_plausibility({}))
+    _at_rest(check, 30)
+    state = {"theta": np.zeros(2), "dtheta": np.zeros(2), "x": np.array([1.0, 1.0])}
+    state[which] = state[which].copy()
+    state[which][0] = np.nan
+    problem = check.problem(30_000_000, state["theta"], state["dtheta"], None, state["x"], 30_000_000)
+    assert problem and problem.startswith("non-finite state") and "nan" in problem, problem
+    zero = np.zeros(2)
+    jump = check.problem(31_000_000, zero, zero, None, np.array([1.05, 1.0]), 31_000_000)
+    assert jump and "end-effector position" in jump, jump
+
+
+@pytest.mark.parametrize("stamp", [float("nan"), float("inf"), "soon"])
+def test_a_pose_stamp_that_is_no_number_of_nanoseconds_is_rejected(stamp):
+    check = InputCheck(validate_plausibility({}))
+    zero = np.zeros(2)
+    problem = check.problem(1_000_000, zero, zero, None, np.array([1.0, 1.0]), stamp)
+    assert problem and "pose stamp" in problem and "nanoseconds" in problem, problem
+
+
+def test_the_margin_message_squares_the_time():
+    check = InputCheck(validate_plausibility({}))
+    _at_rest(check, 31)
+    zero = np.zeros(2)
+    problem = check.problem(31_000_000, zero, zero, None, np.array([1.05, 1.0]), 31_000_000)
+    assert "x (0.001 s)^2 / 2" in problem, problem

@@ -202,7 +202,7 @@ def counterfactual(path, variant: str, params: dict) -> dict:
         ns = c.stamp_to_ns(stamp)
         step = core.update(ns, theta, dtheta, effort, xy, pose_ns)
         if step.went_back:
-            inputs.forget_unmatched()
+            inputs.forget_unmatched(ns)
         if step.rejected:
             reject(step.rejected)
             return

@@ -831,7 +831,7 @@ class Controller(LifecycleNode):
             self.counts["restarts"] += 1
             self.get_logger().info(f"{step.restarted}: law restarted")
         if step.went_back:
-            self.inputs.forget_unmatched()
+            self.inputs.forget_unmatched(c.stamp_to_ns(stamp))
         if step.origin_changed:
             self.publish_config()  # with the time origin, for offline replay
             if self.core.time_origin_ns:

@@ -11,15 +11,20 @@ Each state (theta, dtheta, effort, x) is checked against
   the last two plausible poses, within `pose_step_margin_m` + `pose_accel_max` dt^2 / 2 on all
   task axes, dt the time since the last plausible pose, all by the poses' own stamps (a tracker
   at its own rate, whose newest pose serves several states, is checked once per pose, and a pose
-  stamped before the last plausible one is rejected) (not against the kinematic estimate:
+  stamped before the last plausible one is rejected; dt is at most the states' time since that
+  pose, so a pose stamped ahead earns no wider margin) (not against the kinematic estimate:
   case 1's mismatch is 0.2-0.3 m by design). The second term is what an acceleration can move
   the pose off the prediction: 10 um over one period, but 0.17 m over a 130 ms stall of the
   controller's process, after which the arm has moved on and a fixed margin would reject every
   pose to come.
 
-A state that fails is rejected (the controller answers it with the safe command, and stops
+A state with a non-finite position, velocity or pose is rejected first (NaN passes every
+comparison). A state that fails is rejected (the controller answers it with the safe command, and stops
 after hold_max_periods in a row); the next is compared with the last plausible one, so a
-one-sample glitch costs one state and a real jump becomes a protective stop. The defaults are
+one-sample glitch costs one state and a real jump becomes a protective stop. With `sync` latest
+a bad pose is rejected with every state it serves: from a tracker slower than hold_max_periods + 1
+states per pose (33 Hz against 1 kHz states and the default 20), one bad sample is a protective
+stop, since the law has had no plausible pose for longer than that budget. The defaults are
 far outside every run of the paper (all variants, cases and readings, 20 s: |theta| <= 2.54 rad,
 the position step within 3e-7 rad of max |dtheta| dt, the pose 0.88 mm at most from its
 prediction, |effort| <= 117 N m), so those runs are untouched, bit for bit.
@@ -107,7 +112,7 @@ class InputCheck:
     def forget(self) -> None:
         """A new run or a fresh start: no motion to compare with."""
         self.last = None  # (stamp ns, theta, dtheta)
-        self.poses = []  # up to two (stamp ns, x) of plausible states, oldest first
+        self.poses = []  # up to two (pose stamp ns, x, stamp ns of the state it came with), oldest first
 
     def problem(
         self,
@@ -121,9 +126,19 @@ class InputCheck:
         """Why the state is implausible, or None (then it is remembered as the last plausible).
         `x_stamp_ns`: the stamp of the pose x when it is not the state's (a tracker at its own
         rate, paired by `sync` latest): the pose is checked on its own time line, and a pose seen
-        before (its stamp again, with its position) is not checked again."""
+        before (its stamp again, with its position) is not checked again. The margin's time is
+        the poses' gap, but no more than the states' time since the state that brought the last
+        plausible pose: a pose stamped ahead of its state earns no wider margin."""
         s = self.s
-        pose_ns = stamp_ns if x_stamp_ns is None else int(x_stamp_ns)
+        if not (all_finite(theta) and all_finite(dtheta) and (x is None or all_finite(x))):
+            pose = "" if x is None else f", end-effector position {x.tolist()} m"
+            return f"non-finite state: joint position {theta.tolist()} rad, velocity {dtheta.tolist()} rad/s{pose}"
+        pose_ns = stamp_ns
+        if x_stamp_ns is not None:
+            try:
+                pose_ns = int(x_stamp_ns)
+            except (TypeError, ValueError, OverflowError):
+                return f"end-effector pose stamp {x_stamp_ns!r} is not a whole number of nanoseconds"
         out = (theta < s["position_min"]) | (theta > s["position_max"])
         if out.any():
             return (
@@ -145,7 +160,7 @@ class InputCheck:
                 )
         seen = False  # the pose of the last plausible state again (a tracker slower than the states)
         if x is not None and self.poses:
-            t_last, x_last = self.poses[-1]
+            t_last, x_last, state_ns = self.poses[-1]
             if pose_ns < t_last:
                 return (
                     f"end-effector pose stamped {(t_last - pose_ns) / 1e9:.6g} s before the last plausible one "
@@ -160,18 +175,18 @@ class InputCheck:
             if not seen:
                 predicted = x_last
                 if len(self.poses) == 2:
-                    (t0, x0), (t1, x1) = self.poses
+                    (t0, x0, _), (t1, x1, _) = self.poses
                     predicted = x1 + (x1 - x0) * ((pose_ns - t1) / (t1 - t0))
                 miss = math.hypot(*[x[i] - predicted[i] for i in range(len(x))])
-                gap = (pose_ns - t_last) / 1e9
+                gap = min(pose_ns - t_last, stamp_ns - state_ns) / 1e9
                 allowed = s["pose_step_margin_m"] + 0.5 * s["pose_accel_max"] * gap * gap
                 if miss > allowed:
                     return (
                         f"end-effector position {x.tolist()} m is {miss:.4g} m from where its recent motion "
                         f"puts it, more than {allowed:.4g} m (pose_step_margin_m = {s['pose_step_margin_m']} m "
-                        f"+ pose_accel_max = {s['pose_accel_max']} m/s^2 x {gap:.4g} s^2 / 2)"
+                        f"+ pose_accel_max = {s['pose_accel_max']} m/s^2 x ({gap:.4g} s)^2 / 2)"
                     )
         self.last = (stamp_ns, theta, dtheta)
         if x is not None and not seen:
-            self.poses = (self.poses + [(pose_ns, x)])[-2:]
+            self.poses = (self.poses + [(pose_ns, x, stamp_ns)])[-2:]
         return None

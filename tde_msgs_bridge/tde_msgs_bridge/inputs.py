@@ -87,9 +87,17 @@ class InputPairing:
             if self.unmatched is not None:
                 self.unmatched(dropped)
 
-    def forget_unmatched(self) -> None:
-        """A new run (time went back): the unmatched states and poses of the run before, and its
-        newest pose, would pair with the new run's, whose stamps come again."""
+    def forget_unmatched(self, stamp_ns: int | None = None) -> None:
+        """A new run (time went back) from the state stamped `stamp_ns`: the unmatched states and
+        poses of the run before, and its newest pose, would pair with the new run's, whose stamps
+        come again. The newest pose stays when it is within pose_max_age_s of that state: the new
+        run's own, which the state has just been paired with (sync latest), and which serves
+        the states to come until the tracker's next."""
         self.states.clear()
         self.poses.clear()
-        self.latest_pose, self.latest_pose_ns = None, None
+        if (
+            stamp_ns is None
+            or self.latest_pose_ns is None
+            or abs(stamp_ns - self.latest_pose_ns) > self.pose_max_age_ns
+        ):
+            self.latest_pose, self.latest_pose_ns = None, None
