@@ -201,7 +201,11 @@ PARALLEL_SAFE = {
     "test_sigint_again_while_stopping_leaves_the_exit_code",
     "test_a_destructor_stuck_in_finalization_does_not_keep_a_node_from_exiting",
     "test_sigterm_ends_a_teardown_stuck_with_the_gil",
-    "test_a_teardown_stuck_with_the_gil_is_ended_by_the_backstop_with_its_stacks",
+    "test_a_teardown_stuck_with_the_gil_is_ended_by_the_backstop_with_its_exit_code_and_stacks",
+    "test_a_composed_recorder_closes_its_bag_before_a_neighbour_teardown_hangs",
+    "test_markers_that_cannot_be_drawn_are_said_in_the_log",
+    "test_an_exit_code_set_while_closing_results_is_the_one_the_backstop_exits_with",
+    "test_an_exception_in_a_node_fails_the_process_and_is_printed_even_if_the_teardown_hangs",
 }
 
 

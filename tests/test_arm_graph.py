@@ -144,6 +144,8 @@ def test_tde_graph_robot_ur5e_from_the_command_line(ros_env, tmp_path):
         (CONTROLLER, ["robot:=panda", "reference:=figure_eight"], "reference figure_eight is for the paper's planar2"),
         (CONTROLLER, ["robot:=panda", "mbar:=[0.1, 0.1]"], "mbar must have shape (7,)"),
         (CONTROLLER, ["robot:=panda", "l1_hat:=1.0"], "l1_hat"),
+        # found by review: accepted, and ignored (the arm tracks its own circle)
+        (CONTROLLER, ["robot:=ur5e", "trajectory_radius:=0.1"], "unknown parameter 'trajectory_radius'"),
         (CONTROLLER, ["robot:=planar3", "effort_limit:=[1.0, 1.0]"], "effort_limit must have shape (3,)"),
         # found by review: each started before
         (

@@ -103,6 +103,47 @@ def test_experiment_cli_rejects_unknown_variant(capsys):
     assert "valid: joint_ntsm, task_ntsm, afntsm" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--duration", "0"], "--duration must be > 0 and <= 3600"),
+        (["--duration", "-1"], "--duration must be > 0 and <= 3600"),
+        (["--duration", "nan"], "--duration must be finite"),
+        (["--duration", "inf"], "--duration must be finite"),
+        (["--window", "0.4", "0.1"], "--window T0 T1 must have 0 <= T0 < T1 <= --duration (20.0 s)"),
+        (["--duration", "5", "--window", "1", "6"], "--window T0 T1 must have 0 <= T0 < T1 <= --duration (5.0 s)"),
+        (["--json", "/nonexistent-dir/r.json"], "--json /nonexistent-dir/r.json: no directory /nonexistent-dir"),
+        (["--json", "."], "--json .: a directory"),
+    ],
+)
+def test_experiment_cli_refuses_a_bad_run_before_running_it(capsys, args, message):
+    """Found by review: --duration 0 ended in a ZeroDivisionError traceback after every variant
+    had run, and an --json that could not be written failed with a traceback after the run, its
+    work lost."""
+    with pytest.raises(SystemExit) as e:
+        experiment_main(["--variants", "afntsm", *args])
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and message in err and "running" not in err, err
+
+
+def test_experiment_cli_writes_the_figures_when_the_json_cannot_be_written(tmp_path, capsys, monkeypatch):
+    import builtins
+
+    real_open = builtins.open
+
+    def full_disk(path, *a, **kw):
+        if str(path).endswith("r.json"):
+            raise OSError(28, "No space left on device", str(path))
+        return real_open(path, *a, **kw)
+
+    monkeypatch.setattr(builtins, "open", full_disk)
+    out = ["--json", str(tmp_path / "r.json"), "--plots", str(tmp_path / "fig")]
+    rc = experiment_main(["--variants", "afntsm", "--duration", "1.0", "--window", "0.5", "1.0", *out])
+    err = capsys.readouterr().err
+    assert rc == 1 and f"cannot write {tmp_path / 'r.json'}: No space left on device" in err, err
+    assert (tmp_path / "fig" / "path.png").stat().st_size > 1000
+
+
 @pytest.mark.parametrize("variant, case", [("afntsm", "1"), ("task_ntsm", "2"), ("afntsm", "3"), ("joint_ntsm", "1")])
 def test_stepping_by_hand_gives_the_in_process_loop_bit_for_bit(variant, case):
     """What the ROS graph does in lock-step (Plant and TDELaw one step at a time, the measured

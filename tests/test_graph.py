@@ -364,6 +364,37 @@ def test_graph_cli_rejects_a_latency_bound_below_minus_one(tmp_path):
     assert not (tmp_path / "bag").exists()
 
 
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--robot", "ur10"], "robot must be one of planar2, planar3, ur5e, panda; got 'ur10'"),
+        (["--duration", "0"], "duration_s must be > 0"),
+    ],
+)
+def test_graph_cli_refuses_what_a_node_would_refuse_before_starting_any(tmp_path, args, message):
+    r = subprocess.run(
+        [sys.executable, "-m", "tde_bringup.graph", *args, "--out", str(tmp_path / "bag")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2 and message in r.stderr and "Traceback" not in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == [] and not r.stdout, (list(tmp_path.iterdir()), r.stdout)
+
+
+def test_graph_cli_names_an_out_it_cannot_create(tmp_path):
+    """Found by review: an --out under a file ended in a NotADirectoryError traceback."""
+    (tmp_path / "a_file").write_text("")
+    r = subprocess.run(
+        [sys.executable, "-m", "tde_bringup.graph", "--duration", "0.1", "--out", str(tmp_path / "a_file" / "bag")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 2 and "Traceback" not in r.stderr and str(tmp_path / "a_file") in r.stderr, r.stderr
+    assert "Not a directory" in r.stderr, r.stderr
+
+
 def test_graph_takes_a_parameters_file_and_ros_args_for_every_process(ros_env, tmp_path):
     """tde-graph --params-file FILE (a section per node) replaces its own settings (the variant, the
     duration); --param wins over the file; what follows --ros-args reaches every process."""

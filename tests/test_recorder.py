@@ -22,6 +22,17 @@ def _start(repo_root, env, tmp_path, *params):
     return subprocess.Popen(cmd, env=env, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def _beside(rec, env, name, *args) -> str:
+    """Run tests/programs/<name>.py beside the recorder `rec` until both end: the recorder's stderr."""
+    pub = subprocess.Popen(program(name, *args), env=env)
+    try:
+        _, rec_err = rec.communicate(timeout=30)
+        pub.wait(30)
+    finally:
+        rec.kill(), pub.kill()
+    return rec_err
+
+
 def _publisher(env, n, *flags):
     return subprocess.Popen(
         program("contract_publisher", n, *flags),
@@ -224,12 +235,7 @@ def test_any_topic_is_recorded_with_its_type_from_the_graph_and_duration_s_stops
         "duration_s:=2.5",
         'topics:=["/arm/joint_states", "/arm/motor_temperature", "/joint_states"]',
     )
-    pub = subprocess.Popen(program("other_topics"), env=env)
-    try:
-        _, rec_err = rec.communicate(timeout=30)
-        pub.wait(30)
-    finally:
-        rec.kill(), pub.kill()
+    rec_err = _beside(rec, env, "other_topics")
     assert rec.returncode == 0, rec_err
     assert "duration_s = 2.5 s reached" in rec_err
     info = bag_info(out)["topics"]
@@ -239,6 +245,18 @@ def test_any_topic_is_recorded_with_its_type_from_the_graph_and_duration_s_stops
     msgs = read_bag(out)
     assert list(msgs["/arm/joint_states"][0][1].name) == ["shoulder", "elbow"]
     assert msgs["/arm/motor_temperature"][0][1].temperature == 41.5
+
+
+def test_markers_that_cannot_be_drawn_are_said_in_the_log(repo_root, ros_env, tmp_path):
+    """Found by review: an ee_frame the URDF lacks left the markers out with exit 0 and nothing
+    in the log but /tde/markers=0 (the reason went only to /diagnostics)."""
+    env = ros_env()
+    rec = _start(
+        repo_root, env, tmp_path, f"out:={tmp_path / 'bag'}", "duration_s:=3.0", "markers.ee_frame:=no_such_link"
+    )
+    rec_err = _beside(rec, env, "robot_description", "planar3")
+    assert rec.returncode == 0, rec_err
+    assert "markers: cannot draw the robot_description" in rec_err and "no_such_link" in rec_err, rec_err
 
 
 @pytest.mark.parametrize(

@@ -117,6 +117,29 @@ def test_every_argument_has_a_default_and_a_meaning():
         parse_arguments({"duration": "2"})
 
 
+@pytest.mark.parametrize(
+    "values, message",
+    [
+        ({"robot": "ur10"}, "graph argument robot must be one of planar2, planar3, ur5e, panda; got 'ur10'"),
+        (
+            {"robot": "panda", "engine": "native"},
+            "engine native is the paper's planar2 model; panda runs on engine mujoco",
+        ),
+        ({"engine": "MuJoCo"}, "graph argument engine must be one of auto, native, mujoco; got 'MuJoCo'"),
+        ({"variant": "AFNTSM"}, "graph argument variant must be one of joint_ntsm, task_ntsm, afntsm; got 'AFNTSM'"),
+        ({"case": "4"}, "graph argument case must be one of nominal, 1, 2, 3; got '4'"),
+        ({"reading": "both"}, "graph argument reading must be one of plant, estimate; got 'both'"),
+        ({"duration_s": "0"}, "graph argument duration_s must be > 0"),
+    ],
+)
+def test_values_the_nodes_would_refuse_are_refused_before_any_process_starts(values, message):
+    """Found by review: tde-graph started all three processes on --robot ur10 and failed after the
+    recorder's 30 s wait, with exit 1 and an empty bag."""
+    with pytest.raises(ValueError) as exc:
+        parse_arguments(values)
+    assert message in str(exc.value), exc.value
+
+
 def test_lockstep_and_real_time_differ_where_the_wiring_says():
     lockstep = {n.name: n.parameters for n in graph_nodes({}, "bag")}
     realtime = {n.name: n.parameters for n in graph_nodes({"lockstep": False}, "bag")}

@@ -499,8 +499,12 @@ def main(argv=None) -> int:
             live=args.live,
         )
         bar.close()
-    except (FileNotFoundError, ValueError) as exc:
+    except ValueError as exc:
         print(f"tde-graph: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # the bag's or the logs' directory cannot be made
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"tde-graph: cannot create{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     bad = {n: c for n, c in res["returncodes"].items() if c not in (0, None)}
     if res["log_warnings"]:
@@ -514,7 +518,8 @@ def main(argv=None) -> int:
         for name in bad:
             tail = (Path(res["logs"]) / f"{name}.log").read_text().strip().splitlines()[-5:]
             print(f"--- {name} ---\n" + "\n".join(tail), file=sys.stderr)
-    print(res["bag"])
+    if Path(res["bag"]).exists():
+        print(res["bag"])
     return 1 if (bad or res["interrupted"]) else 0
 
 

@@ -114,7 +114,29 @@ def parse_arguments(values: dict) -> dict:
             except ValueError:
                 raise ValueError(f"graph argument {name}: expected {kind.__name__}, got {value!r}") from None
         out[name] = value
+    _check_values(out)
     return out
+
+
+def _check_values(a: dict) -> None:
+    """What the nodes would refuse at start-up, refused before any process starts (ValueError
+    naming the argument and what is valid, as the node words it): the run's variant, robot,
+    engine, case, reading and duration."""
+    import tde_description
+    from tde_core.scenarios import CASES, READINGS
+    from tde_core.validation import require_choice, require_positive
+    from tde_core.variants import VARIANTS
+    from tde_sim_node.parameters import PARAMETERS, engine_of
+
+    try:
+        require_choice("variant", a["variant"], VARIANTS)
+        require_choice("robot", a["robot"], tde_description.ROBOTS)
+        engine_of(a["robot"], a["engine"])
+        require_choice("case", str(a["case"]), CASES)
+        require_choice("reading", a["reading"], READINGS)
+        require_positive("duration_s", a["duration_s"], PARAMETERS["duration_s"].high)
+    except ValueError as exc:
+        raise ValueError(f"graph argument {exc}") from None
 
 
 def graph_nodes(arguments: dict, out: str) -> tuple[NodeLaunch, ...]:

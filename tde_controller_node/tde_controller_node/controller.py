@@ -283,7 +283,7 @@ class Controller(LifecycleNode):
         """Validate every parameter (ValueError naming what is wrong and what is valid), build the
         law and the topics, and start claiming the command topic."""
         self.gains = {k: self.get_parameter(k).value for k in self.law_specs}
-        o = {k: self.get_parameter(k).value for k in PARAMETERS if k != "variant"}
+        o = {k: self.get_parameter(k).value for k in PARAMETERS if k != "variant" and self.has_parameter(k)}
         case = str(o["case"])
         self.sync = require_choice("sync", o["sync"], SYNCS)
         self.reference_kind = require_choice("reference", o["reference"], REFERENCES)
@@ -365,11 +365,14 @@ class Controller(LifecycleNode):
                 },
             }
         )
-        trajectory_args = (o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"])
         self.core = TDEController(
             self.variant,
             self.gains,
-            trajectory=None if arm else reference_of(self.reference_kind, *trajectory_args),
+            trajectory=None
+            if arm
+            else reference_of(
+                self.reference_kind, o["trajectory_centre"], o["trajectory_radius"], o["trajectory_omega"]
+            ),
             estimated_lengths=None if arm else self.scenario.estimated_lengths(),
             hold_at_start=self.reference_kind in ("hold", "topic"),
             arm=self.arm,

@@ -77,9 +77,15 @@ PARAMETERS = {
     ),
     "tde_torque_source": Spec("measured", "tau(t-L) of the TDE: measured (the state's effort) or commanded"),
     "diagnostics_decimation": Spec(1, "/tde/diagnostics every N states", (1, 1_000_000)),
-    "trajectory_centre": Spec([1.0, 1.0], "the circle's centre (eq 45) [m]", (-M["centre"], M["centre"])),
-    "trajectory_radius": Spec(0.6, "the circle's radius (eq 45) [m], > 0", (0.0, M["radius"])),
-    "trajectory_omega": Spec(math.pi / 5.0, "the circle's angular rate (eq 45) [rad/s]", (-M["omega"], M["omega"])),
+    "trajectory_centre": Spec(
+        [1.0, 1.0],
+        "planar2: the circle's centre (eq 45) [m] (the other arms track their own circle)",
+        (-M["centre"], M["centre"]),
+    ),
+    "trajectory_radius": Spec(0.6, "planar2: the circle's radius (eq 45) [m], > 0", (0.0, M["radius"])),
+    "trajectory_omega": Spec(
+        math.pi / 5.0, "planar2: the circle's angular rate (eq 45) [rad/s]", (-M["omega"], M["omega"])
+    ),
     "on_bad_input": Spec("hold", "the safe command for a rejected input: hold (the last command) or zero"),
     "effort_limit": Spec(
         [500.0, 500.0], "commands are clamped to this [N m], per joint (counted)", (0.0, EFFORT_LIMIT_MAX)
@@ -110,16 +116,25 @@ PARAMETERS = {
 }
 
 
+# the paper's circle on planar2 (eq 45); the other arms track their description's circle
+# (tde_core.arms.arm_reference), so these are not theirs: given on such an arm, they are refused
+PLANAR2_ONLY = ("trajectory_centre", "trajectory_radius", "trajectory_omega")
+
+
 def parameters_for(robot: str) -> dict:
     """PARAMETERS with `robot`'s per-joint defaults: for planar2 the table as it is; for the other
     arms the description's joint names and tde_core.arms.controller_limits (its URDF's effort and
-    position limits). ValueError naming the valid robots for an unknown one."""
+    position limits), without PLANAR2_ONLY. ValueError naming the valid robots for an unknown one."""
     if robot == ROBOT_DEFAULT:
         return PARAMETERS
     from tde_core.arms import controller_limits, joint_limits
 
     defaults = {"joints": joint_limits(robot)["joints"], **controller_limits(robot)}
-    return {k: dataclasses.replace(v, default=defaults[k]) if k in defaults else v for k, v in PARAMETERS.items()}
+    return {
+        k: dataclasses.replace(v, default=defaults[k]) if k in defaults else v
+        for k, v in PARAMETERS.items()
+        if k not in PLANAR2_ONLY
+    }
 
 
 def _plain_value(value):

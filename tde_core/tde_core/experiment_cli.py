@@ -7,6 +7,7 @@ import json
 import sys
 import time
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 
 from tde_description import ROBOTS
 
@@ -14,8 +15,10 @@ from .experiment import log_as_run, run_arm_comparison, run_comparison
 from .laws import VARIANTS
 from .metrics import default_window, paper_ratio_rows
 from .scenarios import CASES, DEFAULT_READING, READINGS, make_scenario
+from .validation import require_positive
 
 ENGINES = ("native", "mujoco")
+MAX_DURATION_S = 3600.0  # an hour simulated: its logs (3.6 million steps a variant) fit in memory
 
 
 def _variants(text: str):
@@ -124,8 +127,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             "--reading and --cumulative are the paper's readings on the native planar2 model; on MuJoCo the "
             "estimate's link lengths vary (case 1) and the cases stand alone"
         )
+    try:
+        require_positive("--duration", args.duration, MAX_DURATION_S)
+    except ValueError as exc:
+        ap.error(str(exc))
     reading = args.reading or DEFAULT_READING
     window = tuple(args.window) if args.window else default_window(args.duration)[0]
+    if args.window and not 0.0 <= window[0] < window[1] <= args.duration:
+        ap.error(
+            f"--window T0 T1 must have 0 <= T0 < T1 <= --duration ({args.duration} s); got {window[0]} {window[1]}"
+        )
+    problem = _output_problem(args.json, args.plots)
+    if problem:
+        ap.error(problem)
     try:
         if engine == "native":
             scenario = make_scenario(args.case, reading, args.seed, cumulative=args.cumulative)
@@ -155,6 +169,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         print(format_arm_table(metrics, args.robot, args.case))
     print(f"({time.perf_counter() - t0:.1f} s wall)", file=sys.stderr)
+    failed = False
     if args.json:
         doc = {
             "robot": args.robot,
@@ -171,23 +186,49 @@ def main(argv: Sequence[str] | None = None) -> int:
                 for key, rj, rt, paper in (paper_ratio_rows(metrics, args.case) if engine == "native" else [])
             },
         }
-        with open(args.json, "w") as f:
-            json.dump(doc, f, indent=2)
+        try:
+            with open(args.json, "w") as f:
+                json.dump(doc, f, indent=2)
+        except OSError as exc:  # a full disk, say: the figures still go out
+            print(f"tde-experiment: cannot write {args.json}: {exc.strerror or exc}", file=sys.stderr)
+            failed = True
     if args.plots:
         from .figures import scenario_text, write_figures
 
         title = scenario_text([args.case], [reading], [args.seed], "cumulative" if args.cumulative else "")
         if engine == "mujoco":
             title = f"{args.robot} on MuJoCo, {title}"
-        paths = write_figures(
-            {v: dict(log_as_run(l), variant=v) for v, l in logs.items()},
-            metrics,
-            args.plots,
-            title,
-            paper_ratio_rows(metrics, args.case),
-        )
-        print(f"figures: {', '.join(sorted(paths.values()))}", file=sys.stderr)
-    return 0
+        try:
+            paths = write_figures(
+                {v: dict(log_as_run(l), variant=v) for v, l in logs.items()},
+                metrics,
+                args.plots,
+                title,
+                paper_ratio_rows(metrics, args.case),
+            )
+            print(f"figures: {', '.join(sorted(paths.values()))}", file=sys.stderr)
+        except OSError as exc:
+            print(f"tde-experiment: cannot write the figures to {args.plots}: {exc.strerror or exc}", file=sys.stderr)
+            failed = True
+    return 1 if failed else 0
+
+
+def _output_problem(json_path: str | None, plots: str | None) -> str | None:
+    """Why the outputs cannot be written, checked before the run (the run's work is not lost to
+    a typo): the JSON file's directory must exist and the file must not be a directory; the
+    figures' directory is made now (with its parents) unless a file is in the way."""
+    if json_path:
+        target = Path(json_path)
+        if target.is_dir():
+            return f"--json {json_path}: a directory; give a file name"
+        if not target.absolute().parent.is_dir():
+            return f"--json {json_path}: no directory {target.absolute().parent}"
+    if plots:
+        try:
+            Path(plots).mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return f"--plots {plots}: cannot make the directory: {exc.strerror or exc}"
+    return None
 
 
 if __name__ == "__main__":

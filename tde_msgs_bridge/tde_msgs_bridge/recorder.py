@@ -198,6 +198,7 @@ class Recorder(Node):
         run = {}  # 'id': the run id of the first status heard
         failure = []  # why recording stopped short (a full disk, a drain timeout): the exit code is 1
         closed = []  # the bag is closed: what still arrives is not written
+        said = {"markers": None}  # the markers' problem last logged
 
         def on_status(data):
             if not stop_on_finished or drain["expected"] is not None:
@@ -329,6 +330,9 @@ class Recorder(Node):
             extra = {"free_mb": f"{free_mb:.0f}", "bag": str(out)}
             if maker is not None:  # what the markers drew, and the last thing wrong with a state
                 extra.update(markers=maker.problem or maker.state, marker_arrays=maker.counts["arrays"])
+                if maker.problem and maker.problem != said["markers"]:  # in the log too, once each
+                    log.warning(f"markers: {maker.problem}")
+                said["markers"] = maker.problem
             pub_health.publish(
                 health.msg(
                     node.get_clock().now().to_msg(),

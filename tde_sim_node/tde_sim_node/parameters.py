@@ -6,11 +6,25 @@ from __future__ import annotations
 
 import dataclasses
 
+from tde_core.validation import require_choice
 from tde_msgs_bridge.contract import JOINT_NAMES
 from tde_msgs_bridge.parameters import Spec
 
 ROBOT_DEFAULT = "planar2"
 ENGINES = ("auto", "native", "mujoco")
+
+
+def engine_of(robot: str, engine: str) -> str:
+    """The physics `engine` resolves to on `robot` (auto: native for planar2, mujoco for the
+    others); ValueError for an unknown engine, or native on an arm that has no closed-form model
+    here."""
+    require_choice("engine", engine, ENGINES)
+    if engine == "auto":
+        return "native" if robot == ROBOT_DEFAULT else "mujoco"
+    if engine == "native" and robot != ROBOT_DEFAULT:
+        raise ValueError(f"engine native is the paper's planar2 model; {robot} runs on engine mujoco (or auto)")
+    return engine
+
 
 # Every parameter of the simulator (tde_msgs_bridge.parameters): default, meaning, range. All are
 # fixed once it has started. The range is the largest valid one: a typo is refused with it.

@@ -21,7 +21,7 @@ import uuid
 import numpy as np
 
 from tde_msgs_bridge.ros_env import apply_ros_defaults
-from tde_sim_node.parameters import ENGINES, PARAMETERS, ROBOT_DEFAULT, parameters_for
+from tde_sim_node.parameters import PARAMETERS, ROBOT_DEFAULT, engine_of, parameters_for
 
 
 class TickStats:
@@ -86,17 +86,6 @@ from tde_msgs_bridge import contract as c  # noqa: E402
 from tde_msgs_bridge.node_runner import CPU_LATENCY_SPEC, hold_cpu_latency, steady_timer  # noqa: E402
 from tde_msgs_bridge.ownership import OWNERSHIP_CHECK_S, conflict, problem_text  # noqa: E402
 from tde_msgs_bridge.parameters import declare, describe  # noqa: E402
-
-
-def engine_of(robot: str, engine: str) -> str:
-    """The physics `engine` resolves to on `robot` (auto: native for planar2, mujoco for the
-    others); ValueError for native on an arm that has no closed-form model here."""
-    require_choice("engine", engine, ENGINES)
-    if engine == "auto":
-        return "native" if robot == ROBOT_DEFAULT else "mujoco"
-    if engine == "native" and robot != ROBOT_DEFAULT:
-        raise ValueError(f"engine native is the paper's planar2 model; {robot} runs on engine mujoco (or auto)")
-    return engine
 
 
 def validate_sim_params(g):
