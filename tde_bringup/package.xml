@@ -12,6 +12,7 @@
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>tde_core</exec_depend>
+  <exec_depend>tde_description</exec_depend>
   <exec_depend>tde_msgs_bridge</exec_depend>
   <exec_depend>tde_sim_node</exec_depend>
   <exec_depend>tde_controller_node</exec_depend>
