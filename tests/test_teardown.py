@@ -5,6 +5,8 @@ neither kills it by that signal (SIGINT) nor waits on a stuck teardown (SIGTERM)
 import subprocess
 import sys
 
+import pytest
+
 PROGRAM = """
 import time
 from tde_msgs_bridge import node_runner
@@ -204,6 +206,8 @@ class Stuck(Node):
     def after_spin(self, executor, stop):
         if MODE == "crash":
             raise RuntimeError("a bug in a hook")
+        if MODE == "interrupt":
+            raise KeyboardInterrupt("not by our signal handler")
         stop.set("run ended")
 
     def destroy_node(self):
@@ -263,9 +267,15 @@ def test_an_exit_code_set_while_closing_results_is_the_one_the_backstop_exits_wi
     assert code == 1 and "teardown deadlocked" in out, (code, out)
 
 
-def test_an_exception_in_a_node_fails_the_process_and_is_printed_even_if_the_teardown_hangs(ros_env, tmp_path):
+@pytest.mark.parametrize(
+    "mode, raised", [("crash", "RuntimeError: a bug in a hook"), ("interrupt", "KeyboardInterrupt")]
+)
+def test_an_exception_in_a_node_fails_the_process_and_is_printed_even_if_the_teardown_hangs(
+    ros_env, tmp_path, mode, raised
+):
     """A bug that raises out of the spin skipped the nodes' stop hooks and armed the backstop with
-    exit code 0; the traceback, printed only after the teardown, never came out."""
-    code, out = _run_beside_stuck(ros_env, "crash", tmp_path / "unused")
+    exit code 0; the traceback, printed only after the teardown, never came out. One that is no
+    Exception (KeyboardInterrupt, SystemExit) skipped the teardown itself."""
+    code, out = _run_beside_stuck(ros_env, mode, tmp_path / "unused")
     assert code == 1, (code, out)
-    assert "RuntimeError: a bug in a hook" in out and "teardown deadlocked" in out, out
+    assert raised in out and "teardown deadlocked" in out, out

@@ -187,7 +187,7 @@ def _spin(nodes, stop: StopFlag) -> int:
         deadline = time.monotonic() + max([getattr(node, "drain_s", 0.0) for node in nodes])
         while time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
-    except Exception:  # a bug in a callback or a hook: printed now, the nodes still stop
+    except BaseException:  # a bug in a callback or a hook: printed now, the nodes still stop
         traceback.print_exc()
         failed = True
         failed |= _call_hooks(nodes, "before_shutdown", "an exception (above)")
