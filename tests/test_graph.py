@@ -369,6 +369,8 @@ def test_graph_cli_rejects_a_latency_bound_below_minus_one(tmp_path):
     [
         (["--robot", "ur10"], "robot must be one of planar2, planar3, ur5e, panda; got 'ur10'"),
         (["--duration", "0"], "duration_s must be > 0"),
+        # found by review: a protective stop after 21 rejected states (7 torques for 6 joints)
+        (["--robot", "ur5e", "--param", "robot:=panda"], "--param robot:=panda differs from --robot ur5e"),
     ],
 )
 def test_graph_cli_refuses_what_a_node_would_refuse_before_starting_any(tmp_path, args, message):

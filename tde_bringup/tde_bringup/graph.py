@@ -464,6 +464,9 @@ def main(argv=None) -> int:
         cparams, sparams = _parse_params(args.param), _parse_params(args.sim_param)
     except argparse.ArgumentTypeError as exc:
         ap.error(str(exc))
+    for flag, given in (("--param", cparams), ("--sim-param", sparams)):
+        if given.get("robot", args.robot).strip() != args.robot:  # one arm for both nodes
+            ap.error(f"{flag} robot:={given['robot']} differs from --robot {args.robot}: give the arm with --robot")
     out = Path(args.out or default_bag_dir(REPO_ROOT / "bags", args.variant, args.case, args.robot))
     if out.exists():
         ap.error(f"--out {out} exists already; give a new directory")
