@@ -283,7 +283,7 @@ class Controller(LifecycleNode):
         """Validate every parameter (ValueError naming what is wrong and what is valid), build the
         law and the topics, and start claiming the command topic."""
         self.gains = {k: self.get_parameter(k).value for k in self.law_specs}
-        o = {k: self.get_parameter(k).value for k in PARAMETERS if k != "variant" and self.has_parameter(k)}
+        o = {k: self.get_parameter(k).value for k in self.specs if k != "variant"}  # what this arm declared
         case = str(o["case"])
         self.sync = require_choice("sync", o["sync"], SYNCS)
         self.reference_kind = require_choice("reference", o["reference"], REFERENCES)

@@ -182,15 +182,18 @@ def _spin(nodes, stop: StopFlag) -> int:
     failed = False
     try:
         spin_until(executor, stop, check)
-        for node in nodes:
-            _hook(node, "before_shutdown")(stop.reason or "shutdown")
-        deadline = time.monotonic() + max([getattr(node, "drain_s", 0.0) for node in nodes])
-        while time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
     except BaseException:  # a bug in a callback or a hook: printed now, the nodes still stop
         traceback.print_exc()
         failed = True
-        failed |= _call_hooks(nodes, "before_shutdown", "an exception (above)")
+    failed |= _call_hooks(nodes, "before_shutdown", "an exception (above)" if failed else stop.reason or "shutdown")
+    if not failed:
+        deadline = time.monotonic() + max([getattr(node, "drain_s", 0.0) for node in nodes])
+        try:
+            while time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.05)
+        except BaseException:
+            traceback.print_exc()
+            failed = True
     # The stop is under way: SIGINT is ignored from here on. A second Ctrl-C, or a launcher's
     # stop after its own SIGINT, must not kill the process by the signal (exit code -2, lost,
     # nothing logged). SIGTERM ends it at once (its default action: a launcher's next step), even
