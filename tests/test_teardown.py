@@ -185,6 +185,12 @@ def test_tde_graph_names_the_processes_whose_teardown_hung(tmp_path):
         "the controller's teardown hung after its run (in DDS); its guard ended it, exit code 0; "
         "where it hung: L/controller.log"
     )
+    # a process the guard did not end, killed by run_graph's last signal
+    (note,) = hung_teardown_notes({"hung_teardowns": ["recorder"], "returncodes": {"recorder": -9}, "logs": "L"})
+    assert note == (
+        "the recorder's teardown hung after its run (in DDS); its guard did not end it, SIGKILL did; "
+        "where it hung: L/recorder.log"
+    )
 
 
 # A process of two nodes whose teardown deadlocks in the first node's destroy_node, as Fast DDS's

@@ -217,12 +217,24 @@ def hung_teardowns(log_dir: Path, names) -> list:
 
 
 def hung_teardown_notes(res: dict) -> list:
-    """What to say of each process of a run_graph result whose teardown hung."""
-    return [
-        f"the {name}'s teardown hung after its run (in DDS); its guard ended it, exit code "
-        f"{res['returncodes'].get(name)}; where it hung: {Path(res['logs']) / f'{name}.log'}"
-        for name in res["hung_teardowns"]
-    ]
+    """What to say of each process of a run_graph result whose teardown hung: ended by its guard
+    (its exit code), or, when the guard did not end it, by the signal that did."""
+    notes = []
+    for name in res["hung_teardowns"]:
+        code = res["returncodes"].get(name)
+        if isinstance(code, int) and code < 0:
+            try:
+                by = signal.Signals(-code).name
+            except ValueError:
+                by = f"signal {-code}"
+            how = f"its guard did not end it, {by} did"
+        else:
+            how = f"its guard ended it, exit code {code}"
+        notes.append(
+            f"the {name}'s teardown hung after its run (in DDS); {how}; "
+            f"where it hung: {Path(res['logs']) / f'{name}.log'}"
+        )
+    return notes
 
 
 def sim_progress(log_path: Path) -> float:
