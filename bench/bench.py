@@ -159,29 +159,31 @@ def bench_arms() -> dict:
     plant = ArmPlant("panda", scenario)
     arm, n, m = plant.arm, plant.n, plant.m
     md, dd = arm.model, arm.data
-    arm.reset(log.theta[0], log.dtheta[0])
     ctrl, kinematics_of, step = dd.ctrl, mujoco.mj_kinematics, mujoco.mj_step
-    t0 = time.perf_counter()
-    for tau in log.tau:
-        kinematics_of(md, dd)
-        ctrl[:] = tau
-        step(md, dd)
-    mj = time.perf_counter() - t0
+
+    def mujoco_part():
+        arm.reset(log.theta[0], log.dtheta[0])
+        for tau in log.tau:
+            kinematics_of(md, dd)
+            ctrl[:] = tau
+            step(md, dd, nstep=arm.substeps)
+
     kin_model = robot_kinematics("panda", length_scale=scenario.length_scale(0.0, n))
     scales = scenario.length_scale(log.t, n)
     kin = np.zeros((steps, ly.N_KIN))
-    t0 = time.perf_counter()
-    for k in range(steps):
-        kin_model.set_length_scale(scales[k])
-        row = kin[k]
-        kin_model.update(
-            log.theta[k],
-            log.dtheta[k],
-            None,
-            row[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n),
-            row[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m],
-        )
-    pin_s = time.perf_counter() - t0
+
+    def pinocchio_part():
+        for k in range(steps):
+            kin_model.set_length_scale(scales[k])
+            row = kin[k]
+            kin_model.update(
+                log.theta[k],
+                log.dtheta[k],
+                None,
+                row[ly.J_HAT : ly.J_HAT + m * n].reshape(m, n),
+                row[ly.JDOT_DTHETA : ly.JDOT_DTHETA + m],
+            )
+
     law = arm_law(plant, "afntsm")
     ref = np.ascontiguousarray(reference_samples(law.trajectory, log.t))
     order, axes, site = np.arange(n), np.arange(m), np.zeros(3)
@@ -198,21 +200,34 @@ def bench_arms() -> dict:
             warnings, diverged, out["theta"][k], out["dtheta"][k], out["x"][k], out["xm"][k], O[k], out["tau"][k], ctrl,
         )  # fmt: skip
 
+    def loop_part():
+        d = D.copy()  # each repetition from the law's initial state
+        codes = {loop_step(k, d) for k in range(steps)}
+        assert codes == {ly.OK}, codes
+
+    def empty_part():
+        for _k in range(steps):
+            pass
+
     loop_step(0, D.copy())  # loads the kernel for these types
-    t0 = time.perf_counter()
-    codes = [loop_step(k, D) for k in range(steps)]
-    loop_s = time.perf_counter() - t0
-    assert set(codes) == {ly.OK}, set(codes)
-    t0 = time.perf_counter()
-    for _k in range(steps):
-        pass
-    empty = time.perf_counter() - t0
+    pinocchio_part()  # the kinematics the loop step reads
+    # each part timed as the run is, the median of 3, so that one slow moment of the VM in one
+    # part does not move the rest
+    mj, pin_s, loop_s, empty = (
+        float(np.median(_timed(f, 3))) for f in (mujoco_part, pinocchio_part, loop_part, empty_part)
+    )
     us = 1e6 / steps
     rest = wall - mj - pin_s - loop_s + 2 * empty  # each part's loop counted an empty loop's time
+    own = (
+        f"the loop's own Python {rest * us:.1f} us"
+        if rest >= 0
+        else f"the loop's own Python not resolved (the parts alone took {-rest * us:.1f} us a step more than "
+        "the run: the VM's speed changed between the timings)"
+    )
     profile = (
-        f"per step of the {steps}-step run ({wall * us:.1f} us in all): MuJoCo's kinematics and step "
-        f"{mj * us:.1f} us, Pinocchio's length scale and kinematics {pin_s * us:.1f} us, the compiled loop "
-        f"step (logs, law, torque) {loop_s * us:.1f} us, the loop's own Python {rest * us:.1f} us"
+        f"per step of the {steps}-step run ({wall * us:.1f} us in all; each part alone, median of 3): "
+        f"MuJoCo's kinematics and step {mj * us:.1f} us, Pinocchio's length scale and kinematics "
+        f"{pin_s * us:.1f} us, the compiled loop step (logs, law, torque) {loop_s * us:.1f} us, {own}"
     )
     rows[0]["note"] += "; " + profile
     return {"rows": rows, "profiles": {"arms": profile}}
