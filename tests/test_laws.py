@@ -19,6 +19,7 @@ from tde_core.laws import (
     sliding_surface,
     validate_pq,
 )
+from tde_core.laws import layout as ly
 
 CENTRES = np.array([-0.04, -0.02, 0.0, 0.02, 0.04])
 WIDTHS = np.full(5, 0.02)
@@ -258,6 +259,36 @@ def test_tde_second_difference_with_a_skipped_sample_is_exact_for_constant_accel
     for t in (0.0, 1e-3, 3e-3, 4e-3):  # the sample at 2 ms was skipped
         est.tde_estimate(0.5 * a * t * t, t)
     np.testing.assert_allclose(est.acceleration, a, rtol=1e-6)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_a_law_started_on_a_moving_arm_estimates_no_acceleration_spike(variant):
+    """Eq 14's delay line starts from the measured velocity: an arm moving at a constant dtheta
+    (a law restarted after a reset, an activation or a fall) gives theta_ddot(t-L) = 0 from the
+    first steps on. A delay line at rest gave dtheta / L at the second step, so H_hat, and with
+    it the torque, jumped by -Mbar dtheta / L (75 N m here), which the TDE then carried on."""
+    dtheta = np.array([0.1, -0.5])
+    law = make_law(variant)
+    taus = []
+    for k in range(4):
+        t = k * 1e-3
+        taus.append(law.update(t, Measurement(np.array([0.2, 1.0]) + dtheta * t, dtheta, np.array([1.5, 1.1]))))
+        np.testing.assert_allclose(law._O[ly.TDE_ACCEL : ly.TDE_ACCEL + 2], 0.0, atol=1e-9)
+    assert np.max(np.abs(np.diff(taus, axis=0))) < 5.0, taus
+
+
+def test_the_tde_delay_line_starts_from_the_measured_velocity():
+    dtheta = np.array([0.1, -0.5])
+    est = TimeDelayEstimator(np.array([0.15, 0.15]), 1e-3)
+    for k in range(3):
+        t = k * 1e-3
+        est.tde_estimate(np.array([0.2, 1.0]) + dtheta * t, t, dtheta)
+        np.testing.assert_allclose(est.acceleration, 0.0, atol=1e-9)
+    # at rest the delay line is theta(0) bit for bit, as before
+    rest = TimeDelayEstimator(np.array([0.15, 0.15]), 1e-3)
+    rest.tde_estimate(np.array([0.2, 1.0]), 0.0, np.zeros(2))
+    np.testing.assert_array_equal(rest.D[ly.THETA_1 : ly.THETA_1 + 2], [0.2, 1.0])
+    np.testing.assert_array_equal(rest.D[ly.THETA_2 : ly.THETA_2 + 2], [0.2, 1.0])
 
 
 def test_law_rejects_a_time_that_does_not_increase():

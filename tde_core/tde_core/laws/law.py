@@ -75,7 +75,7 @@ def law_step(
     if not task:
         joint_space_errors(P, theta, dtheta, kin, O)
     h_hat = O[ly.H_HAT : ly.H_HAT + n]
-    tde_estimate(P, D, theta, t, h_hat, O[ly.TDE_ACCEL : ly.TDE_ACCEL + n])  # eq 14
+    tde_estimate(P, D, theta, dtheta, t, h_hat, O[ly.TDE_ACCEL : ly.TDE_ACCEL + n])  # eq 14
     if task:
         task_space_errors(P, D, theta, dtheta, x, tx, ref, kin, O)
     p, q = P[ly.P_EXP], P[ly.Q_EXP]

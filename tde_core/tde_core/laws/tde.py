@@ -2,8 +2,12 @@
 
 theta_ddot(t-L) comes from the second difference of the measured theta over the last three
 samples; when the samples are not one period apart (a skipped message) the non-uniform second
-difference over the actual times is used. Before the first sample the arm is taken to be at
-rest, i.e. theta(-L) = theta(-2L) = theta(0), tau(-L) = tau_init, so the first estimate is tau_init.
+difference over the actual times is used. Before the first sample the arm is taken to move at
+its measured velocity, theta(-L) = theta(0) - L dtheta(0) and theta(-2L) = theta(0) - 2 L dtheta(0),
+with tau(-L) = tau_init: the first two estimates of theta_ddot are 0 (the first estimate is
+tau_init), so a law started on a moving arm (after a reset, an activation, a fall) makes no
+spike of -Mbar dtheta(0) / L at its second step. An arm at rest gives theta(-L) = theta(-2L) =
+theta(0) exactly.
 """
 
 from __future__ import annotations
@@ -17,15 +21,23 @@ from . import layout as ly
 
 @njit
 def tde_estimate(
-    P: np.ndarray, D: np.ndarray, theta: np.ndarray, t: float, h_hat: np.ndarray, acceleration: np.ndarray
+    P: np.ndarray,
+    D: np.ndarray,
+    theta: np.ndarray,
+    dtheta: np.ndarray,
+    t: float,
+    h_hat: np.ndarray,
+    acceleration: np.ndarray,
 ) -> None:
     """H_hat at time t from the measured theta (eq 14) into h_hat (n,), and theta_ddot(t-L) into
     acceleration (n,), for the n = P[JOINTS] joints; moves the delay line of the state D on
-    (theta(t-L) becomes theta(t-2L), theta becomes theta(t-L))."""
+    (theta(t-L) becomes theta(t-2L), theta becomes theta(t-L)). dtheta, the measured velocity,
+    only fills the delay line at the first sample (the module's docstring)."""
     L, n = P[ly.PERIOD], int(P[ly.JOINTS])
     if D[ly.STARTED] == 0.0:
         for i in range(n):
-            D[ly.THETA_1 + i] = D[ly.THETA_2 + i] = theta[i]
+            D[ly.THETA_1 + i] = theta[i] - L * dtheta[i]
+            D[ly.THETA_2 + i] = theta[i] - 2.0 * L * dtheta[i]
         D[ly.T_1], D[ly.T_2] = t - L, t - 2.0 * L
     h1, h2 = t - D[ly.T_1], D[ly.T_1] - D[ly.T_2]
     for i in range(n):
@@ -59,13 +71,15 @@ class TimeDelayEstimator:
         self.D = ly.initial_state(self.P)
         self.acceleration = np.zeros(self.n)  # theta_ddot(t-L) of the last estimate
 
-    def tde_estimate(self, theta: ArrayLike, t: float | None = None) -> np.ndarray:
+    def tde_estimate(self, theta: ArrayLike, t: float | None = None, dtheta: ArrayLike | None = None) -> np.ndarray:
         """H_hat from the current measured theta at time t; without t the samples are taken to be
-        one period apart."""
+        one period apart. dtheta: the measured velocity, which fills the delay line at the first
+        sample (none: at rest)."""
         if t is None:
             t = 0.0 if self.D[ly.STARTED] == 0.0 else self.D[ly.T_1] + self.P[ly.PERIOD]
+        dtheta = np.zeros(self.n) if dtheta is None else np.asarray(dtheta, float)
         h_hat = np.empty(self.n)
-        tde_estimate(self.P, self.D, np.asarray(theta, float), float(t), h_hat, self.acceleration)
+        tde_estimate(self.P, self.D, np.asarray(theta, float), dtheta, float(t), h_hat, self.acceleration)
         self.D[ly.STARTED] = 1.0
         return h_hat
 
