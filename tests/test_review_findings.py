@@ -117,3 +117,24 @@ def test_the_paper_arms_parameters_are_refused_on_an_n_joint_arm():
         make_law(
             "task_ntsm", trajectory=traj, kinematics=TaskKinematics(kin), mbar=[0.1] * 3, home=list(home), l1_hat=5.0
         )
+
+
+@pytest.mark.parametrize("robot", ["planar3", "panda"])
+def test_joint_ntsm_runs_at_a_100_hz_control_period(robot):
+    """The closed-loop IK's bandwidth follows the law's period. At a fixed 100 rad/s its
+    semi-implicit Euler step is unstable from 8.3 ms on (bandwidth x period >= 2 (sqrt 2 - 1)):
+    at 10 ms theta_d diverged and x_d was out of reach after 0.15 s, a protective stop on an arm
+    commanded at 100 Hz."""
+    from tde_core.arms import arm_scenario, simulate_arm
+
+    log = simulate_arm(robot, "joint_ntsm", arm_scenario(robot, "1"), 1.0, period=0.01)
+    assert log.t[-1] == pytest.approx(1.0) and np.all(np.isfinite(log.tau))
+
+
+def test_joint_reference_refuses_an_unstable_bandwidth_for_its_period():
+    kin, home, _ = _arm("planar3")
+    with pytest.raises(ValueError, match="bandwidth x period must be below 0.828"):
+        JointReference(kin, home, bandwidth=100.0, period=0.01)
+    jr = JointReference(kin, home, period=0.01)  # the default: 0.1 / period
+    assert jr.kd == pytest.approx(20.0) and jr.reach_tolerance == pytest.approx(0.5)
+    assert JointReference(kin, home).kd == 200.0  # 1 kHz: 100 rad/s, as before

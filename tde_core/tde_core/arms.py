@@ -193,6 +193,13 @@ class TaskKinematics:
         return True
 
 
+# The closed-loop IK of JointReference: its bandwidth at most (100 rad/s at 1 kHz keeps bandwidth
+# x period at 0.1), and the bound on bandwidth x period of its semi-implicit Euler step, critically
+# damped (K_p = w^2, K_d = 2 w): stable while 4 - 2 K_d dt - K_p dt^2 > 0, i.e. w dt < 2 (sqrt 2 - 1).
+MAX_CLIK_BANDWIDTH = 100.0
+CLIK_STABLE = 2.0 * (math.sqrt(2.0) - 1.0)
+
+
 def inverse_kinematics(
     model: object, x: ArrayLike, theta0: ArrayLike, iterations: int = 100, tolerance: float = 1e-12
 ) -> np.ndarray:
@@ -230,11 +237,13 @@ class JointReference:
 
     with J+ and the posture term of `spaces.task_space_to_joint` (one formula), integrated from
     one update to the next (semi-implicit Euler). It starts at the inverse kinematics of x_d from
-    the first measured theta. K_p = bandwidth^2, K_d = 2 bandwidth (critically damped; 100 rad/s
-    keeps bandwidth x period at 0.1). The estimate's own variation in time (case 1) is not fed
-    forward: theta_d lags it by about 2 |dh/dt| / bandwidth (5 mm for the planar3 arm's 0.25 m/s).
-    x_d counts as out of reach when the CLIK error exceeds `reach_tolerance` [m], ten times that
-    lag."""
+    the first measured theta. K_p = bandwidth^2, K_d = 2 bandwidth (critically damped). That Euler
+    step is stable only while bandwidth x period < 2 (sqrt 2 - 1) = 0.83, so by default the
+    bandwidth is 0.1 / period, at most MAX_CLIK_BANDWIDTH (100 rad/s, from a 1 kHz period down):
+    10 rad/s at 100 Hz. The estimate's own variation in time (case 1) is not fed forward: theta_d
+    lags it by about 2 |dh/dt| / bandwidth (5 mm for the planar3 arm's 0.25 m/s at 100 rad/s).
+    x_d counts as out of reach when the CLIK error exceeds `reach_tolerance` [m], by default ten
+    times that lag (0.05 m at 100 rad/s, in proportion to 1 / bandwidth below)."""
 
     space = "joint"  # the law it serves (variants.SPACE)
 
@@ -243,10 +252,11 @@ class JointReference:
         model: object,
         home: ArrayLike,
         length_scale: Callable[[float], np.ndarray] | None = None,
-        bandwidth: float = 100.0,
+        bandwidth: float | None = None,
         null_gain: float = 25.0,
         dls_damping: float = 0.01,
-        reach_tolerance: float = 0.05,
+        reach_tolerance: float | None = None,
+        period: float = 0.001,
     ) -> None:
         self.model = model
         self.joints, self.task_size = int(model.n), int(model.m)
@@ -254,7 +264,17 @@ class JointReference:
         ly.require_sizes(n, m)
         # one entry per joint (a single number is not broadcast: a posture has n angles)
         home = require_vector("home", np.atleast_1d(home), n, low=-2 * math.pi, high=2 * math.pi)
+        period = require_positive("period", period, 1.0)
+        if bandwidth is None:
+            bandwidth = min(MAX_CLIK_BANDWIDTH, 0.1 / period)
         bandwidth = require_positive("bandwidth", bandwidth, 1e4)
+        if bandwidth * period >= CLIK_STABLE:
+            raise ValueError(
+                f"bandwidth x period must be below {CLIK_STABLE:.3f} for the closed-loop IK to be stable; "
+                f"got {bandwidth:g} rad/s x {period:g} s"
+            )
+        if reach_tolerance is None:
+            reach_tolerance = 0.05 * MAX_CLIK_BANDWIDTH / bandwidth
         null_gain = require_in_range("null_gain", null_gain, 0.0, 1e4)
         dls_damping = require_in_range("dls_damping", dls_damping, 0.0, 1.0)
         self.reach_tolerance = require_positive("reach_tolerance", reach_tolerance, 10.0)
@@ -487,11 +507,12 @@ class ArmEstimate:
         self.mbar = mbar_of(self.model, self.start)
         self.limits = controller_limits(robot)  # TDEController's defaults on this arm
 
-    def kinematics(self, variant: str) -> TaskKinematics | JointReference:
+    def kinematics(self, variant: str, period: float = 0.001) -> TaskKinematics | JointReference:
         """A fresh kinematics of `variant`'s space: JointReference (closed-loop IK from the start
-        posture) for joint_ntsm, TaskKinematics for the task-space laws."""
+        posture, its bandwidth from the law's `period`) for joint_ntsm, TaskKinematics for the
+        task-space laws."""
         if variant == "joint_ntsm":
-            return JointReference(self.model, self.start, self.length_scale)
+            return JointReference(self.model, self.start, self.length_scale, period=period)
         return TaskKinematics(self.model, self.length_scale)
 
     def law_params(self, variant: str, params: dict | None = None) -> dict:
@@ -526,7 +547,8 @@ def arm_law(plant: ArmPlant, variant: str, law_params: dict | None = None) -> ob
     estimate = ArmEstimate(plant.robot, plant.scenario, plant.initial_theta)
     params = estimate.law_params(variant, law_params)
     params.setdefault("period", plant.period)
-    return make_law(variant, trajectory=plant.trajectory, kinematics=estimate.kinematics(variant), **params)
+    kinematics = estimate.kinematics(variant, params["period"])
+    return make_law(variant, trajectory=plant.trajectory, kinematics=kinematics, **params)
 
 
 DIVERGED = -1  # arm_loop_step: MuJoCo reset a diverged state in the previous step

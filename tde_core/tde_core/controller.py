@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .kinematics import forward_kinematics, jacobian
-from .laws import Measurement, make_law
+from .laws import Measurement, default_params, make_law
 from .laws import layout as ly
 from .laws.law import not_after_previous
 from .limits import all_finite, rate_limit, saturate
@@ -234,7 +234,8 @@ class TDEController:
         if tau_init is not None:
             g["tau_init"] = list(tau_init)
         if self.arm is not None:  # a fresh kinematics: joint_ntsm's IK starts again from the state
-            return make_law(self.variant, trajectory=self.trajectory, kinematics=self.arm.kinematics(self.variant), **g)
+            kinematics = self.arm.kinematics(self.variant, g.get("period", default_params(self.variant)["period"]))
+            return make_law(self.variant, trajectory=self.trajectory, kinematics=kinematics, **g)
         return make_law(self.variant, trajectory=self.trajectory, estimated_lengths=self.estimated_lengths, **g)
 
     def set_gains(self, gains: dict) -> None:

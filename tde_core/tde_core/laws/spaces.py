@@ -186,7 +186,10 @@ def task_space_to_joint(
     n > m (a redundant arm): the damped least-squares inverse J+ = J^T (J J^T + lambda^2 I)^-1 with
     a null-space posture term, ddtheta = J+ (a - J_hat_dot dtheta - J ddtheta_0) + ddtheta_0 with
     ddtheta_0 = k_n (theta_home - theta) - 2 sqrt(k_n) dtheta, so the self-motion settles at the
-    home posture instead of drifting (it leaves the task acceleration unchanged when lambda = 0)."""
+    posture of its manifold nearest home instead of drifting (it leaves the task acceleration
+    unchanged when lambda = 0). The posture error is not wrapped, unlike eq 46's joint errors: a
+    joint a turn away from home is pulled back that turn, away from the limits of a multi-turn
+    joint (a UR wrist's +-2 pi), rather than on to them."""
     n, m = int(P[ly.JOINTS]), int(P[ly.AXES])
     r = np.empty(m)
     for i in range(m):
