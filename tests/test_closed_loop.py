@@ -144,6 +144,32 @@ def test_experiment_cli_writes_the_figures_when_the_json_cannot_be_written(tmp_p
     assert (tmp_path / "fig" / "path.png").stat().st_size > 1000
 
 
+def test_experiment_cli_keeps_the_results_of_the_variants_that_ran_when_one_diverges(tmp_path, capsys, monkeypatch):
+    """A variant that diverges (as one does on the UR5e in case 3) is named, and the others'
+    results are still printed and written (exit 1): before, the run printed the error alone."""
+    import json
+
+    from tde_core import experiment_cli
+
+    real = experiment_cli.run_comparison
+
+    def diverging(scenario, variants, *a, **kw):
+        if list(variants) == ["task_ntsm"]:
+            raise FloatingPointError("task_ntsm: non-finite torque at t = 0.400 s")
+        return real(scenario, variants, *a, **kw)
+
+    monkeypatch.setattr(experiment_cli, "run_comparison", diverging)
+    out = tmp_path / "r.json"
+    rc = experiment_main(["--duration", "1.0", "--window", "0.5", "1.0", "--json", str(out)])
+    captured = capsys.readouterr()
+    assert rc == 1, captured.err
+    lines = captured.out.splitlines()
+    assert any(line.startswith("joint_ntsm ") for line in lines) and any(line.startswith("afntsm ") for line in lines)
+    assert "task_ntsm    no result: task_ntsm: non-finite torque at t = 0.400 s" in lines, captured.out
+    doc = json.loads(out.read_text())
+    assert set(doc["results"]) == {"joint_ntsm", "afntsm"} and set(doc["no_result"]) == {"task_ntsm"}
+
+
 @pytest.mark.parametrize("variant, case", [("afntsm", "1"), ("task_ntsm", "2"), ("afntsm", "3"), ("joint_ntsm", "1")])
 def test_stepping_by_hand_gives_the_in_process_loop_bit_for_bit(variant, case):
     """What the ROS graph does in lock-step (Plant and TDELaw one step at a time, the measured

@@ -154,22 +154,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     def progress(v):
         print(f"running {v} ({args.duration:g} s simulated) ...", file=sys.stderr, flush=True)
 
-    try:
-        if engine == "native":
-            logs, metrics = run_comparison(scenario, args.variants, args.duration, window, progress=progress)
-        else:
-            logs, metrics = run_arm_comparison(
-                args.robot, scenario, args.variants, args.duration, window, progress=progress
-            )
-    except (ValueError, FloatingPointError) as exc:
-        print(f"tde-experiment: {exc}", file=sys.stderr)
+    # Each variant on its own: one that stops (a law's ValueError) or diverges does not take the
+    # others' results with it; it is named, and the exit code is 1.
+    logs, metrics, stopped = {}, {}, {}
+    for v in args.variants:
+        try:
+            if engine == "native":
+                lg, mt = run_comparison(scenario, [v], args.duration, window, progress=progress)
+            else:
+                lg, mt = run_arm_comparison(args.robot, scenario, [v], args.duration, window, progress=progress)
+        except (ValueError, FloatingPointError) as exc:
+            stopped[v] = str(exc)
+            print(f"tde-experiment: {v}: {exc}", file=sys.stderr)
+            continue
+        logs.update(lg)
+        metrics.update(mt)
+    if not metrics:
         return 1
     if engine == "native":
         print(format_table(metrics, args.case, reading, args.cumulative))
     else:
         print(format_arm_table(metrics, args.robot, args.case))
+    for v, why in stopped.items():
+        print(f"{v:<12} no result: {why}")
     print(f"({time.perf_counter() - t0:.1f} s wall)", file=sys.stderr)
-    failed = False
+    failed = bool(stopped)
     if args.json:
         doc = {
             "robot": args.robot,
@@ -181,6 +190,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "duration": args.duration,
             "window": list(window),
             "results": metrics,
+            "no_result": stopped,
             "ratios": {
                 key: {"afntsm/joint_ntsm": rj, "afntsm/task_ntsm": rt, "paper": paper}
                 for key, rj, rt, paper in (paper_ratio_rows(metrics, args.case) if engine == "native" else [])
