@@ -37,7 +37,7 @@ WS_PYTHONPATH = $(foreach p,$(PKGS),$(CURDIR)/$(WS)/build/$(p)) \
 RUN_ENV = AMENT_PREFIX_PATH="$(call pathjoin,$(WS_PREFIXES) $(CURDIR)/$(VENV))$${AMENT_PREFIX_PATH:+:$$AMENT_PREFIX_PATH}" \
 	PYTHONPATH="$(call pathjoin,$(WS_PYTHONPATH))$${PYTHONPATH:+:$$PYTHONPATH}"
 
-.PHONY: setup test test-parallel test-serial test-unit lint docs demo bench clean distclean env lock
+.PHONY: setup test test-parallel test-serial test-unit lint docs demo bench clean distclean env env-exports lock
 
 setup: $(STAMPS)/editable $(WS_STAMP) $(STAMPS)/kernels
 
@@ -116,7 +116,13 @@ bench: setup
 	$(RUN_ENV) $(PY) bench/bench.py --json bench/results.json --markdown bench/results.md
 
 # Shell exports for running nodes by hand: eval "$(make -s env)"
-env: setup
+# The set-up's own output (colcon's, pip's) goes to stderr, so that stdout holds only the exports
+# even when this call has to build.
+env:
+	@$(MAKE) --no-print-directory setup >&2
+	@$(MAKE) --no-print-directory env-exports
+
+env-exports:
 	@echo 'export ROS_AUTOMATIC_DISCOVERY_RANGE=$(ROS_AUTOMATIC_DISCOVERY_RANGE) ROS_DOMAIN_ID=$(ROS_DOMAIN_ID)'
 	@echo 'export AMENT_PREFIX_PATH=$(call pathjoin,$(WS_PREFIXES) $(CURDIR)/$(VENV))'
 	@echo 'export PYTHONPATH=$(call pathjoin,$(WS_PYTHONPATH))'
