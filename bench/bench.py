@@ -501,6 +501,7 @@ def graph_profile() -> str:
     import rclpy
     from sensor_msgs.msg import JointState
 
+    from tde_bringup.wiring import REALTIME_DIAGNOSTICS_DECIMATION
     from tde_core.closed_loop import make_plant_and_law, measurement_of
     from tde_core.scenarios import Scenario
     from tde_msgs_bridge import contract as c
@@ -568,7 +569,8 @@ def graph_profile() -> str:
         f"one rclpy publish of a JointState to a reliable subscriber in another process (median): "
         f"{held_text}; {publish_idle:.0f} us with idle states allowed (most of it is waking threads: the "
         f"reader's and Fast DDS's own, see fastdds_profile.xml); per step the simulator publishes 3 "
-        f"(+ /clock every 10th) and the controller 3 in lock-step, 2 in real time (+ diagnostics every 10th)\n"
+        f"(+ /clock every 10th) and the controller 4 in lock-step (reference, diagnostics, stamped command, "
+        f"command), 3 in real time (+ diagnostics every {REALTIME_DIAGNOSTICS_DECIMATION}th)\n"
         f"one step of the law (afntsm, TDELaw.update): {tl * 1e3:.0f} us; of the plant (Plant.advance): "
         f"{tp * 1e3:.0f} us\n"
         f"a bare 1 kHz busy-wait loop, 10 s alone, wakes late by p50 {np.percentile(late, 50):.3f} ms, "

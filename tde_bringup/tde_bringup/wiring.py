@@ -77,7 +77,7 @@ def _arguments() -> dict[str, Argument]:
         "markers": Argument(True, "draw the arm, the desired path and the error into the bag and on /tde/markers"),
         "live": Argument(False, "serve the graph to Foxglove on ws://127.0.0.1:8765 (tde_viz's tde-live)"),
         "namespace": Argument("", "run the graph in this namespace (e.g. /arm1), with its own /clock; '' the root"),
-        "out": Argument("", "the bag directory to create (default: bags/<variant>_case<case>_<UTC time>)"),
+        "out": Argument("", "the bag directory to create (default: bags/[<robot>_]<variant>_case<case>_<UTC time>)"),
         "params_file": Argument(
             "", "a ROS 2 parameters file for every node (sections controller, simulator, recorder, /**); it wins"
         ),
