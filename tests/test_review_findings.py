@@ -138,3 +138,19 @@ def test_joint_reference_refuses_an_unstable_bandwidth_for_its_period():
     jr = JointReference(kin, home, period=0.01)  # the default: 0.1 / period
     assert jr.kd == pytest.approx(20.0) and jr.reach_tolerance == pytest.approx(0.5)
     assert JointReference(kin, home).kd == 200.0  # 1 kHz: 100 rad/s, as before
+
+
+def test_inverse_kinematics_stays_near_its_start_and_inside_the_joint_limits():
+    """Undamped full Newton steps took planar3 from its stretched posture to (1, 1) by a 10.6 rad
+    multi-turn solution, and the Panda to a posture beyond joint 1's limit, both returned as
+    solutions (joint_ntsm's first theta_d, the start posture)."""
+    from tde_core.arms import inverse_kinematics
+
+    kin, _, _ = _arm("planar3")
+    theta0 = np.array([0.3, 0.0, 0.0])
+    theta = inverse_kinematics(kin, [1.0, 1.0], theta0)
+    np.testing.assert_allclose(kin.position(theta), [1.0, 1.0], atol=1e-12)
+    assert np.max(np.abs(theta - theta0)) < np.pi, theta
+    panda, home, _ = _arm("panda")
+    with pytest.raises(ValueError, match=r"only outside the joint limits: joint 1 at -2\.19"):
+        inverse_kinematics(panda, panda.position(home) + [-0.6, 0.0, 0.0], home)

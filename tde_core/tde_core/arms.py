@@ -200,12 +200,19 @@ MAX_CLIK_BANDWIDTH = 100.0
 CLIK_STABLE = 2.0 * (math.sqrt(2.0) - 1.0)
 
 
+# inverse_kinematics: the largest joint move of one of its Newton steps [rad]
+IK_MAX_STEP = 0.2
+
+
 def inverse_kinematics(
-    model: object, x: ArrayLike, theta0: ArrayLike, iterations: int = 100, tolerance: float = 1e-12
+    model: object, x: ArrayLike, theta0: ArrayLike, iterations: int = 200, tolerance: float = 1e-12
 ) -> np.ndarray:
-    """theta with h(theta) = x on `model` (robot.RobotKinematics), by Newton steps with the
-    pseudo-inverse of `spaces.task_space_to_joint` (lambda = 1e-6) from theta0; a redundant arm's
-    self-motion stays near theta0. ValueError when x is not reached to `tolerance` [m]."""
+    """theta with h(theta) = x on `model` (robot.RobotKinematics), by Newton steps from theta0:
+    the inverse of J_hat (n = m) or its least-squares inverse with lambda = 1e-6 (n > m) of
+    `spaces.task_space_to_joint`, each step scaled down to move no joint by more than IK_MAX_STEP,
+    so the solution is one reached from theta0 along the way (not a turn or a flip away); a
+    redundant arm's self-motion stays near theta0. ValueError when x is not reached to `tolerance`
+    [m], or only outside the URDF's joint limits (the model's lower and upper position limits)."""
     n, m = int(model.n), int(model.m)
     ly.require_sizes(n, m)
     P = np.zeros(ly.N_PARAMS)
@@ -218,14 +225,30 @@ def inverse_kinematics(
         model.update(theta, zero, xh, J, jdq)
         err = x - xh
         if np.linalg.norm(err) <= tolerance:
+            _require_within_limits(model, x, theta)
             return theta
         jdq[:] = 0.0
         task_space_to_joint(P, kin, theta, zero, err, step)
-        theta = theta + step
+        largest = float(np.max(np.abs(step)))
+        theta = theta + (step * (IK_MAX_STEP / largest) if largest > IK_MAX_STEP else step)
     raise ValueError(
         f"x = {np.round(x, 6).tolist()} m is out of reach of the arm's kinematics from theta0 = "
         f"{np.round(np.asarray(theta0, float), 4).tolist()} (residual {np.linalg.norm(err):.3g} m)"
     )
+
+
+def _require_within_limits(model: object, x: np.ndarray, theta: np.ndarray) -> None:
+    pin_model = getattr(model, "model", None)
+    if pin_model is None:
+        return
+    lower, upper = np.asarray(pin_model.lowerPositionLimit), np.asarray(pin_model.upperPositionLimit)
+    outside = [j for j in range(theta.size) if not lower[j] <= theta[j] <= upper[j]]
+    if outside:
+        j = outside[0]
+        raise ValueError(
+            f"x = {np.round(x, 6).tolist()} m is reached only outside the joint limits: joint {j} at "
+            f"{theta[j]:.4f} rad, its limits [{lower[j]:.4f}, {upper[j]:.4f}] rad"
+        )
 
 
 class JointReference:
@@ -264,6 +287,7 @@ class JointReference:
         ly.require_sizes(n, m)
         # one entry per joint (a single number is not broadcast: a posture has n angles)
         home = require_vector("home", np.atleast_1d(home), n, low=-2 * math.pi, high=2 * math.pi)
+        self.home = home  # the null-space posture, and where TDELaw.warm_up puts the arm
         period = require_positive("period", period, 1.0)
         if bandwidth is None:
             bandwidth = min(MAX_CLIK_BANDWIDTH, 0.1 / period)

@@ -266,10 +266,16 @@ class TDELaw:
     def warm_up(self) -> None:
         """Load the compiled step now, not on the first state (numba loads a kernel's machine code
         on its first call; docs/performance.md says how long that takes): one update at t = 0, then
-        the state as it was."""
+        the state as it was, at the kinematics' home posture when it has one (a closed-loop IK's
+        start must be inside the joint limits), else at 0.1 rad on every joint."""
         saved = self.D.copy(), self._O.copy(), self._updated, self.reference
         batch = self._zero_x.shape[:-1]
-        theta = np.full(batch + (self.joints,), 0.1)
+        home = getattr(self.kinematics, "home", None)
+        theta = (
+            np.full(batch + (self.joints,), 0.1)
+            if home is None
+            else np.broadcast_to(home, batch + (self.joints,)).copy()
+        )
         self.update(0.0, Measurement(theta, np.zeros_like(theta), np.ones(self._zero_x.shape)))
         self.D, self._O, self._updated, self.reference = saved
         if self.kinematics is not None and hasattr(self.kinematics, "reset"):
