@@ -4,10 +4,10 @@ theta_ddot(t-L) comes from the second difference of the measured theta over the 
 samples; when the samples are not one period apart (a skipped message) the non-uniform second
 difference over the actual times is used. Before the first sample the arm is taken to move at
 its measured velocity, theta(-L) = theta(0) - L dtheta(0) and theta(-2L) = theta(0) - 2 L dtheta(0),
-with tau(-L) = tau_init: the first two estimates of theta_ddot are 0 (the first estimate is
-tau_init), so a law started on a moving arm (after a reset, an activation, a fall) makes no
-spike of -Mbar dtheta(0) / L at its second step. An arm at rest gives theta(-L) = theta(-2L) =
-theta(0) exactly.
+with tau(-L) = tau_init: the first estimate of theta_ddot is 0 (H_hat = tau_init) and the second
+the arm's own from its first two samples, so a law started on a moving arm (after a reset, an
+activation, a fall) makes no jump of -Mbar dtheta(0) / L at its second step. An arm at rest gives
+theta(-L) = theta(-2L) = theta(0) exactly.
 """
 
 from __future__ import annotations
