@@ -149,16 +149,16 @@ def test_experiment_cli_keeps_the_results_of_the_variants_that_ran_when_one_dive
     results are still printed and written (exit 1): before, the run printed the error alone."""
     import json
 
-    from tde_core import experiment_cli
+    from tde_core import experiment
 
-    real = experiment_cli.run_comparison
+    real = experiment.simulate
 
-    def diverging(scenario, variants, *a, **kw):
-        if list(variants) == ["task_ntsm"]:
+    def diverging(variant, *a, **kw):
+        if variant == "task_ntsm":
             raise FloatingPointError("task_ntsm: non-finite torque at t = 0.400 s")
-        return real(scenario, variants, *a, **kw)
+        return real(variant, *a, **kw)
 
-    monkeypatch.setattr(experiment_cli, "run_comparison", diverging)
+    monkeypatch.setattr(experiment, "simulate", diverging)
     out = tmp_path / "r.json"
     rc = experiment_main(["--duration", "1.0", "--window", "0.5", "1.0", "--json", str(out)])
     captured = capsys.readouterr()

@@ -154,21 +154,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     def progress(v):
         print(f"running {v} ({args.duration:g} s simulated) ...", file=sys.stderr, flush=True)
 
-    # Each variant on its own: one that stops (a law's ValueError) or diverges does not take the
-    # others' results with it; it is named, and the exit code is 1.
-    logs, metrics, stopped = {}, {}, {}
-    for v in args.variants:
-        try:
-            if engine == "native":
-                lg, mt = run_comparison(scenario, [v], args.duration, window, progress=progress)
-            else:
-                lg, mt = run_arm_comparison(args.robot, scenario, [v], args.duration, window, progress=progress)
-        except (ValueError, FloatingPointError) as exc:
-            stopped[v] = str(exc)
-            print(f"tde-experiment: {v}: {exc}", file=sys.stderr)
-            continue
-        logs.update(lg)
-        metrics.update(mt)
+    # A variant that stops (a law's ValueError) or diverges does not take the others' results
+    # with it: it is named, and the exit code is 1.
+    stopped = {}
+    if engine == "native":
+        logs, metrics = run_comparison(
+            scenario, args.variants, args.duration, window, progress=progress, stopped=stopped
+        )
+    else:
+        logs, metrics = run_arm_comparison(
+            args.robot, scenario, args.variants, args.duration, window, progress=progress, stopped=stopped
+        )
+    for v, why in stopped.items():
+        print(f"tde-experiment: {v}: {why}", file=sys.stderr)
     if not metrics:
         return 1
     if engine == "native":
